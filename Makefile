@@ -1,0 +1,25 @@
+# Both targets bootstrap .venv from pyproject.toml; the stamp makes re-runs quick.
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+export MPLBACKEND := Agg
+export MAVLINK20 := 1
+
+.PHONY: demo test bench clean venv
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV)/bin/python -m pip install --quiet -e '.[test,bench]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/gcs demo --out out
+
+test: $(STAMP)
+	$(VENV)/bin/python -m pytest
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

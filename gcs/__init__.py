@@ -1,0 +1,1 @@
+"""gcs: the ground-station side: planner, benchmarks, campaigns and the replan daemon."""
