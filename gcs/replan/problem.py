@@ -10,7 +10,7 @@ the plain sum of its arcs.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -202,6 +202,16 @@ class ReplanProblem:
                 else np.array(data["distance_to_trajectory_m"], dtype=np.float64)
             ),
         )
+
+    def within_cutoff(self, cutoff_m: float) -> ReplanProblem:
+        """Modification A: the same problem with candidates farther than ``cutoff_m`` from T dropped.
+
+        Originals lie on T (distance 0), so they always stay.
+        """
+        if self.distance_to_trajectory_m is None:
+            raise ValueError("the problem has no distance_to_trajectory_m: cannot apply a cutoff")
+        keep = self.candidates[self.distance_to_trajectory_m[self.candidates] <= cutoff_m]
+        return replace(self, candidates=keep)
 
     def save(self, path: Path) -> None:
         path.write_text(json.dumps(self.to_json()))
