@@ -5,6 +5,7 @@ Every problem is reported as ``FILE: FIELD: problem (got VALUE)``; nothing half-
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,11 @@ from missions.environment import Building, Environment, Site, check_footprint
 from missions.errors import ScenarioError
 from missions.fields import Fields
 from missions.geo import GeodeticOrigin
+from missions.performance import PLANNER_ESTIMATE, TRUTH, PerformanceParams
+from missions.resources import Resources
+from missions.scenario import (
+    BatterySpec, Fault, FaultType, ReplanPoint, ReplanSettings, Scenario, VehicleSpec, Wind,
+)
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
@@ -118,3 +124,155 @@ def load_environment(path: Path) -> Environment:
         field = "base" if k == 0 else f"waypoints[{k - 1}]"
         raise f.error(field, "lies inside an inflated obstacle", ids[k])
     return env
+
+
+SCENARIO_DIR = DATA_DIR / "scenarios"
+
+
+def scenario_names() -> list[str]:
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def resolve_scenario(name_or_path: str | Path) -> Path:
+    """A shipped scenario's name (``default``) or a path to a scenario YAML."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        return candidate
+    named = SCENARIO_DIR / f"{name_or_path}.yaml"
+    if named.exists():
+        return named
+    raise ScenarioError(file=str(name_or_path), field="<scenario>",
+                        problem=f"no such scenario file or name (shipped: {', '.join(scenario_names())})")
+
+
+def _performance(f: Fields, key: str, base: PerformanceParams) -> PerformanceParams:
+    if not f.has(key):
+        return base
+    sub = f.sub(key)
+    changes: dict[str, float] = {}
+    for name in list(sub.data):
+        if name not in PerformanceParams.__dataclass_fields__ or name == "name":
+            raise sub.error(name, "is not a performance parameter", sub.data[name])
+        changes[name] = sub.number(name)
+    try:
+        return replace(base, **changes)
+    except ValueError as exc:
+        raise f.error(key, str(exc))
+
+
+def _fault(f: Fields) -> Fault:
+    ftype = FaultType(f.string("type", choices=tuple(t.value for t in FaultType)))
+    onset = f.number("onset_s", min_value=0.0)
+    if ftype is FaultType.CELL_LOSS:
+        magnitude = float(f.integer("magnitude", 1, min_value=1, max_value=2))
+        arrangement = f.string("arrangement", "series", choices=("series", "parallel"))
+    elif ftype is FaultType.PARASITIC_LOAD:
+        magnitude = f.number("magnitude", min_value=2.0, max_value=10.0)
+        arrangement = "series"
+    else:
+        magnitude = f.number("magnitude", min_value=0.1, max_value=0.4)
+        arrangement = "series"
+    sensed = f.raw("sensed", True)
+    if not isinstance(sensed, bool):
+        raise f.error("sensed", "must be true or false", sensed)
+    f.reject_unknown()
+    return Fault(type=ftype, onset_s=onset, magnitude=magnitude, arrangement=arrangement,
+                 sensed=sensed)
+
+
+def _limits(f: Fields) -> Resources:
+    limits = Resources(distance_m=f.number("distance_m", min_value=0.0),
+                       time_s=f.number("time_s", min_value=0.0),
+                       energy_wh=f.number("energy_wh", min_value=0.0))
+    f.reject_unknown()
+    return limits
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    path = resolve_scenario(name_or_path)
+    f = Fields(read_yaml(path), file=str(path))
+    if f.string("kind") != "scenario":
+        raise f.error("kind", "must be 'scenario'", f.raw("kind"))
+    name = f.string("name")
+    description = f.string("description", "-")
+    env_ref = f.string("environment")
+    env_path = (path.parent / env_ref) if not Path(env_ref).is_absolute() else Path(env_ref)
+    if not env_path.exists():
+        raise f.error("environment", "file not found", str(env_path))
+    env = load_environment(env_path)
+
+    v = f.sub("vehicle")
+    past = v.integer("past_flights", min_value=0, max_value=1000)
+    b = v.sub("battery")
+    battery = BatterySpec(series_cells=b.integer("series_cells", min_value=1, max_value=14),
+                          parallel_cells=b.integer("parallel_cells", min_value=1, max_value=10),
+                          cell_capacity_ah=b.number("cell_capacity_ah", min_value=0.1,
+                                                    max_value=50.0),
+                          cell_cutoff_v=b.number("cell_cutoff_v", 3.0, min_value=2.0,
+                                                 max_value=4.0))
+    b.reject_unknown()
+    planner = _performance(v, "planner", PLANNER_ESTIMATE)
+    truth = _performance(v, "truth", TRUTH)
+    v.reject_unknown()
+
+    traj_name = f.string("trajectory", choices=tuple(env.trajectories))
+    direction = f.string("direction", "as_listed",
+                         choices=("as_listed", "counter_clockwise", "clockwise"))
+    ids = env.trajectories[traj_name]
+    if direction != "as_listed" and _is_ccw(env, ids) != (direction == "counter_clockwise"):
+        ids = tuple(reversed(ids))
+
+    w = f.sub("wind")
+    wind = Wind(force_n=w.number("force_n", min_value=0.0, max_value=20.0),
+                from_deg=w.number("from_deg", min_value=0.0, max_value=360.0))
+    w.reject_unknown()
+    fault = _fault(f.sub("fault")) if f.raw("fault", None) is not None else None
+
+    r = f.sub("replanning", {})
+    keep = r.raw("keep_originals_minus", 1)
+    if keep is not None and (isinstance(keep, bool) or not isinstance(keep, int) or keep < 0):
+        raise r.error("keep_originals_minus", "must be a non-negative integer or null", keep)
+    settings = ReplanSettings(
+        reward_original=r.number("reward_original", 5.0, min_value=0.0),
+        reward_alternate=r.number("reward_alternate", 1.0, min_value=0.0),
+        cutoff_m=r.number("cutoff_m", 60.0, min_value=0.0),
+        keep_originals_minus=keep,
+        dwell_s=r.number("dwell_s", 90.0, min_value=0.0, max_value=3600.0),
+        agent_margin_frac=r.number("agent_margin_frac", 0.05, min_value=0.0, max_value=0.5),
+        gcs_margin_frac=r.number("gcs_margin_frac", 0.08, min_value=0.0, max_value=0.5),
+        round_trip_s=r.number("round_trip_s", 2.0, min_value=0.0, max_value=60.0),
+        deadline_s=r.number("deadline_s", 1.5, min_value=0.05, max_value=600.0),
+        max_replans=r.integer("max_replans", 2, min_value=0, max_value=20),
+    )
+    r.reject_unknown()
+    if settings.gcs_margin_frac < settings.agent_margin_frac:
+        raise r.error("gcs_margin_frac", "must be at least agent_margin_frac (DESIGN.md step 3)",
+                      settings.gcs_margin_frac)
+
+    point = None
+    if f.raw("replan_point", None) is not None:
+        p = f.sub("replan_point")
+        point = ReplanPoint(
+            east_m=p.number("east_m"), north_m=p.number("north_m"),
+            alt_m=p.number("alt_m", env.cruise_alt_m, min_value=0.0),
+            next_index=p.integer("next_index", min_value=0, max_value=len(ids)),
+            elapsed_s=p.number("elapsed_s", 0.0, min_value=0.0),
+            limits=_limits(p.sub("limits")),
+        )
+        p.reject_unknown()
+        if env.blocked_points(np.array([[point.east_m, point.north_m]])).any():
+            raise p.error("east_m", "the replanning point lies inside an inflated obstacle",
+                          [point.east_m, point.north_m])
+    f.reject_unknown()
+    vehicle = VehicleSpec(past_flights=past, battery=battery, planner_params=planner,
+                          truth_params=truth)
+    return Scenario(name=name, source=str(path), description=description, environment=env,
+                    vehicle=vehicle, trajectory_name=traj_name, waypoint_ids=ids,
+                    direction=direction, wind=wind, fault=fault, replanning=settings,
+                    replan_point=point)
+
+
+def _is_ccw(env: Environment, ids: tuple[str, ...]) -> bool:
+    pts = np.array([[env.waypoint(i).east_m, env.waypoint(i).north_m] for i in ids])
+    x, y = pts[:, 0], pts[:, 1]
+    return float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)) > 0

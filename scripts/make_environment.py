@@ -65,12 +65,16 @@ def make(seed: int) -> dict:
     trajectories = {}
     arr = np.array(pts)
     base_angle = math.atan2(BASE[1] - centre[1], BASE[0] - centre[0])
-    for name, (rx, ry, phase) in {"loop_a": (105, 72, 0.15), "loop_b": (88, 60, 0.4),
-                                  "loop_c": (118, 80, -0.1)}.items():
+    # Loops alternate between an outer and an inner ring: a zig-zag inspection route whose
+    # length, with the dwell, puts the estimated flight time at 19-22 min.
+    for name, (rx, ry, phase, inner) in {"loop_a": (118, 82, 0.15, 0.45),
+                                         "loop_b": (110, 78, 0.45, 0.35),
+                                         "loop_c": (122, 84, -0.1, 0.55)}.items():
         chosen: list[int] = []
         for i in range(12):
             ang = base_angle + phase + 2 * math.pi * (i + 0.5) / 12
-            target = centre + [rx * math.cos(ang), ry * math.sin(ang)]
+            f = 1.0 if i % 2 == 0 else inner
+            target = centre + [f * rx * math.cos(ang), f * ry * math.sin(ang)]
             order = np.argsort(np.linalg.norm(arr - target, axis=1))
             chosen.append(int(next(j for j in order if j not in chosen)))
         trajectories[name] = [waypoints[j]["id"] for j in chosen]

@@ -190,6 +190,6 @@ waypoints:
 - {id: W52, east_m: 58.49, north_m: 113.69, alt_m: 30.0}
 - {id: W53, east_m: 30.38, north_m: 111.55, alt_m: 30.0}
 trajectories:
-  loop_a: [W53, W03, W09, W16, W21, W29, W28, W32, W36, W41, W42, W47]
-  loop_b: [W03, W05, W14, W17, W24, W29, W32, W33, W39, W41, W45, W52]
-  loop_c: [W51, W01, W06, W12, W18, W23, W28, W32, W33, W40, W41, W44]
+  loop_a: [W53, W02, W09, W13, W21, W24, W28, W35, W37, W41, W42, W49]
+  loop_b: [W01, W08, W12, W13, W23, W22, W32, W35, W40, W43, W47, W50]
+  loop_c: [W51, W02, W06, W14, W20, W24, W28, W30, W33, W39, W41, W45]

@@ -1,0 +1,24 @@
+# A harder replan: a parasitic load early in a long zig-zag loop leaves too little energy for the
+# originals; the optimum drops several of them and a greedy plan falls short of it.
+kind: scenario
+name: harder
+description: parasitic load (8 A, sensed) at 120 s on the long loop; the optimum drops originals
+environment: ../environments/urban.yaml
+vehicle:
+  past_flights: 80
+  battery: {series_cells: 4, parallel_cells: 3, cell_capacity_ah: 2.2, cell_cutoff_v: 3.0}
+trajectory: loop_b
+direction: counter_clockwise
+wind: {force_n: 3.5, from_deg: 90.0}
+fault: {type: parasitic_load, onset_s: 120.0, magnitude: 8.0, sensed: true}
+replanning:
+  cutoff_m: 25.0
+  keep_originals_minus: 1
+  dwell_s: 85.0
+replan_point:
+  east_m: 107.49
+  north_m: 76.4
+  alt_m: 30.0
+  next_index: 2
+  elapsed_s: 130.0
+  limits: {distance_m: 2000.0, time_s: 650.0, energy_wh: 38.0}
