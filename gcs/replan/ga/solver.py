@@ -1,0 +1,152 @@
+"""Algorithm 4: the Fast-Start Adaptive GA main loop (each modification switchable)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.replan.ga.diversity import similarity
+from gcs.replan.ga.evaluate import Evaluation, Masks, Space, evaluate, make_space
+from gcs.replan.ga.mods import Mods
+from gcs.replan.ga.operators import crossover, mutate, select_parents
+from gcs.replan.ga.params import GAParams
+from gcs.replan.ga.population import fast_start_population, random_population
+from gcs.replan.ga.rates import Rates, adapt_rates, classify, initial_rates
+from gcs.replan.ga.result import GAResult, GenerationStats
+from gcs.replan.ga.target import target_fitness
+from gcs.replan.problem import ReplanProblem
+
+_TIE = 1e-9
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Best:
+    """C*: its mask, fitness and utilisation (share of the tightest limit used)."""
+
+    mask: Masks
+    fitness: float
+    utilisation: float
+
+
+def better_candidate(best: Best | None, population: Masks, ev: Evaluation) -> Best | None:
+    """Lines 26-27: the new C* if the generation's best C-hat replaces it, else None.
+
+    C-hat is the fittest feasible candidate, the least utilised among equals. It replaces C* when
+    it is fitter, or equally fit and uses less: R(C-hat) < R(C*) compares the utilisation of the
+    tightest resource, max_k R_k / r_max_k, so the safer plan wins a tie.
+    """
+    feasible = np.flatnonzero(ev.feasible)
+    if len(feasible) == 0:
+        return None
+    top = ev.fitness[feasible].max()
+    ties = feasible[ev.fitness[feasible] >= top - _TIE]
+    k = int(ties[np.argmin(ev.utilisation[ties])])
+    hat = Best(mask=population[k].copy(), fitness=float(ev.fitness[k]),
+               utilisation=float(ev.utilisation[k]))
+    if best is None or hat.fitness > best.fitness + _TIE:
+        return hat
+    if abs(hat.fitness - best.fitness) <= _TIE and hat.utilisation < best.utilisation - _TIE:
+        return hat
+    return None
+
+
+def _next_generation(space: Space, population: Masks, ev: Evaluation, rates: Rates,
+                     rng: np.random.Generator) -> Masks:
+    """Lines 18-25: elites, fitness-weighted parents, crossover, mutation."""
+    size = len(population)
+    n_elite = min(size, max(1, int(rates.elitism * size)))
+    elites = population[np.argsort(-ev.fitness, kind="stable")[:n_elite]]
+    pairs = select_parents(ev.fitness, size - n_elite, rng)
+    children = crossover(space, population[pairs[:, 0]], population[pairs[:, 1]],
+                         rates.crossover, rng)
+    children = mutate(space, children, rates.mutation, rng)
+    return np.concatenate([elites, children])
+
+
+def solve_ga(
+    problem: ReplanProblem,
+    *,
+    params: GAParams = GAParams(),  # noqa: B008 - frozen, so a shared default is safe
+    mods: Mods = Mods.parse("ABCD"),  # noqa: B008
+    rng: np.random.Generator,
+    deadline_s: float | None = None,
+    max_generations: int | None = None,
+    on_generation: Callable[[GenerationStats], None] | None = None,
+) -> GAResult:
+    """Run the GA; anytime: at ``deadline_s`` (wall clock, checked between generations) it returns
+    the best so far. ``max_generations`` caps theta_N. Same rng state => same result.
+    """
+    t0 = time.perf_counter()
+    search = problem.within_cutoff(params.cutoff_m) if mods.cutoff else problem
+    space = make_space(search)
+    target = target_fitness(space)
+
+    def initial() -> Masks:
+        if mods.fast_start:
+            return fast_start_population(space, params.population_size, params.distance_floor_m,
+                                         rng)
+        return random_population(space, params.population_size, rng)
+
+    population = initial()
+    ev = evaluate(space, population)
+    # Anytime: the initial population's best counts, so an early deadline still returns a plan.
+    best = better_candidate(None, population, ev)
+    rates = initial_rates(params)
+    since_improvement, resets, restarts = 1, 0, 0
+    n_gen = params.generations if max_generations is None else min(params.generations,
+                                                                   max_generations)
+    history: list[GenerationStats] = []
+    stop_reason = "generations"
+    for j in range(1, n_gen + 1):
+        if deadline_s is not None and time.perf_counter() - t0 >= deadline_s:
+            stop_reason = "deadline"
+            break
+        mean_fitness = float(ev.fitness.mean())
+        delta = similarity(population)
+        plateau = since_improvement % params.improvement_iterations == 0
+        regime = None
+        restarted = False
+        if mods.restart and (plateau or (delta > params.restart_similarity
+                                         and mean_fitness < target)):
+            if mods.early_stop and resets + 1 >= params.resets_to_halt:
+                stop_reason = "restarts"
+                break
+            population = initial()
+            ev = evaluate(space, population)
+            resets += 1
+            restarts += 1
+            restarted = True
+        elif mods.early_stop and not mods.restart and plateau:
+            stop_reason = "early_stop"
+            break
+        elif mods.adaptive:
+            regime = classify(mean_fitness=mean_fitness, target=target, similarity=delta,
+                              since_improvement=since_improvement, params=params)
+            rates = adapt_rates(rates, regime, params)
+        population = _next_generation(space, population, ev, rates, rng)
+        ev = evaluate(space, population)
+        new_best = better_candidate(best, population, ev)
+        if new_best is not None:
+            best, since_improvement, resets = new_best, 1, 0
+        else:
+            since_improvement += 1
+        stats = GenerationStats(
+            generation=j, best_fitness=0.0 if best is None else best.fitness,
+            mean_fitness=float(ev.fitness.mean()), similarity=delta,
+            crossover_rate=rates.crossover, mutation_rate=rates.mutation,
+            elitism_rate=rates.elitism, regime=None if regime is None else regime.name,
+            restarted=restarted, elapsed_s=time.perf_counter() - t0,
+        )
+        history.append(stats)
+        if on_generation is not None:
+            on_generation(stats)
+    route = [] if best is None else space.route(best.mask)
+    return GAResult(
+        route=route, reward=problem.route_reward(route), resources=problem.route_resources(route),
+        feasible=not problem.check_route(route, ordered=True), generations=len(history),
+        runtime_s=time.perf_counter() - t0, restarts=restarts, target_fitness=target,
+        stop_reason=stop_reason, mods=str(mods), history=tuple(history),
+    )
