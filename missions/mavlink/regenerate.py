@@ -37,6 +37,7 @@ def pymavlink_xml_dir() -> Path:
 def generate(output: Path, *, xml: Path = DIALECT_XML) -> Path:
     """Write the Python 3, MAVLink 2 module for ``xml`` to ``output`` and return its path."""
     output = output.resolve()
+    output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="uav_replan_mavgen_") as scratch:
         work = Path(scratch)
         for included in pymavlink_xml_dir().glob("*.xml"):

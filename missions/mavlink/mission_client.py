@@ -1,0 +1,293 @@
+"""Client side of the MAVLink mission protocol (GCS, onboard agent): upload, download, clear.
+
+Pure state machines: no sockets, no asyncio, no clock of their own. A link feeds every received
+message to ``on_message(msg, now_s)``, calls ``on_tick(now_s)`` periodically (or at
+``next_deadline_s``) and sends whatever comes back with ``mav.send(msg)``. ``now_s`` is wall time
+in seconds from any monotonic origin. Every machine is one transfer: make a new one per attempt.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from missions.commands import MissionType
+from missions.errors import MissionsError
+from missions.items import ItemRow
+from missions.mavlink import codec
+from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message
+from missions.mavlink.transfer import (
+    Failed,
+    FailureReason,
+    MissionResult,
+    ProtocolTimeouts,
+    Stage,
+    Succeeded,
+    TransferResult,
+)
+
+_REQUESTS = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST"})
+
+
+class _Transfer:
+    """Addressing, the retry timer and the outcome, common to the three operations."""
+
+    def __init__(
+        self, *, target_system: int, target_component: int, mission_type: int,
+        timeouts: ProtocolTimeouts, source_system: int, source_component: int,
+        allowed_types: frozenset[int],
+    ) -> None:
+        if int(mission_type) not in allowed_types:
+            raise MissionsError(f"mission_type: not one of {sorted(allowed_types)} (got {mission_type!r})")
+        self.target_system = target_system
+        self.target_component = target_component
+        self.mission_type = int(mission_type)
+        self.timeouts = timeouts
+        self._source = (source_system, source_component)
+        self._result: TransferResult | None = None
+        self._started = False
+        self._deadline_s: float | None = None
+        self._retries = 0
+        self._stage = Stage.COUNT
+
+    @property
+    def done(self) -> bool:
+        return self._result is not None
+
+    @property
+    def result(self) -> TransferResult | None:
+        """None while running; then Succeeded or Failed."""
+        return self._result
+
+    @property
+    def next_deadline_s(self) -> float | None:
+        """When ``on_tick`` next has something to do (None once done)."""
+        return None if self.done else self._deadline_s
+
+    def _out(self, factory: Callable[..., Message], *args: int) -> Message:
+        return factory(*args, target_system=self.target_system, target_component=self.target_component)
+
+    def _from_peer(self, msg: Message) -> bool:
+        """Only the target's replies, addressed to us, about our mission type, count."""
+        if self.done or not self._started:
+            return False
+        src_system, src_component = codec.sender(msg)
+        if src_system != self.target_system:
+            return False
+        if self.target_component != 0 and src_component != self.target_component:
+            return False
+        if not codec.addressed_to(msg, *self._source):
+            return False
+        return int(getattr(msg, "mission_type", 0)) == self.mission_type
+
+    def _arm(self, now_s: float, wait_s: float, *, reset: bool) -> None:
+        self._deadline_s = now_s + wait_s
+        if reset:
+            self._retries = 0
+
+    def _finish(self, result: TransferResult) -> None:
+        self._result = result
+        self._deadline_s = None
+
+    def _fail(self, reason: FailureReason, detail: str, *, ack_code: int = -1) -> None:
+        self._finish(Failed(reason=reason, stage=self._stage, detail=detail, ack_code=ack_code))
+
+    def _expired(self, now_s: float) -> bool:
+        """True when the wait ran out and a retry is due; fails the transfer past the limit."""
+        if self.done or self._deadline_s is None or now_s < self._deadline_s:
+            return False
+        if self._retries >= self.timeouts.max_retries:
+            self._fail(FailureReason.TIMEOUT, f"no answer after {self._retries} retries")
+            return False
+        self._retries += 1
+        return True
+
+    def _cancel_ack(self) -> Message:
+        return self._out(codec.ack, MissionResult.OPERATION_CANCELLED, self.mission_type)
+
+    def cancel(self, now_s: float) -> list[Message]:
+        """Give up; tells the other side so it returns to idle at once."""
+        if self.done or not self._started:
+            return []
+        self._fail(FailureReason.CANCELLED, "cancelled by the caller")
+        return [self._cancel_ack()]
+
+
+class UploadClient(_Transfer):
+    """MISSION_COUNT -> answer each MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with
+    MISSION_ITEM_INT -> MISSION_ACK. ``rows`` are numbered 0..n-1; n = 0 clears the type."""
+
+    def __init__(
+        self, rows: Sequence[ItemRow], *, target_system: int, target_component: int,
+        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = ProtocolTimeouts(),
+        source_system: int, source_component: int,
+    ) -> None:
+        super().__init__(
+            target_system=target_system, target_component=target_component,
+            mission_type=mission_type, timeouts=timeouts, source_system=source_system,
+            source_component=source_component, allowed_types=MISSION_TYPES,
+        )
+        self.rows = tuple(rows)
+        for index, row in enumerate(self.rows):
+            if row.seq != index:
+                raise MissionsError(f"rows[{index}].seq: rows must be numbered 0..n-1 (got {row.seq!r})")
+            if row.mission_type != self.mission_type:
+                raise MissionsError(
+                    f"rows[{index}].mission_type: must be {self.mission_type} (got {row.mission_type!r})"
+                )
+        self._highest_sent = -1
+        self._last_sent: Message | None = None
+
+    def start(self, now_s: float) -> list[Message]:
+        self._started = True
+        self._stage = Stage.COUNT
+        self._last_sent = self._out(codec.count, len(self.rows), self.mission_type)
+        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
+        return [self._last_sent]
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if not self._from_peer(msg):
+            return []
+        kind = msg.get_type()
+        if kind in _REQUESTS:
+            return self._on_request(int(msg.seq), now_s)
+        if kind == "MISSION_ACK":
+            self._on_ack(int(msg.type))
+        return []
+
+    def _on_request(self, seq: int, now_s: float) -> list[Message]:
+        if not 0 <= seq < len(self.rows):
+            self._fail(FailureReason.PROTOCOL_ERROR, f"vehicle requested seq {seq} of {len(self.rows)}")
+            return [self._cancel_ack()]
+        # Any valid request is progress, even a repeat: the vehicle drives the retries here.
+        self._highest_sent = max(self._highest_sent, seq)
+        self._stage = Stage.ACK if self._highest_sent == len(self.rows) - 1 else Stage.ITEMS
+        self._last_sent = codec.row_to_item_int(
+            self.rows[seq], target_system=self.target_system, target_component=self.target_component
+        )
+        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
+        return [self._last_sent]
+
+    def _on_ack(self, code: int) -> None:
+        if code != MissionResult.ACCEPTED:
+            self._fail(FailureReason.ACK_ERROR, "vehicle refused the upload", ack_code=code)
+        elif self._highest_sent == len(self.rows) - 1:
+            self._finish(Succeeded(rows=self.rows))
+        else:
+            self._fail(
+                FailureReason.PROTOCOL_ERROR,
+                f"ACCEPTED after {self._highest_sent + 1} of {len(self.rows)} items",
+            )
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if not self._expired(now_s) or self._last_sent is None:
+            return []
+        # Resending the last item is harmless: the vehicle ignores a stale one, and re-ACKs a
+        # repeated last item if its ACCEPTED was lost.
+        self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
+        return [self._last_sent]
+
+
+class DownloadClient(_Transfer):
+    """MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT each -> MISSION_ITEM_INT ->
+    send MISSION_ACK. ``result.rows`` are the rows exactly as received."""
+
+    def __init__(
+        self, *, target_system: int, target_component: int,
+        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = ProtocolTimeouts(),
+        source_system: int, source_component: int,
+    ) -> None:
+        super().__init__(
+            target_system=target_system, target_component=target_component,
+            mission_type=mission_type, timeouts=timeouts, source_system=source_system,
+            source_component=source_component, allowed_types=MISSION_TYPES,
+        )
+        self._count = -1
+        self._rows: list[ItemRow] = []
+
+    def start(self, now_s: float) -> list[Message]:
+        self._started = True
+        self._stage = Stage.REQUEST_LIST
+        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
+        return [self._out(codec.request_list, self.mission_type)]
+
+    def _request_next(self) -> Message:
+        return self._out(codec.request_int, len(self._rows), self.mission_type)
+
+    def _accepted(self) -> Message:
+        return self._out(codec.ack, MissionResult.ACCEPTED, self.mission_type)
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if not self._from_peer(msg):
+            return []
+        kind = msg.get_type()
+        if kind == "MISSION_COUNT" and self._stage is Stage.REQUEST_LIST:
+            self._count = int(msg.count)
+            if self._count == 0:
+                self._finish(Succeeded(rows=()))
+                return [self._accepted()]
+            self._stage = Stage.ITEMS
+            self._arm(now_s, self.timeouts.item_timeout_s, reset=True)
+            return [self._request_next()]
+        if kind == "MISSION_ITEM_INT" and self._stage is Stage.ITEMS:
+            return self._on_item(msg, now_s)
+        if kind == "MISSION_ACK" and int(msg.type) != MissionResult.ACCEPTED:
+            self._fail(FailureReason.ACK_ERROR, "vehicle refused the download", ack_code=int(msg.type))
+        return []
+
+    def _on_item(self, msg: Message, now_s: float) -> list[Message]:
+        seq = int(msg.seq)
+        if seq < len(self._rows):
+            return []  # a duplicate answer to a repeated request
+        if seq > len(self._rows):
+            return [self._request_next()]
+        self._rows.append(codec.item_int_to_row(msg))
+        if len(self._rows) == self._count:
+            self._finish(Succeeded(rows=tuple(self._rows)))
+            return [self._accepted()]
+        self._arm(now_s, self.timeouts.item_timeout_s, reset=True)
+        return [self._request_next()]
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if not self._expired(now_s):
+            return []
+        if self._stage is Stage.REQUEST_LIST:
+            self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
+            return [self._out(codec.request_list, self.mission_type)]
+        self._arm(now_s, self.timeouts.item_timeout_s, reset=False)
+        return [self._request_next()]
+
+
+class ClearClient(_Transfer):
+    """MISSION_CLEAR_ALL -> MISSION_ACK. ``mission_type`` may be MAV_MISSION_TYPE_ALL (255)."""
+
+    def __init__(
+        self, *, target_system: int, target_component: int,
+        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = ProtocolTimeouts(),
+        source_system: int, source_component: int,
+    ) -> None:
+        super().__init__(
+            target_system=target_system, target_component=target_component,
+            mission_type=mission_type, timeouts=timeouts, source_system=source_system,
+            source_component=source_component, allowed_types=MISSION_TYPES | {MISSION_TYPE_ALL},
+        )
+
+    def start(self, now_s: float) -> list[Message]:
+        self._started = True
+        self._stage = Stage.CLEAR
+        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
+        return [self._out(codec.clear_all, self.mission_type)]
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if not self._from_peer(msg) or msg.get_type() != "MISSION_ACK":
+            return []
+        if int(msg.type) == MissionResult.ACCEPTED:
+            self._finish(Succeeded(rows=()))
+        else:
+            self._fail(FailureReason.ACK_ERROR, "vehicle refused the clear", ack_code=int(msg.type))
+        return []
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if not self._expired(now_s):
+            return []
+        self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
+        return [self._out(codec.clear_all, self.mission_type)]

@@ -1,0 +1,122 @@
+"""What the mission-protocol machines share: timeouts, ACK codes and transfer outcomes."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum, StrEnum
+
+from missions.items import ItemRow, rows_crc32
+
+
+class MissionResult(IntEnum):
+    """MAV_MISSION_RESULT (common.xml), the ``type`` of MISSION_ACK."""
+
+    ACCEPTED = 0
+    ERROR = 1
+    UNSUPPORTED_FRAME = 2
+    UNSUPPORTED = 3
+    NO_SPACE = 4
+    INVALID = 5
+    INVALID_SEQUENCE = 13
+    DENIED = 14
+    OPERATION_CANCELLED = 15
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ProtocolTimeouts:
+    """Wall-clock waits and retry limit of the mission protocol.
+
+    The defaults follow the mission-protocol page on mavlink.io and what QGC and PX4 use: 1.5 s
+    for a transaction step (COUNT, the first request, the final ACK), 250 ms before an item is
+    requested again, and 5 retries before the operation is given up.
+    """
+
+    ack_timeout_s: float = 1.5
+    item_timeout_s: float = 0.25
+    max_retries: int = 5
+
+    def __post_init__(self) -> None:
+        for name in ("ack_timeout_s", "item_timeout_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"ProtocolTimeouts.{name} must be a positive number (got {value!r})")
+        if self.max_retries < 0:
+            raise ValueError(f"ProtocolTimeouts.max_retries must be >= 0 (got {self.max_retries!r})")
+
+
+class FailureReason(StrEnum):
+    TIMEOUT = "timeout"
+    ACK_ERROR = "ack_error"  # the other side sent MISSION_ACK with an error code
+    PROTOCOL_ERROR = "protocol_error"  # the other side broke the sequence
+    CANCELLED = "cancelled"  # we gave up on our own (cancel())
+
+
+class Stage(StrEnum):
+    """Where a transfer was when it ended."""
+
+    COUNT = "count"  # upload: waiting for the first request
+    ITEMS = "items"
+    ACK = "ack"  # upload: every item sent, waiting for the final ACK
+    REQUEST_LIST = "request_list"  # download: waiting for MISSION_COUNT
+    CLEAR = "clear"
+
+
+class MissionTransferError(RuntimeError):
+    """A mission upload, download or clear failed; ``failure`` says how."""
+
+    def __init__(self, failure: Failed) -> None:
+        self.failure = failure
+        super().__init__(failure.describe())
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Succeeded:
+    """A finished transfer: the rows uploaded or downloaded (empty for a clear)."""
+
+    rows: tuple[ItemRow, ...] = ()
+
+    @property
+    def count(self) -> int:
+        return len(self.rows)
+
+    @property
+    def crc32(self) -> int:
+        return rows_crc32(list(self.rows))
+
+    def unwrap(self) -> tuple[ItemRow, ...]:
+        return self.rows
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Failed:
+    """A transfer that did not complete.
+
+    ``ack_code`` is the MAV_MISSION_RESULT of the other side's ACK (ACK_ERROR only, else -1).
+    An upload that fails at Stage.ACK by TIMEOUT sent every item: the vehicle may hold the new
+    mission, so a caller that must know downloads it and compares CRC32.
+    """
+
+    reason: FailureReason
+    stage: Stage
+    detail: str
+    ack_code: int = -1
+
+    @property
+    def outcome_unknown(self) -> bool:
+        return self.reason is FailureReason.TIMEOUT and self.stage is Stage.ACK
+
+    def describe(self) -> str:
+        code = ""
+        if self.ack_code >= 0:
+            try:
+                code = f" (MAV_MISSION_{MissionResult(self.ack_code).name})"
+            except ValueError:
+                code = f" (MAV_MISSION_RESULT {self.ack_code})"
+        return f"mission transfer {self.reason} at {self.stage}{code}: {self.detail}"
+
+    def unwrap(self) -> tuple[ItemRow, ...]:
+        raise MissionTransferError(self)
+
+
+TransferResult = Succeeded | Failed
