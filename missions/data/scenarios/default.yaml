@@ -28,4 +28,4 @@ replan_point:
   alt_m: 30.0
   next_index: 3
   elapsed_s: 217.0
-  limits: {distance_m: 2500.0, time_s: 900.0, energy_wh: 50.0}
+  limits: {distance_m: 2500.0, time_s: 1000.0, energy_wh: 53.0}

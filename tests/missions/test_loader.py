@@ -1,0 +1,143 @@
+"""Scenario and environment loading: every malformed input is refused naming file and field."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from missions.errors import ScenarioError
+from missions.loader import DATA_DIR, load_environment, load_scenario, scenario_names
+
+ENV = DATA_DIR / "environments" / "urban.yaml"
+
+
+def test_shipped_scenarios_load() -> None:
+    """default, figure5 and harder are shipped and load."""
+    assert {"default", "figure5", "harder"} <= set(scenario_names())
+    for name in scenario_names():
+        assert load_scenario(name).name == name
+
+
+def test_default_environment_is_at_the_papers_scale() -> None:
+    """56,000 m^2, 53 waypoints, a base, at least 3 trajectories of 12 waypoints."""
+    env = load_environment(ENV)
+    assert env.area_m2 == pytest.approx(56_000.0)
+    assert len(env.waypoints) == 53
+    assert len(env.trajectories) >= 3
+    assert all(len(t) == 12 for t in env.trajectories.values())
+    assert len(env.obstacles()) >= 8
+
+
+def test_default_scenario_flies_counter_clockwise() -> None:
+    """The default scenario's waypoint order winds counter-clockwise, figure5 clockwise."""
+    from missions.loader import _is_ccw
+
+    d, f = load_scenario("default"), load_scenario("figure5")
+    assert _is_ccw(d.environment, d.waypoint_ids)
+    assert not _is_ccw(f.environment, f.waypoint_ids)
+
+
+def _write_scenario(tmp_path: Path, mutate: dict) -> Path:
+    doc = yaml.safe_load((DATA_DIR / "scenarios" / "default.yaml").read_text())
+    doc["environment"] = str(ENV)
+    for dotted, value in mutate.items():
+        node = doc
+        *parents, leaf = dotted.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        if value is ...:
+            del node[leaf]
+        else:
+            node[leaf] = value
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+BAD_SCENARIOS = [
+    ({"kind": "mission"}, "kind"),
+    ({"vehicle.past_flights": -3}, "vehicle.past_flights"),
+    ({"vehicle.battery.series_cells": "four"}, "vehicle.battery.series_cells"),
+    ({"trajectory": "loop_z"}, "trajectory"),
+    ({"wind.force_n": float("nan")}, "wind.force_n"),
+    ({"fault.type": "engine_fire"}, "fault.type"),
+    ({"fault.magnitude": 3}, "fault.magnitude"),
+    ({"replanning.cutoff_m": -1}, "replanning.cutoff_m"),
+    ({"replanning.gcs_margin_frac": 0.01}, "replanning.gcs_margin_frac"),
+    ({"replanning.cutof_m": 20}, "replanning.cutof_m"),
+    ({"replan_point.limits.energy_wh": ...}, "replan_point.limits.energy_wh"),
+    ({"replan_point.east_m": 200.0, "replan_point.north_m": 165.0}, "replan_point.east_m"),
+    ({"vehicle.planner.cruise_speed_m_s": 0.0}, "vehicle.planner"),
+    ({"environment": "nowhere.yaml"}, "environment"),
+]
+
+
+@pytest.mark.parametrize(("mutation", "field"), BAD_SCENARIOS)
+def test_bad_scenario_is_refused_naming_the_field(tmp_path: Path, mutation: dict, field: str
+                                                   ) -> None:
+    """Each kind of bad scenario input raises ScenarioError naming the file and the field."""
+    path = _write_scenario(tmp_path, mutation)
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path)
+    assert exc.value.field == field
+    assert str(path) in str(exc.value)
+
+
+def _write_env(tmp_path: Path, mutate) -> Path:  # type: ignore[no-untyped-def]
+    doc = yaml.safe_load(ENV.read_text())
+    mutate(doc)
+    path = tmp_path / "env.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+BAD_ENVS = [
+    (lambda d: d["waypoints"][4].update(id="W01"), "waypoints"),
+    (lambda d: d["waypoints"][0].update(east_m=900.0), "waypoints[0]"),
+    (lambda d: d["buildings"][0].update(footprint_enu_m=[[0, 0], [1, 1]]),
+     "buildings[0].footprint_enu_m"),
+    (lambda d: d["buildings"][0].update(footprint_enu_m=[[0, 0], [10, 0], [2, 2], [0, 10]]),
+     "buildings[0].footprint_enu_m"),
+    (lambda d: d["buildings"][1].update(height_m=0), "buildings[1].height_m"),
+    (lambda d: d["trajectories"].update(loop_a=["W01", "W99"]), "trajectories.loop_a[1]"),
+    (lambda d: d["origin"].update(lat_deg=123.0), "origin.lat_deg"),
+    (lambda d: d.pop("base"), "base"),
+]
+
+
+@pytest.mark.parametrize(("mutate", "field"), BAD_ENVS)
+def test_bad_environment_is_refused_naming_the_field(tmp_path: Path, mutate, field: str) -> None:  # type: ignore[no-untyped-def]
+    """Each kind of bad environment input raises ScenarioError naming the field."""
+    path = _write_env(tmp_path, mutate)
+    with pytest.raises(ScenarioError) as exc:
+        load_environment(path)
+    assert exc.value.field == field
+
+
+def test_waypoint_inside_obstacle_is_refused(tmp_path: Path) -> None:
+    """A waypoint moved into a building is refused naming that waypoint."""
+    doc = yaml.safe_load(ENV.read_text())
+    tall = next(b for b in doc["buildings"] if b["height_m"] > 40)
+    cx = sum(p[0] for p in tall["footprint_enu_m"]) / 4
+    cy = sum(p[1] for p in tall["footprint_enu_m"]) / 4
+    doc["waypoints"][7].update(east_m=cx, north_m=cy)
+    path = tmp_path / "env.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ScenarioError, match="inside an inflated obstacle"):
+        load_environment(path)
+
+
+def test_invalid_yaml_names_the_line(tmp_path: Path) -> None:
+    """Broken YAML syntax is refused with the line number."""
+    path = tmp_path / "broken.yaml"
+    path.write_text("kind: scenario\nname: [unclosed\n")
+    with pytest.raises(ScenarioError, match="line"):
+        load_scenario(path)
+
+
+def test_unknown_scenario_name_lists_the_shipped_ones() -> None:
+    """An unknown scenario name says which names exist."""
+    with pytest.raises(ScenarioError, match="default"):
+        load_scenario("no_such_scenario")
