@@ -1,0 +1,104 @@
+"""Mission <-> MISSION_ITEM_INT rows per flavour, the CRC32, and the plan-to-items rule."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from missions.commands import MavCmd, MavFrame
+from missions.environment import Environment
+from missions.items import Flavour, mission_to_rows, rows_crc32, rows_to_mission
+from missions.mission import GeoPoint, Mission, MissionItem, waypoint
+from missions.plan_items import plan_to_mission
+from missions.trajectory import environment_nodes
+
+HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
+
+
+def _mission() -> Mission:
+    return Mission(home=HOME, items=(
+        waypoint(lat_deg=47.3978123, lon_deg=8.5456789, alt_rel_m=30.0, hold_s=85.0),
+        MissionItem(command=MavCmd.DO_CHANGE_SPEED, frame=MavFrame.MISSION, param1=1.0,
+                    param2=4.5, param3=-1.0, z=math.nan),
+        waypoint(lat_deg=47.3979, lon_deg=8.5460, alt_rel_m=25.5),
+    ))
+
+
+def test_px4_numbers_the_first_item_zero() -> None:
+    """PX4 flavour: seq 0 is the first item, marked current."""
+    rows = mission_to_rows(_mission(), Flavour.PX4)
+    assert [r.seq for r in rows] == [0, 1, 2]
+    assert rows[0].command == MavCmd.NAV_WAYPOINT and rows[0].current == 1
+
+
+def test_ardupilot_keeps_home_at_seq_zero() -> None:
+    """ArduPilot flavour: seq 0 is home (frame GLOBAL, AMSL), the first item is seq 1."""
+    rows = mission_to_rows(_mission(), Flavour.ARDUPILOT)
+    assert len(rows) == 4
+    assert rows[0].frame == MavFrame.GLOBAL and rows[0].x == round(HOME.lat_deg * 1e7)
+    assert rows[1].command == MavCmd.NAV_WAYPOINT
+
+
+@pytest.mark.parametrize("flavour", list(Flavour))
+def test_rows_round_trip(flavour: Flavour) -> None:
+    """Mission -> rows -> mission keeps every item within degE7 and float32, NaN included."""
+    m = _mission()
+    back = rows_to_mission(mission_to_rows(m, flavour), flavour)
+    assert len(back.items) == len(m.items)
+    for a, b in zip(m.items, back.items):
+        assert a.command == b.command and a.frame == b.frame
+        assert b.x == pytest.approx(a.x, abs=1e-7) and b.y == pytest.approx(a.y, abs=1e-7)
+        assert (math.isnan(a.z) and math.isnan(b.z)) or b.z == pytest.approx(a.z, abs=1e-5)
+        assert math.isnan(b.param4) == math.isnan(a.param4)
+
+
+def test_crc_changes_with_any_field_and_ignores_current() -> None:
+    """The CRC32 moves when an item changes and not when only the current flag moves."""
+    rows = mission_to_rows(_mission())
+    base = rows_crc32(rows)
+    from dataclasses import replace
+    moved = [replace(rows[0], current=0), replace(rows[1], current=1), rows[2]]
+    assert rows_crc32(moved) == base
+    changed = [rows[0], rows[1], replace(rows[2], x=rows[2].x + 1)]
+    assert rows_crc32(changed) != base
+
+
+def test_positional_item_with_nan_latitude_is_refused() -> None:
+    """A waypoint whose latitude is NaN cannot become a row."""
+    item = MissionItem(command=MavCmd.NAV_WAYPOINT, x=math.nan, y=8.5, z=10.0)
+    with pytest.raises(ValueError, match="x is not finite"):
+        mission_to_rows(Mission(items=(item,)))
+
+
+def test_plan_becomes_waypoints_bends_and_landing(urban_env: Environment) -> None:
+    """A plan's waypoints carry the dwell, bends have none, the last item lands at base."""
+    nodes = environment_nodes(urban_env)
+    route = ["BASE", "W53", "W02", "W09", "BASE"]
+    planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=route, dwell_s=85.0,
+                              takeoff=True)
+    items = planned.mission.items
+    assert items[0].command == MavCmd.NAV_TAKEOFF
+    assert items[-1].command == MavCmd.NAV_LAND and items[-1].z == 0.0
+    dwelling = [o for o in planned.waypoint_of_item if o is not None]
+    assert dwelling == ["W53", "W02", "W09"]
+    bends = sum(1 for a, b in zip(route, route[1:])
+                for _ in nodes.paths.path(nodes.index(a), nodes.index(b))[1:-1])
+    assert len(items) == 1 + 3 + bends + 1
+    holds = [it.param1 for it, o in zip(items, planned.waypoint_of_item)
+             if it.command == MavCmd.NAV_WAYPOINT]
+    assert holds.count(85.0) == 3 and all(h in (0.0, 85.0) for h in holds)
+
+
+def test_plan_items_follow_the_costed_path(urban_env: Environment) -> None:
+    """The item positions, joined, are the obstacle-free path the planner costed."""
+    nodes = environment_nodes(urban_env)
+    route = ["BASE", "W41", "W13", "BASE"]
+    planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=route, dwell_s=10.0)
+    from missions.geo import geodetic_to_enu
+    pts = np.array([[it.x, it.y, it.z + urban_env.origin.alt_amsl_m] for it in planned.mission.items])
+    enu = geodetic_to_enu(urban_env.origin, pts)
+    expected = np.concatenate([nodes.paths.path(nodes.index(a), nodes.index(b))[1:]
+                               for a, b in zip(route, route[1:])])
+    assert np.allclose(enu[:, :2], expected[:, :2], atol=1e-6)
