@@ -1,0 +1,135 @@
+"""What `missions show` and `missions validate` report about scenarios and missions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from missions.errors import MissionsError
+from missions.geo import GeodeticOrigin, geodetic_to_enu
+from missions.loader import load_scenario
+from missions.mission import Mission
+from missions.performance import PLANNER_ESTIMATE, FlightCondition, PerformanceParams, dwell_resources, polyline_resources
+from missions.scenario import Scenario
+from missions.trajectory import (
+    RouteEstimate, environment_nodes, mission_estimate, original_route_ids, route_polyline,
+)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionSummary:
+    items: int
+    distance_m: float
+    time_s: float
+    energy_wh: float
+
+
+def mission_summary(mission: Mission, params: PerformanceParams = PLANNER_ESTIMATE,
+                    condition: FlightCondition | None = None) -> MissionSummary:
+    """Distance, time and energy of flying a mission's positional items in order, with dwells.
+
+    Global items are placed relative to the mission's home (or the first item when there is no
+    home); legs are straight lines between items, as a vehicle flies them.
+    """
+    condition = condition or FlightCondition()
+    positional = [it for it in mission.items if it.is_global and it.is_nav]
+    if not positional:
+        return MissionSummary(items=len(mission.items), distance_m=0.0, time_s=0.0, energy_wh=0.0)
+    if mission.home is not None:
+        origin = GeodeticOrigin(lat_deg=mission.home.lat_deg, lon_deg=mission.home.lon_deg,
+                                alt_amsl_m=mission.home.alt_amsl_m)
+    else:
+        origin = GeodeticOrigin(lat_deg=positional[0].x, lon_deg=positional[0].y, alt_amsl_m=0.0)
+    lla = np.array([[it.x, it.y, it.z + origin.alt_amsl_m] for it in positional])
+    enu = geodetic_to_enu(origin, lla)
+    if mission.home is not None:
+        enu = np.vstack([[0.0, 0.0, 0.0], enu])
+    d, t, e = polyline_resources(enu, params, condition)
+    for it in positional:
+        if it.command == 16 and np.isfinite(it.param1) and it.param1 > 0:
+            _, dt, de = dwell_resources(it.param1, params, condition)
+            t += dt
+            e += de
+    return MissionSummary(items=len(mission.items), distance_m=d, time_s=t, energy_wh=e)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TrajectoryReport:
+    name: str
+    waypoint_ids: tuple[str, ...]
+    estimate: RouteEstimate
+
+
+def trajectory_reports(scenario: Scenario) -> list[TrajectoryReport]:
+    """The planner's estimate of every trajectory of the scenario's environment, in its wind."""
+    from dataclasses import replace
+
+    out = []
+    for name, ids in scenario.environment.trajectories.items():
+        s = replace(scenario, trajectory_name=name, waypoint_ids=ids)
+        out.append(TrajectoryReport(name=name, waypoint_ids=ids, estimate=mission_estimate(s)))
+    return out
+
+
+def plot_scenario(scenario: Scenario, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    from missions.plotting import draw_environment, draw_path, save
+
+    env = scenario.environment
+    nodes = environment_nodes(env)
+    fig, ax = plt.subplots(figsize=(9, 6.5))
+    draw_environment(ax, env, originals=scenario.waypoint_ids)
+    draw_path(ax, route_polyline(nodes, original_route_ids(scenario)), color="tab:blue",
+              label=f"trajectory {scenario.trajectory_name} ({scenario.direction})")
+    if scenario.replan_point is not None:
+        p = scenario.replan_point
+        ax.plot(p.east_m, p.north_m, "kx", ms=10, mew=2, label="replanning point", zorder=5)
+    ax.set_title(f"{scenario.name}: {scenario.description}", fontsize=9)
+    ax.legend(loc="lower right", fontsize=7)
+    return save(fig, path)
+
+
+def show_scenario(name_or_path: str, *, plot_path: Path | None, console: Any) -> int:
+    """Print the scenario and its trajectories' estimated flight times; optionally plot it."""
+    from rich.table import Table
+
+    scenario = load_scenario(name_or_path)
+    env = scenario.environment
+    console.print(f"[bold]{scenario.name}[/bold]: {scenario.description}")
+    console.print(f"environment {env.name}: {env.area_m2:,.0f} m^2, {len(env.buildings)} buildings "
+                  f"({len(env.obstacles())} obstacles at flight level), {len(env.waypoints)} "
+                  f"waypoints, base {env.base.id}; origin {env.origin.lat_deg:.6f}, "
+                  f"{env.origin.lon_deg:.6f}, {env.origin.alt_amsl_m:.1f} m AMSL")
+    east, north = scenario.wind.velocity_en_m_s(scenario.vehicle.planner_params)
+    console.print(f"wind {scenario.wind.force_n} N from {scenario.wind.from_deg} deg "
+                  f"({np.hypot(east, north):.2f} m/s); cruise "
+                  f"{scenario.vehicle.planner_params.cruise_speed_m_s} m/s ground speed; dwell "
+                  f"{scenario.replanning.dwell_s} s per waypoint")
+    table = Table(title="trajectories (planner's estimate)")
+    for col in ("trajectory", "waypoints", "distance m", "flight time", "energy Wh"):
+        table.add_column(col)
+    for rep in trajectory_reports(scenario):
+        mark = " *" if rep.name == scenario.trajectory_name else ""
+        t = rep.estimate.time_s
+        table.add_row(rep.name + mark, str(len(rep.waypoint_ids)), f"{rep.estimate.distance_m:.0f}",
+                      f"{t / 60:.1f} min ({t:.0f} s)", f"{rep.estimate.energy_wh:.1f}")
+    console.print(table)
+    if scenario.fault is not None:
+        f = scenario.fault
+        console.print(f"fault: {f.type.value} magnitude {f.magnitude} at {f.onset_s} s")
+    if plot_path is not None:
+        console.print(f"figure: {plot_scenario(scenario, plot_path)}")
+    return 0
+
+
+def validate_scenario(name_or_path: str) -> list[str]:
+    """Problems with a scenario file, as `FILE: FIELD: problem` lines (empty when valid)."""
+    try:
+        load_scenario(name_or_path)
+    except MissionsError as exc:
+        return [str(exc)]
+    return []
