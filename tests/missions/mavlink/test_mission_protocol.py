@@ -238,15 +238,16 @@ def test_cancel_mid_upload_keeps_the_old_mission(bus: Bus, server: MissionServer
 
 
 def test_random_loss_never_leaves_a_partial_mission(old_rows: list[ItemRow], new_rows: list[ItemRow]) -> None:
-    """Under 30 % random loss the vehicle holds the old or the whole new mission, and it holds
+    """Under 20-70 % random loss the vehicle holds the old or the whole new mission, and it holds
     the new one whenever the client reports success (and the old one when the client failed
     before sending the last item)."""
     outcomes = set()
-    for seed in range(40):
+    for seed in range(60):
         rng = np.random.default_rng(seed)
+        loss = (0.2, 0.45, 0.7)[seed % 3]
         server = MissionServer()
         server.load(MissionType.MISSION, old_rows)
-        bus = Bus(drop=lambda src, msg, rng=rng: bool(rng.random() < 0.3))
+        bus = Bus(drop=lambda src, msg, rng=rng, loss=loss: bool(rng.random() < loss))
         bus.add("vehicle", server, system=1, component=1)
         client = upload(bus, new_rows, until_s=60.0)
         stored = server.stored()
@@ -260,4 +261,4 @@ def test_random_loss_never_leaves_a_partial_mission(old_rows: list[ItemRow], new
         outcomes.add(type(result).__name__)
         bus.run(until_s=bus.now_s + 5.0, stop=lambda: not server.busy)
         assert not server.busy
-    assert "Succeeded" in outcomes
+    assert outcomes == {"Succeeded", "Failed"}

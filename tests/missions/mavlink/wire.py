@@ -112,3 +112,20 @@ def drop_first(kind: str, *, times: int = 1, sender: str | None = None, **match:
         return False
 
     return rule
+
+
+class Probe:
+    """A machine that only records what reaches it: for poking one side by hand."""
+
+    def __init__(self) -> None:
+        self.inbox: list[Message] = []
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        self.inbox.append(msg)
+        return []
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        return []
+
+    def of(self, kind: str) -> list[Message]:
+        return [m for m in self.inbox if m.get_type() == kind]

@@ -1,0 +1,14 @@
+"""The committed dialect module is exactly what mavgen makes from the committed XML."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from missions.mavlink.regenerate import DIALECT_MODULE, generate
+
+
+def test_regenerated_module_matches_the_committed_one(tmp_path: Path) -> None:
+    """Regenerating into a scratch dir gives the committed module byte for byte (mavgen embeds
+    only file basenames, and the output name is kept, so nothing needs normalising)."""
+    fresh = generate(tmp_path / DIALECT_MODULE.name)
+    assert fresh.read_bytes() == DIALECT_MODULE.read_bytes()
