@@ -27,6 +27,7 @@ class Space:
     problem: ReplanProblem
     nodes: NDArray[np.int64]
     arcs: NDArray[np.float64]
+    arcs_flat: NDArray[np.float64]
     rewards: NDArray[np.float64]
     is_original: NDArray[np.bool_]
     max_originals: int
@@ -58,10 +59,12 @@ def make_space(problem: ReplanProblem) -> Space:
             else np.asarray(problem.distance_to_trajectory_m[nodes], dtype=np.float64))
     # Divisor for utilisation; a zero limit can only be met by using none of that resource.
     scale = np.where(lim > 0, lim, 1.0)
-    for a in (arcs, is_original, limits, scale):
+    # (3, (m+1)^2): one contiguous row per resource for fast gathers by flat leg index.
+    arcs_flat = np.ascontiguousarray(arcs.reshape(-1, 3).T)
+    for a in (arcs, arcs_flat, is_original, limits, scale):
         a.setflags(write=False)
     return Space(
-        problem=problem, nodes=nodes, arcs=arcs, rewards=problem.rewards[nodes].copy(),
+        problem=problem, nodes=nodes, arcs=arcs, arcs_flat=arcs_flat, rewards=problem.rewards[nodes].copy(),
         is_original=is_original, max_originals=min(max_orig, m), limits=limits, limit_scale=scale,
         dist_to_t_m=dist,
     )
@@ -78,23 +81,48 @@ class Evaluation:
     utilisation: NDArray[np.float64]
 
 
-def route_resources(space: Space, masks: Masks) -> NDArray[np.float64]:
-    """Resources of start -> selected columns in order -> goal, for every row at once."""
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Totals:
+    resources: NDArray[np.float64]
+    reward: NDArray[np.float64]
+    kept_originals: NDArray[np.int64]
+
+
+def route_totals(space: Space, masks: Masks) -> Totals:
+    """Resources of start -> selected columns in order -> goal, reward and originals kept, per row.
+
+    Works on the selected entries only: in row-major order consecutive entries of one row are
+    consecutive legs, so the cost is linear in the number of selected waypoints, not in P x m.
+    """
     p, m = masks.shape
-    idx = np.arange(m)
-    last = np.maximum.accumulate(np.where(masks, idx, -1), axis=1)
-    prev = np.empty_like(last)
-    prev[:, 0] = -1
-    prev[:, 1:] = last[:, :-1]
-    legs = space.arcs[prev + 1, idx]
-    legs[~masks] = 0.0
-    return legs.sum(axis=1) + space.arcs[last[:, -1] + 1, m]
+    rows, cols = np.nonzero(masks)
+    first = np.ones(len(rows), dtype=bool)
+    first[1:] = rows[1:] != rows[:-1]
+    last_in_row = np.ones(len(rows), dtype=bool)
+    last_in_row[:-1] = first[1:]
+    prev = np.empty_like(cols)
+    prev[1:] = cols[:-1]
+    prev[first] = -1
+    last = np.full(p, -1, dtype=np.int64)
+    last[rows[last_in_row]] = cols[last_in_row]
+    flat = np.concatenate([(prev + 1) * (m + 1) + cols, (last + 1) * (m + 1) + m])
+    owner = np.concatenate([rows, np.arange(p)])
+    resources = np.empty((p, 3))
+    for r in range(3):
+        resources[:, r] = np.bincount(owner, weights=space.arcs_flat[r][flat], minlength=p)
+    reward = np.bincount(rows, weights=space.rewards[cols], minlength=p)
+    kept = np.bincount(rows, weights=space.is_original[cols], minlength=p).astype(np.int64)
+    return Totals(resources=resources, reward=reward, kept_originals=kept)
 
 
-def feasible_rows(space: Space, masks: Masks, resources: NDArray[np.float64]) -> NDArray[np.bool_]:
-    within = np.all(resources <= space.limits, axis=1)
-    kept = (masks & space.is_original).sum(axis=1)
-    return within & (kept <= space.max_originals)
+def feasible_rows(space: Space, masks: Masks) -> NDArray[np.bool_]:
+    totals = route_totals(space, masks)
+    return _feasible(space, totals)
+
+
+def _feasible(space: Space, totals: Totals) -> NDArray[np.bool_]:
+    within = np.all(totals.resources <= space.limits, axis=1)
+    return within & (totals.kept_originals <= space.max_originals)
 
 
 def evaluate(space: Space, masks: Masks) -> Evaluation:
@@ -102,10 +130,9 @@ def evaluate(space: Space, masks: Masks) -> Evaluation:
 
     Utilisation is the share of the tightest limit used: Algorithm 4's "less resource".
     """
-    resources = route_resources(space, masks)
-    reward = masks.astype(np.float64) @ space.rewards
-    feasible = feasible_rows(space, masks, resources)
-    fitness = np.where(feasible, reward, 0.0)
-    utilisation = np.max(resources / space.limit_scale, axis=1)
-    return Evaluation(resources=resources, reward=reward, feasible=feasible, fitness=fitness,
-                      utilisation=utilisation)
+    totals = route_totals(space, masks)
+    feasible = _feasible(space, totals)
+    fitness = np.where(feasible, totals.reward, 0.0)
+    utilisation = np.max(totals.resources / space.limit_scale, axis=1)
+    return Evaluation(resources=totals.resources, reward=totals.reward, feasible=feasible,
+                      fitness=fitness, utilisation=utilisation)

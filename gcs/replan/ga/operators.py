@@ -7,7 +7,7 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs.replan.ga.evaluate import Masks, Space, feasible_rows, route_resources
+from gcs.replan.ga.evaluate import Masks, Space, feasible_rows
 
 
 class MutationOp(IntEnum):
@@ -46,7 +46,7 @@ def crossover(space: Space, parents_a: Masks, parents_b: Masks, rate: float,
     changed = np.flatnonzero(cross & np.any(children != parents_a, axis=1))
     if len(changed):
         sub = children[changed]
-        bad = ~feasible_rows(space, sub, route_resources(space, sub))
+        bad = ~feasible_rows(space, sub)
         children[changed[bad]] = parents_a[changed[bad]]
     return children
 
@@ -82,6 +82,6 @@ def mutate(space: Space, masks: Masks, rate: float, rng: np.random.Generator,
     new[r[add | swap], col_out[add | swap]] = True
     new[r[drop | swap], col_in[drop | swap]] = False
     applied = add | drop | swap
-    ok = applied & feasible_rows(space, new, route_resources(space, new))
+    ok = applied & feasible_rows(space, new)
     out[rows[ok]] = new[ok]
     return out

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gcs.replan.problem import Resources
+from missions.resources import Resources
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

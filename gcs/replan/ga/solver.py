@@ -111,13 +111,14 @@ def solve_ga(
         restarted = False
         if mods.restart and (plateau or (delta > params.restart_similarity
                                          and mean_fitness < target)):
-            if mods.early_stop and resets + 1 >= params.resets_to_halt:
+            resets += 1
+            restarts += 1
+            # Line 14 halts right after the theta_reset-th restart, so its population is not built.
+            if mods.early_stop and resets >= params.resets_to_halt:
                 stop_reason = "restarts"
                 break
             population = initial()
             ev = evaluate(space, population)
-            resets += 1
-            restarts += 1
             restarted = True
         elif mods.early_stop and not mods.restart and plateau:
             stop_reason = "early_stop"

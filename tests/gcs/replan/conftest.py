@@ -101,3 +101,24 @@ def synthetic_problem() -> ReplanProblem:
 @pytest.fixture()
 def rng() -> np.random.Generator:
     return np.random.default_rng(1234)
+
+
+def make_problem(positions_xy: list[tuple[float, float]], rewards: list[float], *,
+                 limit: float, originals: tuple[int, ...] = (), max_originals: int | None = None,
+                 dist_to_t: list[float] | None = None) -> ReplanProblem:
+    """A hand-checkable problem: node 0 start, node 1 goal; all three resources are the Euclidean
+    distance (no dwell), all limited by ``limit``; candidates ordered by index."""
+    xy = np.asarray(positions_xy, dtype=np.float64)
+    n = len(xy)
+    dist = np.linalg.norm(xy[None] - xy[:, None], axis=-1)
+    order = np.arange(n, dtype=np.float64)
+    order[1] = n
+    return ReplanProblem(
+        node_ids=tuple(f"n{i}" for i in range(n)), positions_enu_m=np.c_[xy, np.zeros(n)],
+        rewards=np.asarray(rewards, dtype=np.float64), distance_m=dist, time_s=dist,
+        energy_wh=dist, start=0, goal=1,
+        limits=Resources(distance_m=limit, time_s=limit, energy_wh=limit),
+        candidates=np.arange(2, n), order=order, originals=np.asarray(originals, dtype=np.int64),
+        max_originals=max_originals,
+        distance_to_trajectory_m=None if dist_to_t is None else np.asarray(dist_to_t, dtype=float),
+    )
