@@ -9,6 +9,7 @@ they read back bit for bit; NaN is ``.nan``.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Hashable
 
 import yaml
@@ -69,6 +70,11 @@ def _construct_seq(loader: yaml.SafeLoader, node: yaml.SequenceNode) -> _Seq:
     return out
 
 
+# YAML 1.1 reads 1e-5 (no dot) as a string; people write it, so read it as YAML 1.2 does.
+_LineLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 _LineLoader.add_constructor("tag:yaml.org,2002:map", _construct_map)
 _LineLoader.add_constructor("tag:yaml.org,2002:seq", _construct_seq)
 
@@ -167,6 +173,16 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None) -> Pla
         hover_speed_m_s=r.num(top.get("hover_speed_m_s", 5.0), top, "hover_speed_m_s", "hover_speed_m_s"),
         locate=locate,
     )
+
+
+def top_level_kind(data: bytes | str) -> str | None:
+    """The ``kind`` of a YAML document (mission, scenario, environment), or None if unreadable."""
+    try:
+        root = yaml.load(data, Loader=_Loader)  # noqa: S506 - a SafeLoader
+    except (yaml.YAMLError, ValueError, TypeError, OverflowError, RecursionError):
+        return None
+    kind = root.get("kind") if isinstance(root, dict) else None
+    return kind if isinstance(kind, str) else None
 
 
 def _empty_seq(parent: _Map) -> _Seq:

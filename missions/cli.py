@@ -1,0 +1,224 @@
+"""``missions``: convert, validate and show mission files (the only module here that uses rich).
+
+Exit codes follow DESIGN.md: 0 done, 1 ``validate`` found problems, 2 bad arguments or
+malformed input (the message names FILE:LINE, the field and the value).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from missions.commands import GLOBAL_FRAMES, MavFrame
+from missions.errors import MissionFormatError
+from missions.formats import EXTENSIONS, Format, convert_file, guess_format, problems, read_file
+from missions.formats.atomic import write_atomic
+from missions.formats.document import PlanDocument, command_name
+from missions.formats.summary import path_length_m, path_points
+from missions.formats.yaml_mission import top_level_kind
+from missions.items import Flavour
+from missions.mission import GeoPoint
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+SCENARIO_KINDS = frozenset({"scenario", "environment"})
+
+
+def _origin(text: str) -> GeoPoint:
+    try:
+        lat, lon, alt = (float(v) for v in text.split(","))
+        return GeoPoint(lat_deg=lat, lon_deg=lon, alt_amsl_m=alt)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected LAT,LON,ALT in degrees and metres AMSL ({exc})") from None
+
+
+def _parser() -> argparse.ArgumentParser:
+    fmts = [f.value for f in Format]
+    parser = argparse.ArgumentParser(prog="missions", description="Mission files: convert, validate, show.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    conv = sub.add_parser("convert", help="convert between .plan, .waypoints, .yaml and .geojson")
+    conv.add_argument("input", type=Path)
+    conv.add_argument("output", type=Path)
+    conv.add_argument("--from", dest="src_format", choices=fmts, help="input format (default: from the extension)")
+    conv.add_argument("--to", dest="dst_format", choices=fmts, help="output format (default: from the extension)")
+    conv.add_argument("--origin", type=_origin, help="home LAT,LON,ALT(AMSL) for inputs that have none")
+    conv.add_argument("--flavour", choices=[f.value for f in Flavour],
+                      help="autopilot flavour (default: from the input, else px4)")
+    conv.add_argument("--lossy", action="store_true",
+                      help="allow dropping a geofence and rally points the output cannot carry")
+    val = sub.add_parser("validate", help="check a mission file (or a scenario)")
+    val.add_argument("file")
+    val.add_argument("--from", dest="src_format", choices=fmts)
+    val.add_argument("--flavour", choices=[f.value for f in Flavour])
+    show = sub.add_parser("show", help="list a mission's items, distance, time and energy (or a scenario)")
+    show.add_argument("file")
+    show.add_argument("--from", dest="src_format", choices=fmts)
+    show.add_argument("--flavour", choices=[f.value for f in Flavour])
+    show.add_argument("--plot", type=Path, metavar="PNG", help="also draw the path to this PNG")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
+        return int(exc.code or 0)
+    from rich.console import Console
+
+    # Piped output would be cut at rich's default 80 columns; a mission table needs more.
+    width = None if sys.stdout.isatty() else 140
+    out, err = Console(highlight=False, width=width), Console(stderr=True, highlight=False, width=width)
+    handlers = {"convert": _convert, "validate": _validate, "show": _show}
+    try:
+        return handlers[args.command](args, out)
+    except MissionFormatError as exc:
+        _fail(err, str(exc))
+        return 1 if args.command == "validate" else 2
+    except (OSError, ValueError) as exc:
+        _fail(err, str(exc))
+        return 2
+
+
+def _fail(err: Console, message: str) -> None:
+    err.print(message, markup=False, soft_wrap=True)
+
+
+def _convert(args: argparse.Namespace, out: Console) -> int:
+    doc = convert_file(args.input, args.output, src_format=args.src_format, dst_format=args.dst_format,
+                       origin=args.origin, flavour=args.flavour, lossy=args.lossy)
+    target = args.dst_format or guess_format(args.output).value
+    out.print(f"wrote {args.output} ({len(doc.items)} items, {target}, {doc.flavour.value})",
+              markup=False, soft_wrap=True)
+    return 0
+
+
+def _scenario_target(name: str, src_format: str | None) -> bool:
+    """True when FILE names a scenario (a bare name or a kind: scenario/environment YAML file)."""
+    if src_format is not None:
+        return False
+    path = Path(name)
+    if not path.exists():
+        return path.suffix.lower() not in EXTENSIONS
+    if path.suffix.lower() in (".yaml", ".yml"):
+        return top_level_kind(path.read_bytes()) in SCENARIO_KINDS
+    return False
+
+
+def _validate(args: argparse.Namespace, out: Console) -> int:
+    if _scenario_target(args.file, args.src_format):
+        from missions.report import validate_scenario  # the lead's module; may not exist yet
+
+        found = validate_scenario(args.file)
+        lines = list(found)
+    else:
+        doc = read_file(args.file, args.src_format, args.flavour)
+        lines = [str(p) for p in problems(doc, file=args.file)]
+        if not lines:
+            out.print(f"{args.file}: valid ({len(doc.items)} items)", markup=False, soft_wrap=True)
+    for line in lines:
+        print(line)
+    return 1 if lines else 0
+
+
+def _show(args: argparse.Namespace, out: Console) -> int:
+    if _scenario_target(args.file, args.src_format):
+        from missions.report import show_scenario  # the lead's module; may not exist yet
+
+        return int(show_scenario(args.file, plot_path=args.plot, console=out))
+    doc = read_file(args.file, args.src_format, args.flavour)
+    out.print(_table(doc, args.file))
+    _print_summary(doc, out)
+    if args.plot is not None:
+        _plot(doc, args.plot, title=args.file)
+        out.print(f"plot: {args.plot}", markup=False)
+    return 0
+
+
+def _fmt(value: float) -> str:
+    return "nan" if math.isnan(value) else f"{value:g}"
+
+
+def _table(doc: PlanDocument, title: str) -> object:
+    from rich.table import Table
+
+    table = Table(title=f"{title} ({doc.flavour.value}, {len(doc.items)} items)")
+    for name in ("#", "command", "frame", "p1", "p2", "p3", "p4", "lat / x", "lon / y", "alt / z"):
+        table.add_column(name, justify="left" if name in ("command", "frame") else "right")
+    if doc.home is not None:
+        h = doc.home
+        table.add_row("0", "home", "GLOBAL", "", "", "", "", f"{h.lat_deg:.7f}", f"{h.lon_deg:.7f}", f"{h.alt_amsl_m:g}")
+    for seq, item in enumerate(doc.items, start=1):
+        try:
+            frame = MavFrame(item.frame).name
+        except ValueError:
+            frame = str(item.frame)
+        xy = (f"{item.x:.7f}", f"{item.y:.7f}") if item.frame in GLOBAL_FRAMES else (_fmt(item.x), _fmt(item.y))
+        table.add_row(str(seq), command_name(item.command) or str(item.command), frame,
+                      *(_fmt(p) for p in (item.param1, item.param2, item.param3, item.param4)),
+                      *xy, _fmt(item.z))
+    return table
+
+
+def _print_summary(doc: PlanDocument, out: Console) -> None:
+    extras = []
+    if doc.fence:
+        extras.append(f"geofence: {len(doc.fence.polygons)} polygons, {len(doc.fence.circles)} circles")
+    if doc.rally:
+        extras.append(f"rally points: {len(doc.rally)}")
+    if doc.complex_items:
+        extras.append(f"complex items (not counted): {', '.join(c.kind for c in doc.complex_items)}")
+    for line in extras:
+        out.print(line, markup=False)
+    try:
+        from missions.report import mission_summary  # the shared performance model, via the lead
+    except ImportError:
+        out.print(f"distance: {path_length_m(doc):.1f} m (horizontal, along positional items); "
+                  "flight time and energy: estimate unavailable", markup=False)
+        return
+    try:
+        s = mission_summary(doc.mission)
+    except (ValueError, ArithmeticError) as exc:
+        out.print(f"distance: {path_length_m(doc):.1f} m; estimate unavailable ({exc})", markup=False)
+        return
+    out.print(f"distance: {s.distance_m:.1f} m, estimated flight time {s.time_s:.0f} s, "
+              f"energy {s.energy_wh:.1f} Wh", markup=False)
+
+
+def _plot(doc: PlanDocument, path: Path, *, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    try:
+        pts = path_points(doc)
+        if pts:
+            ax.plot([p[1] for p in pts], [p[0] for p in pts], "-o", ms=3, lw=1.2, label="path")
+        if doc.home is not None:
+            ax.plot(doc.home.lon_deg, doc.home.lat_deg, "k^", ms=9, label="home")
+        for poly in doc.fence.polygons:
+            ring = [*poly.vertices_deg, *poly.vertices_deg[:1]]
+            ax.plot([v[1] for v in ring], [v[0] for v in ring], "g-" if poly.inclusion else "r-", lw=1)
+        for r in doc.rally:
+            ax.plot(r.lon_deg, r.lat_deg, "m*", ms=8)
+        if pts:
+            ax.set_aspect(1.0 / max(math.cos(math.radians(pts[0][0])), 1e-6))
+        ax.set_xlabel("longitude [deg]")
+        ax.set_ylabel("latitude [deg]")
+        ax.set_title(title)
+        ax.legend(loc="best")
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
