@@ -7,21 +7,26 @@ params and z are already float32 there, NaN included, and are not rounded again.
 
 from __future__ import annotations
 
+from typing import Any
+
 from missions.items import ItemRow, row_to_item
 from missions.mavlink import uav_replan_dialect as mavlink
 
 Message = mavlink.MAVLink_message
+# Generated message classes set their fields as plain attributes, so a handler that reads
+# ``msg.seq`` off the base type cannot be checked; received messages are typed loosely.
+Received = Any
 
 MISSION_TYPES = frozenset({0, 1, 2})  # MAV_MISSION_TYPE_MISSION, _FENCE, _RALLY
 MISSION_TYPE_ALL = 255
 
 
-def sender(msg: Message) -> tuple[int, int]:
+def sender(msg: Received) -> tuple[int, int]:
     """(sysid, compid) from the MAVLink header of a received message."""
     return (msg.get_srcSystem(), msg.get_srcComponent())
 
 
-def addressed_to(msg: Message, system: int | None, component: int | None) -> bool:
+def addressed_to(msg: Received, system: int | None, component: int | None) -> bool:
     """True if ``msg`` targets this system/component or broadcasts (0); None accepts anything."""
     target_system = getattr(msg, "target_system", 0)
     target_component = getattr(msg, "target_component", 0)
@@ -48,7 +53,7 @@ def row_to_item_float(row: ItemRow, *, target_system: int, target_component: int
     )
 
 
-def item_int_to_row(msg: Message) -> ItemRow:
+def item_int_to_row(msg: Received) -> ItemRow:
     """The ItemRow a received MISSION_ITEM_INT carries, field for field."""
     return ItemRow(
         seq=int(msg.seq), frame=int(msg.frame), command=int(msg.command),
@@ -62,7 +67,9 @@ def count(n: int, mission_type: int, *, target_system: int, target_component: in
     return mavlink.MAVLink_mission_count_message(target_system, target_component, n, mission_type)
 
 
-def request_int(seq: int, mission_type: int, *, target_system: int, target_component: int) -> Message:
+def request_int(
+    seq: int, mission_type: int, *, target_system: int, target_component: int
+) -> Message:
     return mavlink.MAVLink_mission_request_int_message(
         target_system, target_component, seq, mission_type
     )

@@ -14,7 +14,7 @@ from missions.commands import MissionType
 from missions.errors import MissionsError
 from missions.items import ItemRow
 from missions.mavlink import codec
-from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message
+from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message, Received
 from missions.mavlink.transfer import (
     Failed,
     FailureReason,
@@ -25,6 +25,7 @@ from missions.mavlink.transfer import (
     TransferResult,
 )
 
+DEFAULT_TIMEOUTS = ProtocolTimeouts()
 _REQUESTS = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST"})
 
 
@@ -37,7 +38,8 @@ class _Transfer:
         allowed_types: frozenset[int],
     ) -> None:
         if int(mission_type) not in allowed_types:
-            raise MissionsError(f"mission_type: not one of {sorted(allowed_types)} (got {mission_type!r})")
+            allowed = sorted(allowed_types)
+            raise MissionsError(f"mission_type: not one of {allowed} (got {mission_type!r})")
         self.target_system = target_system
         self.target_component = target_component
         self.mission_type = int(mission_type)
@@ -64,9 +66,11 @@ class _Transfer:
         return None if self.done else self._deadline_s
 
     def _out(self, factory: Callable[..., Message], *args: int) -> Message:
-        return factory(*args, target_system=self.target_system, target_component=self.target_component)
+        return factory(
+            *args, target_system=self.target_system, target_component=self.target_component
+        )
 
-    def _from_peer(self, msg: Message) -> bool:
+    def _from_peer(self, msg: Received) -> bool:
         """Only the target's replies, addressed to us, about our mission type, count."""
         if self.done or not self._started:
             return False
@@ -118,7 +122,7 @@ class UploadClient(_Transfer):
 
     def __init__(
         self, rows: Sequence[ItemRow], *, target_system: int, target_component: int,
-        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = ProtocolTimeouts(),
+        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
         source_system: int, source_component: int,
     ) -> None:
         super().__init__(
@@ -129,10 +133,13 @@ class UploadClient(_Transfer):
         self.rows = tuple(rows)
         for index, row in enumerate(self.rows):
             if row.seq != index:
-                raise MissionsError(f"rows[{index}].seq: rows must be numbered 0..n-1 (got {row.seq!r})")
+                raise MissionsError(
+                    f"rows[{index}].seq: rows must be numbered 0..n-1 (got {row.seq!r})"
+                )
             if row.mission_type != self.mission_type:
                 raise MissionsError(
-                    f"rows[{index}].mission_type: must be {self.mission_type} (got {row.mission_type!r})"
+                    f"rows[{index}].mission_type: must be {self.mission_type}"
+                    f" (got {row.mission_type!r})"
                 )
         self._highest_sent = -1
         self._last_sent: Message | None = None
@@ -144,7 +151,7 @@ class UploadClient(_Transfer):
         self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
         return [self._last_sent]
 
-    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+    def on_message(self, msg: Received, now_s: float) -> list[Message]:
         if not self._from_peer(msg):
             return []
         kind = msg.get_type()
@@ -156,7 +163,8 @@ class UploadClient(_Transfer):
 
     def _on_request(self, seq: int, now_s: float) -> list[Message]:
         if not 0 <= seq < len(self.rows):
-            self._fail(FailureReason.PROTOCOL_ERROR, f"vehicle requested seq {seq} of {len(self.rows)}")
+            detail = f"vehicle requested seq {seq} of {len(self.rows)}"
+            self._fail(FailureReason.PROTOCOL_ERROR, detail)
             return [self._cancel_ack()]
         # Any valid request is progress, even a repeat: the vehicle drives the retries here.
         self._highest_sent = max(self._highest_sent, seq)
@@ -193,7 +201,7 @@ class DownloadClient(_Transfer):
 
     def __init__(
         self, *, target_system: int, target_component: int,
-        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = ProtocolTimeouts(),
+        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
         source_system: int, source_component: int,
     ) -> None:
         super().__init__(
@@ -216,7 +224,7 @@ class DownloadClient(_Transfer):
     def _accepted(self) -> Message:
         return self._out(codec.ack, MissionResult.ACCEPTED, self.mission_type)
 
-    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+    def on_message(self, msg: Received, now_s: float) -> list[Message]:
         if not self._from_peer(msg):
             return []
         kind = msg.get_type()
@@ -231,10 +239,11 @@ class DownloadClient(_Transfer):
         if kind == "MISSION_ITEM_INT" and self._stage is Stage.ITEMS:
             return self._on_item(msg, now_s)
         if kind == "MISSION_ACK" and int(msg.type) != MissionResult.ACCEPTED:
-            self._fail(FailureReason.ACK_ERROR, "vehicle refused the download", ack_code=int(msg.type))
+            code = int(msg.type)
+            self._fail(FailureReason.ACK_ERROR, "vehicle refused the download", ack_code=code)
         return []
 
-    def _on_item(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_item(self, msg: Received, now_s: float) -> list[Message]:
         seq = int(msg.seq)
         if seq < len(self._rows):
             return []  # a duplicate answer to a repeated request
@@ -262,7 +271,7 @@ class ClearClient(_Transfer):
 
     def __init__(
         self, *, target_system: int, target_component: int,
-        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = ProtocolTimeouts(),
+        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
         source_system: int, source_component: int,
     ) -> None:
         super().__init__(
@@ -277,7 +286,7 @@ class ClearClient(_Transfer):
         self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
         return [self._out(codec.clear_all, self.mission_type)]
 
-    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+    def on_message(self, msg: Received, now_s: float) -> list[Message]:
         if not self._from_peer(msg) or msg.get_type() != "MISSION_ACK":
             return []
         if int(msg.type) == MissionResult.ACCEPTED:

@@ -9,13 +9,14 @@ abandoned or cancelled upload leaves the old mission in place. Items are stored 
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from missions.errors import MissionsError
 from missions.items import Flavour, ItemRow
 from missions.mavlink import codec
-from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message
+from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message, Received
 from missions.mavlink.transfer import MissionResult, ProtocolTimeouts
 
 
@@ -39,7 +40,9 @@ class ServerConfig:
             if not 1 <= value <= 255:
                 raise MissionsError(f"ServerConfig.{name}: must be 1..255 (got {value!r})")
         if not 1 <= self.max_items <= 65535:
-            raise MissionsError(f"ServerConfig.max_items: must be 1..65535 (got {self.max_items!r})")
+            raise MissionsError(
+                f"ServerConfig.max_items: must be 1..65535 (got {self.max_items!r})"
+            )
 
     @classmethod
     def for_flavour(cls, flavour: Flavour | str, **kwargs: object) -> ServerConfig:
@@ -73,10 +76,10 @@ def _ignore(_: MissionReplaced) -> None:
 
 class MissionServer:
     def __init__(
-        self, config: ServerConfig = ServerConfig(), *,
+        self, config: ServerConfig | None = None, *,
         on_replaced: Callable[[MissionReplaced], None] = _ignore,
     ) -> None:
-        self.config = config
+        self.config = ServerConfig() if config is None else config
         self._on_replaced = on_replaced
         self._stored: dict[int, tuple[ItemRow, ...]] = {t: () for t in MISSION_TYPES}
         self._upload: _Upload | None = None
@@ -99,11 +102,12 @@ class MissionServer:
     def load(self, mission_type: int, rows: tuple[ItemRow, ...] | list[ItemRow]) -> None:
         """Set stored rows directly (vehicle boot, tests); no event is raised."""
         if int(mission_type) not in MISSION_TYPES:
-            raise MissionsError(f"mission_type: not one of {sorted(MISSION_TYPES)} (got {mission_type!r})")
+            allowed = sorted(MISSION_TYPES)
+            raise MissionsError(f"mission_type: not one of {allowed} (got {mission_type!r})")
         self._stored[int(mission_type)] = tuple(rows)
 
     # --- the protocol -----------------------------------------------------------------------
-    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+    def on_message(self, msg: Received, now_s: float) -> list[Message]:
         if not codec.addressed_to(msg, self.config.system_id, self.config.component_id):
             return []
         handler = self._handlers.get(msg.get_type())
@@ -115,7 +119,7 @@ class MissionServer:
             return []
         if up.retries >= self.config.timeouts.max_retries:
             self._upload = None  # abandoned: the old mission stays
-            return [self._reply(up.owner, codec.ack, MissionResult.OPERATION_CANCELLED, up.mission_type)]
+            return self._ack(up.owner, MissionResult.OPERATION_CANCELLED, up.mission_type)
         up.retries += 1
         up.deadline_s = now_s + self.config.timeouts.item_timeout_s
         return [self._request(up)]
@@ -126,7 +130,12 @@ class MissionServer:
     def _request(self, up: _Upload) -> Message:
         return self._reply(up.owner, codec.request_int, len(up.rows), up.mission_type)
 
-    def _replace(self, mission_type: int, rows: tuple[ItemRow, ...], by: tuple[int, int], now_s: float) -> None:
+    def _ack(self, to: tuple[int, int], code: MissionResult, mission_type: int) -> list[Message]:
+        return [self._reply(to, codec.ack, code, mission_type)]
+
+    def _replace(
+        self, mission_type: int, rows: tuple[ItemRow, ...], by: tuple[int, int], now_s: float
+    ) -> None:
         self._stored[mission_type] = rows
         self._on_replaced(MissionReplaced(
             mission_type=mission_type, rows=rows, source_system=by[0], source_component=by[1],
@@ -136,35 +145,35 @@ class MissionServer:
     def _busy_for(self, who: tuple[int, int]) -> bool:
         return self._upload is not None and self._upload.owner != who
 
-    def _on_count(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_count(self, msg: Received, now_s: float) -> list[Message]:
         who, mission_type, n = codec.sender(msg), int(msg.mission_type), int(msg.count)
         if mission_type not in MISSION_TYPES:
-            return [self._reply(who, codec.ack, MissionResult.UNSUPPORTED, mission_type)]
+            return self._ack(who, MissionResult.UNSUPPORTED, mission_type)
         if self._busy_for(who):
-            return [self._reply(who, codec.ack, MissionResult.DENIED, mission_type)]
+            return self._ack(who, MissionResult.DENIED, mission_type)
         # From here a COUNT from the uploader itself restarts its upload.
         self._upload = None
         if n > self.config.max_items:
-            return [self._reply(who, codec.ack, MissionResult.NO_SPACE, mission_type)]
+            return self._ack(who, MissionResult.NO_SPACE, mission_type)
         if n == 0:
             self._replace(mission_type, (), who, now_s)
             self._last_commit = None
-            return [self._reply(who, codec.ack, MissionResult.ACCEPTED, mission_type)]
+            return self._ack(who, MissionResult.ACCEPTED, mission_type)
         self._upload = _Upload(
             owner=who, mission_type=mission_type, count=n, rows=[],
             deadline_s=now_s + self.config.timeouts.item_timeout_s,
         )
         return [self._request(self._upload)]
 
-    def _on_item_int(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_item_int(self, msg: Received, now_s: float) -> list[Message]:
         who, mission_type, seq = codec.sender(msg), int(msg.mission_type), int(msg.seq)
         up = self._upload
         if up is None:
             if self._last_commit == (who, mission_type, seq + 1):
-                return [self._reply(who, codec.ack, MissionResult.ACCEPTED, mission_type)]
+                return self._ack(who, MissionResult.ACCEPTED, mission_type)
             return []
         if up.owner != who:
-            return [self._reply(who, codec.ack, MissionResult.DENIED, mission_type)]
+            return self._ack(who, MissionResult.DENIED, mission_type)
         if mission_type != up.mission_type or seq < len(up.rows):
             return []  # another type, or a duplicate answer to a repeated request
         if seq > len(up.rows):
@@ -177,52 +186,54 @@ class MissionServer:
         self._upload = None
         self._last_commit = (who, mission_type, up.count)
         self._replace(mission_type, tuple(up.rows), who, now_s)
-        return [self._reply(who, codec.ack, MissionResult.ACCEPTED, mission_type)]
+        return self._ack(who, MissionResult.ACCEPTED, mission_type)
 
-    def _on_request_list(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_request_list(self, msg: Received, now_s: float) -> list[Message]:
         who, mission_type = codec.sender(msg), int(msg.mission_type)
         if mission_type not in MISSION_TYPES:
-            return [self._reply(who, codec.ack, MissionResult.UNSUPPORTED, mission_type)]
+            return self._ack(who, MissionResult.UNSUPPORTED, mission_type)
         return [self._reply(who, codec.count, len(self._stored[mission_type]), mission_type)]
 
-    def _serve_item(self, msg: Message, encode: Callable[..., Message]) -> list[Message]:
+    def _serve_item(self, msg: Received, encode: Callable[..., Message]) -> list[Message]:
         who, mission_type, seq = codec.sender(msg), int(msg.mission_type), int(msg.seq)
         if mission_type not in MISSION_TYPES:
-            return [self._reply(who, codec.ack, MissionResult.UNSUPPORTED, mission_type)]
+            return self._ack(who, MissionResult.UNSUPPORTED, mission_type)
         rows = self._stored[mission_type]
         if not 0 <= seq < len(rows):
-            return [self._reply(who, codec.ack, MissionResult.INVALID_SEQUENCE, mission_type)]
+            return self._ack(who, MissionResult.INVALID_SEQUENCE, mission_type)
         return [encode(rows[seq], target_system=who[0], target_component=who[1])]
 
-    def _on_request_int(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_request_int(self, msg: Received, now_s: float) -> list[Message]:
         return self._serve_item(msg, codec.row_to_item_int)
 
-    def _on_request(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_request(self, msg: Received, now_s: float) -> list[Message]:
         if not self.config.legacy_mission_request:
-            return [self._reply(codec.sender(msg), codec.ack, MissionResult.UNSUPPORTED, int(msg.mission_type))]
+            return self._ack(codec.sender(msg), MissionResult.UNSUPPORTED, int(msg.mission_type))
         return self._serve_item(msg, codec.row_to_item_float)
 
-    def _on_clear_all(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_clear_all(self, msg: Received, now_s: float) -> list[Message]:
         who, mission_type = codec.sender(msg), int(msg.mission_type)
         if mission_type not in MISSION_TYPES | {MISSION_TYPE_ALL}:
-            return [self._reply(who, codec.ack, MissionResult.UNSUPPORTED, mission_type)]
+            return self._ack(who, MissionResult.UNSUPPORTED, mission_type)
         if self._busy_for(who):
-            return [self._reply(who, codec.ack, MissionResult.DENIED, mission_type)]
+            return self._ack(who, MissionResult.DENIED, mission_type)
         self._upload = None
         self._last_commit = None
         cleared = sorted(MISSION_TYPES) if mission_type == MISSION_TYPE_ALL else [mission_type]
         for each in cleared:
             self._replace(each, (), who, now_s)
-        return [self._reply(who, codec.ack, MissionResult.ACCEPTED, mission_type)]
+        return self._ack(who, MissionResult.ACCEPTED, mission_type)
 
-    def _on_ack(self, msg: Message, now_s: float) -> list[Message]:
+    def _on_ack(self, msg: Received, now_s: float) -> list[Message]:
         up = self._upload
         # During an upload, any ACK from the uploader for that type is a cancel.
-        if up is not None and codec.sender(msg) == up.owner and int(msg.mission_type) == up.mission_type:
+        if up is None or codec.sender(msg) != up.owner:
+            return []
+        if int(msg.mission_type) == up.mission_type:
             self._upload = None
         return []
 
-    _handlers: dict[str, Callable[[MissionServer, Message, float], list[Message]]] = {
+    _handlers: ClassVar[Mapping[str, Callable[[MissionServer, Received, float], list[Message]]]] = {
         "MISSION_COUNT": _on_count,
         "MISSION_ITEM_INT": _on_item_int,
         "MISSION_REQUEST_LIST": _on_request_list,

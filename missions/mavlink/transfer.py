@@ -40,9 +40,9 @@ class ProtocolTimeouts:
         for name in ("ack_timeout_s", "item_timeout_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"ProtocolTimeouts.{name} must be a positive number (got {value!r})")
+                raise ValueError(f"ProtocolTimeouts.{name}: must be > 0 (got {value!r})")
         if self.max_retries < 0:
-            raise ValueError(f"ProtocolTimeouts.max_retries must be >= 0 (got {self.max_retries!r})")
+            raise ValueError(f"ProtocolTimeouts.max_retries: must be >= 0 (got {self.max_retries})")
 
 
 class FailureReason(StrEnum):

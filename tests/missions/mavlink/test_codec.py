@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import pytest
 
@@ -12,21 +13,36 @@ from missions.mavlink import codec
 from missions.mavlink import uav_replan_dialect as mavlink
 
 
-def through_the_wire(msg: codec.Message) -> codec.Message:
+def through_the_wire(msg: codec.Message) -> Any:
     tx = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     rx = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
-    (got,) = rx.parse_buffer(bytearray(msg.pack(tx)))
+    (got,) = rx.parse_buffer(bytearray(msg.pack(tx))) or []
     return got
 
 
 def row(frame: int, *, x: int, y: int, z: float = 12.5, mission_type: int = 0) -> ItemRow:
-    return ItemRow(seq=3, frame=frame, command=16, current=0, autocontinue=1, param1=2.0,
-                   param2=math.nan, param3=0.0, param4=-45.0, x=x, y=y, z=z, mission_type=mission_type)
+    return ItemRow(
+        seq=3,
+        frame=frame,
+        command=16,
+        current=0,
+        autocontinue=1,
+        param1=2.0,
+        param2=math.nan,
+        param3=0.0,
+        param4=-45.0,
+        x=x,
+        y=y,
+        z=z,
+        mission_type=mission_type,
+    )
 
 
 def test_item_int_round_trip_keeps_every_field() -> None:
     """A row survives MISSION_ITEM_INT pack/parse unchanged, NaN and mission type included."""
-    original = row(MavFrame.GLOBAL_RELATIVE_ALT_INT, x=-473_977_420, y=1_799_999_999, mission_type=2)
+    original = row(
+        MavFrame.GLOBAL_RELATIVE_ALT_INT, x=-473_977_420, y=1_799_999_999, mission_type=2
+    )
     msg = codec.row_to_item_int(original, target_system=255, target_component=190)
     back = codec.item_int_to_row(through_the_wire(msg))
     assert back.same_content(original) and back.current == original.current
@@ -34,7 +50,10 @@ def test_item_int_round_trip_keeps_every_field() -> None:
 
 @pytest.mark.parametrize(
     ("frame", "x", "expected_deg_or_m"),
-    [(MavFrame.GLOBAL_RELATIVE_ALT, 473_977_420, 47.397742), (MavFrame.LOCAL_NED, 123_456, 12.3456)],
+    [
+        (MavFrame.GLOBAL_RELATIVE_ALT, 473_977_420, 47.397742),
+        (MavFrame.LOCAL_NED, 123_456, 12.3456),
+    ],
 )
 def test_legacy_item_uses_frame_units(frame: int, x: int, expected_deg_or_m: float) -> None:
     """MISSION_ITEM carries x in degrees for global frames and metres for local ones."""

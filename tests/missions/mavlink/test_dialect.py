@@ -6,14 +6,15 @@ import math
 import os
 import socket
 from collections.abc import Iterator
+from typing import Any
 
 os.environ["MAVLINK20"] = "1"
 
-import pytest  # noqa: E402
-from pymavlink import mavutil  # noqa: E402
+import pytest
+from pymavlink import mavutil
 
-from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
-from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.dialect import mavlink_for
 
 
 def _free_udp_port() -> int:
@@ -25,8 +26,12 @@ def _free_udp_port() -> int:
 @pytest.fixture
 def pair() -> Iterator[tuple[mavutil.mavfile, mavutil.mavfile]]:
     port = _free_udp_port()
-    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
-    agent = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=191)
+    gcs = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{port}", source_system=255, source_component=190
+    )
+    agent = mavutil.mavlink_connection(
+        f"udpout:127.0.0.1:{port}", source_system=1, source_component=191
+    )
     try:
         yield gcs, agent
     finally:
@@ -36,13 +41,26 @@ def pair() -> Iterator[tuple[mavutil.mavfile, mavutil.mavfile]]:
 
 def _request(mav: mavlink.MAVLink) -> mavlink.MAVLink_replan_request_message:
     return mavlink.MAVLink_replan_request_message(
-        target_system=255, target_component=190, request_id=7, time_boot_ms=207_500,
-        lat_deg_e7=473_977_420, lon_deg_e7=85_455_940, alt_amsl_m=518.25, next_seq=4,
-        remaining_distance_m=2150.5, remaining_distance_std_m=120.0,
-        remaining_flight_time_s=301.0, remaining_flight_time_std_s=15.5,
-        remaining_energy_wh=41.75, remaining_energy_std_wh=2.5,
-        fault_type=mavlink.UAV_REPLAN_FAULT_CELL_LOSS, fault_magnitude=1.0,
-        wind_north_m_s=-2.5, wind_east_m_s=1.25, speed_factor=0.875, parasitic_power_w=math.nan,
+        target_system=255,
+        target_component=190,
+        request_id=7,
+        time_boot_ms=207_500,
+        lat_deg_e7=473_977_420,
+        lon_deg_e7=85_455_940,
+        alt_amsl_m=518.25,
+        next_seq=4,
+        remaining_distance_m=2150.5,
+        remaining_distance_std_m=120.0,
+        remaining_flight_time_s=301.0,
+        remaining_flight_time_std_s=15.5,
+        remaining_energy_wh=41.75,
+        remaining_energy_std_wh=2.5,
+        fault_type=mavlink.UAV_REPLAN_FAULT_CELL_LOSS,
+        fault_magnitude=1.0,
+        wind_north_m_s=-2.5,
+        wind_east_m_s=1.25,
+        speed_factor=0.875,
+        parasitic_power_w=math.nan,
     )
 
 
@@ -69,7 +87,9 @@ def test_common_messages_still_decode(pair: tuple[mavutil.mavfile, mavutil.mavfi
     gcs, agent = pair
     mavlink_for(gcs, source_system=255, source_component=190)
     agent_mav = mavlink_for(agent, source_system=1, source_component=191)
-    agent_mav.heartbeat_send(mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    agent_mav.heartbeat_send(
+        mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
+    )
     got = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=3)
     assert got is not None and got.type == mavlink.MAV_TYPE_ONBOARD_CONTROLLER
 
@@ -97,10 +117,16 @@ def test_leg_budgets_fill_one_message_of_twenty_legs() -> None:
     """LEG_BUDGETS carries 20 legs per chunk and packs within the MAVLink 2 payload limit."""
     mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     msg = mavlink.MAVLink_leg_budgets_message(
-        target_system=1, target_component=191, mission_crc32=0xDEADBEEF, total_legs=45,
-        leg_index_start=40, count=5, margin=0.2,
-        time_s=[10.0 * i for i in range(20)], energy_wh=[0.5 * i for i in range(20)],
+        target_system=1,
+        target_component=191,
+        mission_crc32=0xDEADBEEF,
+        total_legs=45,
+        leg_index_start=40,
+        count=5,
+        margin=0.2,
+        time_s=[10.0 * i for i in range(20)],
+        energy_wh=[0.5 * i for i in range(20)],
     )
-    got = mav.decode(bytearray(msg.pack(mav)))
+    got: Any = mav.decode(bytearray(msg.pack(mav)))
     assert got.mission_crc32 == 0xDEADBEEF and list(got.time_s) == [10.0 * i for i in range(20)]
-    assert len(msg.get_payload()) <= 255
+    assert len(msg.get_payload() or b"") <= 255

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 
 from missions.errors import MissionsError
@@ -22,7 +24,9 @@ from tests.missions.mavlink.wire import Bus, Probe
 TO_GCS = {"target_system": GCS[0], "target_component": GCS[1]}
 
 
-def rig(client: UploadClient | DownloadClient | ClearClient, *, vehicle: tuple[int, int] = (1, 1)) -> tuple[Bus, Probe]:
+def rig(
+    client: UploadClient | DownloadClient | ClearClient, *, vehicle: tuple[int, int] = (1, 1)
+) -> tuple[Bus, Probe]:
     bus = Bus()
     probe = Probe()
     bus.add("vehicle", probe, system=vehicle[0], component=vehicle[1])
@@ -32,8 +36,9 @@ def rig(client: UploadClient | DownloadClient | ClearClient, *, vehicle: tuple[i
 
 
 def uploader(rows: list[ItemRow]) -> UploadClient:
-    return UploadClient(rows, target_system=1, target_component=1,
-                        source_system=GCS[0], source_component=GCS[1])
+    return UploadClient(
+        rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
 
 
 def test_legacy_mission_request_is_answered_with_item_int() -> None:
@@ -63,7 +68,9 @@ def test_request_past_the_end_is_a_protocol_error() -> None:
     client = uploader(make_rows(3))
     bus, probe = rig(client)
     bus.send("vehicle", [codec.request_int(3, 0, **TO_GCS)])
-    assert isinstance(client.result, Failed) and client.result.reason is FailureReason.PROTOCOL_ERROR
+    assert (
+        isinstance(client.result, Failed) and client.result.reason is FailureReason.PROTOCOL_ERROR
+    )
     assert [m.type for m in probe.of("MISSION_ACK")] == [MissionResult.OPERATION_CANCELLED]
 
 
@@ -72,7 +79,9 @@ def test_early_accepted_is_a_protocol_error() -> None:
     client = uploader(make_rows(3))
     bus, _ = rig(client)
     bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS), codec.ack(0, 0, **TO_GCS)])
-    assert isinstance(client.result, Failed) and client.result.reason is FailureReason.PROTOCOL_ERROR
+    assert (
+        isinstance(client.result, Failed) and client.result.reason is FailureReason.PROTOCOL_ERROR
+    )
 
 
 def test_error_ack_carries_the_vehicle_code() -> None:
@@ -82,7 +91,10 @@ def test_error_ack_carries_the_vehicle_code() -> None:
     bus.send("vehicle", [codec.ack(MissionResult.NO_SPACE, 0, **TO_GCS)])
     assert isinstance(client.result, Failed)
     assert (client.result.reason, client.result.ack_code, client.result.stage) == (
-        FailureReason.ACK_ERROR, MissionResult.NO_SPACE, Stage.COUNT)
+        FailureReason.ACK_ERROR,
+        MissionResult.NO_SPACE,
+        Stage.COUNT,
+    )
     with pytest.raises(MissionTransferError, match="NO_SPACE"):
         client.result.unwrap()
 
@@ -99,27 +111,47 @@ def test_ack_for_another_mission_type_is_ignored() -> None:
     ("make", "first_kind"),
     [
         (lambda t: uploader(make_rows(3)), "MISSION_COUNT"),
-        (lambda t: DownloadClient(target_system=1, target_component=1, timeouts=t,
-                                  source_system=GCS[0], source_component=GCS[1]), "MISSION_REQUEST_LIST"),
-        (lambda t: ClearClient(target_system=1, target_component=1, timeouts=t,
-                               source_system=GCS[0], source_component=GCS[1]), "MISSION_CLEAR_ALL"),
+        (
+            lambda t: DownloadClient(
+                target_system=1,
+                target_component=1,
+                timeouts=t,
+                source_system=GCS[0],
+                source_component=GCS[1],
+            ),
+            "MISSION_REQUEST_LIST",
+        ),
+        (
+            lambda t: ClearClient(
+                target_system=1,
+                target_component=1,
+                timeouts=t,
+                source_system=GCS[0],
+                source_component=GCS[1],
+            ),
+            "MISSION_CLEAR_ALL",
+        ),
     ],
 )
 def test_silent_vehicle_times_out_after_the_retries(make: object, first_kind: str) -> None:
-    """With no answer each operation sends 1 + max_retries times, ack_timeout_s apart, then fails."""
+    """With no answer each operation sends 1 + max_retries times, ack_timeout_s apart; fails."""
     timeouts = ProtocolTimeouts()
     client = make(timeouts)  # type: ignore[operator]
     bus, probe = rig(client)
     bus.run(until_s=30.0, step_s=0.01, stop=lambda: client.done)
     assert isinstance(client.result, Failed) and client.result.reason is FailureReason.TIMEOUT
     assert len(probe.of(first_kind)) == 1 + timeouts.max_retries
-    assert bus.now_s == pytest.approx((1 + timeouts.max_retries) * timeouts.ack_timeout_s, abs=0.011)
+    assert bus.now_s == pytest.approx(
+        (1 + timeouts.max_retries) * timeouts.ack_timeout_s, abs=0.011
+    )
     assert client.next_deadline_s is None
 
 
 def test_download_of_an_empty_mission_acks_and_returns_nothing() -> None:
     """COUNT 0 in a download: the client ACKs ACCEPTED and succeeds with no rows."""
-    client = DownloadClient(target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1])
+    client = DownloadClient(
+        target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
     bus, probe = rig(client)
     bus.send("vehicle", [codec.count(0, 0, **TO_GCS)])
     assert client.result is not None and client.result.unwrap() == ()
@@ -136,21 +168,38 @@ def test_rows_must_be_numbered_from_zero() -> None:
 def test_rows_of_another_type_are_refused() -> None:
     """Mission rows cannot be uploaded as a fence."""
     with pytest.raises(MissionsError, match=r"rows\[0\]\.mission_type"):
-        UploadClient(make_rows(2), target_system=1, target_component=1, mission_type=1,
-                     source_system=GCS[0], source_component=GCS[1])
+        UploadClient(
+            make_rows(2),
+            target_system=1,
+            target_component=1,
+            mission_type=1,
+            source_system=GCS[0],
+            source_component=GCS[1],
+        )
 
 
 def test_mission_type_all_is_only_for_clear() -> None:
     """A download of type ALL (255) is refused; a clear of ALL is allowed."""
     with pytest.raises(MissionsError, match="mission_type"):
-        DownloadClient(target_system=1, target_component=1, mission_type=255,
-                       source_system=GCS[0], source_component=GCS[1])
-    ClearClient(target_system=1, target_component=1, mission_type=255,
-                source_system=GCS[0], source_component=GCS[1])
+        DownloadClient(
+            target_system=1,
+            target_component=1,
+            mission_type=255,
+            source_system=GCS[0],
+            source_component=GCS[1],
+        )
+    ClearClient(
+        target_system=1,
+        target_component=1,
+        mission_type=255,
+        source_system=GCS[0],
+        source_component=GCS[1],
+    )
 
 
 @pytest.mark.parametrize("field", ["ack_timeout_s", "item_timeout_s"])
 def test_timeouts_must_be_positive(field: str) -> None:
     """A zero wait is refused, naming the field."""
     with pytest.raises(ValueError, match=field):
-        ProtocolTimeouts(**{field: 0.0})
+        kwargs: dict[str, Any] = {field: 0.0}
+        ProtocolTimeouts(**kwargs)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 
 import numpy as np
 
@@ -12,13 +13,26 @@ from missions.mavlink.mission_client import ClearClient, DownloadClient, UploadC
 from missions.mavlink.mission_server import MissionServer
 from missions.mavlink.transfer import Failed, FailureReason, MissionResult, Stage, Succeeded
 from tests.missions.mavlink.conftest import GCS, VEHICLE, Recorder, make_rows
-from tests.missions.mavlink.wire import Bus, drop_first
+from tests.missions.mavlink.wire import Bus, drop_first, random_loss
 
 
-def upload(bus: Bus, rows: list[ItemRow], *, name: str = "gcs", ids: tuple[int, int] = GCS,
-           until_s: float = 30.0, mission_type: int = MissionType.MISSION) -> UploadClient:
-    client = UploadClient(rows, target_system=VEHICLE[0], target_component=VEHICLE[1],
-                          mission_type=mission_type, source_system=ids[0], source_component=ids[1])
+def upload(
+    bus: Bus,
+    rows: list[ItemRow],
+    *,
+    name: str = "gcs",
+    ids: tuple[int, int] = GCS,
+    until_s: float = 30.0,
+    mission_type: int = MissionType.MISSION,
+) -> UploadClient:
+    client = UploadClient(
+        rows,
+        target_system=VEHICLE[0],
+        target_component=VEHICLE[1],
+        mission_type=mission_type,
+        source_system=ids[0],
+        source_component=ids[1],
+    )
     if name not in bus.endpoints:
         bus.add(name, client, system=ids[0], component=ids[1])
     bus.attach(name, client)
@@ -27,9 +41,16 @@ def upload(bus: Bus, rows: list[ItemRow], *, name: str = "gcs", ids: tuple[int, 
     return client
 
 
-def download(bus: Bus, *, mission_type: int = MissionType.MISSION, until_s: float = 30.0) -> DownloadClient:
-    client = DownloadClient(target_system=VEHICLE[0], target_component=VEHICLE[1],
-                            mission_type=mission_type, source_system=1, source_component=191)
+def download(
+    bus: Bus, *, mission_type: int = MissionType.MISSION, until_s: float = 30.0
+) -> DownloadClient:
+    client = DownloadClient(
+        target_system=VEHICLE[0],
+        target_component=VEHICLE[1],
+        mission_type=mission_type,
+        source_system=1,
+        source_component=191,
+    )
     if "agent" not in bus.endpoints:
         bus.add("agent", client, system=1, component=191)
     bus.attach("agent", client)
@@ -38,11 +59,17 @@ def download(bus: Bus, *, mission_type: int = MissionType.MISSION, until_s: floa
     return client
 
 
+def server_idle(server: MissionServer) -> Callable[[], bool]:
+    return lambda: not server.busy
+
+
 def same(a: list[ItemRow] | tuple[ItemRow, ...], b: list[ItemRow] | tuple[ItemRow, ...]) -> bool:
     return len(a) == len(b) and all(x.same_content(y) for x, y in zip(a, b, strict=True))
 
 
-def test_complete_upload_replaces_the_mission(bus: Bus, server: MissionServer, new_rows: list[ItemRow], events: Recorder) -> None:
+def test_complete_upload_replaces_the_mission(
+    bus: Bus, server: MissionServer, new_rows: list[ItemRow], events: Recorder
+) -> None:
     """A clean upload ends Succeeded, the vehicle stores the rows and raises one event."""
     client = upload(bus, new_rows)
     assert isinstance(client.result, Succeeded)
@@ -81,7 +108,9 @@ def test_lost_final_ack_is_recovered(server: MissionServer, new_rows: list[ItemR
     assert same(server.stored(), new_rows)
 
 
-def test_all_final_acks_lost_leaves_a_consistent_picture(server: MissionServer, new_rows: list[ItemRow]) -> None:
+def test_all_final_acks_lost_leaves_a_consistent_picture(
+    server: MissionServer, new_rows: list[ItemRow]
+) -> None:
     """If no ACK ever arrives the client says the outcome is unknown, and a download shows the
     vehicle holds the complete new mission (never a partial one)."""
     bus = Bus(drop=lambda src, msg: src == "vehicle" and msg.get_type() == "MISSION_ACK")
@@ -104,12 +133,22 @@ def test_lost_count_is_resent(server: MissionServer, new_rows: list[ItemRow]) ->
     assert len(counts) == 2 and counts[1].now_s - counts[0].now_s >= client.timeouts.ack_timeout_s
 
 
-def test_abandoned_upload_keeps_the_old_mission(bus: Bus, server: MissionServer, old_rows: list[ItemRow], new_rows: list[ItemRow], events: Recorder) -> None:
+def test_abandoned_upload_keeps_the_old_mission(
+    bus: Bus,
+    server: MissionServer,
+    old_rows: list[ItemRow],
+    new_rows: list[ItemRow],
+    events: Recorder,
+) -> None:
     """A client that goes silent mid-way: the vehicle cancels, keeps the old mission, returns
     to idle, and takes a later upload."""
-    quitter = UploadClient(new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1])
+    quitter = UploadClient(
+        new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
     bus.add("gcs", quitter, system=GCS[0], component=GCS[1])
-    bus.drop = lambda src, msg: src == "gcs" and msg.get_type() == "MISSION_ITEM_INT" and msg.seq >= 3
+    bus.drop = lambda src, msg: (
+        src == "gcs" and msg.get_type() == "MISSION_ITEM_INT" and msg.seq >= 3
+    )
     bus.send("gcs", quitter.start(bus.now_s))
     assert server.busy
     bus.attach("gcs", None)  # the client stops
@@ -122,11 +161,17 @@ def test_abandoned_upload_keeps_the_old_mission(bus: Bus, server: MissionServer,
     assert isinstance(later.result, Succeeded) and same(server.stored(), make_rows(3))
 
 
-def test_new_count_restarts_the_upload(bus: Bus, server: MissionServer, new_rows: list[ItemRow]) -> None:
+def test_new_count_restarts_the_upload(
+    bus: Bus, server: MissionServer, new_rows: list[ItemRow]
+) -> None:
     """A second MISSION_COUNT from the same client mid-way restarts with the new rows."""
-    first = UploadClient(new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1])
+    first = UploadClient(
+        new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
     bus.add("gcs", first, system=GCS[0], component=GCS[1])
-    bus.drop = lambda src, msg: src == "gcs" and msg.get_type() == "MISSION_ITEM_INT" and msg.seq >= 2
+    bus.drop = lambda src, msg: (
+        src == "gcs" and msg.get_type() == "MISSION_ITEM_INT" and msg.seq >= 2
+    )
     bus.send("gcs", first.start(0.0))
     assert server.busy
     bus.drop = lambda src, msg: False
@@ -144,15 +189,28 @@ def _bits32(value: float) -> int:
     return struct.unpack("<I", struct.pack("<f", value))[0]
 
 
-def test_nan_params_survive_upload_and_download_bit_for_bit(bus: Bus, server: MissionServer) -> None:
+def test_nan_params_survive_upload_and_download_bit_for_bit(
+    bus: Bus, server: MissionServer
+) -> None:
     """Quiet NaN, negative NaN and a NaN with payload keep their float32 bits both ways."""
     nans = (0x7FC00000, 0xFFC00000, 0x7FC00123)
     base = make_rows(3)
     rows = [
-        ItemRow(seq=r.seq, frame=r.frame, command=r.command, current=r.current,
-                autocontinue=r.autocontinue, param1=r.param1, param2=_nan32(nans[0]),
-                param3=_nan32(nans[1]), param4=_nan32(nans[2]), x=r.x, y=r.y,
-                z=_nan32(nans[r.seq % 3]), mission_type=r.mission_type)
+        ItemRow(
+            seq=r.seq,
+            frame=r.frame,
+            command=r.command,
+            current=r.current,
+            autocontinue=r.autocontinue,
+            param1=r.param1,
+            param2=_nan32(nans[0]),
+            param3=_nan32(nans[1]),
+            param4=_nan32(nans[2]),
+            x=r.x,
+            y=r.y,
+            z=_nan32(nans[r.seq % 3]),
+            mission_type=r.mission_type,
+        )
         for r in base
     ]
     assert isinstance(upload(bus, rows).result, Succeeded)
@@ -160,13 +218,21 @@ def test_nan_params_survive_upload_and_download_bit_for_bit(bus: Bus, server: Mi
     assert back is not None
     for sent, stored, got in zip(rows, server.stored(), back.unwrap(), strict=True):
         for name in ("param2", "param3", "param4", "z"):
-            assert _bits32(getattr(sent, name)) == _bits32(getattr(stored, name)) == _bits32(getattr(got, name))
+            assert (
+                _bits32(getattr(sent, name))
+                == _bits32(getattr(stored, name))
+                == _bits32(getattr(got, name))
+            )
     assert rows_crc32(list(back.unwrap())) == rows_crc32(rows)
 
 
-def test_busy_vehicle_denies_a_second_uploader(bus: Bus, server: MissionServer, new_rows: list[ItemRow]) -> None:
+def test_busy_vehicle_denies_a_second_uploader(
+    bus: Bus, server: MissionServer, new_rows: list[ItemRow]
+) -> None:
     """While one client uploads, another client's COUNT gets ACK DENIED; the first completes."""
-    first = UploadClient(new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1])
+    first = UploadClient(
+        new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
     bus.add("gcs", first, system=GCS[0], component=GCS[1])
     bus.drop = drop_first("MISSION_ITEM_INT", sender="gcs", seq=2)
     bus.send("gcs", first.start(0.0))
@@ -177,11 +243,28 @@ def test_busy_vehicle_denies_a_second_uploader(bus: Bus, server: MissionServer, 
     assert isinstance(first.result, Succeeded) and same(server.stored(), new_rows)
 
 
-def test_mission_types_are_stored_apart(bus: Bus, server: MissionServer, old_rows: list[ItemRow]) -> None:
+def test_mission_types_are_stored_apart(
+    bus: Bus, server: MissionServer, old_rows: list[ItemRow]
+) -> None:
     """A fence upload leaves the mission alone, and a fence download returns the fence."""
-    fence = [ItemRow(seq=i, frame=5, command=5001, current=0, autocontinue=1, param1=4.0,
-                     param2=0.0, param3=0.0, param4=0.0, x=473970000 + i, y=85450000, z=0.0,
-                     mission_type=MissionType.FENCE) for i in range(4)]
+    fence = [
+        ItemRow(
+            seq=i,
+            frame=5,
+            command=5001,
+            current=0,
+            autocontinue=1,
+            param1=4.0,
+            param2=0.0,
+            param3=0.0,
+            param4=0.0,
+            x=473970000 + i,
+            y=85450000,
+            z=0.0,
+            mission_type=MissionType.FENCE,
+        )
+        for i in range(4)
+    ]
     assert isinstance(upload(bus, fence, mission_type=MissionType.FENCE).result, Succeeded)
     assert same(server.stored(MissionType.MISSION), old_rows)
     got = download(bus, mission_type=MissionType.FENCE).result
@@ -197,7 +280,13 @@ def test_empty_upload_clears(bus: Bus, server: MissionServer, events: Recorder) 
 
 def test_clear_all_clears_every_type(bus: Bus, server: MissionServer, events: Recorder) -> None:
     """MISSION_CLEAR_ALL with type ALL empties mission, fence and rally."""
-    client = ClearClient(target_system=1, target_component=1, mission_type=255, source_system=GCS[0], source_component=GCS[1])
+    client = ClearClient(
+        target_system=1,
+        target_component=1,
+        mission_type=255,
+        source_system=GCS[0],
+        source_component=GCS[1],
+    )
     bus.add("gcs", client, system=GCS[0], component=GCS[1])
     bus.send("gcs", client.start(0.0))
     assert isinstance(client.result, Succeeded)
@@ -209,7 +298,9 @@ def test_lost_clear_ack_is_retried(server: MissionServer) -> None:
     """A lost ACK to MISSION_CLEAR_ALL: the clear is sent again and then succeeds."""
     bus = Bus(drop=drop_first("MISSION_ACK", sender="vehicle"))
     bus.add("vehicle", server, system=1, component=1)
-    client = ClearClient(target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1])
+    client = ClearClient(
+        target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
     bus.add("gcs", client, system=GCS[0], component=GCS[1])
     bus.send("gcs", client.start(0.0))
     bus.run(until_s=10.0, stop=lambda: client.done)
@@ -226,18 +317,26 @@ def test_download_recovers_a_lost_item(server: MissionServer, old_rows: list[Ite
     assert len(bus.sent("MISSION_REQUEST_INT", sender="agent", seq=1)) == 2
 
 
-def test_cancel_mid_upload_keeps_the_old_mission(bus: Bus, server: MissionServer, old_rows: list[ItemRow], new_rows: list[ItemRow]) -> None:
+def test_cancel_mid_upload_keeps_the_old_mission(
+    bus: Bus, server: MissionServer, old_rows: list[ItemRow], new_rows: list[ItemRow]
+) -> None:
     """cancel() tells the vehicle, which drops the upload at once and keeps the old rows."""
-    client = UploadClient(new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1])
+    client = UploadClient(
+        new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
     bus.add("gcs", client, system=GCS[0], component=GCS[1])
-    bus.drop = lambda src, msg: src == "gcs" and msg.get_type() == "MISSION_ITEM_INT" and msg.seq >= 2
+    bus.drop = lambda src, msg: (
+        src == "gcs" and msg.get_type() == "MISSION_ITEM_INT" and msg.seq >= 2
+    )
     bus.send("gcs", client.start(0.0))
     bus.send("gcs", client.cancel(0.1))
     assert not server.busy and same(server.stored(), old_rows)
     assert isinstance(client.result, Failed) and client.result.reason is FailureReason.CANCELLED
 
 
-def test_random_loss_never_leaves_a_partial_mission(old_rows: list[ItemRow], new_rows: list[ItemRow]) -> None:
+def test_random_loss_never_leaves_a_partial_mission(
+    old_rows: list[ItemRow], new_rows: list[ItemRow]
+) -> None:
     """Under 20-70 % random loss the vehicle holds the old or the whole new mission, and it holds
     the new one whenever the client reports success (and the old one when the client failed
     before sending the last item)."""
@@ -247,7 +346,7 @@ def test_random_loss_never_leaves_a_partial_mission(old_rows: list[ItemRow], new
         loss = (0.2, 0.45, 0.7)[seed % 3]
         server = MissionServer()
         server.load(MissionType.MISSION, old_rows)
-        bus = Bus(drop=lambda src, msg, rng=rng, loss=loss: bool(rng.random() < loss))
+        bus = Bus(drop=random_loss(rng, loss))
         bus.add("vehicle", server, system=1, component=1)
         client = upload(bus, new_rows, until_s=60.0)
         stored = server.stored()
@@ -259,6 +358,6 @@ def test_random_loss_never_leaves_a_partial_mission(old_rows: list[ItemRow], new
         elif result.stage is not Stage.ACK:
             assert same(stored, old_rows)
         outcomes.add(type(result).__name__)
-        bus.run(until_s=bus.now_s + 5.0, stop=lambda: not server.busy)
+        bus.run(until_s=bus.now_s + 5.0, stop=server_idle(server))
         assert not server.busy
     assert outcomes == {"Succeeded", "Failed"}

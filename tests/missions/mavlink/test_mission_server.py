@@ -31,7 +31,9 @@ def legacy_request(seq: int) -> codec.Message:
     return codec.mavlink.MAVLink_mission_request_message(1, 1, seq, 0)
 
 
-def test_ardupilot_flavour_answers_mission_request_with_mission_item(old_rows: list[ItemRow]) -> None:
+def test_ardupilot_flavour_answers_mission_request_with_mission_item(
+    old_rows: list[ItemRow],
+) -> None:
     """ArduPilot style: MISSION_REQUEST gets the float MISSION_ITEM, lat/lon in degrees."""
     server = MissionServer(ServerConfig.for_flavour(Flavour.ARDUPILOT))
     server.load(MissionType.MISSION, old_rows)
@@ -58,7 +60,11 @@ def test_request_beyond_the_mission_gets_invalid_sequence(server: MissionServer)
 @pytest.mark.parametrize("kind", ["count", "request_list"])
 def test_unknown_mission_type_is_unsupported(server: MissionServer, kind: str) -> None:
     """MISSION_COUNT or REQUEST_LIST for a type other than mission/fence/rally is refused."""
-    msg = codec.count(3, 7, **to_vehicle()) if kind == "count" else codec.request_list(7, **to_vehicle())
+    msg = (
+        codec.count(3, 7, **to_vehicle())
+        if kind == "count"
+        else codec.request_list(7, **to_vehicle())
+    )
     probe = poke(server, msg)
     assert [m.type for m in probe.of("MISSION_ACK")] == [MissionResult.UNSUPPORTED]
     assert not server.busy
@@ -78,7 +84,9 @@ def test_messages_for_another_vehicle_are_ignored(server: MissionServer) -> None
     assert probe.inbox == [] and not server.busy
 
 
-def test_download_reports_count_of_the_stored_type(server: MissionServer, old_rows: list[ItemRow]) -> None:
+def test_download_reports_count_of_the_stored_type(
+    server: MissionServer, old_rows: list[ItemRow]
+) -> None:
     """REQUEST_LIST is answered with the stored count of that mission type, addressed back."""
     probe = poke(server, codec.request_list(0, **to_vehicle()))
     (reply,) = probe.of("MISSION_COUNT")

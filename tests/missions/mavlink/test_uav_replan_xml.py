@@ -21,8 +21,11 @@ def _parse(path: Path) -> tuple[dict[int, str], set[str]]:
 
 
 def _shipped() -> list[Path]:
-    return sorted(p for p in Path(pymavlink.__file__).resolve().parent.rglob("*.xml")
-                  if p.name != DIALECT_XML.name)
+    return sorted(
+        p
+        for p in Path(pymavlink.__file__).resolve().parent.rglob("*.xml")
+        if p.name != DIALECT_XML.name
+    )
 
 
 def test_pymavlink_ships_dialect_xml() -> None:

@@ -9,13 +9,15 @@ segment): each endpoint sees every other endpoint's traffic and must filter by t
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 os.environ["MAVLINK20"] = "1"
 
-from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
+import numpy as np
+
+from missions.mavlink import uav_replan_dialect as mavlink
 
 Message = mavlink.MAVLink_message
 
@@ -38,24 +40,25 @@ class Sent:
     now_s: float
     sender: str
     kind: str
-    fields: dict[str, object]
+    fields: Mapping[str, object]
     dropped: bool
 
 
-def never(sender: str, msg: Message) -> bool:
+def never(sender: str, msg: Any) -> bool:
     return False
 
 
 @dataclass(slots=True)
 class Bus:
-    drop: Callable[[str, Message], bool] = never
+    drop: Callable[[str, Any], bool] = never
     now_s: float = 0.0
     log: list[Sent] = field(default_factory=list)
     endpoints: dict[str, Endpoint] = field(default_factory=dict)
 
     def add(self, name: str, machine: Machine | None, *, system: int, component: int) -> None:
         self.endpoints[name] = Endpoint(
-            name=name, machine=machine,
+            name=name,
+            machine=machine,
             tx=mavlink.MAVLink(None, srcSystem=system, srcComponent=component),
             rx=mavlink.MAVLink(None, srcSystem=system, srcComponent=component),
         )
@@ -70,8 +73,15 @@ class Bus:
         while queue:
             src, msg = queue.pop(0)
             lost = self.drop(src, msg)
-            self.log.append(Sent(now_s=self.now_s, sender=src, kind=msg.get_type(),
-                                 fields=msg.to_dict(), dropped=lost))
+            self.log.append(
+                Sent(
+                    now_s=self.now_s,
+                    sender=src,
+                    kind=msg.get_type(),
+                    fields=msg.to_dict(),
+                    dropped=lost,
+                )
+            )
             if lost:
                 continue
             data = msg.pack(self.endpoints[src].tx)
@@ -79,9 +89,13 @@ class Bus:
                 if dst.name == src or dst.machine is None:
                     continue
                 for received in dst.rx.parse_buffer(bytearray(data)) or []:
-                    queue.extend((dst.name, out) for out in dst.machine.on_message(received, self.now_s))
+                    queue.extend(
+                        (dst.name, out) for out in dst.machine.on_message(received, self.now_s)
+                    )
 
-    def run(self, *, until_s: float, step_s: float = 0.05, stop: Callable[[], bool] = lambda: False) -> None:
+    def run(
+        self, *, until_s: float, step_s: float = 0.05, stop: Callable[[], bool] = lambda: False
+    ) -> None:
         """Advance the clock, ticking every machine, until ``stop()`` or ``until_s``."""
         while self.now_s < until_s and not stop():
             self.now_s = round(self.now_s + step_s, 9)
@@ -91,17 +105,21 @@ class Bus:
 
     def sent(self, kind: str, *, sender: str | None = None, **match: object) -> list[Sent]:
         return [
-            s for s in self.log
-            if s.kind == kind and (sender is None or s.sender == sender)
+            s
+            for s in self.log
+            if s.kind == kind
+            and (sender is None or s.sender == sender)
             and all(s.fields.get(k) == v for k, v in match.items())
         ]
 
 
-def drop_first(kind: str, *, times: int = 1, sender: str | None = None, **match: object) -> Callable[[str, Message], bool]:
+def drop_first(
+    kind: str, *, times: int = 1, sender: str | None = None, **match: object
+) -> Callable[[str, Any], bool]:
     """A drop rule that loses the first ``times`` messages of ``kind`` matching ``match``."""
     left = [times]
 
-    def rule(src: str, msg: Message) -> bool:
+    def rule(src: str, msg: Any) -> bool:
         if msg.get_type() != kind or (sender is not None and src != sender):
             return False
         if any(getattr(msg, k) != v for k, v in match.items()):
@@ -118,14 +136,23 @@ class Probe:
     """A machine that only records what reaches it: for poking one side by hand."""
 
     def __init__(self) -> None:
-        self.inbox: list[Message] = []
+        self.inbox: list[Any] = []
 
-    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+    def on_message(self, msg: Any, now_s: float) -> list[Message]:
         self.inbox.append(msg)
         return []
 
     def on_tick(self, now_s: float) -> list[Message]:
         return []
 
-    def of(self, kind: str) -> list[Message]:
+    def of(self, kind: str) -> list[Any]:
         return [m for m in self.inbox if m.get_type() == kind]
+
+
+def random_loss(rng: np.random.Generator, loss: float) -> Callable[[str, Any], bool]:
+    """A drop rule that loses each message with probability ``loss``."""
+
+    def rule(src: str, msg: Any) -> bool:
+        return bool(rng.random() < loss)
+
+    return rule
