@@ -4,6 +4,23 @@ Pure state machines: no sockets, no asyncio, no clock of their own. A link feeds
 message to ``on_message(msg, now_s)``, calls ``on_tick(now_s)`` periodically (or at
 ``next_deadline_s``) and sends whatever comes back with ``mav.send(msg)``. ``now_s`` is wall time
 in seconds from any monotonic origin. Every machine is one transfer: make a new one per attempt.
+
+A link drives one like this (``inbox`` is fed by the task reading the connection)::
+
+    up = UploadClient(rows, target_system=1, target_component=1,
+                      source_system=mav.srcSystem, source_component=mav.srcComponent)
+    for m in up.start(loop.time()):
+        mav.send(m)
+    while not up.done:
+        try:
+            msg = await asyncio.wait_for(inbox.get(), timeout=0.05)
+        except TimeoutError:
+            msg = None
+        now_s = loop.time()
+        out = [] if msg is None else up.on_message(msg, now_s)
+        for m in out + up.on_tick(now_s):  # tick even while telemetry keeps the inbox busy
+            mav.send(m)
+    rows = up.result.unwrap()  # raises MissionTransferError on failure
 """
 
 from __future__ import annotations
