@@ -27,7 +27,7 @@ class Space:
     problem: ReplanProblem
     nodes: NDArray[np.int64]
     arcs: NDArray[np.float64]
-    arcs_flat: NDArray[np.float64]
+    legs: NDArray[np.float64]
     rewards: NDArray[np.float64]
     is_original: NDArray[np.bool_]
     max_originals: int
@@ -59,26 +59,49 @@ def make_space(problem: ReplanProblem) -> Space:
             else np.asarray(problem.distance_to_trajectory_m[nodes], dtype=np.float64))
     # Divisor for utilisation; a zero limit can only be met by using none of that resource.
     scale = np.where(lim > 0, lim, 1.0)
-    # (3, (m+1)^2): one contiguous row per resource for fast gathers by flat leg index.
-    arcs_flat = np.ascontiguousarray(arcs.reshape(-1, 3).T)
-    for a in (arcs, arcs_flat, is_original, limits, scale):
+    # One row per leg a -> b, flat index a * (m + 1) + b: its three resources, then the reward and
+    # the originals count of its head, so one gather and one sum score a whole population.
+    heads_reward = np.concatenate([problem.rewards[nodes], [0.0]])
+    heads_orig = np.concatenate([is_original, [False]]).astype(np.float64)
+    legs = np.concatenate([arcs, np.broadcast_to(heads_reward, (m + 1, m + 1))[..., None],
+                           np.broadcast_to(heads_orig, (m + 1, m + 1))[..., None]], axis=-1)
+    legs = np.ascontiguousarray(legs.reshape(-1, 5))
+    for a in (arcs, legs, is_original, limits, scale):
         a.setflags(write=False)
     return Space(
-        problem=problem, nodes=nodes, arcs=arcs, arcs_flat=arcs_flat, rewards=problem.rewards[nodes].copy(),
-        is_original=is_original, max_originals=min(max_orig, m), limits=limits, limit_scale=scale,
+        problem=problem, nodes=nodes, arcs=arcs, legs=legs,
+        rewards=problem.rewards[nodes].copy(), is_original=is_original, max_originals=min(max_orig, m), limits=limits, limit_scale=scale,
         dist_to_t_m=dist,
     )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Evaluation:
-    """Per-candidate resources (P, 3), reward, feasibility and fitness (P,)."""
+    """Per-candidate resources (P, 3), reward, feasibility, fitness and utilisation (P,)."""
 
     resources: NDArray[np.float64]
     reward: NDArray[np.float64]
     feasible: NDArray[np.bool_]
     fitness: NDArray[np.float64]
     utilisation: NDArray[np.float64]
+
+    def take(self, idx: NDArray[np.int64]) -> Evaluation:
+        return Evaluation(resources=self.resources[idx], reward=self.reward[idx],
+                          feasible=self.feasible[idx], fitness=self.fitness[idx],
+                          utilisation=self.utilisation[idx])
+
+    def replaced(self, rows: NDArray[np.int64], other: Evaluation) -> Evaluation:
+        """A copy with ``rows`` taken from ``other`` (which has one entry per row)."""
+        out = self.take(np.arange(len(self.fitness)))
+        for name in ("resources", "reward", "feasible", "fitness", "utilisation"):
+            getattr(out, name)[rows] = getattr(other, name)
+        return out
+
+    @staticmethod
+    def concat(parts: list[Evaluation]) -> Evaluation:
+        return Evaluation(**{name: np.concatenate([getattr(e, name) for e in parts])
+                             for name in ("resources", "reward", "feasible", "fitness",
+                                          "utilisation")})
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -92,37 +115,36 @@ def route_totals(space: Space, masks: Masks) -> Totals:
     """Resources of start -> selected columns in order -> goal, reward and originals kept, per row.
 
     Works on the selected entries only: in row-major order consecutive entries of one row are
-    consecutive legs, so the cost is linear in the number of selected waypoints, not in P x m.
+    consecutive legs. Each row's legs (its selected waypoints, then the leg to the goal) are laid
+    out contiguously and summed with one reduceat, so a row's sums never depend on other rows.
     """
     p, m = masks.shape
     rows, cols = np.nonzero(masks)
-    first = np.ones(len(rows), dtype=bool)
+    k = len(rows)
+    counts = np.bincount(rows, minlength=p)
+    ends = np.cumsum(counts)
+    first = np.ones(k, dtype=bool)
     first[1:] = rows[1:] != rows[:-1]
-    last_in_row = np.ones(len(rows), dtype=bool)
-    last_in_row[:-1] = first[1:]
     prev = np.empty_like(cols)
     prev[1:] = cols[:-1]
     prev[first] = -1
-    last = np.full(p, -1, dtype=np.int64)
-    last[rows[last_in_row]] = cols[last_in_row]
-    flat = np.concatenate([(prev + 1) * (m + 1) + cols, (last + 1) * (m + 1) + m])
-    owner = np.concatenate([rows, np.arange(p)])
-    resources = np.empty((p, 3))
-    for r in range(3):
-        resources[:, r] = np.bincount(owner, weights=space.arcs_flat[r][flat], minlength=p)
-    reward = np.bincount(rows, weights=space.rewards[cols], minlength=p)
-    kept = np.bincount(rows, weights=space.is_original[cols], minlength=p).astype(np.int64)
-    return Totals(resources=resources, reward=reward, kept_originals=kept)
-
-
-def feasible_rows(space: Space, masks: Masks) -> NDArray[np.bool_]:
-    totals = route_totals(space, masks)
-    return _feasible(space, totals)
+    tail = cols[np.maximum(ends - 1, 0)] if k else np.zeros(p, dtype=np.int64)
+    last = np.where(counts > 0, tail, -1)
+    flat = np.empty(k + p, dtype=np.int64)
+    flat[np.arange(k) + rows] = (prev + 1) * (m + 1) + cols
+    flat[ends + np.arange(p)] = (last + 1) * (m + 1) + m
+    sums = np.add.reduceat(space.legs[flat], ends - counts + np.arange(p), axis=0)
+    return Totals(resources=sums[:, :3], reward=sums[:, 3],
+                  kept_originals=np.rint(sums[:, 4]).astype(np.int64))
 
 
 def _feasible(space: Space, totals: Totals) -> NDArray[np.bool_]:
     within = np.all(totals.resources <= space.limits, axis=1)
     return within & (totals.kept_originals <= space.max_originals)
+
+
+def feasible_rows(space: Space, masks: Masks) -> NDArray[np.bool_]:
+    return _feasible(space, route_totals(space, masks))
 
 
 def evaluate(space: Space, masks: Masks) -> Evaluation:

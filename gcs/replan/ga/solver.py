@@ -54,16 +54,17 @@ def better_candidate(best: Best | None, population: Masks, ev: Evaluation) -> Be
 
 
 def _next_generation(space: Space, population: Masks, ev: Evaluation, rates: Rates,
-                     rng: np.random.Generator) -> Masks:
+                     rng: np.random.Generator) -> tuple[Masks, Evaluation]:
     """Lines 18-25: elites, fitness-weighted parents, crossover, mutation."""
     size = len(population)
     n_elite = min(size, max(1, int(rates.elitism * size)))
-    elites = population[np.argsort(-ev.fitness, kind="stable")[:n_elite]]
+    elite = np.argsort(-ev.fitness, kind="stable")[:n_elite]
     pairs = select_parents(ev.fitness, size - n_elite, rng)
-    children = crossover(space, population[pairs[:, 0]], population[pairs[:, 1]],
-                         rates.crossover, rng)
-    children = mutate(space, children, rates.mutation, rng)
-    return np.concatenate([elites, children])
+    children, child_ev = crossover(space, population[pairs[:, 0]], population[pairs[:, 1]],
+                                   rates.crossover, rng, eval_a=ev.take(pairs[:, 0]))
+    children, child_ev = mutate(space, children, rates.mutation, rng, ev=child_ev)
+    return (np.concatenate([population[elite], children]),
+            Evaluation.concat([ev.take(elite), child_ev]))
 
 
 def solve_ga(
@@ -127,8 +128,7 @@ def solve_ga(
             regime = classify(mean_fitness=mean_fitness, target=target, similarity=delta,
                               since_improvement=since_improvement, params=params)
             rates = adapt_rates(rates, regime, params)
-        population = _next_generation(space, population, ev, rates, rng)
-        ev = evaluate(space, population)
+        population, ev = _next_generation(space, population, ev, rates, rng)
         new_best = better_candidate(best, population, ev)
         if new_best is not None:
             best, since_improvement, resets = new_best, 1, 0

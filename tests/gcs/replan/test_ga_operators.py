@@ -23,7 +23,7 @@ def test_mutation_add_adds_one_unselected_waypoint(rng: np.random.Generator) -> 
     """Add selects exactly one more waypoint and keeps the others."""
     space = _line_space()
     masks = np.array([[True, False, False, True]] * 50)
-    out = mutate(space, masks, 1.0, rng, ops=_forced(MutationOp.ADD, 50))
+    out, _ = mutate(space, masks, 1.0, rng, ops=_forced(MutationOp.ADD, 50))
     assert (out.sum(axis=1) == 3).all() and (out[:, [0, 3]]).all()
 
 
@@ -31,7 +31,7 @@ def test_mutation_subtract_removes_one_selected_waypoint(rng: np.random.Generato
     """Subtract drops exactly one of the selected waypoints."""
     space = _line_space()
     masks = np.array([[True, False, True, True]] * 50)
-    out = mutate(space, masks, 1.0, rng, ops=_forced(MutationOp.SUBTRACT, 50))
+    out, _ = mutate(space, masks, 1.0, rng, ops=_forced(MutationOp.SUBTRACT, 50))
     assert (out.sum(axis=1) == 2).all() and not out[:, 1].any()
 
 
@@ -39,7 +39,7 @@ def test_mutation_replace_swaps_one_waypoint(rng: np.random.Generator) -> None:
     """Replace keeps the count and changes exactly one selected and one unselected waypoint."""
     space = _line_space()
     masks = np.array([[True, False, True, False]] * 50)
-    out = mutate(space, masks, 1.0, rng, ops=_forced(MutationOp.REPLACE, 50))
+    out, _ = mutate(space, masks, 1.0, rng, ops=_forced(MutationOp.REPLACE, 50))
     assert (out.sum(axis=1) == 2).all()
     assert ((out != masks).sum(axis=1) == 2).all()
 
@@ -49,7 +49,7 @@ def test_mutation_over_limits_returns_the_original(rng: np.random.Generator) -> 
     # Off-line waypoint at (5, 30): any route through it exceeds the 20 m limit.
     p = make_problem([(0, 0), (10, 0), (5, 0), (5, 30)], [0, 0, 5, 1], limit=20.0)
     masks = np.array([[True, False]] * 20)
-    out = mutate(make_space(p), masks, 1.0, rng, ops=_forced(MutationOp.ADD, 20))
+    out, _ = mutate(make_space(p), masks, 1.0, rng, ops=_forced(MutationOp.ADD, 20))
     assert (out == masks).all()
 
 
@@ -58,7 +58,8 @@ def test_mutation_rate_zero_changes_nothing(synthetic_problem: ReplanProblem,
     """With mutation rate 0 every candidate is returned unaltered."""
     space = make_space(synthetic_problem)
     masks = rng.random((30, space.m)) < 0.1
-    assert (mutate(space, masks, 0.0, rng) == masks).all()
+    out, _ = mutate(space, masks, 0.0, rng)
+    assert (out == masks).all()
 
 
 def test_crossover_child_is_head_of_a_and_tail_of_b(rng: np.random.Generator) -> None:
@@ -66,7 +67,7 @@ def test_crossover_child_is_head_of_a_and_tail_of_b(rng: np.random.Generator) ->
     space = _line_space()
     a = np.array([[True, True, False, False]] * 40)
     b = np.array([[False, False, True, True]] * 40)
-    children = crossover(space, a, b, 1.0, rng)
+    children, _ = crossover(space, a, b, 1.0, rng)
     expected = {(True, False, True, True), (True, True, True, True), (True, True, False, True)}
     seen = {tuple(bool(v) for v in child) for child in children}
     assert seen == expected
@@ -79,7 +80,7 @@ def test_infeasible_crossover_child_is_replaced_by_parent_a(rng: np.random.Gener
     p = make_problem([(0, 0), (10, 0), (5, 30), (5, 0)], [0, 0, 5, 1], limit=62.0)
     a = np.array([[True, False]] * 30)
     b = np.array([[False, True]] * 30)
-    children = crossover(make_space(p), a, b, 1.0, rng)
+    children, _ = crossover(make_space(p), a, b, 1.0, rng)
     assert evaluate(make_space(p), children).feasible.all()
     assert (children == a).all()
 
@@ -90,3 +91,16 @@ def test_selection_never_picks_zero_fitness(rng: np.random.Generator) -> None:
     picks = select_parents(fitness, 2000, rng)
     assert set(np.unique(picks)) == {1, 2}
     assert 2.5 < (picks == 1).sum() / (picks == 2).sum() < 3.5
+
+
+def test_offspring_evaluation_matches_a_fresh_one(synthetic_problem: ReplanProblem,
+                                                  rng: np.random.Generator) -> None:
+    """The evaluation carried through crossover and mutation equals evaluating the result anew."""
+    space = make_space(synthetic_problem)
+    a = rng.random((80, space.m)) < 0.12
+    b = rng.random((80, space.m)) < 0.12
+    children, ev = crossover(space, a, b, 0.8, rng)
+    children, ev = mutate(space, children, 0.5, rng, ev=ev)
+    fresh = evaluate(space, children)
+    for name in ("resources", "reward", "feasible", "fitness", "utilisation"):
+        np.testing.assert_array_equal(getattr(ev, name), getattr(fresh, name))
