@@ -71,9 +71,8 @@ class Wiring:
         object.__setattr__(self, "connected", connected)
         object.__setattr__(self, "bypassed", bypassed)
         object.__setattr__(self, "live_f", live)
-        object.__setattr__(
-            self, "live_count", tuple(int(sum(live[g * p : (g + 1) * p])) for g in range(len(groups)))
-        )
+        counts = tuple(int(sum(live[g * p : (g + 1) * p])) for g in range(len(groups)))
+        object.__setattr__(self, "live_count", counts)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -201,7 +200,9 @@ def new_pack(
         shape=(spec.series_cells, spec.parallel_cells),
         rng=rng,
     )
-    bank = make_bank(spec.cell, capacity_factor=capacity.ravel(), resistance_factor=resistance.ravel())
+    bank = make_bank(
+        spec.cell, capacity_factor=capacity.ravel(), resistance_factor=resistance.ravel()
+    )
     n = spec.cell_count
     qb = tuple(bank.charge_at_soc_c(k, initial_soc) for k in range(n))
     soc = tuple(bank.soc(k, qb[k]) for k in range(n))

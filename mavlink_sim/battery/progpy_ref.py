@@ -9,6 +9,7 @@ exact at that instant). progpy steps with its own forward Euler ``next_state``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -29,6 +30,12 @@ class Trace:
     time_s: tuple[float, ...]
     voltage_v: tuple[float, ...]
     cutoff_time_s: float  # when the voltage first fell below cut-off (max time if never)
+
+
+def flight_like_cell_power_w(t: float) -> float:
+    """Per-cell power: hover-cruise blocks plus a gusty ripple, 7-21 W (84-250 W for 4S3P)."""
+    block = 15.0 if (t // 45.0) % 2 == 0 else 10.0
+    return block + 4.0 * math.sin(t / 7.0) + 2.0 * math.sin(t / 1.3)
 
 
 def progpy_available() -> bool:

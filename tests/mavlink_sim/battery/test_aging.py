@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
-from mavlink_sim.battery import AgingParams, PackSpec, endurance, new_pack
+from mavlink_sim.battery import AgingParams, PackSpec, PackState, endurance, new_pack
 from mavlink_sim.battery.aging import mean_factors
 
 FLIGHTS = list(range(0, 121, 10))
 
 
-def packs_by_flights() -> list:
+def packs_by_flights() -> list[PackState]:
     return [new_pack(PackSpec(), past_flights=n, rng=np.random.default_rng(11)) for n in FLIGHTS]
 
 
@@ -54,7 +56,7 @@ def test_older_packs_fly_shorter_at_180_w() -> None:
     [{"capacity_fade_per_flight": -0.001}, {"capacity_fade_per_flight": 0.003},
      {"resistance_spread_new": 0.3}, {"max_flights": -1}],
 )
-def test_aging_params_reject_unphysical_curves(kwargs: dict[str, float]) -> None:
+def test_aging_params_reject_unphysical_curves(kwargs: dict[str, Any]) -> None:
     """Negative rates, fades that empty a cell, spreads that zero a resistance raise ValueError."""
     with pytest.raises(ValueError):
         AgingParams(**kwargs)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from mavlink_sim.battery import (
-    ParallelCellLoss,
-    ParasiticLoad,
     PackSpec,
     PackState,
+    ParallelCellLoss,
+    ParasiticLoad,
     SeriesCellLoss,
     apply_fault,
     endurance,
@@ -99,7 +99,11 @@ def test_parasitic_load_shortens_the_flight(aged_pack: PackState) -> None:
 
 @pytest.mark.parametrize(
     "fault",
-    [SeriesCellLoss(group=4), ParallelCellLoss(group=0, cell=3), ParallelCellLoss(group=-1, cell=0)],
+    [
+        SeriesCellLoss(group=4),
+        ParallelCellLoss(group=0, cell=3),
+        ParallelCellLoss(group=-1, cell=0),
+    ],
 )
 def test_faults_outside_the_pack_are_rejected(aged_pack: PackState, fault: Fault) -> None:
     """A group or cell index outside the layout raises ValueError."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -90,7 +92,7 @@ def test_step_rejects_bad_arguments(aged_pack: PackState, power_w: float, dt_s: 
 
 
 @pytest.mark.parametrize("kwargs", [{"series_cells": 0}, {"parallel_cells": 9}])
-def test_pack_spec_rejects_bad_layouts(kwargs: dict[str, int]) -> None:
+def test_pack_spec_rejects_bad_layouts(kwargs: dict[str, Any]) -> None:
     """Layouts outside 1..14 S and 1..8 P raise ValueError."""
     with pytest.raises(ValueError):
         PackSpec(**kwargs)

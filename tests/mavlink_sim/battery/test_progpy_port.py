@@ -2,23 +2,16 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
 from mavlink_sim.battery import AgingParams, PackSpec
 from mavlink_sim.battery.progpy_ref import Trace, discharge_port, discharge_progpy
+from mavlink_sim.battery.progpy_ref import flight_like_cell_power_w as flight_like_power_w
 
 pytest.importorskip("progpy")
 
 CELL_CURRENT_A = 4.0  # ~1.9 C: the per-cell current of a 4S3P pack at ~180 W
-
-
-def flight_like_power_w(t: float) -> float:
-    """Per-cell power: hover-cruise blocks plus a gusty ripple, 7-21 W (84-250 W for 4S3P)."""
-    block = 15.0 if (t // 45.0) % 2 == 0 else 10.0
-    return block + 4.0 * math.sin(t / 7.0) + 2.0 * math.sin(t / 1.3)
 
 
 @pytest.fixture(scope="module")
