@@ -11,7 +11,8 @@ import io
 import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from missions.commands import GLOBAL_FRAMES, MavFrame
 from missions.errors import MissionFormatError
@@ -109,10 +110,20 @@ def _scenario_target(name: str, src_format: str | None) -> bool:
     return False
 
 
+def _report(name: str) -> Callable[..., Any]:
+    """A scenario entry point of missions.report (owned by the lead), imported only when needed."""
+    try:
+        import missions.report as report
+    except ImportError as exc:
+        raise ValueError(f"scenarios need missions.report, which is not available ({exc})") from None
+    if not hasattr(report, name):
+        raise ValueError(f"missions.report has no {name}()")
+    return getattr(report, name)  # type: ignore[no-any-return]
+
+
 def _validate(args: argparse.Namespace, out: Console) -> int:
     if _scenario_target(args.file, args.src_format):
-        from missions.report import validate_scenario  # the lead's module; may not exist yet
-
+        validate_scenario = _report("validate_scenario")
         found = validate_scenario(args.file)
         lines = list(found)
     else:
@@ -127,8 +138,7 @@ def _validate(args: argparse.Namespace, out: Console) -> int:
 
 def _show(args: argparse.Namespace, out: Console) -> int:
     if _scenario_target(args.file, args.src_format):
-        from missions.report import show_scenario  # the lead's module; may not exist yet
-
+        show_scenario = _report("show_scenario")
         return int(show_scenario(args.file, plot_path=args.plot, console=out))
     doc = read_file(args.file, args.src_format, args.flavour)
     out.print(_table(doc, args.file))

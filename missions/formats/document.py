@@ -77,8 +77,8 @@ class PlanDocument:
     flavour: Flavour = Flavour.PX4
     fence: Fence = Fence()
     rally: tuple[RallyPoint, ...] = ()
-    cruise_speed_m_s: float | None = None
-    hover_speed_m_s: float | None = None
+    cruise_speed_m_s: float = 15.0  # QGC defaults, so formats without speeds stay writable
+    hover_speed_m_s: float = 5.0
     complex_items: tuple[ComplexItem, ...] = ()
     # QGC-only keys of each simple item (doJumpId, Altitude, AltitudeMode...), by item index.
     item_extras: tuple[dict[str, object], ...] = ()

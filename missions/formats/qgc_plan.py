@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import uuid
 
 from missions.commands import MavCmd
 from missions.formats.document import (
@@ -63,6 +64,8 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None) -> Pla
         if kind != "SimpleItem":
             raise src.error([*path, "type"], 'must be "SimpleItem" or "ComplexItem"', kind)
         items.append(_simple_item(src, body, path))
+        if "doJumpId" in body:
+            src.int_(body["doJumpId"], [*path, "doJumpId"], 0, 2**31 - 1)
         extras.append({k: src.plain(v, [*path, k]) for k, v in body.items() if k not in _SIMPLE_KEYS})
         json_index.append(i)
     items, raw_jumps = _jumps_from_ids(src, items, extras, json_index, bool(complex_items))
@@ -258,4 +261,13 @@ def _items_json(doc: PlanDocument) -> list[object]:
 
 
 def dumps(doc: PlanDocument) -> str:
-    return json.dumps(to_json(doc), indent=4, allow_nan=False) + "\n"
+    """Indented like QGC, but one item per line: the indenting encoder is pure Python and slow."""
+    top = to_json(doc)
+    mission = top["mission"]
+    items = mission["items"]  # type: ignore[index]
+    marker = f"items-{uuid.uuid4().hex}"
+    mission["items"] = marker  # type: ignore[index]
+    text = json.dumps(top, indent=4, allow_nan=False)
+    rows = ",\n".join(" " * 12 + json.dumps(item, allow_nan=False) for item in items)
+    block = f"[\n{rows}\n        ]" if items else "[]"
+    return text.replace(json.dumps(marker), block, 1) + "\n"

@@ -135,8 +135,84 @@ class _Reader:
         return value
 
 
-def read(data: bytes | str, *, file: str, flavour: Flavour | None = None) -> PlanDocument:
+_ITEMS_LINE = "items:"
+_FAST_SCALAR = re.compile(r"-?[0-9]+\.[0-9]+(?:e[-+][0-9]+)?|-?(?:0|[1-9][0-9]*)|\.nan|true|false|[A-Z][A-Z0-9_]*")
+_FAST_KEY = re.compile(r"(- |  )([a-z_]+): (.*)")
+_BOOL_WORDS = frozenset({"Y", "N", "YES", "NO", "ON", "OFF", "TRUE", "FALSE", "NULL"})
+
+
+def _fast_scalar(text: str) -> object:
+    """The value PyYAML gives for the few plain scalars our writer emits; KeyError otherwise."""
+    if not _FAST_SCALAR.fullmatch(text) or text in _BOOL_WORDS:
+        raise KeyError(text)
+    if text[0] in "-0123456789":
+        return float(text) if "." in text else int(text)
+    if text == ".nan":
+        return math.nan
+    if text in ("true", "false"):
+        return text == "true"
+    return text
+
+
+def _fast_items(lines: list[str], first: int) -> _Seq:
+    """Parse the items block our writer emits, line by line; KeyError on anything else.
+
+    PyYAML needs seconds for 10,000 items; this handles exactly the layout ``dumps`` writes
+    (callers fall back to PyYAML for everything else), and yields the same values.
+    """
+    seq = _empty_seq_at(first)
+    item: _Map | None = None
+    for lineno, line in enumerate(lines, start=first + 1):
+        m = _FAST_KEY.fullmatch(line)
+        if m is None:
+            raise KeyError(line)
+        lead, key, raw = m.groups()
+        if lead == "- ":
+            item = _Map()
+            item.line, item.key_lines = lineno, {}
+            seq.append(item)
+            seq.item_lines.append(lineno)
+        if item is None or key in item:
+            raise KeyError(line)
+        if raw.startswith("[") and raw.endswith("]"):
+            value: object = _Seq(_fast_scalar(v) for v in raw[1:-1].split(", "))
+            value.line, value.item_lines = lineno, [lineno] * len(value)  # type: ignore[attr-defined]
+        else:
+            value = _fast_scalar(raw)
+        item[key] = value
+        item.key_lines[key] = lineno
+    return seq
+
+
+def _empty_seq_at(line: int) -> _Seq:
+    out = _Seq()
+    out.line, out.item_lines = line, []
+    return out
+
+
+def _split_items(text: str) -> tuple[str, _Seq | None]:
+    """The text with our items block blanked out (lines kept) and that block parsed, if it is ours."""
+    lines = text.split("\n")
+    try:
+        start = lines.index(_ITEMS_LINE)
+    except ValueError:
+        return text, None
+    end = start + 1
+    while end < len(lines) and lines[end][:2] in ("- ", "  "):
+        end += 1
+    try:
+        items = _fast_items(lines[start + 1 : end], start + 1)
+    except KeyError:
+        return text, None
+    rest = [*lines[:start], "items: []", *([""] * (end - start - 1)), *lines[end:]]
+    return "\n".join(rest), items
+
+
+def read(data: bytes | str, *, file: str, flavour: Flavour | None = None,
+         fast: bool = True) -> PlanDocument:
+    """Parse our YAML mission; ``fast=False`` forces PyYAML for the items too (tests compare)."""
     text = decode_text(data, file=file)
+    text, fast_items = _split_items(text) if fast else (text, None)
     try:
         root = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
@@ -148,6 +224,8 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None) -> Pla
         raise MissionFormatError(file=file, line=1, field="yaml", problem=str(exc)[:80]) from None
     r = _Reader(file)
     top = r.map(root, None, None, "", _TOP_KEYS)
+    if fast_items is not None:
+        top["items"] = fast_items
     kind = top.get("kind", KIND)
     if kind != KIND:
         raise r.error(top, "kind", "kind", f'must be "{KIND}"', kind)
@@ -321,10 +399,46 @@ def to_yaml_data(doc: PlanDocument) -> dict[str, object]:
     return out
 
 
+def _yfloat(value: float) -> str:
+    """A float as PyYAML writes it (repr, .nan, and '.0' before an exponent so YAML 1.1 reads it)."""
+    if math.isnan(value):
+        return ".nan"
+    text = repr(float(value))
+    if "e" in text and "." not in text:
+        text = text.replace("e", ".0e", 1)
+    return text
+
+
+def _yname(value: str | int) -> str:
+    return str(value)  # MavCmd/MavFrame names are plain upper-case identifiers: safe unquoted
+
+
 def dumps(doc: PlanDocument) -> str:
-    body = yaml.dump(to_yaml_data(doc), Dumper=_Dumper, sort_keys=False, default_flow_style=None,
-                     allow_unicode=True, width=100)
-    return "# uav-replan mission (schema: docs/mission-formats.md)\n" + body
+    """The YAML text, written directly: PyYAML's emitter takes seconds for 10,000 items."""
+    data = to_yaml_data(doc)
+    out = ["# uav-replan mission (schema: docs/mission-formats.md)",
+           f"kind: {KIND}", "version: 1", f"flavour: {doc.flavour.value}"]
+    if doc.home is not None:
+        h = doc.home
+        out.append(f"home: {{lat_deg: {_yfloat(h.lat_deg)}, lon_deg: {_yfloat(h.lon_deg)}, "
+                   f"alt_amsl_m: {_yfloat(h.alt_amsl_m)}}}")
+    out.append(f"cruise_speed_m_s: {_yfloat(doc.cruise_speed_m_s)}")
+    out.append(f"hover_speed_m_s: {_yfloat(doc.hover_speed_m_s)}")
+    out.append("items:" if doc.items else "items: []")
+    for item in doc.items:
+        keys = _GLOBAL_XYZ if item.frame in GLOBAL_FRAMES else _OTHER_XYZ
+        params = ", ".join(_yfloat(v) for v in (item.param1, item.param2, item.param3, item.param4))
+        out.append(f"- command: {_yname(_name(item.command, MavCmd))}")
+        out.append(f"  frame: {_yname(_name(item.frame, MavFrame))}")
+        out.append(f"  params: [{params}]")
+        out.append(f"  {keys[0]}: {_yfloat(item.x)}")
+        out.append(f"  {keys[1]}: {_yfloat(item.y)}")
+        out.append(f"  {keys[2]}: {_yfloat(item.z)}")
+        if not item.autocontinue:
+            out.append("  autocontinue: false")
+    rest = {k: data[k] for k in ("fence", "rally") if k in data}
+    tail = yaml.dump(rest, Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=100) if rest else ""
+    return "\n".join(out) + "\n" + tail
 
 
 def _short(value: object) -> object:

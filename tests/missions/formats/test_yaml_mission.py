@@ -5,12 +5,15 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
 
 from missions.commands import MavCmd, MavFrame
 from missions.errors import MissionFormatError
-from missions.formats import Format, dumps, loads, read_file
+from missions.formats import Format, dumps, loads, read_file, yaml_mission
+from missions.formats.document import PlanDocument
 from missions.items import Flavour
 from tests.missions.formats.helpers import DATA, assert_same_document
+from tests.missions.formats.strategies import documents
 
 
 def test_names_and_numbers_both_read() -> None:
@@ -78,3 +81,20 @@ def test_exponent_without_dot_is_a_number() -> None:
     doc = loads("items:\n  - {command: DO_CHANGE_SPEED, frame: MISSION, params: [1, 1e-5, -1, 0]}\n",
                 Format.YAML, file="e.yaml")
     assert doc.items[0].param2 == 1e-5 and doc.items[0].command == MavCmd.DO_CHANGE_SPEED
+
+
+@settings(max_examples=40, deadline=None)
+@given(documents())
+def test_fast_items_reader_agrees_with_pyyaml(doc: PlanDocument) -> None:
+    """The line reader for our own items layout yields what PyYAML yields, lines included."""
+    text = dumps(doc, Format.YAML)
+    fast = yaml_mission.read(text, file="f.yaml")
+    slow = yaml_mission.read(text, file="f.yaml", fast=False)
+    assert_same_document(fast, slow)
+    assert [fast.line_of(i) for i in range(len(doc.items))] == [slow.line_of(i) for i in range(len(doc.items))]
+
+
+def test_unusual_layout_falls_back_to_pyyaml() -> None:
+    """An items block with comments and flow mappings still reads (through PyYAML)."""
+    text = "items:\n  # first\n  - {command: 16, lat_deg: 1.5, lon_deg: 2, alt_m: 3}  # note\n"
+    assert loads(text, Format.YAML, file="u.yaml").items[0].x == 1.5
