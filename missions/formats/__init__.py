@@ -23,7 +23,7 @@ from missions.formats.document import (
     RallyPoint as RallyPoint,
 )
 from missions.items import Flavour
-from missions.mission import GeoPoint, Mission
+from missions.mission import GeoPoint
 
 
 class Format(StrEnum):
@@ -121,6 +121,6 @@ def convert_file(src: Path | str, dst: Path | str, *, src_format: Format | str |
 
 
 __all__ = [
-    "EXTENSIONS", "Format", "Mission", "MissionFormatError", "convert_file", "dumps",
+    "EXTENSIONS", "Format", "MissionFormatError", "convert_file", "dumps",
     "guess_format", "loads", "prepare", "problems", "read_file", "write_text_atomic",
 ]

@@ -160,7 +160,7 @@ def _fast_items(lines: list[str], first: int) -> _Seq:
     PyYAML needs seconds for 10,000 items; this handles exactly the layout ``dumps`` writes
     (callers fall back to PyYAML for everything else), and yields the same values.
     """
-    seq = _empty_seq_at(first)
+    seq = _empty_seq(first)
     item: _Map | None = None
     for lineno, line in enumerate(lines, start=first + 1):
         m = _FAST_KEY.fullmatch(line)
@@ -182,12 +182,6 @@ def _fast_items(lines: list[str], first: int) -> _Seq:
         item[key] = value
         item.key_lines[key] = lineno
     return seq
-
-
-def _empty_seq_at(line: int) -> _Seq:
-    out = _Seq()
-    out.line, out.item_lines = line, []
-    return out
 
 
 def _split_items(text: str) -> tuple[str, _Seq | None]:
@@ -237,7 +231,7 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None,
             raise r.error(top, "flavour", "flavour", "must be px4 or ardupilot", raw)
         flavour = Flavour(raw)
     home = _home(r, top)
-    items_yaml = r.seq(top.get("items", _empty_seq(top)), top, "items", "items")
+    items_yaml = r.seq(top.get("items", _empty_seq(top.line)), top, "items", "items")
     items = tuple(_item(r, raw, items_yaml, i) for i, raw in enumerate(items_yaml))
     lines = list(items_yaml.item_lines)
 
@@ -263,9 +257,9 @@ def top_level_kind(data: bytes | str) -> str | None:
     return kind if isinstance(kind, str) else None
 
 
-def _empty_seq(parent: _Map) -> _Seq:
+def _empty_seq(line: int) -> _Seq:
     out = _Seq()
-    out.line, out.item_lines = parent.line, []
+    out.line, out.item_lines = line, []
     return out
 
 
@@ -317,7 +311,7 @@ def _fence(r: _Reader, top: _Map) -> Fence:
         return Fence()
     fence = r.map(top["fence"], top, "fence", "fence", frozenset({"polygons", "circles"}))
     polygons = []
-    seq = r.seq(fence.get("polygons", _empty_seq(fence)), fence, "polygons", "fence.polygons")
+    seq = r.seq(fence.get("polygons", _empty_seq(fence.line)), fence, "polygons", "fence.polygons")
     for i, raw in enumerate(seq):
         f = f"fence.polygons[{i}]"
         body = r.map(raw, seq, i, f, frozenset({"inclusion", "vertices_deg"}))
@@ -334,7 +328,7 @@ def _fence(r: _Reader, top: _Map) -> Fence:
             vertices_deg=tuple(pairs),
         ))
     circles = []
-    seq = r.seq(fence.get("circles", _empty_seq(fence)), fence, "circles", "fence.circles")
+    seq = r.seq(fence.get("circles", _empty_seq(fence.line)), fence, "circles", "fence.circles")
     keys = ("lat_deg", "lon_deg", "radius_m")
     for i, raw in enumerate(seq):
         f = f"fence.circles[{i}]"
