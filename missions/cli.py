@@ -215,6 +215,13 @@ def _plot(doc: PlanDocument, path: Path, *, title: str) -> None:
         for poly in doc.fence.polygons:
             ring = [*poly.vertices_deg, *poly.vertices_deg[:1]]
             ax.plot([v[1] for v in ring], [v[0] for v in ring], "g-" if poly.inclusion else "r-", lw=1)
+        for c in doc.fence.circles:
+            # A circle of radius_m drawn in degrees: an ellipse once longitude shrinks with latitude.
+            t = [2 * math.pi * k / 72 for k in range(73)]
+            dlat = c.radius_m / 111_320.0
+            dlon = dlat / max(math.cos(math.radians(c.lat_deg)), 1e-6)
+            ax.plot([c.lon_deg + dlon * math.cos(a) for a in t], [c.lat_deg + dlat * math.sin(a) for a in t],
+                    "g-" if c.inclusion else "r-", lw=1)
         for r in doc.rally:
             ax.plot(r.lon_deg, r.lat_deg, "m*", ms=8)
         if pts:
