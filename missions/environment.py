@@ -31,6 +31,7 @@ class Site:
     east_m: float
     north_m: float
     alt_m: float
+    dwell_s: float | None = None  # the inspection hold there; None: the scenario's default
 
     @property
     def enu_m(self) -> NDArray[np.float64]:
@@ -61,6 +62,13 @@ class Environment:
             if w.id == wp_id:
                 return w
         raise KeyError(wp_id)
+
+    def dwell_s(self, site_id: str, default_s: float) -> float:
+        """The dwell a plan holds at a waypoint (base: none)."""
+        if site_id == self.base.id:
+            return 0.0
+        w = self.waypoint(site_id)
+        return default_s if w.dwell_s is None else w.dwell_s
 
     def waypoint_ids(self) -> tuple[str, ...]:
         return tuple(w.id for w in self.waypoints)

@@ -45,6 +45,8 @@ def _site(f: Fields, default_alt_m: float) -> Site:
         east_m=f.number("east_m"),
         north_m=f.number("north_m"),
         alt_m=f.number("alt_m", default_alt_m, min_value=0.0, max_value=500.0),
+        dwell_s=(f.number("dwell_s", min_value=0.0, max_value=3600.0) if f.has("dwell_s")
+                 else None),
     )
     f.reject_unknown()
     return site

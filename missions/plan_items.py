@@ -35,7 +35,7 @@ def home_of(env: Environment) -> GeoPoint:
 
 
 def plan_to_mission(
-    *, env: Environment, nodes: NodeSet, route_ids: list[str], dwell_s: float,
+    *, env: Environment, nodes: NodeSet, route_ids: list[str], default_dwell_s: float,
     takeoff: bool = False, land_with_rtl: bool = False,
 ) -> PlannedItems:
     """Items flying ``route_ids`` (first id = where the vehicle is, last id = base).
@@ -68,7 +68,7 @@ def plan_to_mission(
         for bend in path[1:-1]:
             add_position(bend, 0.0, None)
         if not last_leg:
-            add_position(path[-1], dwell_s, b)
+            add_position(path[-1], env.dwell_s(b, default_dwell_s), b)
     if land_with_rtl:
         items.append(MissionItem(command=MavCmd.NAV_RETURN_TO_LAUNCH, frame=MavFrame.MISSION))
     else:

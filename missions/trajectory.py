@@ -75,17 +75,23 @@ def environment_nodes(env: Environment, *, extra: dict[str, NDArray[np.float64]]
                    paths=build_paths(env, tuple(ids), positions))
 
 
+def dwell_by_node(env: Environment, nodes: NodeSet, default_s: float) -> NDArray[np.float64]:
+    """The dwell at each node (0 at base and at points that are not waypoints)."""
+    known = set(env.waypoint_ids())
+    return np.array([env.dwell_s(i, default_s) if i in known else 0.0 for i in nodes.ids])
+
+
 def arc_resources(nodes: NodeSet, params: PerformanceParams, condition: FlightCondition,
-                  *, dwell_s: float, no_dwell: frozenset[str]) -> LegResources:
-    """Directed n x n resources of travel i->j plus the dwell at j (none at ``no_dwell`` nodes)."""
+                  *, dwell_s: NDArray[np.float64]) -> LegResources:
+    """Directed n x n resources of travel i->j plus the dwell at j (``dwell_s`` per node)."""
     legs = leg_resources(nodes.paths, params, condition)
-    _, dwell_t, dwell_e = dwell_resources(dwell_s, params, condition)
-    has_dwell = np.array([i not in no_dwell for i in nodes.ids], dtype=np.float64)
+    _, _, hold_wh_per_s = dwell_resources(1.0, params, condition)
     off_diag = 1.0 - np.eye(len(nodes.ids))
+    dwell = np.asarray(dwell_s, dtype=np.float64)
     return LegResources(
         distance_m=legs.distance_m,
-        time_s=legs.time_s + off_diag * has_dwell[None, :] * dwell_t,
-        energy_wh=legs.energy_wh + off_diag * has_dwell[None, :] * dwell_e,
+        time_s=legs.time_s + off_diag * dwell[None, :],
+        energy_wh=legs.energy_wh + off_diag * dwell[None, :] * hold_wh_per_s,
     )
 
 
@@ -162,6 +168,6 @@ def mission_estimate(scenario: Scenario, params: PerformanceParams | None = None
     params = params or scenario.vehicle.planner_params
     nodes = environment_nodes(scenario.environment)
     arcs = arc_resources(nodes, params, scenario.wind.condition(params),
-                         dwell_s=scenario.replanning.dwell_s,
-                         no_dwell=frozenset({scenario.environment.base.id}))
+                         dwell_s=dwell_by_node(scenario.environment, nodes,
+                                               scenario.replanning.dwell_s))
     return route_estimate(nodes, original_route_ids(scenario), arcs)

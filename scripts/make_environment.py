@@ -20,6 +20,8 @@ BASE = (16.0, 186.0)
 CRUISE_ALT_M = 30.0
 MARGIN_M = 5.0
 N_WAYPOINTS = 53
+QUICK_SHARE = 0.4
+_GEN_BUILDINGS: tuple = ()
 
 
 def rectangle(cx: float, cy: float, w: float, h: float, angle: float) -> np.ndarray:
@@ -45,6 +47,11 @@ def make(seed: int) -> dict:
             buildings.append({"id": f"B{k:02d}", "height_m": round(height, 1),
                               "footprint_enu_m": [[round(float(x), 2), round(float(y), 2)]
                                                   for x, y in poly]})
+    global _GEN_BUILDINGS
+    from missions.environment import Building
+    _GEN_BUILDINGS = tuple(Building(id=b["id"], height_m=b["height_m"],
+                                    footprint_enu_m=np.array(b["footprint_enu_m"]))
+                           for b in buildings)
     blocking = [inflate_convex(np.array(b["footprint_enu_m"]), MARGIN_M + 3.0)
                 for b in buildings if b["height_m"] + 5.0 > CRUISE_ALT_M]
     pts: list[tuple[float, float]] = []
@@ -60,24 +67,13 @@ def make(seed: int) -> dict:
     # Number waypoints by angle around the centre so ids read naturally along a loop.
     centre = np.array([140.0, 100.0])
     pts.sort(key=lambda q: math.atan2(q[1] - centre[1], q[0] - centre[0]))
-    waypoints = [{"id": f"W{i + 1:02d}", "east_m": x, "north_m": y, "alt_m": CRUISE_ALT_M}
-                 for i, (x, y) in enumerate(pts)]
-    trajectories = {}
-    arr = np.array(pts)
-    base_angle = math.atan2(BASE[1] - centre[1], BASE[0] - centre[0])
-    # Loops alternate between an outer and an inner ring: a zig-zag inspection route whose
-    # length, with the dwell, puts the estimated flight time at 19-22 min.
-    for name, (rx, ry, phase, inner) in {"loop_a": (118, 82, 0.15, 0.45),
-                                         "loop_b": (110, 78, 0.45, 0.35),
-                                         "loop_c": (122, 84, -0.1, 0.55)}.items():
-        chosen: list[int] = []
-        for i in range(12):
-            ang = base_angle + phase + 2 * math.pi * (i + 0.5) / 12
-            f = 1.0 if i % 2 == 0 else inner
-            target = centre + [f * rx * math.cos(ang), f * ry * math.sin(ang)]
-            order = np.argsort(np.linalg.norm(arr - target, axis=1))
-            chosen.append(int(next(j for j in order if j not in chosen)))
-        trajectories[name] = [waypoints[j]["id"] for j in chosen]
+    # Inspection holds differ by site: a quick look (10-25 s) at some, a long survey (60-150 s)
+    # at others, in 5 s steps. Quick sites make the geometry of a replan matter, not only the count.
+    dwells = [float(5 * round((rng.uniform(10, 25) if rng.random() < QUICK_SHARE
+                               else rng.uniform(60, 150)) / 5)) for _ in pts]
+    waypoints = [{"id": f"W{i + 1:02d}", "east_m": x, "north_m": y, "alt_m": CRUISE_ALT_M,
+                  "dwell_s": d} for i, ((x, y), d) in enumerate(zip(pts, dwells))]
+    trajectories = pick_trajectories(pts, waypoints)
     return {
         "kind": "environment",
         "name": "urban_default",
@@ -92,6 +88,58 @@ def make(seed: int) -> dict:
         "waypoints": waypoints,
         "trajectories": trajectories,
     }
+
+
+def _loop(pts: list[tuple[float, float]], rx: float, ry: float, phase: float, inner: float
+          ) -> list[int]:
+    """12 waypoints nearest a zig-zag between an outer and an inner ring, by angle."""
+    centre = np.array([140.0, 100.0])
+    arr = np.array(pts)
+    base_angle = math.atan2(BASE[1] - centre[1], BASE[0] - centre[0])
+    chosen: list[int] = []
+    for i in range(12):
+        ang = base_angle + phase + 2 * math.pi * (i + 0.5) / 12
+        f = 1.0 if i % 2 == 0 else inner
+        target = centre + [f * rx * math.cos(ang), f * ry * math.sin(ang)]
+        order = np.argsort(np.linalg.norm(arr - target, axis=1))
+        chosen.append(int(next(j for j in order if j not in chosen)))
+    return chosen
+
+
+def pick_trajectories(pts: list[tuple[float, float]], waypoints: list[dict]) -> dict:
+    """Three loops whose still-air flight time (planner's model, default dwell) is 19.6-21.4 min,
+    so the scenarios' winds keep them inside the paper's 19-22 min."""
+    from missions.environment import Environment, Site
+    from missions.geo import GeodeticOrigin
+    from missions.performance import PLANNER_ESTIMATE, FlightCondition
+    from missions.trajectory import arc_resources, dwell_by_node, environment_nodes, route_estimate
+
+    sites = tuple(Site(id=w["id"], east_m=w["east_m"], north_m=w["north_m"], alt_m=w["alt_m"],
+                       dwell_s=w["dwell_s"]) for w in waypoints)
+    env = Environment(name="gen", source="gen", origin=GeodeticOrigin(lat_deg=0, lon_deg=0,
+                      alt_amsl_m=0), area_enu_m=AREA, cruise_alt_m=CRUISE_ALT_M,
+                      obstacle_margin_m=MARGIN_M, vertical_clearance_m=5.0,
+                      base=Site(id="BASE", east_m=BASE[0], north_m=BASE[1], alt_m=0.0),
+                      buildings=_GEN_BUILDINGS, waypoints=sites, trajectories={})
+    nodes = environment_nodes(env)
+    arcs = arc_resources(nodes, PLANNER_ESTIMATE, FlightCondition(),
+                         dwell_s=dwell_by_node(env, nodes, 85.0))
+    found: dict[str, list[str]] = {}
+    seen: set[frozenset[int]] = set()
+    for rx, ry in ((118, 82), (110, 78), (122, 84), (100, 70)):
+        for inner in (0.45, 0.35, 0.55, 0.6):
+            for phase in np.linspace(-0.5, 0.5, 11):
+                chosen = _loop(pts, rx, ry, float(phase), inner)
+                if frozenset(chosen) in seen:
+                    continue
+                ids = [waypoints[j]["id"] for j in chosen]
+                minutes = route_estimate(nodes, ["BASE", *ids, "BASE"], arcs).time_s / 60
+                if 19.6 <= minutes <= 21.4 and all(len(set(chosen) & s) < 10 for s in seen):
+                    seen.add(frozenset(chosen))
+                    found[f"loop_{'abc'[len(found)]}"] = ids
+                if len(found) == 3:
+                    return found
+    raise SystemExit(f"only {len(found)} loops in 19.6-21.4 min: change the seed")
 
 
 def main() -> None:

@@ -18,7 +18,7 @@ from missions.performance import FlightCondition, PerformanceParams
 from missions.resources import Resources
 from missions.scenario import Scenario
 from missions.trajectory import (
-    NodeSet, TrajectoryIndex, arc_resources, environment_nodes, resample_path, route_polyline,
+    NodeSet, TrajectoryIndex, arc_resources, dwell_by_node, environment_nodes, resample_path, route_polyline,
 )
 
 START_ID = "START"
@@ -62,8 +62,8 @@ def build_problem(scenario: Scenario, situation: Situation,
     remaining = tuple(scenario.waypoint_ids[situation.next_index:])
     nodes = environment_nodes(env, extra={START_ID: situation.position_enu_m}, exclude=visited)
     base = env.base.id
-    arcs = arc_resources(nodes, params, situation.condition, dwell_s=scenario.replanning.dwell_s,
-                         no_dwell=frozenset({base, START_ID}))
+    arcs = arc_resources(nodes, params, situation.condition,
+                         dwell_s=dwell_by_node(env, nodes, scenario.replanning.dwell_s))
     t_points = resample_path(route_polyline(nodes, [START_ID, *remaining, base]))
     index = TrajectoryIndex(path_points_enu_m=t_points)
     dist_to_t = index.distance_m(nodes.positions_enu_m)

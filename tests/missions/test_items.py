@@ -76,7 +76,7 @@ def test_plan_becomes_waypoints_bends_and_landing(urban_env: Environment) -> Non
     """A plan's waypoints carry the dwell, bends have none, the last item lands at base."""
     nodes = environment_nodes(urban_env)
     route = ["BASE", "W53", "W02", "W09", "BASE"]
-    planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=route, dwell_s=85.0,
+    planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=route, default_dwell_s=85.0,
                               takeoff=True)
     items = planned.mission.items
     assert items[0].command == MavCmd.NAV_TAKEOFF
@@ -86,16 +86,18 @@ def test_plan_becomes_waypoints_bends_and_landing(urban_env: Environment) -> Non
     bends = sum(1 for a, b in zip(route, route[1:])
                 for _ in nodes.paths.path(nodes.index(a), nodes.index(b))[1:-1])
     assert len(items) == 1 + 3 + bends + 1
-    holds = [it.param1 for it, o in zip(items, planned.waypoint_of_item)
-             if it.command == MavCmd.NAV_WAYPOINT]
-    assert holds.count(85.0) == 3 and all(h in (0.0, 85.0) for h in holds)
+    holds = {o: it.param1 for it, o in zip(items, planned.waypoint_of_item) if o is not None}
+    assert holds == {w: urban_env.dwell_s(w, 85.0) for w in ("W53", "W02", "W09")}
+    bend_holds = [it.param1 for it, o in zip(items, planned.waypoint_of_item)
+                  if o is None and it.command == MavCmd.NAV_WAYPOINT]
+    assert all(h == 0.0 for h in bend_holds)
 
 
 def test_plan_items_follow_the_costed_path(urban_env: Environment) -> None:
     """The item positions, joined, are the obstacle-free path the planner costed."""
     nodes = environment_nodes(urban_env)
     route = ["BASE", "W41", "W13", "BASE"]
-    planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=route, dwell_s=10.0)
+    planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=route, default_dwell_s=10.0)
     from missions.geo import geodetic_to_enu
     pts = np.array([[it.x, it.y, it.z + urban_env.origin.alt_amsl_m] for it in planned.mission.items])
     enu = geodetic_to_enu(urban_env.origin, pts)

@@ -136,60 +136,60 @@ buildings:
   - [257.19, 174.31]
   - [229.59, 181.98]
 waypoints:
-- {id: W01, east_m: 25.85, north_m: 95.11, alt_m: 30.0}
-- {id: W02, east_m: 74.73, north_m: 92.0, alt_m: 30.0}
-- {id: W03, east_m: 57.41, north_m: 88.01, alt_m: 30.0}
-- {id: W04, east_m: 13.34, north_m: 54.51, alt_m: 30.0}
-- {id: W05, east_m: 73.32, north_m: 68.69, alt_m: 30.0}
-- {id: W06, east_m: 58.38, north_m: 56.99, alt_m: 30.0}
-- {id: W07, east_m: 20.32, north_m: 13.57, alt_m: 30.0}
-- {id: W08, east_m: 107.49, north_m: 76.4, alt_m: 30.0}
-- {id: W09, east_m: 73.62, north_m: 42.5, alt_m: 30.0}
-- {id: W10, east_m: 40.98, north_m: 14.08, alt_m: 30.0}
-- {id: W11, east_m: 56.55, north_m: 19.38, alt_m: 30.0}
-- {id: W12, east_m: 91.95, north_m: 28.74, alt_m: 30.0}
-- {id: W13, east_m: 125.43, north_m: 77.59, alt_m: 30.0}
-- {id: W14, east_m: 112.05, north_m: 49.8, alt_m: 30.0}
-- {id: W15, east_m: 108.47, north_m: 32.6, alt_m: 30.0}
-- {id: W16, east_m: 128.76, north_m: 23.0, alt_m: 30.0}
-- {id: W17, east_m: 135.84, north_m: 41.8, alt_m: 30.0}
-- {id: W18, east_m: 143.82, north_m: 24.85, alt_m: 30.0}
-- {id: W19, east_m: 150.43, north_m: 47.57, alt_m: 30.0}
-- {id: W20, east_m: 157.7, north_m: 15.17, alt_m: 30.0}
-- {id: W21, east_m: 163.86, north_m: 38.55, alt_m: 30.0}
-- {id: W22, east_m: 165.51, north_m: 68.62, alt_m: 30.0}
-- {id: W23, east_m: 218.44, north_m: 31.76, alt_m: 30.0}
-- {id: W24, east_m: 182.05, north_m: 64.43, alt_m: 30.0}
-- {id: W25, east_m: 202.22, north_m: 63.5, alt_m: 30.0}
-- {id: W26, east_m: 268.8, north_m: 29.48, alt_m: 30.0}
-- {id: W27, east_m: 264.06, north_m: 46.24, alt_m: 30.0}
-- {id: W28, east_m: 249.91, north_m: 53.37, alt_m: 30.0}
-- {id: W29, east_m: 220.13, north_m: 68.2, alt_m: 30.0}
-- {id: W30, east_m: 198.51, north_m: 78.19, alt_m: 30.0}
-- {id: W31, east_m: 141.71, north_m: 99.52, alt_m: 30.0}
-- {id: W32, east_m: 227.86, north_m: 122.07, alt_m: 30.0}
-- {id: W33, east_m: 223.22, north_m: 142.32, alt_m: 30.0}
-- {id: W34, east_m: 271.15, north_m: 180.81, alt_m: 30.0}
-- {id: W35, east_m: 173.82, north_m: 124.88, alt_m: 30.0}
-- {id: W36, east_m: 200.01, north_m: 150.87, alt_m: 30.0}
-- {id: W37, east_m: 216.77, north_m: 168.71, alt_m: 30.0}
-- {id: W38, east_m: 208.74, north_m: 190.7, alt_m: 30.0}
-- {id: W39, east_m: 173.43, north_m: 154.73, alt_m: 30.0}
-- {id: W40, east_m: 177.93, north_m: 182.9, alt_m: 30.0}
-- {id: W41, east_m: 150.14, north_m: 157.33, alt_m: 30.0}
-- {id: W42, east_m: 116.64, north_m: 148.58, alt_m: 30.0}
-- {id: W43, east_m: 112.29, north_m: 125.99, alt_m: 30.0}
-- {id: W44, east_m: 58.31, north_m: 176.25, alt_m: 30.0}
-- {id: W45, east_m: 90.43, north_m: 140.43, alt_m: 30.0}
-- {id: W46, east_m: 37.89, north_m: 176.06, alt_m: 30.0}
-- {id: W47, east_m: 56.65, north_m: 155.11, alt_m: 30.0}
-- {id: W48, east_m: 18.48, north_m: 155.51, alt_m: 30.0}
-- {id: W49, east_m: 91.25, north_m: 118.4, alt_m: 30.0}
-- {id: W50, east_m: 110.3, north_m: 108.84, alt_m: 30.0}
-- {id: W51, east_m: 15.05, north_m: 127.75, alt_m: 30.0}
-- {id: W52, east_m: 58.49, north_m: 113.69, alt_m: 30.0}
-- {id: W53, east_m: 30.38, north_m: 111.55, alt_m: 30.0}
+- {id: W01, east_m: 25.85, north_m: 95.11, alt_m: 30.0, dwell_s: 145.0}
+- {id: W02, east_m: 74.73, north_m: 92.0, alt_m: 30.0, dwell_s: 15.0}
+- {id: W03, east_m: 57.41, north_m: 88.01, alt_m: 30.0, dwell_s: 110.0}
+- {id: W04, east_m: 13.34, north_m: 54.51, alt_m: 30.0, dwell_s: 20.0}
+- {id: W05, east_m: 73.32, north_m: 68.69, alt_m: 30.0, dwell_s: 15.0}
+- {id: W06, east_m: 58.38, north_m: 56.99, alt_m: 30.0, dwell_s: 80.0}
+- {id: W07, east_m: 20.32, north_m: 13.57, alt_m: 30.0, dwell_s: 130.0}
+- {id: W08, east_m: 107.49, north_m: 76.4, alt_m: 30.0, dwell_s: 110.0}
+- {id: W09, east_m: 73.62, north_m: 42.5, alt_m: 30.0, dwell_s: 100.0}
+- {id: W10, east_m: 40.98, north_m: 14.08, alt_m: 30.0, dwell_s: 135.0}
+- {id: W11, east_m: 56.55, north_m: 19.38, alt_m: 30.0, dwell_s: 120.0}
+- {id: W12, east_m: 91.95, north_m: 28.74, alt_m: 30.0, dwell_s: 110.0}
+- {id: W13, east_m: 125.43, north_m: 77.59, alt_m: 30.0, dwell_s: 20.0}
+- {id: W14, east_m: 112.05, north_m: 49.8, alt_m: 30.0, dwell_s: 15.0}
+- {id: W15, east_m: 108.47, north_m: 32.6, alt_m: 30.0, dwell_s: 105.0}
+- {id: W16, east_m: 128.76, north_m: 23.0, alt_m: 30.0, dwell_s: 20.0}
+- {id: W17, east_m: 135.84, north_m: 41.8, alt_m: 30.0, dwell_s: 25.0}
+- {id: W18, east_m: 143.82, north_m: 24.85, alt_m: 30.0, dwell_s: 100.0}
+- {id: W19, east_m: 150.43, north_m: 47.57, alt_m: 30.0, dwell_s: 65.0}
+- {id: W20, east_m: 157.7, north_m: 15.17, alt_m: 30.0, dwell_s: 25.0}
+- {id: W21, east_m: 163.86, north_m: 38.55, alt_m: 30.0, dwell_s: 110.0}
+- {id: W22, east_m: 165.51, north_m: 68.62, alt_m: 30.0, dwell_s: 120.0}
+- {id: W23, east_m: 218.44, north_m: 31.76, alt_m: 30.0, dwell_s: 100.0}
+- {id: W24, east_m: 182.05, north_m: 64.43, alt_m: 30.0, dwell_s: 15.0}
+- {id: W25, east_m: 202.22, north_m: 63.5, alt_m: 30.0, dwell_s: 15.0}
+- {id: W26, east_m: 268.8, north_m: 29.48, alt_m: 30.0, dwell_s: 90.0}
+- {id: W27, east_m: 264.06, north_m: 46.24, alt_m: 30.0, dwell_s: 95.0}
+- {id: W28, east_m: 249.91, north_m: 53.37, alt_m: 30.0, dwell_s: 145.0}
+- {id: W29, east_m: 220.13, north_m: 68.2, alt_m: 30.0, dwell_s: 95.0}
+- {id: W30, east_m: 198.51, north_m: 78.19, alt_m: 30.0, dwell_s: 25.0}
+- {id: W31, east_m: 141.71, north_m: 99.52, alt_m: 30.0, dwell_s: 120.0}
+- {id: W32, east_m: 227.86, north_m: 122.07, alt_m: 30.0, dwell_s: 25.0}
+- {id: W33, east_m: 223.22, north_m: 142.32, alt_m: 30.0, dwell_s: 15.0}
+- {id: W34, east_m: 271.15, north_m: 180.81, alt_m: 30.0, dwell_s: 15.0}
+- {id: W35, east_m: 173.82, north_m: 124.88, alt_m: 30.0, dwell_s: 135.0}
+- {id: W36, east_m: 200.01, north_m: 150.87, alt_m: 30.0, dwell_s: 130.0}
+- {id: W37, east_m: 216.77, north_m: 168.71, alt_m: 30.0, dwell_s: 95.0}
+- {id: W38, east_m: 208.74, north_m: 190.7, alt_m: 30.0, dwell_s: 80.0}
+- {id: W39, east_m: 173.43, north_m: 154.73, alt_m: 30.0, dwell_s: 20.0}
+- {id: W40, east_m: 177.93, north_m: 182.9, alt_m: 30.0, dwell_s: 65.0}
+- {id: W41, east_m: 150.14, north_m: 157.33, alt_m: 30.0, dwell_s: 135.0}
+- {id: W42, east_m: 116.64, north_m: 148.58, alt_m: 30.0, dwell_s: 65.0}
+- {id: W43, east_m: 112.29, north_m: 125.99, alt_m: 30.0, dwell_s: 80.0}
+- {id: W44, east_m: 58.31, north_m: 176.25, alt_m: 30.0, dwell_s: 95.0}
+- {id: W45, east_m: 90.43, north_m: 140.43, alt_m: 30.0, dwell_s: 85.0}
+- {id: W46, east_m: 37.89, north_m: 176.06, alt_m: 30.0, dwell_s: 105.0}
+- {id: W47, east_m: 56.65, north_m: 155.11, alt_m: 30.0, dwell_s: 80.0}
+- {id: W48, east_m: 18.48, north_m: 155.51, alt_m: 30.0, dwell_s: 85.0}
+- {id: W49, east_m: 91.25, north_m: 118.4, alt_m: 30.0, dwell_s: 15.0}
+- {id: W50, east_m: 110.3, north_m: 108.84, alt_m: 30.0, dwell_s: 15.0}
+- {id: W51, east_m: 15.05, north_m: 127.75, alt_m: 30.0, dwell_s: 125.0}
+- {id: W52, east_m: 58.49, north_m: 113.69, alt_m: 30.0, dwell_s: 10.0}
+- {id: W53, east_m: 30.38, north_m: 111.55, alt_m: 30.0, dwell_s: 20.0}
 trajectories:
-  loop_a: [W53, W02, W09, W13, W21, W24, W28, W35, W37, W41, W42, W49]
-  loop_b: [W01, W08, W12, W13, W23, W22, W32, W35, W40, W43, W47, W50]
-  loop_c: [W51, W02, W06, W14, W20, W24, W28, W30, W33, W39, W41, W45]
+  loop_a: [W47, W02, W06, W08, W18, W22, W28, W30, W33, W35, W41, W43]
+  loop_b: [W47, W50, W06, W13, W18, W22, W28, W35, W33, W31, W41, W43]
+  loop_c: [W53, W08, W09, W13, W20, W22, W28, W35, W37, W41, W42, W43]

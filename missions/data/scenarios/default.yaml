@@ -8,7 +8,7 @@ environment: ../environments/urban.yaml
 vehicle:
   past_flights: 60
   battery: {series_cells: 4, parallel_cells: 3, cell_capacity_ah: 2.2, cell_cutoff_v: 3.0}
-trajectory: loop_a
+trajectory: loop_c
 direction: counter_clockwise
 wind: {force_n: 2.5, from_deg: 250.0}
 fault: {type: cell_loss, onset_s: 207.0, magnitude: 1, arrangement: series}
@@ -17,7 +17,7 @@ replanning:
   reward_alternate: 1
   cutoff_m: 25.0
   keep_originals_minus: 1
-  dwell_s: 85.0
+  dwell_s: 85.0  # default hold where a waypoint names none
   agent_margin_frac: 0.05
   gcs_margin_frac: 0.08
 # One-shot planning (gcs plan): hovering at the 3rd waypoint once the fault is detected, with the
@@ -28,4 +28,4 @@ replan_point:
   alt_m: 30.0
   next_index: 3
   elapsed_s: 217.0
-  limits: {distance_m: 2500.0, time_s: 1000.0, energy_wh: 53.0}
+  limits: {distance_m: 2500.0, time_s: 956.0, energy_wh: 51.0}

@@ -6,18 +6,18 @@ environment: ../environments/urban.yaml
 vehicle:
   past_flights: 70
   battery: {series_cells: 4, parallel_cells: 3, cell_capacity_ah: 2.2, cell_cutoff_v: 3.0}
-trajectory: loop_c
+trajectory: loop_a
 direction: clockwise
 wind: {force_n: 3.0, from_deg: 200.0}
 fault: {type: cell_loss, onset_s: 135.0, magnitude: 1, arrangement: series}
 replanning:
   cutoff_m: 25.0
   keep_originals_minus: 1
-  dwell_s: 85.0
+  dwell_s: 85.0  # default hold where a waypoint names none
 replan_point:
   east_m: 150.14
   north_m: 157.33
   alt_m: 30.0
   next_index: 2
   elapsed_s: 145.0
-  limits: {distance_m: 2500.0, time_s: 880.0, energy_wh: 49.0}
+  limits: {distance_m: 2500.0, time_s: 949.0, energy_wh: 50.0}

@@ -14,11 +14,11 @@ fault: {type: parasitic_load, onset_s: 120.0, magnitude: 8.0, sensed: true}
 replanning:
   cutoff_m: 25.0
   keep_originals_minus: 1
-  dwell_s: 85.0
+  dwell_s: 85.0  # default hold where a waypoint names none
 replan_point:
-  east_m: 107.49
-  north_m: 76.4
+  east_m: 110.3
+  north_m: 108.84
   alt_m: 30.0
   next_index: 2
   elapsed_s: 130.0
-  limits: {distance_m: 2000.0, time_s: 650.0, energy_wh: 38.0}
+  limits: {distance_m: 2000.0, time_s: 858.0, energy_wh: 45.0}

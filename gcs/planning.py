@@ -1,0 +1,129 @@
+"""One-shot planning: a scenario (or a built problem) in, a checked plan out, any solver.
+
+Pure orchestration shared by `gcs plan`, the benchmarks, the demo and the daemon.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcs.replan.build import BuiltProblem
+from gcs.replan.exact import solve_exact
+from gcs.replan.ga import GAParams, Mods, solve_ga
+from gcs.replan.greedy import solve_greedy
+from gcs.replan.problem import ReplanProblem
+from missions.resources import Resources
+
+SOLVERS = ("ga", "exact", "greedy")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlanOutcome:
+    """A plan re-checked from scratch, in the environment's waypoint ids."""
+
+    solver: str
+    mods: str
+    order: str
+    seed: int | None
+    feasible: bool
+    route: tuple[int, ...]
+    waypoints: tuple[str, ...]
+    kept: tuple[str, ...]
+    dropped: tuple[str, ...]
+    added: tuple[str, ...]
+    reward: float
+    resources_used: Resources
+    limits: Resources
+    runtime_s: float
+    generations: int | None = None
+    optimal: bool | None = None
+    bound: float | None = None
+    gap: float | None = None
+    fallback: str | None = None  # "return_to_base" or "land" when no plan is feasible
+    extra: dict[str, object] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, object]:
+        out: dict[str, object] = {
+            "solver": self.solver, "mods": self.mods, "order": self.order, "seed": self.seed,
+            "feasible": self.feasible, "reward": self.reward, "waypoints": list(self.waypoints),
+            "kept": list(self.kept), "dropped": list(self.dropped), "added": list(self.added),
+            "resources_used": self.resources_used.to_json(), "limits": self.limits.to_json(),
+            "runtime_s": self.runtime_s, "generations": self.generations,
+        }
+        if self.solver == "exact":
+            out.update(optimal=self.optimal, bound=self.bound, gap=self.gap)
+        if not self.feasible:
+            out["fallback"] = self.fallback
+            out["result"] = ("no feasible plan: return to base directly"
+                             if self.fallback == "return_to_base" else "no feasible plan: land now")
+        out.update(self.extra)
+        return out
+
+
+def fallback_for(problem: ReplanProblem) -> str:
+    """With no plan: go home directly if that fits the limits, otherwise land where you are."""
+    return "return_to_base" if not problem.check_route([], ordered=False) else "land"
+
+
+def outcome(problem: ReplanProblem, route: list[int] | None, *, solver: str, mods: str,
+            order: str, seed: int | None, runtime_s: float, **extra: object) -> PlanOutcome:
+    ids = problem.node_ids
+    originals = [ids[i] for i in problem.originals]
+    route = list(route or [])
+    problems = problem.check_route(route, ordered=order == "ordered") if route else (
+        problem.check_route([], ordered=False))
+    feasible = not problems
+    visited = [ids[i] for i in route]
+    used = problem.route_resources(route) if route or feasible else Resources(
+        distance_m=0.0, time_s=0.0, energy_wh=0.0)
+    return PlanOutcome(
+        solver=solver, mods=mods, order=order, seed=seed, feasible=feasible,
+        route=tuple(route), waypoints=tuple(visited),
+        kept=tuple(w for w in originals if w in visited),
+        dropped=tuple(w for w in originals if w not in visited),
+        added=tuple(w for w in visited if w not in originals),
+        reward=problem.route_reward(route) if feasible else 0.0,
+        resources_used=used, limits=problem.limits, runtime_s=runtime_s,
+        fallback=None if feasible else fallback_for(problem),
+        **extra,  # type: ignore[arg-type]
+    )
+
+
+def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
+         order: str = "ordered", seed: int = 0, deadline_s: float | None = None,
+         params: GAParams | None = None, cutoff_m: float | None = None,
+         max_generations: int | None = None) -> PlanOutcome:
+    """Solve with the named solver; mod A (cutoff) applies to every solver that is asked for it."""
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}: one of {', '.join(SOLVERS)}")
+    parsed = Mods.parse(mods)
+    params = params or GAParams(**({"cutoff_m": cutoff_m} if cutoff_m is not None else {}))
+    t0 = time.perf_counter()
+    if solver == "ga":
+        if order != "ordered":
+            raise ValueError("the GA searches the ordered space; use --order ordered")
+        rng = np.random.default_rng(seed)
+        res = solve_ga(problem, params=params, mods=parsed, rng=rng, deadline_s=deadline_s,
+                       max_generations=max_generations)
+        return outcome(problem, res.route if res.feasible else None, solver="ga",
+                       mods=str(parsed), order=order, seed=seed, runtime_s=res.runtime_s,
+                       generations=res.generations,
+                       extra={"stop_reason": res.stop_reason, "restarts": res.restarts})
+    space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
+    if solver == "exact":
+        res_e = solve_exact(space, order=order, time_limit_s=deadline_s or 60.0)  # type: ignore[arg-type]
+        return outcome(problem, res_e.route, solver="exact", mods=str(parsed), order=order,
+                       seed=None, runtime_s=res_e.runtime_s, optimal=res_e.optimal,
+                       bound=res_e.bound, gap=res_e.gap)
+    route = solve_greedy(space)
+    return outcome(problem, route, solver="greedy", mods=str(parsed), order="ordered", seed=None,
+                   runtime_s=time.perf_counter() - t0)
+
+
+def route_ids(built: BuiltProblem, result: PlanOutcome) -> list[str]:
+    """START, the plan's waypoints, base: the route to turn into mission items."""
+    p = built.problem
+    return [p.node_ids[p.start], *result.waypoints, p.node_ids[p.goal]]
