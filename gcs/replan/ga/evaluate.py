@@ -70,7 +70,8 @@ def make_space(problem: ReplanProblem) -> Space:
         a.setflags(write=False)
     return Space(
         problem=problem, nodes=nodes, arcs=arcs, legs=legs,
-        rewards=problem.rewards[nodes].copy(), is_original=is_original, max_originals=min(max_orig, m), limits=limits, limit_scale=scale,
+        rewards=problem.rewards[nodes].copy(), is_original=is_original,
+        max_originals=min(max_orig, m), limits=limits, limit_scale=scale,
         dist_to_t_m=dist,
     )
 

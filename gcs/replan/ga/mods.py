@@ -9,7 +9,8 @@ _LETTERS = "ABCDE"
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Mods:
-    """A: cutoff to T; B: Algorithm 1 initialisation; C: adaptive rates; D: early stop; E: restart."""
+    """A: cutoff to T; B: Algorithm 1 initialisation; C: adaptive rates; D: early stop;
+    E: restart."""
 
     cutoff: bool = False
     fast_start: bool = False
@@ -25,7 +26,8 @@ class Mods:
             return cls()
         bad = sorted(set(cleaned) - set(_LETTERS))
         if bad:
-            raise ValueError(f"unknown modification(s) {''.join(bad)!r} in {text!r}: use A-E or vanilla")
+            raise ValueError(
+                f"unknown modification(s) {''.join(bad)!r} in {text!r}: use A-E or vanilla")
         if len(set(cleaned)) != len(cleaned):
             raise ValueError(f"repeated modification in {text!r}")
         return cls(

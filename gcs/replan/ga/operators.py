@@ -18,7 +18,7 @@ class MutationOp(IntEnum):
 
 def select_parents(fitness: NDArray[np.float64], pairs: int,
                    rng: np.random.Generator) -> NDArray[np.int64]:
-    """Algorithm 4 line 21: (pairs, 2) parent indices drawn with probability proportional to fitness.
+    """Algorithm 4 line 21: (pairs, 2) parent indices, drawn in proportion to fitness.
 
     A pair may repeat an individual; when no candidate has positive fitness the draw is uniform.
     """

@@ -1,4 +1,4 @@
-"""GA parameters: Table 1 of the paper, plus the values the paper leaves open (docs/ga-choices.md)."""
+"""GA parameters: the paper's Table 1, plus what the paper leaves open (docs/ga-choices.md)."""
 
 from __future__ import annotations
 

@@ -28,7 +28,7 @@ def initial_rates(params: GAParams) -> Rates:
 
 def classify(*, mean_fitness: float, target: float, similarity: float, since_improvement: int,
              params: GAParams) -> Regime:
-    """The three regimes; "not improving" with the target reached is the third regime, not the first.
+    """The three regimes; "not improving" with the target reached is the third, not the first.
 
     The text lists "isn't improving" under the first regime too, which would leave the third one
     unreachable, so the first regime is: below target, or similarity above the low-diversity mark.
@@ -49,7 +49,7 @@ def _toward(value: float, goal: float, step: float) -> float:
 
 
 def adapt_rates(rates: Rates, regime: Regime, params: GAParams) -> Rates:
-    """One step: alpha moves crossover and mutation, beta moves elitism; results clipped to bounds."""
+    """One step: alpha moves crossover and mutation, beta elitism; clipped to the bounds."""
     a, b = params.alpha, params.beta
     if regime is Regime.EXPLORE:
         x, mu, e = rates.crossover + a, rates.mutation + a, rates.elitism - b

@@ -1,70 +1,24 @@
-"""Algorithm 4: the Fast-Start Adaptive GA main loop (each modification switchable)."""
+"""The GA's entry point: Algorithm 4 on the trajectory order, or (free order) on tour orders."""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import replace
+from typing import Literal
 
 import numpy as np
 
-from gcs.replan.ga.diversity import similarity
-from gcs.replan.ga.evaluate import Evaluation, Masks, Space, evaluate, make_space
+from gcs.replan.ga.evaluate import make_space
+from gcs.replan.ga.evolve import Run, evolve
+from gcs.replan.ga.free_order import giant_tour_order, improve_route, order_around
 from gcs.replan.ga.mods import Mods
-from gcs.replan.ga.operators import crossover, mutate, select_parents
 from gcs.replan.ga.params import GAParams
-from gcs.replan.ga.population import fast_start_population, random_population
-from gcs.replan.ga.rates import Rates, adapt_rates, classify, initial_rates
 from gcs.replan.ga.result import GAResult, GenerationStats
-from gcs.replan.ga.target import target_fitness
 from gcs.replan.problem import ReplanProblem
 
-_TIE = 1e-9
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Best:
-    """C*: its mask, fitness and utilisation (share of the tightest limit used)."""
-
-    mask: Masks
-    fitness: float
-    utilisation: float
-
-
-def better_candidate(best: Best | None, population: Masks, ev: Evaluation) -> Best | None:
-    """Lines 26-27: the new C* if the generation's best C-hat replaces it, else None.
-
-    C-hat is the fittest feasible candidate, the least utilised among equals. It replaces C* when
-    it is fitter, or equally fit and uses less: R(C-hat) < R(C*) compares the utilisation of the
-    tightest resource, max_k R_k / r_max_k, so the safer plan wins a tie.
-    """
-    feasible = np.flatnonzero(ev.feasible)
-    if len(feasible) == 0:
-        return None
-    top = ev.fitness[feasible].max()
-    ties = feasible[ev.fitness[feasible] >= top - _TIE]
-    k = int(ties[np.argmin(ev.utilisation[ties])])
-    hat = Best(mask=population[k].copy(), fitness=float(ev.fitness[k]),
-               utilisation=float(ev.utilisation[k]))
-    if best is None or hat.fitness > best.fitness + _TIE:
-        return hat
-    if abs(hat.fitness - best.fitness) <= _TIE and hat.utilisation < best.utilisation - _TIE:
-        return hat
-    return None
-
-
-def _next_generation(space: Space, population: Masks, ev: Evaluation, rates: Rates,
-                     rng: np.random.Generator) -> tuple[Masks, Evaluation]:
-    """Lines 18-25: elites, fitness-weighted parents, crossover, mutation."""
-    size = len(population)
-    n_elite = min(size, max(1, int(rates.elitism * size)))
-    elite = np.argsort(-ev.fitness, kind="stable")[:n_elite]
-    pairs = select_parents(ev.fitness, size - n_elite, rng)
-    children, child_ev = crossover(space, population[pairs[:, 0]], population[pairs[:, 1]],
-                                   rates.crossover, rng, eval_a=ev.take(pairs[:, 0]))
-    children, child_ev = mutate(space, children, rates.mutation, rng, ev=child_ev)
-    return (np.concatenate([population[elite], children]),
-            Evaluation.concat([ev.take(elite), child_ev]))
+# Free order: GA rounds, each over the order the previous round's best plan defines.
+FREE_ROUNDS = 4
 
 
 def solve_ga(
@@ -76,78 +30,50 @@ def solve_ga(
     deadline_s: float | None = None,
     max_generations: int | None = None,
     on_generation: Callable[[GenerationStats], None] | None = None,
+    order: Literal["ordered", "free"] = "ordered",
 ) -> GAResult:
     """Run the GA; anytime: at ``deadline_s`` (wall clock, checked between generations) it returns
     the best so far. ``max_generations`` caps theta_N. Same rng state => same result.
+
+    ``order="free"`` (not in the paper; for instances without a trajectory order, such as the
+    classic OP): up to FREE_ROUNDS runs, the first over a giant tour of all candidates, each later
+    one over the previous best plan with the other candidates inserted where they cost least.
+    Every round's best plan gets its visiting order 2-opted and is filled by cheapest insertion;
+    rounds stop when one does not improve. Its route is checked with ``ordered=False``.
     """
+    if order not in ("ordered", "free"):
+        raise ValueError(f"order must be 'ordered' or 'free', got {order!r}")
     t0 = time.perf_counter()
     search = problem.within_cutoff(params.cutoff_m) if mods.cutoff else problem
-    space = make_space(search)
-    target = target_fitness(space)
-
-    def initial() -> Masks:
-        if mods.fast_start:
-            return fast_start_population(space, params.population_size, params.distance_floor_m,
-                                         rng)
-        return random_population(space, params.population_size, rng)
-
-    population = initial()
-    ev = evaluate(space, population)
-    # Anytime: the initial population's best counts, so an early deadline still returns a plan.
-    best = better_candidate(None, population, ev)
-    rates = initial_rates(params)
-    since_improvement, resets, restarts = 1, 0, 0
     n_gen = params.generations if max_generations is None else min(params.generations,
                                                                    max_generations)
-    history: list[GenerationStats] = []
-    stop_reason = "generations"
-    for j in range(1, n_gen + 1):
-        if deadline_s is not None and time.perf_counter() - t0 >= deadline_s:
-            stop_reason = "deadline"
-            break
-        mean_fitness = float(ev.fitness.mean())
-        delta = similarity(population)
-        plateau = since_improvement % params.improvement_iterations == 0
-        regime = None
-        restarted = False
-        if mods.restart and (plateau or (delta > params.restart_similarity
-                                         and mean_fitness < target)):
-            resets += 1
-            restarts += 1
-            # Line 14 halts right after the theta_reset-th restart, so its population is not built.
-            if mods.early_stop and resets >= params.resets_to_halt:
-                stop_reason = "restarts"
+
+    def run(p: ReplanProblem, first: int) -> tuple[Run, list[int]]:
+        space = make_space(p)
+        out = evolve(space, params=params, mods=mods, rng=rng, t0=t0, deadline_s=deadline_s,
+                     n_gen=n_gen, first_generation=first, on_generation=on_generation)
+        return out, [] if out.best is None else space.route(out.best.mask)
+
+    if order == "ordered":
+        result, route = run(search, 1)
+        runs = [result]
+    else:
+        runs, route, rank = [], [], giant_tour_order(search)
+        for _ in range(FREE_ROUNDS):
+            result, found = run(replace(search, order=rank), 1 + sum(len(r.history) for r in runs))
+            runs.append(result)
+            found = improve_route(search, found) if result.best is not None else found
+            better = len(runs) == 1 or search.route_reward(found) > search.route_reward(route)
+            if better:
+                route = found
+            if not better or result.stop_reason == "deadline":
                 break
-            population = initial()
-            ev = evaluate(space, population)
-            restarted = True
-        elif mods.early_stop and not mods.restart and plateau:
-            stop_reason = "early_stop"
-            break
-        elif mods.adaptive:
-            regime = classify(mean_fitness=mean_fitness, target=target, similarity=delta,
-                              since_improvement=since_improvement, params=params)
-            rates = adapt_rates(rates, regime, params)
-        population, ev = _next_generation(space, population, ev, rates, rng)
-        new_best = better_candidate(best, population, ev)
-        if new_best is not None:
-            best, since_improvement, resets = new_best, 1, 0
-        else:
-            since_improvement += 1
-        stats = GenerationStats(
-            generation=j, best_fitness=0.0 if best is None else best.fitness,
-            mean_fitness=float(ev.fitness.mean()), similarity=delta,
-            crossover_rate=rates.crossover, mutation_rate=rates.mutation,
-            elitism_rate=rates.elitism, regime=None if regime is None else regime.name,
-            restarted=restarted, elapsed_s=time.perf_counter() - t0,
-        )
-        history.append(stats)
-        if on_generation is not None:
-            on_generation(stats)
-    route = [] if best is None else space.route(best.mask)
+            rank = order_around(search, route)
+    history = tuple(s for r in runs for s in r.history)
     return GAResult(
         route=route, reward=problem.route_reward(route), resources=problem.route_resources(route),
-        feasible=not problem.check_route(route, ordered=True), generations=len(history),
-        runtime_s=time.perf_counter() - t0, restarts=restarts, target_fitness=target,
-        stop_reason=stop_reason, mods=str(mods), history=tuple(history),
+        feasible=not problem.check_route(route, ordered=order == "ordered"),
+        generations=len(history), runtime_s=time.perf_counter() - t0,
+        restarts=sum(r.restarts for r in runs), target_fitness=runs[0].target,
+        stop_reason=runs[-1].stop_reason, mods=str(mods), history=history,
     )

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from gcs.replan.ga import GAParams, GenerationStats, Mods, solve_ga
 from gcs.replan.ga.evaluate import Evaluation
-from gcs.replan.ga.solver import Best, better_candidate
+from gcs.replan.ga.evolve import Best, better_candidate
 from gcs.replan.problem import ReplanProblem, Resources
 from tests.gcs.replan.conftest import build_synthetic_problem, make_problem
 
