@@ -1,0 +1,45 @@
+"""Rich views for the ground station (the only gcs modules besides cli.py that import rich)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from gcs.planning import PlanOutcome
+from missions.scenario import Scenario
+
+
+def print_plan(scenario: Scenario, result: PlanOutcome, *, plot: Path | None = None,
+               console: Console | None = None) -> None:
+    console = console or Console()
+    title = (f"{scenario.name}: {result.solver}"
+             + (f" [{result.mods}]" if result.solver == "ga" else "")
+             + f", order {result.order}")
+    table = Table(title=title)
+    table.add_column("waypoints")
+    table.add_column("ids")
+    table.add_row("kept", ", ".join(result.kept) or "-")
+    table.add_row("dropped", ", ".join(result.dropped) or "-")
+    table.add_row("added", ", ".join(result.added) or "-")
+    table.add_row("flown", " -> ".join(["START", *result.waypoints, "BASE"]))
+    console.print(table)
+    res = Table(title="resources")
+    for col in ("", "distance m", "flight time s", "energy Wh"):
+        res.add_column(col)
+    u, lim = result.resources_used, result.limits
+    res.add_row("used", f"{u.distance_m:.0f}", f"{u.time_s:.0f}", f"{u.energy_wh:.2f}")
+    res.add_row("limit", f"{lim.distance_m:.0f}", f"{lim.time_s:.0f}", f"{lim.energy_wh:.2f}")
+    console.print(res)
+    extra = ""
+    if result.solver == "exact":
+        extra = f", optimal {result.optimal}, bound {result.bound:g}, gap {result.gap:.2%}"
+    if result.generations is not None:
+        extra += f", {result.generations} generations"
+    console.print(f"reward [bold]{result.reward:g}[/bold]; runtime {result.runtime_s:.3f} s{extra}")
+    if not result.feasible:
+        console.print(f"[red]no feasible plan[/red]: {result.fallback.replace('_', ' ')}"
+                      if result.fallback else "[red]no feasible plan[/red]")
+    if plot is not None:
+        console.print(f"figure: {plot}")
