@@ -106,10 +106,25 @@ def home_item(home: GeoPoint) -> MissionItem:
     )
 
 
+def _shift_jumps(items: list[MissionItem], by: int) -> list[MissionItem]:
+    """DO_JUMP targets: the model numbers items from 1 (home 0, as files do); PX4 seqs from 0."""
+    from dataclasses import replace
+
+    return [replace(it, param1=it.param1 + by) if it.command == MavCmd.DO_JUMP
+            and math.isfinite(it.param1) else it for it in items]
+
+
 def mission_to_rows(mission: Mission, flavour: Flavour | str = Flavour.PX4) -> list[ItemRow]:
-    """The rows to upload. ArduPilot needs a home (seq 0); an empty mission is no rows."""
+    """The rows to upload. ArduPilot needs a home (seq 0); an empty mission is no rows.
+
+    In a Mission, DO_JUMP param1 is the 1-based number of the target item (home = 0), the
+    convention of .plan doJumpId and .waypoints; on the wire that is ArduPilot's seq and PX4's
+    seq + 1.
+    """
     flavour = Flavour(flavour)
     items = list(mission.items)
+    if flavour is Flavour.PX4 and mission.mission_type == MissionType.MISSION:
+        items = _shift_jumps(items, -1)
     if flavour is Flavour.ARDUPILOT and mission.mission_type == MissionType.MISSION:
         if mission.home is None:
             raise ValueError("the ArduPilot flavour keeps home at seq 0: the mission needs a home")
@@ -131,7 +146,10 @@ def rows_to_mission(
         h = row_to_item(ordered[0])
         home = GeoPoint(lat_deg=h.x, lon_deg=h.y, alt_amsl_m=h.z)
         ordered = ordered[1:]
-    return Mission(items=tuple(row_to_item(r) for r in ordered), home=home, mission_type=mission_type)
+    items = [row_to_item(r) for r in ordered]
+    if flavour is Flavour.PX4 and mission_type == MissionType.MISSION:
+        items = _shift_jumps(items, +1)
+    return Mission(items=tuple(items), home=home, mission_type=mission_type)
 
 
 _ROW_STRUCT = struct.Struct("<HBHBffffiifB")

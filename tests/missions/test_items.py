@@ -104,3 +104,17 @@ def test_plan_items_follow_the_costed_path(urban_env: Environment) -> None:
     expected = np.concatenate([nodes.paths.path(nodes.index(a), nodes.index(b))[1:]
                                for a, b in zip(route, route[1:])])
     assert np.allclose(enu[:, :2], expected[:, :2], atol=1e-6)
+
+
+@pytest.mark.parametrize(("flavour", "wire_target"), [(Flavour.PX4, 0), (Flavour.ARDUPILOT, 1)])
+def test_do_jump_targets_the_same_item_in_both_flavours(flavour: Flavour, wire_target: int) -> None:
+    """A DO_JUMP to item 1 (file numbering) jumps to the first item's seq on each autopilot."""
+    m = Mission(home=HOME, items=(
+        waypoint(lat_deg=47.3978, lon_deg=8.5457, alt_rel_m=30.0),
+        MissionItem(command=MavCmd.DO_JUMP, frame=MavFrame.MISSION, param1=1.0, param2=3.0),
+    ))
+    rows = mission_to_rows(m, flavour)
+    jump = next(r for r in rows if r.command == MavCmd.DO_JUMP)
+    assert jump.param1 == wire_target
+    assert rows[wire_target].command == MavCmd.NAV_WAYPOINT and rows[wire_target].frame != 0
+    assert rows_to_mission(rows, flavour).items[1].param1 == 1.0
