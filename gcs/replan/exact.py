@@ -18,6 +18,7 @@ exceeds a limit, per resource) are left out before the model is built.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Literal
 
@@ -27,6 +28,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import shortest_path
 
+from gcs.replan._incumbent import quick_route
 from gcs.replan.problem import ReplanProblem, Resources
 
 Order = Literal["ordered", "free"]
@@ -35,6 +37,9 @@ Order = Literal["ordered", "free"]
 _MIP_REL_GAP = 1e-9
 # Same slack as Resources.within, so pruning never removes an arc check_route would accept.
 _TOL = 1e-9
+# Passed through scipy to HiGHS verbatim. The incumbent comes from quick_route, so HiGHS's own
+# primal heuristics mostly cost time (measured: about 2x slower on the classic instances).
+_HIGHS = {"mip_heuristic_effort": 0.0}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -62,6 +67,23 @@ class _Model:
     arcs: NDArray[np.int64]  # (A, 2) global node indices
     cands: NDArray[np.int64]  # candidates that keep at least one arc in and out
     costs: NDArray[np.float64]  # (3, A) distance, time, energy per arc
+    lower: NDArray[np.float64]  # (3, A) least resource on arrival over the arc
+    upper: NDArray[np.float64]  # (3, A) most resource on arrival that still reaches the goal
+    flowed: tuple[int, ...]  # resources that carry a flow (duplicates of another are skipped)
+
+    @property
+    def n_arc(self) -> int:
+        return len(self.arcs)
+
+    @property
+    def n_var(self) -> int:
+        return self.n_arc * (1 + len(self.flowed)) + len(self.cands)
+
+    def y_col(self) -> dict[int, int]:
+        return {int(c): self.n_arc + k for k, c in enumerate(self.cands)}
+
+    def f_col0(self, r_pos: int) -> int:
+        return self.n_arc + len(self.cands) + r_pos * self.n_arc
 
 
 def _usable_arcs(problem: ReplanProblem, order: Order) -> _Model:
@@ -84,9 +106,9 @@ def _usable_arcs(problem: ReplanProblem, order: Order) -> _Model:
     ).astype(np.int64)
     mats = (problem.distance_m, problem.time_s, problem.energy_wh)
     limits = problem.limits.as_array()
+    sps = [shortest_path(mat, method="D", directed=True) for mat in mats]
     keep = np.ones(len(arcs), dtype=bool)
-    for mat, limit in zip(mats, limits):
-        sp = shortest_path(mat, method="D", directed=True)
+    for mat, sp, limit in zip(mats, sps, limits):
         lower = sp[s, arcs[:, 0]] + mat[arcs[:, 0], arcs[:, 1]] + sp[arcs[:, 1], g]
         keep &= lower <= limit * (1 + _TOL) + _TOL
     arcs = arcs[keep]
@@ -95,33 +117,48 @@ def _usable_arcs(problem: ReplanProblem, order: Order) -> _Model:
     # A candidate that lost all its in- or out-arcs cannot be visited: drop its dangling arcs.
     ends_ok = np.isin(arcs[:, 0], np.append(used, s)) & np.isin(arcs[:, 1], np.append(used, g))
     arcs = arcs[ends_ok]
-    costs = np.stack([mat[arcs[:, 0], arcs[:, 1]] for mat in mats])
-    return _Model(arcs=arcs, cands=used, costs=costs)
+    i, j = arcs[:, 0], arcs[:, 1]
+    costs = np.stack([mat[i, j] for mat in mats])
+    lower = np.stack([sp[s, i] + mat[i, j] for mat, sp in zip(mats, sps)])
+    upper = np.stack([limit - sp[j, g] for sp, limit in zip(sps, limits)])
+    upper = np.maximum(upper + _TOL * (1 + limits[:, None]), lower)
+    flowed: list[int] = []
+    for r in range(3):
+        dup = any(
+            limits[q] == limits[r] and np.array_equal(costs[q], costs[r]) for q in flowed
+        )
+        if not dup:
+            flowed.append(r)
+    return _Model(
+        arcs=arcs, cands=used, costs=costs, lower=lower, upper=upper, flowed=tuple(flowed)
+    )
 
 
-def _rows(model: _Model, problem: ReplanProblem) -> tuple[list[LinearConstraint], int]:
-    """Flow, resource and most-originals rows; returns them and the number of variables."""
-    arcs, cands = model.arcs, model.cands
-    n_arc, n_c = len(arcs), len(cands)
-    n_var = n_arc + n_c
-    col_of = {int(c): n_arc + k for k, c in enumerate(cands)}
+def _rows(model: _Model, problem: ReplanProblem) -> list[LinearConstraint]:
+    """Flow, resource, resource-flow and most-originals rows."""
+    arcs, cands, n_arc = model.arcs, model.cands, model.n_arc
+    col_of = model.y_col()
     s, g = problem.start, problem.goal
-    rows, cols, vals, lo, hi = [], [], [], [], []
+    rows: list[int] = []
+    cols: list[int] = []
+    vals: list[float] = []
+    lo: list[float] = []
+    hi: list[float] = []
 
     def add(r_cols: list[int], r_vals: list[float], r_lo: float, r_hi: float) -> None:
-        r = len(lo)
-        rows.extend([r] * len(r_cols))
+        rows.extend([len(lo)] * len(r_cols))
         cols.extend(r_cols)
         vals.extend(r_vals)
         lo.append(r_lo)
         hi.append(r_hi)
 
     idx = np.arange(n_arc)
-    add(idx[arcs[:, 0] == s].tolist(), [1.0] * int(np.sum(arcs[:, 0] == s)), 1.0, 1.0)
-    add(idx[arcs[:, 1] == g].tolist(), [1.0] * int(np.sum(arcs[:, 1] == g)), 1.0, 1.0)
+    out_of = {int(v): idx[arcs[:, 0] == v].tolist() for v in (s, *cands)}
+    into = {int(v): idx[arcs[:, 1] == v].tolist() for v in (g, *cands)}
+    add(out_of[s], [1.0] * len(out_of[s]), 1.0, 1.0)
+    add(into[g], [1.0] * len(into[g]), 1.0, 1.0)
     for c in cands:
-        for end in (0, 1):
-            a = idx[arcs[:, end] == c].tolist()
+        for a in (out_of[int(c)], into[int(c)]):
             add([*a, col_of[int(c)]], [1.0] * len(a) + [-1.0], 0.0, 0.0)
     for r, limit in enumerate(problem.limits.as_array()):
         add(idx.tolist(), model.costs[r].tolist(), -np.inf, float(limit))
@@ -129,8 +166,26 @@ def _rows(model: _Model, problem: ReplanProblem) -> tuple[list[LinearConstraint]
         kept = [col_of[int(o)] for o in problem.originals if int(o) in col_of]
         if kept:
             add(kept, [1.0] * len(kept), -np.inf, float(problem.max_originals))
-    a = coo_matrix((vals, (rows, cols)), shape=(len(lo), n_var)).tocsr()
-    return [LinearConstraint(a, np.array(lo), np.array(hi))], n_var
+    # Resource flow f_ij: the resource used on arrival at j. It rises along the route by each
+    # arc's cost, so no cycle can carry it (for positive costs), and its per-arc bounds use
+    # the shortest ways from the start and to the goal: far stronger than one aggregate row.
+    for pos, r in enumerate(model.flowed):
+        f0 = model.f_col0(pos)
+        cost = model.costs[r]
+        for v in (s, *cands):
+            v = int(v)
+            outs = out_of[v]
+            ins = into.get(v, []) if v != s else []
+            add(
+                [f0 + k for k in outs] + [f0 + k for k in ins] + outs,
+                [1.0] * len(outs) + [-1.0] * len(ins) + [-float(cost[k]) for k in outs],
+                0.0, 0.0,
+            )
+        for k in range(n_arc):
+            add([f0 + k, k], [1.0, -float(model.lower[r, k])], 0.0, np.inf)
+            add([f0 + k, k], [1.0, -float(model.upper[r, k])], -np.inf, 0.0)
+    a = coo_matrix((vals, (rows, cols)), shape=(len(lo), model.n_var)).tocsr()
+    return [LinearConstraint(a, np.array(lo), np.array(hi))]
 
 
 def _two_cycle_rows(model: _Model) -> list[LinearConstraint]:
@@ -151,7 +206,7 @@ def _two_cycle_rows(model: _Model) -> list[LinearConstraint]:
         r += 1
     if r == 0:
         return []
-    a = coo_matrix((vals, (rows, cols)), shape=(r, n_arc + len(model.cands))).tocsr()
+    a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_var)).tocsr()
     return [LinearConstraint(a, -np.inf, 0.0)]
 
 
@@ -170,7 +225,7 @@ def _subtour_rows(model: _Model, cycles: list[list[int]]) -> LinearConstraint:
             cols += inside + others
             vals += [1.0] * len(inside) + [-1.0] * len(others)
             r += 1
-    a = coo_matrix((vals, (rows, cols)), shape=(r, n_arc + len(model.cands))).tocsr()
+    a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_var)).tocsr()
     return LinearConstraint(a, -np.inf, 0.0)
 
 
@@ -201,9 +256,25 @@ def _nogood_row(model: _Model, x: NDArray[np.float64]) -> LinearConstraint:
     used = np.flatnonzero(x[: len(model.arcs)] > 0.5)
     a = coo_matrix(
         (np.ones(len(used)), (np.zeros(len(used), dtype=int), used)),
-        shape=(1, len(model.arcs) + len(model.cands)),
+        shape=(1, model.n_var),
     ).tocsr()
     return LinearConstraint(a, -np.inf, len(used) - 1.0)
+
+
+def _better(reward: float) -> float:
+    """The least reward that counts as an improvement on ``reward``."""
+    return reward + 1e-7 * max(1.0, abs(reward))
+
+
+def _cutoff_rows(
+    model: _Model, problem: ReplanProblem, best: list[int] | None
+) -> list[LinearConstraint]:
+    """Ask only for routes strictly better than the incumbent."""
+    if best is None:
+        return []
+    row = np.zeros((1, model.n_var))
+    row[0, model.n_arc : model.n_arc + len(model.cands)] = problem.rewards[model.cands]
+    return [LinearConstraint(row, _better(problem.route_reward(best)), np.inf)]
 
 
 def _gap(bound: float, reward: float) -> float:
@@ -215,28 +286,40 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
     t0 = time.perf_counter()
     ordered = order == "ordered"
     model = _usable_arcs(problem, order)
-    base, n_var = _rows(model, problem)
+    base = _rows(model, problem)
+    n_var = model.n_var
+    integrality = np.zeros(n_var)
+    integrality[: model.n_arc + len(model.cands)] = 1
+    upper = np.ones(n_var)
+    upper[model.n_arc + len(model.cands):] = np.inf
     cuts = [] if ordered else _two_cycle_rows(model)
     c = np.zeros(n_var)
-    c[len(model.arcs):] = -problem.rewards[model.cands]
-    best: list[int] | None = [] if not problem.check_route([], ordered=ordered) else None
+    c[model.n_arc : model.n_arc + len(model.cands)] = -problem.rewards[model.cands]
+    best = quick_route(problem, ordered=ordered, rng=np.random.default_rng(0))
     bound = float(np.sum(np.maximum(problem.rewards[model.cands], 0.0)))
     rounds = 0
     status = "time_limit"
     while True:
         left_s = time_limit_s - (time.perf_counter() - t0)
+        if best is not None and bound <= _better(problem.route_reward(best)):
+            status = "optimal"
+            break
         if left_s <= 0:
             break
         rounds += 1
-        res = milp(
-            c,
-            constraints=base + cuts,
-            integrality=np.ones(n_var),
-            bounds=Bounds(0.0, 1.0),
-            options={"time_limit": left_s, "mip_rel_gap": _MIP_REL_GAP},
-        )
+        with warnings.catch_warnings():
+            # scipy warns that it passes HiGHS options it does not know; that is what we want.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            res = milp(
+                c,
+                constraints=base + cuts + _cutoff_rows(model, problem, best),
+                integrality=integrality,
+                bounds=Bounds(0.0, upper),
+                options={"time_limit": left_s, "mip_rel_gap": _MIP_REL_GAP, **_HIGHS},
+            )
         if res.status == 2:
-            # Cuts only remove non-simple or out-of-tolerance routes, so an incumbent is optimal.
+            # Only routes no better than the incumbent, non-simple ones, or ones out of
+            # tolerance were cut off, so an incumbent is optimal.
             status = "infeasible" if best is None else "optimal"
             break
         if res.status not in (0, 1):
@@ -268,8 +351,7 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
             rounds=rounds,
         )
     reward = problem.route_reward(best)
-    if status == "optimal":
-        bound = max(bound, reward)
+    bound = max(bound, reward)
     return ExactResult(
         route=best, reward=reward, resources=problem.route_resources(best),
         optimal=status == "optimal", bound=bound,
