@@ -1,0 +1,110 @@
+"""`gcs bench ...`: the planner benchmarks (ablation, anytime, op). Tables on screen, JSON on disk."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import Progress
+from rich.table import Table
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    bench = sub.add_parser("bench", help="planner benchmarks")
+    kinds = bench.add_subparsers(dest="bench", required=True, parser_class=type(bench))
+    a = kinds.add_parser("ablation", help="Table 2: trials vanilla..ABCDE against the optimum")
+    a.add_argument("--scenario", action="append", default=None,
+                   help="scenario name (repeatable; default figure5)")
+    a.add_argument("--runs", type=int, default=30)
+    a.add_argument("--out", type=Path, default=Path("out"))
+    a.set_defaults(handler=_ablation)
+    t = kinds.add_parser("anytime", help="Figure 3: reward against runtime, all cores vs one")
+    t.add_argument("--scenario", default="default")
+    t.add_argument("--mods", default="ABC")
+    t.add_argument("--seeds", type=int, default=5)
+    t.add_argument("--horizon", type=float, default=30.0, metavar="S")
+    t.add_argument("--out", type=Path, default=Path("out"))
+    t.set_defaults(handler=_anytime)
+    o = kinds.add_parser("op", help="classic OP instances and our exports: GA, exact, OR-Tools, PyVRP")
+    o.add_argument("rest", nargs=argparse.REMAINDER)
+    o.set_defaults(handler=_op)
+
+
+def _ablation(args: argparse.Namespace) -> int:
+    from gcs.bench.ablation import TRIALS, markdown, run_ablation, write
+
+    console = Console()
+    for name in args.scenario or ["figure5"]:
+        with Progress(console=console, transient=True) as progress:
+            task = progress.add_task(f"ablation {name}", total=len(TRIALS) * args.runs)
+            result = run_ablation(name, runs=args.runs,
+                                  progress=lambda mods, seed: progress.advance(task))
+        j, m = write(result, args.out, f"ablation_{name}")
+        console.print(markdown(result))
+        console.print(f"wrote {j} and {m}")
+    return 0
+
+
+def _curve_job(scenario: str, mods: str, seeds: int, horizon: float, core: int | None
+               ) -> tuple[dict[str, object], float]:
+    from gcs.bench.anytime import anytime_curve, pin_to_core
+
+    if core is not None:
+        pin_to_core(core)
+    curve, optimum = anytime_curve(scenario, mods=mods, seeds=seeds, horizon_s=horizon,
+                                   pinned_core=core)
+    return asdict(curve), optimum
+
+
+def _anytime(args: argparse.Namespace) -> int:
+    console = Console()
+    curves = []
+    optimum = 0.0
+    # One worker at a time, so the two curves never compete for a core.
+    for core in (None, 0):
+        with ProcessPoolExecutor(max_workers=1) as pool:
+            curve, optimum = pool.submit(_curve_job, args.scenario, args.mods, args.seeds,
+                                         args.horizon, core).result()
+        curves.append(curve)
+    table = Table(title=f"anytime on {args.scenario} [{args.mods}], median of {args.seeds} seeds; "
+                        f"optimum {optimum:g}")
+    table.add_column("runtime s")
+    for c in curves:
+        table.add_column("one core pinned" if c["pinned_core"] is not None else "unpinned")
+    for k, t in enumerate(curves[0]["checkpoints_s"]):
+        table.add_row(f"{t:g}", *(f"{c['median_reward'][k]:g}" for c in curves))
+    console.print(table)
+    args.out.mkdir(parents=True, exist_ok=True)
+    doc = {"scenario": args.scenario, "mods": args.mods, "seeds": args.seeds,
+           "optimum": optimum, "curves": curves}
+    (args.out / "anytime.json").write_text(json.dumps(doc, indent=1))
+    _plot_anytime(doc, args.out / "anytime.png")
+    console.print(f"wrote {args.out / 'anytime.json'} and {args.out / 'anytime.png'}")
+    return 0
+
+
+def _plot_anytime(doc: dict[str, object], path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    from missions.plotting import save
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for c in doc["curves"]:  # type: ignore[union-attr]
+        label = "one core pinned" if c["pinned_core"] is not None else "unpinned"
+        ax.step(c["checkpoints_s"], c["median_reward"], where="post", label=label)
+    ax.axhline(doc["optimum"], color="k", ls="--", lw=1, label="proven optimum")  # type: ignore[arg-type]
+    ax.set_xscale("log")
+    ax.set_xlabel("runtime (s)")
+    ax.set_ylabel("reward (median over seeds)")
+    ax.legend()
+    save(fig, path)
+
+
+def _op(args: argparse.Namespace) -> int:
+    from gcs.bench.op import main as op_main
+
+    return int(op_main(args.rest))
