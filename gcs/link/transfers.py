@@ -1,0 +1,133 @@
+"""The mission-protocol machines of missions/mavlink driven over a Router on wall time.
+
+Every upload is verified by readback: the vehicle's mission is downloaded again and compared row
+for row (NaN-aware) and by CRC32. An upload whose final ACK was lost (outcome unknown) is
+settled by that same readback instead of being repeated blindly.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from gcs.link.router import Router
+from missions.items import ItemRow, rows_crc32
+from missions.mavlink.mission_client import DownloadClient, UploadClient
+from missions.mavlink.transfer import Failed, ProtocolTimeouts, Succeeded, TransferResult
+
+log = logging.getLogger(__name__)
+
+MISSION_MESSAGES = ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT",
+                    "MISSION_ITEM_INT")
+_IDLE_WAKE_S = 0.05
+
+
+class UploadError(RuntimeError):
+    """An upload that could not be completed and verified; ``detail`` says at which step."""
+
+    def __init__(self, detail: str, *, failure: Failed | None = None) -> None:
+        self.detail = detail
+        self.failure = failure
+        super().__init__(detail)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VerifiedUpload:
+    rows: tuple[ItemRow, ...]
+    crc32: int
+    attempts: int
+    upload_s: float
+    readback_s: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Target:
+    """Where a transfer goes and who we are on the wire."""
+
+    system_id: int
+    component_id: int
+    source_system: int
+    source_component: int
+    timeouts: ProtocolTimeouts = field(default_factory=ProtocolTimeouts)
+
+
+async def _drive(router: Router, machine: UploadClient | DownloadClient, target: Target) -> TransferResult:
+    loop = asyncio.get_running_loop()
+    inbox: asyncio.Queue[Any] = asyncio.Queue()
+
+    def take(msg: Any, _link: str) -> None:
+        if msg.get_srcSystem() == target.system_id:
+            inbox.put_nowait(msg)
+
+    with router.dispatcher.subscribed(MISSION_MESSAGES, take):
+        for m in machine.start(loop.time()):
+            router.send_to(target.system_id, m)
+        while not machine.done:
+            due = machine.next_deadline_s
+            wait_s = _IDLE_WAKE_S if due is None else min(max(due - loop.time(), 0.0), _IDLE_WAKE_S)
+            try:
+                msg = await asyncio.wait_for(inbox.get(), timeout=wait_s)
+            except TimeoutError:
+                msg = None
+            now_s = loop.time()
+            out = [] if msg is None else machine.on_message(msg, now_s)
+            for m in out + machine.on_tick(now_s):
+                router.send_to(target.system_id, m)
+    assert machine.result is not None
+    return machine.result
+
+
+def _upload_client(rows: Sequence[ItemRow], t: Target) -> UploadClient:
+    return UploadClient(rows, target_system=t.system_id, target_component=t.component_id,
+                        timeouts=t.timeouts, source_system=t.source_system,
+                        source_component=t.source_component)
+
+
+def _download_client(t: Target) -> DownloadClient:
+    return DownloadClient(target_system=t.system_id, target_component=t.component_id,
+                          timeouts=t.timeouts, source_system=t.source_system,
+                          source_component=t.source_component)
+
+
+async def download(router: Router, target: Target) -> TransferResult:
+    async with router.lock_for(target.system_id):
+        return await _drive(router, _download_client(target), target)
+
+
+def _same(a: Sequence[ItemRow], b: Sequence[ItemRow]) -> bool:
+    return len(a) == len(b) and all(x.same_content(y) for x, y in zip(a, b))
+
+
+async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Target, *,
+                          attempts: int = 2) -> VerifiedUpload:
+    """Upload, read back, compare; repeat the whole transfer up to ``attempts`` times."""
+    loop = asyncio.get_running_loop()
+    rows = tuple(rows)
+    want_crc = rows_crc32(list(rows))
+    last = "no attempt made"
+    failure: Failed | None = None
+    async with router.lock_for(target.system_id):
+        for attempt in range(1, attempts + 1):
+            t0 = loop.time()
+            up = await _drive(router, _upload_client(rows, target), target)
+            t1 = loop.time()
+            if isinstance(up, Failed) and not up.outcome_unknown:
+                failure, last = up, up.describe()
+                log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
+                continue
+            back = await _drive(router, _download_client(target), target)
+            t2 = loop.time()
+            if not isinstance(back, Succeeded):
+                failure, last = back, f"readback: {back.describe()}"
+                log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
+                continue
+            if _same(back.rows, rows) and back.crc32 == want_crc:
+                return VerifiedUpload(rows=rows, crc32=want_crc, attempts=attempt,
+                                      upload_s=t1 - t0, readback_s=t2 - t1)
+            last = (f"readback differs: {back.count} rows crc {back.crc32:08x}, "
+                    f"sent {len(rows)} rows crc {want_crc:08x}")
+            log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
+    raise UploadError(last, failure=failure)

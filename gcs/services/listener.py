@@ -1,0 +1,114 @@
+"""Request listener: REPLAN_REQUEST in; refusals, repeats and RECEIVED out; jobs to the replanner.
+
+Also keeps every request in progress alive on the agent's side with its latest status.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+from collections.abc import Callable
+from typing import Any
+
+from gcs.link.dispatch import Dispatcher
+from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState, request_from_msg
+from gcs.services.requests import Replies, Status, Verdict
+from gcs.services.situation import PlanJob, PlanSettings, make_job
+from gcs.services.store import MissionStore
+from gcs.services.validate import Refusal, check_fields, check_mission
+from gcs.services.vehicles import VehicleRegistry
+from missions.items import Flavour
+from missions.scenario import Scenario
+
+log = logging.getLogger(__name__)
+
+
+class RequestListener:
+    def __init__(self, *, dispatcher: Dispatcher, replies: Replies, registry: VehicleRegistry,
+                 store: MissionStore, scenario: Scenario, settings: PlanSettings,
+                 jobs: asyncio.Queue[PlanJob], own_system: int, own_component: int,
+                 flavour: Flavour | None = None, keepalive_s: float = 0.5,
+                 monotonic: Callable[[], float] = time.monotonic) -> None:
+        self.replies = replies
+        self.registry = registry
+        self.store = store
+        self.scenario = scenario
+        self.settings = settings
+        self.jobs = jobs
+        self.own = (own_system, own_component)
+        self.flavour = flavour
+        self.keepalive_s = keepalive_s
+        self.monotonic = monotonic
+        self._inbox: asyncio.Queue[tuple[ReplanRequest, float]] = asyncio.Queue()
+        self._loop: asyncio.AbstractEventLoop | None = None
+        dispatcher.subscribe("REPLAN_REQUEST", self._on_message)
+
+    def _on_message(self, msg: Any, _link: str) -> None:
+        if msg.target_system not in (0, self.own[0]) or msg.target_component not in (0, self.own[1]):
+            return
+        loop = self._loop or asyncio.get_running_loop()
+        # Time of arrival, taken here so queueing inside the GCS counts against the deadline.
+        self._inbox.put_nowait((request_from_msg(msg), loop.time()))
+
+    async def run(self) -> None:
+        self._loop = asyncio.get_running_loop()
+        async with asyncio.TaskGroup() as tg:
+            tg.create_task(self._keepalive())
+            while True:
+                req, received_at = await self._inbox.get()
+                self.handle(req, received_at)
+
+    def _refuse(self, req: ReplanRequest, refusal: Refusal, received_at: float, *,
+                remember: bool = True) -> None:
+        self.replies.send(Status(
+            system_id=req.system_id, component_id=req.component_id, request_id=req.request_id,
+            state=ReplanState.REFUSED, reason=refusal.reason, received_at_s=received_at,
+            detail=refusal.detail), now_s=received_at, remember=remember)
+
+    def handle(self, req: ReplanRequest, received_at: float) -> None:
+        verdict, last = self.replies.book.classify(req)
+        if verdict is Verdict.REPEAT and last is not None:
+            self.replies.resend(last)
+            return
+        if verdict is Verdict.STALE and last is not None:
+            self._refuse(req, Refusal(reason=ReplanReason.STALE_REQUEST,
+                                      detail=f"request {req.request_id} is older than "
+                                             f"{last.request_id}"), received_at, remember=False)
+            return
+        if verdict is Verdict.BUSY and last is not None:
+            self._refuse(req, Refusal(reason=ReplanReason.BUSY,
+                                      detail=f"request {last.request_id} is still in progress"),
+                         received_at, remember=False)
+            return
+        refusal = check_fields(req, env=self.scenario.environment,
+                               params=self.scenario.vehicle.planner_params)
+        vehicle = self.registry.get(req.system_id)
+        if refusal is None and (vehicle is None or not self.registry.alive(req.system_id, received_at)):
+            refusal = Refusal(reason=ReplanReason.NO_MISSION,
+                              detail=f"unknown vehicle {req.system_id}: no autopilot heartbeat")
+        record = self.store.get(req.system_id)
+        if refusal is None:
+            refusal = check_mission(req, record, scenario_name=self.scenario.name)
+        if refusal is not None or record is None or vehicle is None:
+            assert refusal is not None
+            self._refuse(req, refusal, received_at)
+            return
+        self.replies.send(Status(
+            system_id=req.system_id, component_id=req.component_id, request_id=req.request_id,
+            state=ReplanState.RECEIVED, received_at_s=received_at), now_s=received_at)
+        # The worker process measures the deadline on time.monotonic (the loop's clock too).
+        waited = (self._loop.time() if self._loop else received_at) - received_at
+        job = make_job(req, scenario=self.scenario, record=record, settings=self.settings,
+                       flavour=self.flavour or record.flavour,
+                       deadline_at_s=self.monotonic() - waited + self.settings.deadline_s)
+        self.jobs.put_nowait(job)
+
+    async def _keepalive(self) -> None:
+        loop = asyncio.get_running_loop()
+        next_at = loop.time()
+        while True:
+            next_at += self.keepalive_s
+            await asyncio.sleep(max(next_at - loop.time(), 0.0))
+            for status in self.replies.book.active():
+                self.replies.resend(status)

@@ -1,0 +1,126 @@
+"""The requests in progress and answered, per vehicle, and the one way statuses are sent.
+
+The agent repeats a request (same id) until it hears a REPLAN_STATUS for it, so a repeat is
+answered with the latest status rather than planned again.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, replace
+from enum import Enum
+
+from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState, status_msg
+from gcs.link.router import Router
+from gcs.services.events import ReplanEntry, ReplanHistory, log_event
+
+log = logging.getLogger(__name__)
+
+FINAL = frozenset({ReplanState.UPLOADED, ReplanState.NO_PLAN, ReplanState.REFUSED})
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Status:
+    system_id: int
+    component_id: int  # the agent's, where statuses go
+    request_id: int
+    state: ReplanState
+    reason: ReplanReason = ReplanReason.NONE
+    item_count: int = 0
+    crc32: int = 0
+    reward: float = math.nan
+    received_at_s: float = 0.0
+    detail: str = ""
+
+    @property
+    def final(self) -> bool:
+        return self.state in FINAL
+
+
+class Verdict(Enum):
+    NEW = "new"
+    REPEAT = "repeat"
+    STALE = "stale"
+    BUSY = "busy"
+
+
+def _older(a: int, b: int) -> bool:
+    """uint16 request ids: a is older than b (wrap-around aware)."""
+    return a != b and ((b - a) & 0xFFFF) < 0x8000
+
+
+class RequestBook:
+    def __init__(self) -> None:
+        self._latest: dict[int, Status] = {}  # per vehicle: the newest request's status
+
+    def classify(self, req: ReplanRequest) -> tuple[Verdict, Status | None]:
+        last = self._latest.get(req.system_id)
+        if last is None:
+            return Verdict.NEW, None
+        if last.request_id == req.request_id:
+            return Verdict.REPEAT, last
+        if _older(req.request_id, last.request_id):
+            return Verdict.STALE, last
+        if not last.final:
+            return Verdict.BUSY, last
+        return Verdict.NEW, last
+
+    def set(self, status: Status) -> None:
+        self._latest[status.system_id] = status
+
+    def get(self, system_id: int) -> Status | None:
+        return self._latest.get(system_id)
+
+    def active(self) -> list[Status]:
+        return [s for s in self._latest.values() if not s.final]
+
+
+class Replies:
+    """Sends every REPLAN_STATUS: books it, logs it, records it for the console."""
+
+    def __init__(self, router: Router, book: RequestBook, history: ReplanHistory) -> None:
+        self.router = router
+        self.book = book
+        self.history = history
+
+    def send(self, status: Status, *, now_s: float, remember: bool = True) -> None:
+        if remember:
+            self.book.set(status)
+        self.resend(status)
+        latency = now_s - status.received_at_s if status.final else None
+        self._note(status, latency)
+
+    def _note(self, status: Status, latency: float | None) -> None:
+        self.history.record(ReplanEntry(
+            system_id=status.system_id, request_id=status.request_id,
+            state=status.state.name.lower(), reason=status.reason.name.lower(),
+            reward=status.reward, item_count=status.item_count, latency_s=latency,
+            detail=status.detail))
+        fields: dict[str, object] = {"sysid": status.system_id, "request": status.request_id,
+                                     "state": status.state.name.lower()}
+        if status.reason is not ReplanReason.NONE:
+            fields["reason"] = status.reason.name.lower()
+        if status.state is ReplanState.UPLOADED:
+            fields.update(items=status.item_count, crc32=f"{status.crc32:08x}",
+                          reward=status.reward)
+        if latency is not None:
+            fields["latency_s"] = round(latency, 3)
+        if status.detail:
+            fields["detail"] = status.detail
+        level = logging.WARNING if status.state is ReplanState.REFUSED else logging.INFO
+        log_event(log, "replan_status", level=level, **fields)
+
+    def resend(self, status: Status) -> None:
+        """The booked status again (a repeated request, the keep-alive): no new log line."""
+        self.router.send_to(status.system_id, status_msg(
+            target_system=status.system_id, target_component=status.component_id,
+            request_id=status.request_id, state=status.state, reason=status.reason,
+            item_count=status.item_count, crc32=status.crc32, reward=status.reward))
+
+    def advance(self, system_id: int, request_id: int, *, now_s: float, **changes: object) -> None:
+        """Move a booked request on (planning, uploaded, no_plan), if it is still the latest."""
+        current = self.book.get(system_id)
+        if current is None or current.request_id != request_id:
+            return
+        self.send(replace(current, **changes), now_s=now_s)  # type: ignore[arg-type]

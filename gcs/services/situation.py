@@ -1,0 +1,107 @@
+"""From a replan request to the problem the planner solves (DESIGN.md step 3). Pure.
+
+Limits are what the agent says is left, minus what hovering costs until the new mission can
+start (the planning deadline plus the round trip), shrunk by the safety margin, which is never
+below the agent's own so the agent does not trigger again as soon as the new plan starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.link.messages import ReplanRequest
+from gcs.replan.build import Situation
+from gcs.services.store import MissionRecord
+from missions.geo import geodetic_to_enu
+from missions.items import Flavour
+from missions.performance import FlightCondition, PerformanceParams, hover_power_w
+from missions.resources import Resources
+from missions.scenario import Scenario
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlanSettings:
+    solver: str = "ga"
+    mods: str = "ABCD"
+    seed: int = 0
+    deadline_s: float = 1.5
+    margin_frac: float = 0.08
+    round_trip_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not self.deadline_s > 0:
+            raise ValueError(f"deadline_s must be > 0 (got {self.deadline_s!r})")
+        if not 0 <= self.margin_frac < 1:
+            raise ValueError(f"margin_frac must be in [0, 1) (got {self.margin_frac!r})")
+        if not self.round_trip_s >= 0:
+            raise ValueError(f"round_trip_s must be >= 0 (got {self.round_trip_s!r})")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlanJob:
+    """Everything a worker process needs; picklable."""
+
+    system_id: int
+    request_id: int
+    scenario: Scenario  # waypoint_ids: reached so far, then the originals still ahead
+    situation: Situation
+    settings: PlanSettings
+    flavour: Flavour
+    reached: tuple[str, ...]
+    deadline_at_s: float  # time.monotonic() by which the plan must be ready
+
+
+def condition_of(req: ReplanRequest) -> FlightCondition:
+    return FlightCondition(wind_east_m_s=req.wind_east_m_s, wind_north_m_s=req.wind_north_m_s,
+                           speed_factor=req.speed_factor, extra_power_w=req.parasitic_power_w)
+
+
+def margin_frac(settings: PlanSettings, scenario: Scenario) -> float:
+    return max(settings.margin_frac, scenario.replanning.agent_margin_frac)
+
+
+def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
+                    condition: FlightCondition, settings: PlanSettings,
+                    margin: float) -> Resources:
+    hover_s = settings.deadline_s + settings.round_trip_s
+    hover_wh = hover_power_w(params, condition) * hover_s / 3600.0
+    keep = 1.0 - margin
+    return Resources(
+        distance_m=req.remaining_distance_m * keep,
+        time_s=max(req.remaining_time_s - hover_s, 0.0) * keep,
+        energy_wh=max(req.remaining_energy_wh - hover_wh, 0.0) * keep,
+    )
+
+
+def mission_view(scenario: Scenario, record: MissionRecord,
+                 next_seq: int) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(waypoints reached, originals still ahead) through the mission the vehicle flies now.
+
+    The waypoint of a row counts as reached once the vehicle's next row is past it.
+    """
+    owners = record.waypoint_of_row
+    reached = list(record.reached_before)
+    reached += [w for w in owners[:next_seq] if w is not None and w not in reached]
+    originals = set(scenario.waypoint_ids)
+    ahead = [w for w in owners[next_seq:] if w is not None and w in originals and w not in reached]
+    return tuple(reached), tuple(dict.fromkeys(ahead))
+
+
+def make_job(req: ReplanRequest, *, scenario: Scenario, record: MissionRecord,
+             settings: PlanSettings, flavour: Flavour, deadline_at_s: float) -> PlanJob:
+    params = scenario.vehicle.planner_params
+    condition = condition_of(req)
+    reached, ahead = mission_view(scenario, record, req.next_seq)
+    hover = geodetic_to_enu(scenario.environment.origin,
+                            np.array([req.lat_deg, req.lon_deg, req.alt_amsl_m]))
+    limits = planning_limits(req, params=params, condition=condition, settings=settings,
+                             margin=margin_frac(settings, scenario))
+    view = dataclasses.replace(scenario, waypoint_ids=reached + ahead)
+    situation = Situation(position_enu_m=np.asarray(hover, dtype=np.float64),
+                          next_index=len(reached), limits=limits, condition=condition)
+    return PlanJob(system_id=req.system_id, request_id=req.request_id, scenario=view,
+                   situation=situation, settings=settings, flavour=flavour, reached=reached,
+                   deadline_at_s=deadline_at_s)

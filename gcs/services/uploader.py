@@ -1,0 +1,68 @@
+"""Uploader: a planned mission onto its vehicle, verified by readback, then REPLAN_STATUS uploaded."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+import time
+
+from gcs.link.messages import ReplanReason, ReplanState
+from gcs.link.router import Router
+from gcs.link.transfers import Target, UploadError, upload_verified
+from gcs.services.events import log_event
+from gcs.services.planjob import JobResult
+from gcs.services.requests import Replies
+from gcs.services.store import MissionRecord, MissionStore
+from gcs.services.vehicles import VehicleRegistry
+from missions.mavlink.transfer import ProtocolTimeouts
+
+log = logging.getLogger(__name__)
+
+
+class Uploader:
+    def __init__(self, *, results: asyncio.Queue[JobResult], router: Router,
+                 registry: VehicleRegistry, store: MissionStore, replies: Replies,
+                 scenario_name: str, own_system: int, own_component: int,
+                 timeouts: ProtocolTimeouts) -> None:
+        self.results = results
+        self.router = router
+        self.registry = registry
+        self.store = store
+        self.replies = replies
+        self.scenario_name = scenario_name
+        self.own = (own_system, own_component)
+        self.timeouts = timeouts
+
+    async def run(self) -> None:
+        async with asyncio.TaskGroup() as tg:
+            while True:
+                result = await self.results.get()
+                tg.create_task(self._upload(result))
+
+    async def _upload(self, result: JobResult) -> None:
+        loop = asyncio.get_running_loop()
+        vehicle = self.registry.get(result.system_id)
+        compid = vehicle.autopilot_component if vehicle is not None else 1
+        target = Target(system_id=result.system_id, component_id=compid,
+                        source_system=self.own[0], source_component=self.own[1],
+                        timeouts=self.timeouts)
+        try:
+            done = await upload_verified(self.router, result.rows, target)
+        except UploadError as exc:
+            self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
+                                 state=ReplanState.NO_PLAN, reason=ReplanReason.UPLOAD_FAILED,
+                                 detail=exc.detail)
+            return
+        self.store.put(MissionRecord(
+            system_id=result.system_id, flavour=result.flavour, scenario=self.scenario_name,
+            crc32=done.crc32, waypoint_of_row=result.waypoint_of_row,
+            reached_before=result.reached, kind="replan", request_id=result.request_id,
+            uploaded_unix_s=time.time()))
+        log_event(log, "mission_uploaded", sysid=result.system_id, request=result.request_id,
+                  items=len(done.rows), crc32=f"{done.crc32:08x}", attempts=done.attempts,
+                  upload_s=done.upload_s, readback_s=done.readback_s)
+        self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
+                             state=ReplanState.UPLOADED, item_count=len(done.rows),
+                             crc32=done.crc32,
+                             reward=result.reward if math.isfinite(result.reward) else math.nan)

@@ -1,0 +1,120 @@
+"""GcsDaemon end to end on loopback: a fake vehicle (MissionServer) and a fake agent."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import math
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs.daemon import GcsDaemon
+from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState
+from gcs.link.transfers import Target
+from gcs.services.original import original_mission, prepare
+from gcs.services.preflight import preflight, wait_for_vehicle
+from gcs.services.store import MissionStore
+from missions.geo import geodetic_to_enu
+from missions.items import Flavour, ItemRow, mission_to_rows
+from missions.plan_items import plan_to_mission
+from missions.scenario import Scenario
+from missions.trajectory import environment_nodes
+from tests.gcs.fakes import (
+    FakeAgent,
+    FakeVehicle,
+    endpoints,
+    free_udp_port,
+    make_daemon,
+    process_pool,  # noqa: F401  (fixture)
+    serving,
+    wait_until,
+)
+
+pytestmark = pytest.mark.integration
+
+
+def hover_request(scenario: Scenario, *, system_id: int = 1, request_id: int = 1,
+                  next_seq: int, **changes: object) -> ReplanRequest:
+    """The default scenario's one-shot replan point, as the agent would report it."""
+    point = scenario.replan_point
+    assert point is not None
+    lat, lon, alt = scenario.environment.to_geodetic(
+        np.array([point.east_m, point.north_m, point.alt_m]))
+    cond = scenario.wind.condition(scenario.vehicle.planner_params)
+    req = ReplanRequest(
+        system_id=system_id, component_id=191, request_id=request_id, time_boot_ms=217_000,
+        lat_deg=float(lat), lon_deg=float(lon), alt_amsl_m=float(alt), next_seq=next_seq,
+        remaining_distance_m=point.limits.distance_m, remaining_distance_std_m=50.0,
+        remaining_time_s=point.limits.time_s, remaining_time_std_s=20.0,
+        remaining_energy_wh=point.limits.energy_wh, remaining_energy_std_wh=1.0,
+        fault_type=1, fault_magnitude=1.0, wind_north_m_s=cond.wind_north_m_s,
+        wind_east_m_s=cond.wind_east_m_s, speed_factor=1.0, parasitic_power_w=0.0)
+    return dataclasses.replace(req, **changes)  # type: ignore[arg-type]
+
+
+def seq_after(scenario: Scenario, flavour: Flavour, waypoint_index: int) -> int:
+    """The row seq just after the given original waypoint (what the agent reports as next)."""
+    owners = prepare(original_mission(scenario), scenario, flavour).waypoint_of_row
+    return owners.index(scenario.waypoint_ids[waypoint_index - 1]) + 1
+
+
+async def upload_original(daemon: GcsDaemon, scenario: Scenario, *, system_id: int,
+                          flavour: Flavour, store: MissionStore) -> None:
+    await wait_for_vehicle(daemon.registry, system_id, timeout_s=3.0)
+    prepared = prepare(original_mission(scenario), scenario, flavour)
+    await preflight(daemon.router, registry=daemon.registry, store=store, prepared=prepared,
+                    scenario_name=scenario.name, system_id=system_id, flavour=flavour,
+                    target=Target(system_id=system_id, component_id=1, source_system=255,
+                                  source_component=190),
+                    margin_frac=0.08)
+
+
+def expected_rows(scenario: Scenario, req: ReplanRequest, route_ids: tuple[str, ...],
+                  visited: int, flavour: Flavour) -> list[ItemRow]:
+    env = scenario.environment
+    hover = geodetic_to_enu(env.origin, np.array([req.lat_deg, req.lon_deg, req.alt_amsl_m]))
+    nodes = environment_nodes(env, extra={"START": hover},
+                              exclude=frozenset(scenario.waypoint_ids[:visited]))
+    planned = plan_to_mission(env=env, nodes=nodes, route_ids=list(route_ids),
+                              default_dwell_s=scenario.replanning.dwell_s)
+    return mission_to_rows(planned.mission, flavour)
+
+
+@pytest.mark.parametrize("flavour", [Flavour.PX4, Flavour.ARDUPILOT])
+def test_request_ends_with_the_plan_on_the_vehicle(
+        default_scenario: Scenario, process_pool: ProcessPoolExecutor,  # noqa: F811
+        tmp_path: Path, flavour: Flavour) -> None:
+    """After a request, the vehicle holds plan_to_mission of the plan, item for item (ArduPilot:
+    home at seq 0), and the agent hears RECEIVED, PLANNING and UPLOADED with count and CRC32."""
+    port = free_udp_port()
+    vehicle, agent = FakeVehicle(port, flavour=flavour), FakeAgent(port)
+    store = MissionStore(tmp_path)
+    req = hover_request(default_scenario, next_seq=seq_after(default_scenario, flavour, 3))
+
+    async def scenario_run() -> None:
+        daemon = make_daemon(default_scenario, port=port, executor=process_pool, store=store)
+        async with serving(daemon):
+            await upload_original(daemon, default_scenario, system_id=1, flavour=flavour,
+                                  store=store)
+            agent.request(req)
+            assert await wait_until(lambda: agent.final_for(1) is not None, timeout_s=6.0)
+            result = daemon.replanner.last[1]
+        final = agent.final_for(1)
+        assert final is not None
+        assert final.msg.state == ReplanState.UPLOADED, final.msg
+        stored = vehicle.stored()
+        want = expected_rows(default_scenario, req, result.route_ids, 3, flavour)
+        assert len(stored) == len(want) == final.msg.item_count
+        assert all(a.same_content(b) for a, b in zip(stored, want))
+        assert final.msg.mission_crc32 == result.crc32
+        assert math.isclose(final.msg.reward, result.reward, rel_tol=1e-6)
+        states = [h.msg.state for h in agent.statuses_for(1)]
+        assert states[:2] == [ReplanState.RECEIVED, ReplanState.PLANNING]
+        if flavour is Flavour.ARDUPILOT:
+            assert stored[0].frame == 0 and stored[1].command == 16
+
+    with endpoints(vehicle, agent):
+        asyncio.run(scenario_run())
