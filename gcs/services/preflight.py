@@ -72,8 +72,8 @@ async def send_leg_budgets(router: Router, *, system_id: int, crc32: int, prepar
                     break
                 if int(ack.next_leg_index) >= total:
                     return True
-                start = int(ack.next_leg_index)
-                break
+                # Later chunks may still be on their way: resend only once the wait is over.
+                start = max(start, int(ack.next_leg_index))
     return False
 
 

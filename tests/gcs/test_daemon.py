@@ -118,3 +118,128 @@ def test_request_ends_with_the_plan_on_the_vehicle(
 
     with endpoints(vehicle, agent):
         asyncio.run(scenario_run())
+
+
+def test_malformed_request_is_refused_and_serving_goes_on(
+        default_scenario: Scenario, process_pool: ProcessPoolExecutor,  # noqa: F811
+        tmp_path: Path) -> None:
+    """A NaN energy is refused as BAD_REQUEST; the next good request is planned and uploaded."""
+    port = free_udp_port()
+    vehicle, agent = FakeVehicle(port), FakeAgent(port)
+    store = MissionStore(tmp_path)
+    seq = seq_after(default_scenario, Flavour.PX4, 3)
+
+    async def scenario_run() -> None:
+        daemon = make_daemon(default_scenario, port=port, executor=process_pool, store=store)
+        async with serving(daemon):
+            await upload_original(daemon, default_scenario, system_id=1, flavour=Flavour.PX4,
+                                  store=store)
+            agent.request(hover_request(default_scenario, request_id=1, next_seq=seq,
+                                        remaining_energy_wh=math.nan))
+            assert await wait_until(lambda: agent.final_for(1) is not None, timeout_s=3.0)
+            agent.request(hover_request(default_scenario, request_id=2, next_seq=seq))
+            assert await wait_until(lambda: agent.final_for(2) is not None, timeout_s=6.0)
+        bad, good = agent.final_for(1), agent.final_for(2)
+        assert bad is not None and good is not None
+        assert (bad.msg.state, bad.msg.reason) == (ReplanState.REFUSED, ReplanReason.BAD_REQUEST)
+        assert good.msg.state == ReplanState.UPLOADED
+
+    with endpoints(vehicle, agent):
+        asyncio.run(scenario_run())
+
+
+def test_unknown_vehicle_is_refused(default_scenario: Scenario,
+                                    process_pool: ProcessPoolExecutor,  # noqa: F811
+                                    tmp_path: Path) -> None:
+    """A request from a sysid with no autopilot heartbeat and no mission is refused NO_MISSION."""
+    port = free_udp_port()
+    stranger = FakeAgent(port, system_id=7)
+
+    async def scenario_run() -> None:
+        daemon = make_daemon(default_scenario, port=port, executor=process_pool,
+                             store=MissionStore(tmp_path))
+        async with serving(daemon):
+            stranger.request(hover_request(default_scenario, system_id=7, next_seq=5))
+            assert await wait_until(lambda: stranger.final_for(1) is not None, timeout_s=3.0)
+        final = stranger.final_for(1)
+        assert final is not None
+        assert (final.msg.state, final.msg.reason) == (ReplanState.REFUSED,
+                                                       ReplanReason.NO_MISSION)
+
+    with endpoints(stranger):
+        asyncio.run(scenario_run())
+
+
+def test_two_vehicles_within_100_ms_are_both_answered_in_time(
+        default_scenario: Scenario, process_pool: ProcessPoolExecutor,  # noqa: F811
+        tmp_path: Path) -> None:
+    """Requests from vehicles 1 and 2, 50 ms apart: both plans are uploaded, each planned within
+    its deadline and answered within the deadline plus upload and readback."""
+    port = free_udp_port()
+    deadline_s = default_scenario.replanning.deadline_s
+    vehicles = [FakeVehicle(port, system_id=n) for n in (1, 2)]
+    agents = [FakeAgent(port, system_id=n) for n in (1, 2)]
+    store = MissionStore(tmp_path)
+    seq = seq_after(default_scenario, Flavour.PX4, 3)
+    sent: dict[int, float] = {}
+
+    async def scenario_run() -> None:
+        daemon = make_daemon(default_scenario, port=port, executor=process_pool, store=store)
+        async with serving(daemon):
+            for n in (1, 2):
+                await upload_original(daemon, default_scenario, system_id=n,
+                                      flavour=Flavour.PX4, store=store)
+            sent[1] = agents[0].request(hover_request(default_scenario, system_id=1,
+                                                      next_seq=seq))
+            await asyncio.sleep(0.05)
+            sent[2] = agents[1].request(hover_request(default_scenario, system_id=2,
+                                                      next_seq=seq))
+            assert await wait_until(lambda: all(a.final_for(1) for a in agents), timeout_s=8.0)
+            for n in (1, 2):
+                r = daemon.replanner.last[n]
+                assert r.build_s + r.search_s + r.convert_s <= deadline_s
+        for n, agent in zip((1, 2), agents):
+            final = agent.final_for(1)
+            assert final is not None and final.msg.state == ReplanState.UPLOADED
+            assert final.at_s - sent[n] <= deadline_s + 0.5, final.at_s - sent[n]
+            assert len(vehicles[n - 1].stored()) == final.msg.item_count
+
+    with endpoints(*vehicles, *agents):
+        asyncio.run(scenario_run())
+
+
+def test_gcs_upload_puts_the_original_mission_and_sends_leg_budgets(
+        default_scenario: Scenario, tmp_path: Path) -> None:
+    """`gcs upload --scenario default` uploads the original mission (verified), records it, and
+    the agent receives LEG_BUDGETS for every row with that mission's CRC32, and acknowledges."""
+    from gcs.cli import main
+
+    port = free_udp_port()
+    vehicle, agent = FakeVehicle(port), FakeAgent(port)
+    prepared = prepare(original_mission(default_scenario), default_scenario, Flavour.PX4)
+    with endpoints(vehicle, agent):
+        code = main(["upload", "--scenario", "default", "--connect", f"udpin:127.0.0.1:{port}",
+                     "--vehicle", "1", "--state-dir", str(tmp_path), "--wait", "3"])
+        stored = vehicle.stored()
+    assert code == 0
+    assert len(stored) == len(prepared.rows)
+    assert all(a.same_content(b) for a, b in zip(stored, prepared.rows))
+    crc = MissionStore(tmp_path).get(1)
+    assert crc is not None and crc.kind == "original"
+    legs = sorted({m.leg_index_start: m for m in agent.budgets}.values(),
+                  key=lambda m: m.leg_index_start)
+    assert {m.mission_crc32 for m in legs} == {crc.crc32}
+    times = [t for m in legs for t in m.time_s[:m.count]]
+    assert len(times) == legs[0].total_legs == len(stored)
+    assert np.allclose(times, prepared.leg_time_s, rtol=1e-6)
+
+
+def test_gcs_upload_without_a_vehicle_exits_4(tmp_path: Path) -> None:
+    """No heartbeat within --wait: a clear error and exit code 4, nothing recorded."""
+    from gcs.cli import main
+
+    port = free_udp_port()
+    code = main(["upload", "--scenario", "default", "--connect", f"udpin:127.0.0.1:{port}",
+                 "--state-dir", str(tmp_path), "--wait", "0.3"])
+    assert code == 4
+    assert MissionStore(tmp_path).get(1) is None

@@ -1,0 +1,249 @@
+"""`gcs serve` and `gcs upload`: arguments and config in, link, planner pool and daemon built.
+
+Exit codes: 0 done; 2 bad arguments, config or mission file; 4 the vehicle did not answer or the
+upload could not be verified.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import json
+import logging
+import multiprocessing
+import os
+import signal
+import sys
+from collections.abc import Awaitable, Callable
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
+from pathlib import Path
+
+from gcs.config import GcsConfig, load_config
+from gcs.daemon import DaemonSettings, GcsDaemon
+from gcs.link import Dispatcher, MavLink, Router, Target, UploadError
+from gcs.link.heartbeat import send_heartbeats
+from gcs.services.original import mission_from_file, original_mission, prepare
+from gcs.services.planjob import warm_up
+from gcs.services.preflight import PreflightResult, VehicleNotFound, preflight, wait_for_vehicle
+from gcs.services.situation import PlanSettings
+from gcs.services.store import MissionStore
+from gcs.services.vehicles import VehicleRegistry
+from gcs.services.watchdog import Watchdog
+from missions.items import Flavour
+from missions.loader import load_scenario
+from missions.mavlink.transfer import ProtocolTimeouts
+from missions.scenario import Scenario
+
+log = logging.getLogger(__name__)
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_LINK = 0, 2, 4
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, default=None, metavar="FILE",
+                   help="YAML settings (UAV_* env vars and these flags override it)")
+    p.add_argument("--connect", action="append", default=None, metavar="URL",
+                   help="udpin:0.0.0.0:14550 (default), udpout:HOST:PORT or tcp:HOST:PORT; "
+                        "repeat for several links")
+    p.add_argument("--scenario", default=None, help="environment and vehicle to plan for "
+                                                    "(shipped name or YAML file)")
+    p.add_argument("--flavour", choices=("px4", "ardupilot"), default=None,
+                   help="mission numbering; default: from the vehicle's heartbeat")
+    p.add_argument("--state-dir", default=None, metavar="DIR",
+                   help="where the uploaded missions are recorded (default out/gcs)")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser("serve", help="answer replan requests from vehicles (the GCS daemon)")
+    _common(s)
+    s.add_argument("--solver", choices=("ga", "exact", "greedy"), default=None)
+    s.add_argument("--mods", default=None, help="GA modifications (default ABCD)")
+    s.add_argument("--seed", type=int, default=None)
+    s.add_argument("--deadline", type=float, default=None, metavar="S", dest="deadline_s",
+                   help="planning deadline, wall seconds (default the scenario's, 1.5)")
+    s.add_argument("--margin", type=float, default=None, metavar="FRAC", dest="margin_frac",
+                   help="safety margin (at least the agent's; default the scenario's)")
+    s.add_argument("--workers", type=int, default=None, help="planner processes (default 2)")
+    s.add_argument("--plain", action="store_true",
+                   help="log lines only, even on a terminal (no live view)")
+    s.set_defaults(handler=serve)
+
+    u = sub.add_parser("upload", help="pre-departure: put the original mission on a vehicle and "
+                                      "send the agent its leg budgets")
+    _common(u)
+    u.add_argument("--mission", type=Path, default=None, metavar="FILE",
+                   help="mission file (.plan, .waypoints, .yaml); default: the scenario's "
+                        "original trajectory")
+    u.add_argument("--vehicle", type=int, default=1, metavar="N", help="sysid (default 1)")
+    u.add_argument("--wait", type=float, default=10.0, metavar="S",
+                   help="how long to wait for the vehicle's heartbeat")
+    u.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    u.set_defaults(handler=upload)
+
+
+def _config(args: argparse.Namespace) -> GcsConfig:
+    base = load_config(args.config, os.environ)
+    return base.replace(
+        connect=tuple(args.connect) if args.connect else None, scenario=args.scenario,
+        flavour=args.flavour, state_dir=args.state_dir,
+        **{k: getattr(args, k, None) for k in ("solver", "mods", "seed", "deadline_s",
+                                               "margin_frac", "workers")})
+
+
+def _setup_logging(handler: logging.Handler | None = None) -> None:
+    root = logging.getLogger()
+    if handler is None:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
+    root.handlers[:] = [handler]
+    root.setLevel(logging.INFO)
+
+
+def _router(config: GcsConfig) -> Router:
+    dispatcher = Dispatcher()
+    links = [MavLink(url, dispatcher=dispatcher, source_system=config.system_id,
+                     source_component=config.component_id) for url in config.connect]
+    return Router(links, dispatcher)
+
+
+def plan_settings(config: GcsConfig, scenario: Scenario) -> PlanSettings:
+    r = scenario.replanning
+    return PlanSettings(
+        solver=config.solver, mods=config.mods, seed=config.seed,
+        deadline_s=config.deadline_s if config.deadline_s is not None else r.deadline_s,
+        margin_frac=config.margin_frac if config.margin_frac is not None else r.gcs_margin_frac,
+        round_trip_s=config.round_trip_s if config.round_trip_s is not None else r.round_trip_s)
+
+
+def _timeouts(config: GcsConfig) -> ProtocolTimeouts:
+    return ProtocolTimeouts(ack_timeout_s=config.ack_timeout_s,
+                            item_timeout_s=config.item_timeout_s, max_retries=config.max_retries)
+
+
+def make_executor(config: GcsConfig) -> Executor:
+    """Planner workers, started and warmed now so the first request pays no imports."""
+    if config.executor == "thread":
+        return ThreadPoolExecutor(max_workers=config.workers, thread_name_prefix="planner")
+    pool = ProcessPoolExecutor(max_workers=config.workers,
+                               mp_context=multiprocessing.get_context("spawn"))
+    for f in [pool.submit(warm_up) for _ in range(config.workers)]:
+        f.result()
+    return pool
+
+
+async def _until_cancelled(main: Awaitable[None]) -> None:
+    """Run ``main``; SIGTERM cancels it like Ctrl-C does, so every task shuts down in order."""
+    task = asyncio.ensure_future(main)
+    loop = asyncio.get_running_loop()
+    with contextlib.suppress(NotImplementedError, RuntimeError):
+        loop.add_signal_handler(signal.SIGTERM, task.cancel)
+    try:
+        await task
+    except asyncio.CancelledError:
+        if not task.cancelled():
+            raise
+
+
+def serve(args: argparse.Namespace) -> int:
+    config = _config(args)
+    scenario = load_scenario(config.scenario)
+    settings = plan_settings(config, scenario)
+    views: list[Callable[[GcsDaemon], Awaitable[None]]] = []
+    if sys.stdout.isatty() and not args.plain:
+        from rich.console import Console
+
+        from gcs.services.console import live_view, log_handler
+
+        console = Console()
+        _setup_logging(log_handler(console))
+        views.append(live_view(console))
+    else:
+        _setup_logging()
+    executor = make_executor(config)
+    router = _router(config)
+    try:
+        daemon = GcsDaemon(
+            router=router, scenario=scenario, plan_settings=settings, executor=executor,
+            store=MissionStore(Path(config.state_dir)),
+            settings=DaemonSettings(
+                system_id=config.system_id, component_id=config.component_id,
+                flavour=Flavour(config.flavour) if config.flavour else None,
+                workers=config.workers, heartbeat_period_s=config.heartbeat_period_s,
+                vehicle_timeout_s=config.vehicle_timeout_s, timeouts=_timeouts(config)))
+        asyncio.run(_until_cancelled(daemon.run(*views)))
+    finally:
+        router.close()
+        executor.shutdown(wait=True, cancel_futures=True)
+    return EXIT_OK
+
+
+async def _upload(config: GcsConfig, args: argparse.Namespace, scenario: Scenario,
+                  router: Router) -> tuple[PreflightResult, Flavour]:
+    registry = VehicleRegistry(timeout_s=config.vehicle_timeout_s)
+    Watchdog(registry, router.dispatcher)  # fills the registry from heartbeats
+    async with asyncio.TaskGroup() as tg:
+        background = [tg.create_task(link.run()) for link in router.links]
+        background.append(tg.create_task(
+            send_heartbeats(router, period_s=config.heartbeat_period_s)))
+        try:
+            await wait_for_vehicle(registry, args.vehicle, timeout_s=args.wait)
+            vehicle = registry.get(args.vehicle)
+            assert vehicle is not None
+            flavour = Flavour(config.flavour) if config.flavour else vehicle.flavour
+            planned = (mission_from_file(args.mission, scenario.environment)
+                       if args.mission is not None else original_mission(scenario))
+            settings = plan_settings(config, scenario)
+            result = await preflight(
+                router, registry=registry, store=MissionStore(Path(config.state_dir)),
+                prepared=prepare(planned, scenario, flavour), scenario_name=scenario.name,
+                system_id=args.vehicle, flavour=flavour,
+                target=Target(system_id=args.vehicle, component_id=vehicle.autopilot_component,
+                              source_system=config.system_id,
+                              source_component=config.component_id,
+                              timeouts=_timeouts(config)),
+                margin_frac=max(settings.margin_frac, scenario.replanning.agent_margin_frac))
+        finally:
+            for task in background:
+                task.cancel()
+    return result, flavour
+
+
+def _leaf(exc: BaseException) -> BaseException:
+    """The first real error inside the groups a TaskGroup wraps it in."""
+    while isinstance(exc, BaseExceptionGroup) and exc.exceptions:
+        exc = exc.exceptions[0]
+    return exc
+
+
+def upload(args: argparse.Namespace) -> int:
+    config = _config(args)
+    scenario = load_scenario(config.scenario)
+    _setup_logging()
+    router = _router(config)
+    try:
+        result, flavour = asyncio.run(_upload(config, args, scenario, router))
+    except (VehicleNotFound, UploadError, ExceptionGroup) as exc:
+        err = _leaf(exc)
+        if isinstance(err, VehicleNotFound):
+            print(f"error: {err}", file=sys.stderr)
+            return EXIT_LINK
+        if isinstance(err, UploadError):
+            print(f"error: upload to vehicle {args.vehicle} failed: {err}", file=sys.stderr)
+            return EXIT_LINK
+        raise
+    finally:
+        router.close()
+    up = result.upload
+    out = {"vehicle": args.vehicle, "flavour": flavour.value, "scenario": scenario.name,
+           "mission": str(args.mission) if args.mission else "original", "items": len(up.rows),
+           "crc32": f"{up.crc32:08x}", "attempts": up.attempts, "upload_s": up.upload_s,
+           "readback_s": up.readback_s, "legs": result.legs,
+           "leg_budgets_acked": result.legs_acked}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        acked = "acknowledged" if result.legs_acked else "NOT acknowledged (no agent answered)"
+        print(f"vehicle {args.vehicle}: {len(up.rows)} items uploaded and verified "
+              f"(crc32 {up.crc32:08x}, {flavour.value}); {result.legs} leg budgets {acked}")
+    return EXIT_OK
