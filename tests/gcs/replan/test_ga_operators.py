@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gcs.replan.ga.evaluate import evaluate, make_space
+from gcs.replan.ga.evaluate import Space, evaluate, make_space
 from gcs.replan.ga.operators import MutationOp, crossover, mutate, select_parents
 from gcs.replan.problem import ReplanProblem
 from tests.gcs.replan.conftest import make_problem
@@ -11,7 +11,7 @@ from tests.gcs.replan.conftest import make_problem
 _LINE = [(0, 0), (10, 0), (2, 0), (4, 0), (6, 0), (8, 0)]
 
 
-def _line_space(limit: float = 100.0):  # noqa: ANN202 - test helper
+def _line_space(limit: float = 100.0) -> Space:
     return make_space(make_problem(_LINE, [0, 0, 1, 1, 1, 1], limit=limit))
 
 

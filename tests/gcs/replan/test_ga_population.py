@@ -34,7 +34,9 @@ def test_algorithm_1_seeds_originals_more_often_than_random(
     space = make_space(synthetic_problem)
     fast = fast_start_population(space, 300, 5.0, rng)
     rand = random_population(space, 300, rng)
-    share = lambda m: (m & space.is_original).sum() / max(m.sum(), 1)  # noqa: E731
+    def share(masks: np.ndarray) -> float:
+        return float((masks & space.is_original).sum() / max(masks.sum(), 1))
+
     assert share(fast) > 2 * share(rand)
 
 

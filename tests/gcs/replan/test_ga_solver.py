@@ -48,7 +48,8 @@ def test_no_early_stop_runs_every_generation() -> None:
     assert result.generations == 10 and result.restarts == 0
 
 
-def _population(fitness: list[float], util: list[float], feasible: list[bool]):  # noqa: ANN202
+def _population(fitness: list[float], util: list[float],
+                feasible: list[bool]) -> tuple[np.ndarray, Evaluation]:
     n = len(fitness)
     masks = np.eye(n, dtype=bool)
     ev = Evaluation(resources=np.zeros((n, 3)), reward=np.array(fitness),
@@ -87,8 +88,8 @@ def test_same_seed_same_result(synthetic_problem: ReplanProblem) -> None:
                      rng=np.random.default_rng(5)) for _ in range(2)]
     a, b = runs
     assert a.route == b.route and a.reward == b.reward
-    strip = lambda r: [dataclasses.replace(s, elapsed_s=0.0) for s in r.history]  # noqa: E731
-    assert strip(a) == strip(b)
+    assert [dataclasses.replace(s, elapsed_s=0.0) for s in a.history] == [
+        dataclasses.replace(s, elapsed_s=0.0) for s in b.history]
 
 
 def test_deadline_returns_the_best_so_far(synthetic_problem: ReplanProblem) -> None:
