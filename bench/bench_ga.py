@@ -2,6 +2,7 @@
 vanilla, interleaved in one run so both see the same machine load.
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 taskset -c 0 .venv/bin/python bench/bench_ga.py
+    .venv/bin/python bench/bench_ga.py --pin 0 --scenario harder --trials ABC,vanilla,ABCD
     .venv/bin/python bench/bench_ga.py --problem exported.json --runs 11
 
 Prints a table and writes JSON (default out/bench_ga.json). The exact ordered optimum over the
@@ -58,7 +59,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="comma-separated mods; the first is the one held to the 1 s budget")
     parser.add_argument("--budget-s", type=float, default=1.0)
     parser.add_argument("--out", default="out/bench_ga.json")
+    parser.add_argument("--pin", type=int, metavar="CPU",
+                        help="pin this process to one CPU (instead of taskset -c CPU)")
     args = parser.parse_args(argv)
+    if args.pin is not None:
+        os.sched_setaffinity(0, {args.pin})
     name, problem = _load(args)
     params = GAParams()
     trials = [Mods.parse(t) for t in args.trials.split(",")]
