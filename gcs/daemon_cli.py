@@ -151,13 +151,11 @@ def serve(args: argparse.Namespace) -> int:
     settings = plan_settings(config, scenario)
     views: list[Callable[[GcsDaemon], Awaitable[None]]] = []
     if sys.stdout.isatty() and not args.plain:
-        from rich.console import Console
+        from gcs.services.console import terminal_view
 
-        from gcs.services.console import live_view, log_handler
-
-        console = Console()
-        _setup_logging(log_handler(console))
-        views.append(live_view(console))
+        handler, view = terminal_view()
+        _setup_logging(handler)
+        views.append(view)
     else:
         _setup_logging()
     executor = make_executor(config)

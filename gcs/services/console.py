@@ -78,3 +78,9 @@ def live_view(console: Console) -> Callable[[GcsDaemon], Awaitable[None]]:
                 live.update(render(daemon, loop.time()), refresh=True)
 
     return view
+
+
+def terminal_view() -> tuple[logging.Handler, Callable[[GcsDaemon], Awaitable[None]]]:
+    """The log handler and the live view, sharing one terminal."""
+    console = Console()
+    return log_handler(console), live_view(console)

@@ -1,0 +1,93 @@
+"""Verified uploads over loopback to the fake vehicle (MissionServer)."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from typing import Any
+
+import pytest
+
+from gcs.link import Dispatcher, MavLink, Router, Target, UploadError, upload_verified
+from gcs.link.connection import check_url
+from gcs.services.original import original_mission
+from missions.items import Flavour, mission_to_rows
+from missions.mavlink.transfer import ProtocolTimeouts
+from missions.scenario import Scenario
+from tests.gcs.fakes import FakeVehicle, endpoints, free_udp_port, wait_until
+
+FAST = ProtocolTimeouts(ack_timeout_s=0.2, item_timeout_s=0.05, max_retries=2)
+TARGET = Target(system_id=1, component_id=1, source_system=255, source_component=190,
+                timeouts=FAST)
+
+
+async def _with_router(port: int, body: Any) -> Any:
+    disp = Dispatcher()
+    link = MavLink(f"udpin:127.0.0.1:{port}", dispatcher=disp, source_system=255,
+                   source_component=190)
+    router = Router([link], disp)
+    heard: list[int] = []
+    disp.subscribe("HEARTBEAT", lambda m, _l: heard.append(m.get_srcSystem()))
+    task = asyncio.create_task(link.run())
+    try:
+        await wait_until(lambda: bool(heard), timeout_s=2.0)
+        return await body(router)
+    finally:
+        task.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await task
+        router.close()
+
+
+@pytest.mark.integration
+def test_upload_is_verified_by_readback(default_scenario: Scenario) -> None:
+    """The rows land on the vehicle, readback matches, CRC32 is the rows'."""
+    port = free_udp_port()
+    vehicle = FakeVehicle(port)
+    rows = mission_to_rows(original_mission(default_scenario).mission, Flavour.PX4)
+    with endpoints(vehicle):
+        done = asyncio.run(_with_router(port, lambda r: upload_verified(r, rows, TARGET)))
+        stored = vehicle.stored()
+    assert done.attempts == 1 and len(stored) == len(rows)
+    assert all(a.same_content(b) for a, b in zip(stored, rows))
+
+
+@pytest.mark.integration
+def test_a_vehicle_that_keeps_other_rows_fails_verification(default_scenario: Scenario) -> None:
+    """A vehicle that ACKs but stores something else is caught by the readback."""
+    port = free_udp_port()
+    vehicle = FakeVehicle(port)
+    rows = mission_to_rows(original_mission(default_scenario).mission, Flavour.PX4)
+    real = vehicle.server._replace  # noqa: SLF001
+
+    def tamper(mission_type: int, got: tuple, by: Any, now_s: float) -> None:
+        real(mission_type, got[:-1], by, now_s)
+
+    vehicle.server._replace = tamper  # type: ignore[method-assign]  # noqa: SLF001
+    with endpoints(vehicle), pytest.raises(UploadError, match="readback differs"):
+        asyncio.run(_with_router(port, lambda r: upload_verified(r, rows, TARGET)))
+
+
+@pytest.mark.integration
+def test_no_answer_times_out_with_an_upload_error(default_scenario: Scenario) -> None:
+    """Nobody serving the mission protocol: retries run out on wall time, UploadError."""
+    port = free_udp_port()
+    vehicle = FakeVehicle(port)
+    vehicle.on_message = lambda msg, now_s: []  # type: ignore[method-assign]
+    rows = mission_to_rows(original_mission(default_scenario).mission, Flavour.PX4)
+    with endpoints(vehicle), pytest.raises(UploadError, match="timeout"):
+        asyncio.run(_with_router(port, lambda r: upload_verified(r, rows, TARGET)))
+
+
+@pytest.mark.parametrize("url", ["udpin:0.0.0.0:14550", "udpout:127.0.0.1:14540",
+                                 "tcp:127.0.0.1:5760"])
+def test_supported_urls(url: str) -> None:
+    """The transports the README names."""
+    assert check_url(url) == url
+
+
+@pytest.mark.parametrize("url", ["serial:/dev/ttyUSB0", "udpin:14550", "udpin:0.0.0.0:99999"])
+def test_unsupported_urls_are_rejected_naming_the_value(url: str) -> None:
+    """A typo in --connect is a clear error, not a hang."""
+    with pytest.raises(ValueError, match="connect URL"):
+        check_url(url)

@@ -1,0 +1,48 @@
+"""GcsConfig: defaults < YAML < UAV_* env < flags, and clear errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from gcs.config import ConfigError, GcsConfig, load_config
+
+
+def test_defaults_match_design() -> None:
+    """udpin:0.0.0.0:14550, sysid 255, compid 190, GA ABCD, deadline from the scenario."""
+    c = load_config(None, {})
+    assert (c.connect, c.system_id, c.component_id, c.solver, c.mods, c.deadline_s) == (
+        ("udpin:0.0.0.0:14550",), 255, 190, "ga", "ABCD", None)
+
+
+def test_env_overrides_yaml_and_flags_override_env(tmp_path: Path) -> None:
+    """A setting in all three places takes the flag's value; env beats the file."""
+    f = tmp_path / "gcs.yaml"
+    f.write_text("gcs:\n  deadline_s: 2.0\n  seed: 3\n  connect: [udpout:127.0.0.1:14551]\n")
+    c = load_config(f, {"UAV_SEED": "9", "UAV_CONNECT": "udpin:0.0.0.0:1,tcp:127.0.0.1:5760"})
+    assert c.deadline_s == 2.0 and c.seed == 9
+    assert c.connect == ("udpin:0.0.0.0:1", "tcp:127.0.0.1:5760")
+    assert c.replace(seed=4, mods=None).seed == 4
+
+
+@pytest.mark.parametrize("text, match", [
+    ("deadlin_s: 2\n", "unknown setting 'deadlin_s'"),
+    ("deadline_s: -1\n", "deadline_s"),
+    ("solver: magic\n", "solver"),
+    ("connect: serial:/dev/tty\n", "connect"),
+    ("seed: 1.5\n", "seed"),
+])
+def test_bad_settings_name_file_field_and_value(tmp_path: Path, text: str, match: str) -> None:
+    """Exit-2 errors an operator can act on."""
+    f = tmp_path / "gcs.yaml"
+    f.write_text(text)
+    with pytest.raises(ConfigError, match=match) as info:
+        load_config(f, {})
+    assert str(f) in str(info.value)
+
+
+def test_flavour_must_be_known() -> None:
+    """px4 or ardupilot."""
+    with pytest.raises(ConfigError, match="flavour"):
+        GcsConfig(flavour="inav")
