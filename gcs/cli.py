@@ -32,7 +32,8 @@ class _Parser(argparse.ArgumentParser):
 def _add_plan(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="replan one scenario once and report the plan")
     p.add_argument("--scenario", default="default", help="shipped scenario name or YAML file")
-    p.add_argument("--solver", choices=("ga", "exact", "greedy"), default="ga")
+    p.add_argument("--solver", choices=("ga", "ga+ls", "exact", "greedy"), default="ga",
+                   help="ga: the paper's GA; ga+ls: GA then our local search; exact: HiGHS MILP")
     p.add_argument("--mods", default="ABCD", help="GA modifications: ABCDE, AB, ..., or vanilla")
     p.add_argument("--order", choices=("ordered", "free"), default="ordered")
     p.add_argument("--seed", type=int, default=0)

@@ -14,10 +14,11 @@ from gcs.replan.build import BuiltProblem
 from gcs.replan.exact import solve_exact
 from gcs.replan.ga import GAParams, Mods, solve_ga
 from gcs.replan.greedy import solve_greedy
+from gcs.replan.polish import polish_route
 from gcs.replan.problem import ReplanProblem
 from missions.resources import Resources
 
-SOLVERS = ("ga", "exact", "greedy")
+SOLVERS = ("ga", "ga+ls", "exact", "greedy")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -102,17 +103,20 @@ def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
     parsed = Mods.parse(mods)
     params = params or GAParams(**({"cutoff_m": cutoff_m} if cutoff_m is not None else {}))
     t0 = time.perf_counter()
-    if solver == "ga":
-        if order != "ordered":
-            raise ValueError("the GA searches the ordered space; use --order ordered")
+    space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
+    if solver in ("ga", "ga+ls"):
         rng = np.random.default_rng(seed)
         res = solve_ga(problem, params=params, mods=parsed, rng=rng, deadline_s=deadline_s,
-                       max_generations=max_generations)
-        return outcome(problem, res.route if res.feasible else None, solver="ga",
-                       mods=str(parsed), order=order, seed=seed, runtime_s=res.runtime_s,
-                       generations=res.generations,
-                       extra={"stop_reason": res.stop_reason, "restarts": res.restarts})
-    space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
+                       max_generations=max_generations, order=order)  # type: ignore[arg-type]
+        route = res.route if res.feasible else None
+        extra: dict[str, object] = {"stop_reason": res.stop_reason, "restarts": res.restarts}
+        if solver == "ga+ls" and route is not None and order == "ordered":
+            polished = polish_route(space, route)
+            extra["ga_reward"] = res.reward
+            route = polished
+        return outcome(problem, route, solver=solver, mods=str(parsed), order=order, seed=seed,
+                       runtime_s=time.perf_counter() - t0, generations=res.generations,
+                       extra=extra)
     if solver == "exact":
         res_e = solve_exact(space, order=order, time_limit_s=deadline_s or 60.0)  # type: ignore[arg-type]
         return outcome(problem, res_e.route, solver="exact", mods=str(parsed), order=order,

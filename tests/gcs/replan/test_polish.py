@@ -1,0 +1,43 @@
+"""The local search that polishes the GA's plan (our improvement over the paper)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gcs.replan.build import build_problem, situation_from_scenario
+from gcs.replan.exact import solve_exact
+from gcs.replan.ga import GAParams, Mods, solve_ga
+from gcs.replan.greedy import solve_greedy
+from gcs.replan.polish import neighbourhood, polish_route
+from missions.loader import load_scenario
+
+
+@pytest.fixture(scope="module")
+def harder():  # type: ignore[no-untyped-def]
+    s = load_scenario("harder")
+    return build_problem(s, situation_from_scenario(s)).problem.within_cutoff(s.replanning.cutoff_m)
+
+
+def test_neighbourhood_has_every_add_drop_and_exchange() -> None:
+    """For 2 chosen of 5: 5 flips + 2x3 swaps + 2x3 one-for-two exchanges."""
+    mask = np.array([True, False, True, False, False])
+    moves = neighbourhood(mask)
+    assert len(moves) == 5 + 6 + 6
+    assert {int(m.sum()) for m in moves} == {1, 2, 3}
+
+
+def test_polish_never_loses_reward_and_stays_feasible(harder) -> None:  # type: ignore[no-untyped-def]
+    """From the greedy plan, the polished plan is feasible and at least as rewarding."""
+    start = solve_greedy(harder)
+    polished = polish_route(harder, start)
+    assert harder.check_route(polished, ordered=True) == []
+    assert harder.route_reward(polished) >= harder.route_reward(start)
+
+
+def test_polished_ga_reaches_the_optimum_where_the_ga_stalls(harder) -> None:  # type: ignore[no-untyped-def]
+    """On harder, ABCD stalls at 44 for this seed; polishing its plan reaches the optimum 45."""
+    best = solve_exact(harder, order="ordered", time_limit_s=30).reward
+    ga = solve_ga(harder, params=GAParams(), mods=Mods.parse("BCD"), rng=np.random.default_rng(0))
+    assert ga.reward < best
+    assert harder.route_reward(polish_route(harder, ga.route)) == best
