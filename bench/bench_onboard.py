@@ -1,0 +1,259 @@
+"""Onboard benchmark: fly the default mission in process through each fault type and fault-free.
+
+    .venv/bin/python bench/bench_onboard.py                       # summary table on stdout
+    .venv/bin/python bench/bench_onboard.py --json out/bench_onboard.json --seeds 6
+    .venv/bin/python bench/bench_onboard.py fit-cell              # re-derive the agent's cell model
+
+The vehicle is a simple kinematic loop (straight legs at the cruise ground speed times the speed
+factor, climbs at the climb rate, dwells hovering) whose electrical load is the performance
+model's TRUTH parameters in the flight's wind; the pack is ``mavlink_sim.battery`` (the truth).
+The agent (``onboard.monitor`` + ``onboard.policy``) sees only noisy telemetry and plans with
+PLANNER_ESTIMATE. The policy is observed, never obeyed, so one flight carries on to cut-off and
+gives the true end of discharge that the prediction made at fault + 60 s is scored against.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mavlink_sim.battery import (
+    AgingParams, PackSpec, PackState, ParallelCellLoss, ParasiticLoad, SeriesCellLoss,
+    apply_fault, new_pack, step,
+)
+from missions.loader import load_scenario
+from missions.performance import (
+    GRAVITY_M_S2, PLANNER_ESTIMATE, TRUTH, FlightCondition, level_power_w, segment_resources,
+    wind_speed_from_force,
+)
+from missions.scenario import FaultType, Scenario
+from missions.trajectory import environment_nodes, original_route_ids
+from onboard.bench import FlightOutcome, summarise
+from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
+from onboard.estimators.cell_model import NEW_CELL
+from onboard.estimators.rul import EodPrediction
+from onboard.faults import DetectedFault
+from onboard.monitor import HealthMonitor
+from onboard.policy import ActionKind, PolicyConfig, PolicyState, decide
+from onboard.telemetry import TelemetrySample
+
+PERIOD_S = 10.0
+EOD_AFTER_S = 60.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Noise:
+    cell_v: float = 0.010
+    current_a: float = 0.20
+    velocity_m_s: float = 0.10
+    airspeed_m_s: float = 0.20
+    position_m: float = 0.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InjectedFault:
+    type: FaultType
+    onset_s: float
+    magnitude: float
+    arrangement: str = "series"
+    sensed: bool = True
+    group: int = 0
+    cell: int = 0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FlightSpec:
+    seed: int
+    past_flights: int = 60
+    wind_force_n: float = 2.5
+    wind_from_deg: float = 250.0
+    fault: InjectedFault | None = None
+    series_cells: int = 4
+    # 4S5P is the smallest layout of this cell that flies the default mission at 80 flights in a
+    # 3.5 N wind from any direction (4S4P: 900-1600 s to cut-off; the scenarios' 4S3P far less).
+    parallel_cells: int = 5
+    noise: Noise = field(default_factory=Noise)
+    dt_s: float = 1.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Mission:
+    items: tuple[MissionItemPlan, ...]
+    launch_enu_m: tuple[float, float, float]
+    budgets: tuple[LegBudget, ...]
+
+
+def default_mission(scenario: Scenario | None = None) -> Mission:
+    """The scenario's original loop as mission items: bends, waypoints with dwell, land at base."""
+    scenario = scenario or load_scenario("default")
+    env = scenario.environment
+    nodes = environment_nodes(env)
+    route = original_route_ids(scenario)
+    items: list[MissionItemPlan] = []
+    for k, (a, b) in enumerate(zip(route, route[1:])):
+        path = nodes.paths.path(nodes.index(a), nodes.index(b))
+        items += [MissionItemPlan(position_enu_m=tuple(map(float, p))) for p in path[1:-1]]
+        last = k == len(route) - 2
+        end = path[-1].copy()
+        if last:
+            end[2] = 0.0
+        items.append(MissionItemPlan(position_enu_m=tuple(map(float, end)),
+                                     dwell_s=0.0 if last else env.dwell_s(b, scenario.replanning.dwell_s)))
+    launch = tuple(float(v) for v in env.base.enu_m)
+    condition = scenario.wind.condition(PLANNER_ESTIMATE)
+    starts = np.array([launch] + [i.position_enu_m for i in items[:-1]])
+    ends = np.array([i.position_enu_m for i in items])
+    _, t, e = segment_resources(starts, ends, PLANNER_ESTIMATE, condition)
+    hold_w = float(level_power_w(condition.wind_speed_m_s, PLANNER_ESTIMATE))
+    budgets = tuple(LegBudget(time_s=float(tk + i.dwell_s),
+                              energy_wh=float(ek + hold_w * i.dwell_s / 3600.0))
+                    for tk, ek, i in zip(t, e, items))
+    return Mission(items=tuple(items), launch_enu_m=launch, budgets=budgets)  # type: ignore[arg-type]
+
+
+@dataclass(slots=True)
+class Vehicle:
+    """The kinematic truth: position, the item flown to, the dwell left there."""
+
+    pos: np.ndarray
+    seq: int = 0
+    dwell_left_s: float = math.nan
+
+    def advance(self, items: tuple[MissionItemPlan, ...], dt: float, speed_m_s: float) -> np.ndarray:
+        """Move for ``dt``; returns the ground velocity over the step."""
+        start = self.pos.copy()
+        if self.seq >= len(items):
+            return np.zeros(3)
+        if math.isfinite(self.dwell_left_s):
+            self.dwell_left_s -= dt
+            if self.dwell_left_s <= 0:
+                self.seq, self.dwell_left_s = self.seq + 1, math.nan
+            return np.zeros(3)
+        target = np.array(items[self.seq].position_enu_m)
+        delta = target - self.pos
+        h = float(np.hypot(delta[0], delta[1]))
+        if h > 0:
+            self.pos[:2] += delta[:2] / h * min(h, speed_m_s * dt)
+        rate = PLANNER_ESTIMATE.climb_speed_m_s if delta[2] > 0 else PLANNER_ESTIMATE.descent_speed_m_s
+        self.pos[2] += math.copysign(min(abs(delta[2]), rate * dt), delta[2])
+        if np.linalg.norm(target - self.pos) < 1e-6:
+            if items[self.seq].dwell_s > 0:
+                self.dwell_left_s = items[self.seq].dwell_s
+            else:
+                self.seq += 1
+        return (self.pos - start) / dt
+
+
+@dataclass(slots=True)
+class FlightRecord:
+    spec: FlightSpec
+    detections: list[DetectedFault] = field(default_factory=list)
+    triggers: list[tuple[float, str, str]] = field(default_factory=list)
+    prediction: EodPrediction | None = None
+    true_eod_s: float = math.nan
+    mission_end_s: float = math.nan
+    cycle_s: list[float] = field(default_factory=list)
+    assess_s: list[float] = field(default_factory=list)
+
+
+def _apply(pack: PackState, fault: InjectedFault) -> tuple[PackState, float]:
+    """The pack with the fault in effect, and the speed factor it leaves."""
+    if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
+        return apply_fault(pack, SeriesCellLoss(group=fault.group)), 1.0
+    if fault.type is FaultType.CELL_LOSS:
+        return apply_fault(pack, ParallelCellLoss(group=fault.group, cell=fault.cell)), 1.0
+    if fault.type is FaultType.PARASITIC_LOAD:
+        return apply_fault(pack, ParasiticLoad(current_a=fault.magnitude, sensed=fault.sensed)), 1.0
+    return pack, 1.0 - fault.magnitude
+
+
+def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: float | None = None,
+        to_cutoff: bool = True, max_s: float = 4 * 3600.0) -> FlightRecord:
+    """One flight; the agent watches until ``agent_until_s`` (default: fault + 60 s or the end)."""
+    mission = mission or default_mission()
+    rng = np.random.default_rng(spec.seed)
+    noise_rng = np.random.default_rng(spec.seed + 10_000)
+    pack = new_pack(PackSpec(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
+                             aging=AgingParams()), past_flights=spec.past_flights, rng=rng)
+    speed = wind_speed_from_force(spec.wind_force_n, TRUTH)
+    toward = math.radians(spec.wind_from_deg + 180.0)
+    wind = np.array([speed * math.sin(toward), speed * math.cos(toward)])
+    monitor = HealthMonitor(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
+                            cell=NEW_CELL, items=mission.items, launch_enu_m=mission.launch_enu_m,
+                            params=PLANNER_ESTIMATE, budgets=mission.budgets,
+                            rng=np.random.default_rng(spec.seed + 20_000))
+    policy, policy_config = PolicyState(), PolicyConfig()
+    vehicle = Vehicle(pos=np.array(mission.launch_enu_m, dtype=np.float64))
+    record = FlightRecord(spec=spec)
+    fault = spec.fault
+    until = agent_until_s if agent_until_s is not None else (
+        fault.onset_s + EOD_AFTER_S if fault is not None else math.inf)
+    applied, speed_factor, next_assess = False, 1.0, PERIOD_S
+    n = spec.noise
+    # A few seconds on the ground first: the agent starts from a rested pack.
+    for _ in range(5):
+        pack = step(pack, power_w=TRUTH.avionics_power_w, dt_s=spec.dt_s)
+        _observe(monitor, _sample(pack, vehicle, np.zeros(3), math.nan, "", n, noise_rng), record)
+    while not pack.at_cutoff and pack.time_s < max_s:
+        t = pack.time_s
+        if fault is not None and not applied and t >= fault.onset_s:
+            pack, speed_factor = _apply(pack, fault)
+            applied = True
+        vel = vehicle.advance(mission.items, spec.dt_s, TRUTH.cruise_speed_m_s * speed_factor)
+        if vehicle.seq >= len(mission.items) and not math.isfinite(record.mission_end_s):
+            record.mission_end_s = t
+            if not to_cutoff:
+                break
+        air = float(np.hypot(vel[0] - wind[0], vel[1] - wind[1]))
+        climb = max(vel[2], 0.0)
+        power = float(level_power_w(air, TRUTH)) + TRUTH.mass_kg * GRAVITY_M_S2 * climb / TRUTH.climb_efficiency
+        pack = step(pack, power_w=power, dt_s=spec.dt_s)
+        if t > until:
+            continue
+        sample = _sample(pack, vehicle, vel, air, "MISSION", n, noise_rng)
+        now = sample.time_s
+        _observe(monitor, sample, record)
+        at_eod_point = fault is not None and record.prediction is None and now >= fault.onset_s + EOD_AFTER_S
+        if now >= next_assess or at_eod_point:
+            c0 = time.perf_counter()
+            assessment = monitor.assess(now)
+            record.assess_s.append(time.perf_counter() - c0)
+            if at_eod_point:
+                record.prediction = assessment.battery
+            if now >= next_assess:
+                next_assess += PERIOD_S
+                decision = decide(policy, now_s=now, config=policy_config, health=assessment.health())
+                policy = decision.state
+                if decision.action.kind is not ActionKind.CONTINUE:
+                    record.triggers.append((now, decision.action.kind.value, decision.action.reason))
+    record.true_eod_s = pack.time_s if pack.at_cutoff else math.nan
+    return record
+
+
+def _observe(monitor: HealthMonitor, sample: TelemetrySample, record: FlightRecord) -> None:
+    c0 = time.perf_counter()
+    new = monitor.update(sample, sample.time_s)
+    record.cycle_s.append(time.perf_counter() - c0)
+    record.detections += new
+
+
+def _sample(pack: PackState, vehicle: Vehicle, vel: np.ndarray, air: float, mode: str, n: Noise,
+            rng: np.random.Generator) -> TelemetrySample:
+    cells = np.array(pack.cell_voltages_v) + rng.normal(0.0, n.cell_v, len(pack.cell_voltages_v))
+    return TelemetrySample(
+        time_s=pack.time_s,
+        voltage_v=float(cells.sum()), cell_voltages_v=tuple(cells),
+        current_a=pack.measured_current_a + float(rng.normal(0.0, n.current_a)),
+        position_enu_m=tuple(vehicle.pos + rng.normal(0.0, n.position_m, 3)),
+        velocity_enu_m_s=tuple(vel + rng.normal(0.0, n.velocity_m_s, 3)),
+        airspeed_m_s=air + float(rng.normal(0.0, n.airspeed_m_s)) if math.isfinite(air) else math.nan,
+        mode=mode, mission_seq=min(vehicle.seq, 10_000),
+    )

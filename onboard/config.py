@@ -1,0 +1,143 @@
+"""AgentConfig: the onboard agent's settings, from YAML with ``UAV_*`` environment overrides.
+
+Sections nest (``policy``, ``battery``, ``link``); an override names the section and field in
+upper case joined by a double underscore, e.g. ``UAV_POLICY__MAX_REPLANS=3``,
+``UAV_LINK__CONNECT=udpin:0.0.0.0:14541``. Top-level fields have none: ``UAV_PERIOD_S``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from missions.scenario import Scenario
+from onboard.policy import PolicyConfig
+
+ENV_PREFIX = "UAV_"
+
+
+class ConfigError(ValueError):
+    """A bad configuration value, naming where it came from."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LinkConfig:
+    connect: str = "udpin:0.0.0.0:14540"
+    gcs: str = ""  # empty: reach the GCS through the vehicle's router
+    system_id: int = 1
+    component_id: int = 191
+    gcs_system_id: int = 255
+    gcs_component_id: int = 190
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BatteryConfig:
+    series_cells: int = 4
+    parallel_cells: int = 4
+    cell_capacity_ah: float = 2.16
+    cell_cutoff_v: float = 3.0
+    voltage_noise_v: float = 0.010
+    current_noise_a: float = 0.20
+
+    def __post_init__(self) -> None:
+        if self.series_cells < 1 or self.parallel_cells < 1:
+            raise ConfigError("battery: series_cells and parallel_cells must be >= 1")
+        for name in ("cell_capacity_ah", "cell_cutoff_v", "voltage_noise_v", "current_noise_a"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"battery.{name} must be positive, got {value!r}")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AgentConfig:
+    period_s: float = 10.0  # estimator and policy cadence, vehicle time
+    seed: int = 0
+    link: LinkConfig = field(default_factory=LinkConfig)
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.period_s) and self.period_s > 0):
+            raise ConfigError(f"period_s must be positive, got {self.period_s!r}")
+
+    @staticmethod
+    def from_scenario(scenario: Scenario, **changes: Any) -> AgentConfig:
+        """Defaults with the scenario's margin, replan limit and pack layout."""
+        spec = scenario.vehicle.battery
+        base = AgentConfig()
+        config = dataclasses.replace(
+            base,
+            battery=dataclasses.replace(
+                base.battery, series_cells=spec.series_cells,
+                parallel_cells=spec.parallel_cells, cell_capacity_ah=spec.cell_capacity_ah,
+                cell_cutoff_v=spec.cell_cutoff_v),
+            policy=dataclasses.replace(
+                base.policy, margin_frac=scenario.replanning.agent_margin_frac,
+                max_replans=scenario.replanning.max_replans),
+        )
+        return dataclasses.replace(config, **changes)
+
+
+def load_config(path: Path | None = None, env: Mapping[str, str] | None = None) -> AgentConfig:
+    """Defaults, then the YAML file's values, then ``UAV_*`` overrides from ``env``."""
+    raw: dict[str, Any] = {}
+    if path is not None:
+        try:
+            loaded = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        except (OSError, yaml.YAMLError) as exc:
+            raise ConfigError(f"{path}: cannot read config: {exc}") from exc
+        if not isinstance(loaded, dict):
+            raise ConfigError(f"{path}: the config must be a mapping")
+        raw = loaded
+    for key, value in (env or {}).items():
+        if not key.startswith(ENV_PREFIX):
+            continue
+        parts = key[len(ENV_PREFIX):].lower().split("__")
+        target = raw
+        for part in parts[:-1]:
+            target = target.setdefault(part, {})
+            if not isinstance(target, dict):
+                raise ConfigError(f"{key}: {part} is not a section")
+        target[parts[-1]] = yaml.safe_load(value)
+    return _build(AgentConfig, raw, "")
+
+
+def _build(cls: type, raw: Mapping[str, Any], where: str) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs: dict[str, Any] = {}
+    for name, value in raw.items():
+        if name not in fields:
+            raise ConfigError(f"{where}{name}: unknown setting")
+        default = fields[name].default_factory() if fields[name].default_factory is not \
+            dataclasses.MISSING else fields[name].default
+        if dataclasses.is_dataclass(default):
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"{where}{name}: must be a mapping, got {value!r}")
+            kwargs[name] = _build(type(default), value, f"{where}{name}.")
+        else:
+            kwargs[name] = _coerce(value, default, f"{where}{name}")
+    try:
+        return cls(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where or 'config'}: {exc}") from exc
+
+
+def _coerce(value: Any, default: Any, where: str) -> Any:
+    if isinstance(default, bool):
+        if isinstance(value, bool):
+            return value
+    elif isinstance(default, int):
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif isinstance(default, float):
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            return float(value)
+    elif isinstance(default, str):
+        return str(value)
+    raise ConfigError(f"{where}: expected {type(default).__name__}, got {value!r}")

@@ -1,0 +1,274 @@
+"""Fault detection and isolation from residuals against the battery filter and the power model.
+
+Four residuals, each watched by a one-sided CUSUM (so isolated noise never reaches the
+threshold; a fault must push the same way for several samples) and latched once it fires,
+because none of these faults heals in flight:
+
+- a series group reading ~0 V: a series cell loss (magnitude: groups lost);
+- one group's voltage innovation below the others' (the differential cancels what all groups
+  share, model error included): a parallel cell loss in that group (magnitude: cells lost,
+  from the resistance step it implies);
+- every group's innovation negative together while the measured current explains nothing: an
+  unsensed parasitic draw (magnitude: amperes, from the common voltage step over the groups'
+  resistance);
+- measured current above what the power model asks for at this airspeed and climb, after the
+  model's steady bias is learnt: a sensed parasitic draw (magnitude: amperes);
+- ground speed along the track below the commanded cruise speed while cruising: a speed loss
+  (magnitude: the fraction lost). Wind does not explain it: a multirotor holds its ground speed.
+
+The CUSUM's last zero is the onset estimate. Isolation order follows how much each signature
+explains: a shorted group explains every voltage and current change at that instant.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from missions.performance import GRAVITY_M_S2, PerformanceParams, level_power_w
+from missions.scenario import FaultType
+from onboard.estimators.battery import SHORTED_GROUP_V, BatteryEstimate
+from onboard.telemetry import TelemetrySample
+
+AIRBORNE_POWER_FRAC = 0.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DetectedFault:
+    """An isolated fault: its type, when it began, how large it is and where."""
+
+    type: FaultType
+    onset_s: float
+    detected_s: float
+    magnitude: float  # cells lost | amperes | fraction of speed lost
+    arrangement: str = ""  # cell_loss: "series" or "parallel"
+    group: int = -1  # cell_loss: the series group
+    sensed: bool = True  # parasitic_load: whether the current sensor sees it
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DetectorParams:
+    """Thresholds: CUSUM drift ``k`` and alarm level ``h`` per residual, plus persistence."""
+
+    series_samples: int = 2
+    differential_k_sigma: float = 3.0
+    differential_h_sigma: float = 25.0
+    common_k_sigma: float = 2.0
+    common_h_sigma: float = 20.0
+    current_k_a: float = 0.8
+    current_h_a: float = 5.0
+    speed_k: float = 0.04
+    speed_h: float = 0.25
+    min_samples: int = 3
+    warmup_s: float = 30.0
+    power_bias_tau_s: float = 60.0
+    settle_s: float = 15.0  # after a battery fault, how long its transient may last
+
+    def __post_init__(self) -> None:
+        for name in ("differential_h_sigma", "common_h_sigma", "current_h_a", "speed_h"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"DetectorParams.{name} must be positive")
+
+
+@dataclass(slots=True)
+class Cusum:
+    """One-sided CUSUM with the time it last left zero and how many samples it has climbed."""
+
+    k: float
+    h: float
+    value: float = 0.0
+    started_s: float = math.nan
+    count: int = 0
+    acc: float = 0.0  # sum of the raw residual since the start (for magnitudes)
+    first: float = math.nan  # the residual at the start
+
+    def push(self, residual: float, now_s: float) -> None:
+        nxt = self.value + residual - self.k
+        if nxt <= 0.0:
+            self.value, self.count, self.acc, self.started_s = 0.0, 0, 0.0, math.nan
+            self.first = math.nan
+            return
+        if self.value == 0.0:
+            self.started_s, self.first = now_s, residual
+        self.value = nxt
+        self.count += 1
+        self.acc += residual
+
+    def fired(self, min_samples: int) -> bool:
+        return self.value > self.h and self.count >= min_samples
+
+
+@dataclass(slots=True)
+class _Latches:
+    series: set[int] = field(default_factory=set)
+    parallel: set[int] = field(default_factory=set)
+    parasitic: bool = False
+    speed: bool = False
+
+
+class FaultDetector:
+    """``update(sample, now_s, battery=..., ...)`` per sample; returns the faults new this sample."""
+
+    def __init__(self, *, series_cells: int, params: PerformanceParams,
+                 detector: DetectorParams | None = None) -> None:
+        self._p = detector or DetectorParams()
+        self._perf = params
+        self._low_count = np.zeros(series_cells, dtype=int)
+        self._low_since = np.full(series_cells, math.nan)
+        self._diff = [Cusum(k=self._p.differential_k_sigma, h=self._p.differential_h_sigma)
+                      for _ in range(series_cells)]
+        self._common = Cusum(k=self._p.common_k_sigma, h=self._p.common_h_sigma)
+        self._current = Cusum(k=self._p.current_k_a, h=self._p.current_h_a)
+        self._speed = Cusum(k=self._p.speed_k, h=self._p.speed_h)
+        self._bias = 1.0
+        self._airborne_s: float | None = None
+        self._settle_until_s = -math.inf
+        self._start_s: float | None = None
+        self._latched = _Latches()
+        self._faults: list[DetectedFault] = []
+
+    @property
+    def faults(self) -> tuple[DetectedFault, ...]:
+        """Every fault isolated so far, in detection order."""
+        return tuple(self._faults)
+
+    def update(self, sample: TelemetrySample, now_s: float, *, battery: BatteryEstimate,
+               cruise_speed_m_s: float | None = None, track_en: tuple[float, float] = (0.0, 0.0),
+               wind_en_m_s: tuple[float, float] = (0.0, 0.0)) -> tuple[DetectedFault, ...]:
+        """``cruise_speed_m_s`` is the commanded ground speed when cruising on ``track_en``."""
+        if self._start_s is None:
+            self._start_s = now_s
+        new: list[DetectedFault] = []
+        new += self._series(sample, now_s)
+        if new:
+            self._settle_until_s = now_s + self._p.settle_s
+        warm = now_s - self._start_s >= self._p.warmup_s
+        settling = now_s < self._settle_until_s
+        new += self._sensed_current(sample, now_s, wind_en_m_s, warm and not settling)
+        if settling:
+            # The filter is still catching up with a pack that changed: its innovations say so.
+            self._reset_voltage_cusums()
+        else:
+            found = self._voltage(battery, now_s, warm)
+            if found:
+                self._settle_until_s = now_s + self._p.settle_s
+            new += found
+        if cruise_speed_m_s is not None and sample.mode in ("", "MISSION"):
+            new += self._speed_loss(sample, now_s, cruise_speed_m_s, track_en)
+        self._faults += new
+        return tuple(new)
+
+    def _reset_voltage_cusums(self) -> None:
+        self._common = Cusum(k=self._common.k, h=self._common.h)
+        self._diff = [Cusum(k=c.k, h=c.h) for c in self._diff]
+
+    def _series(self, sample: TelemetrySample, now_s: float) -> list[DetectedFault]:
+        volts = np.asarray(sample.cell_voltages_v)
+        low = volts < SHORTED_GROUP_V
+        self._low_since = np.where(low & (self._low_count == 0), now_s, self._low_since)
+        self._low_count = np.where(low, self._low_count + 1, 0)
+        out = []
+        for g in np.flatnonzero(self._low_count >= self._p.series_samples):
+            if int(g) not in self._latched.series:
+                self._latched.series.add(int(g))
+                out.append(DetectedFault(
+                    type=FaultType.CELL_LOSS, onset_s=float(self._low_since[g]) - 0.5,
+                    detected_s=now_s, magnitude=float(len(self._latched.series)),
+                    arrangement="series", group=int(g)))
+        return out
+
+    def _voltage(self, b: BatteryEstimate, now_s: float, warm: bool) -> list[DetectedFault]:
+        act = np.array(b.active) & ~np.isin(np.arange(len(b.active)), list(self._latched.series))
+        if act.sum() < 2 or not warm:
+            return []
+        innov, std = b.innovation_v, b.innovation_std_v
+        common = float(np.mean(innov[act]))
+        # Model error is shared by all groups, so averaging does not shrink it.
+        common_std = float(np.sqrt(np.mean(std[act] ** 2) / act.sum() + 0.008**2))
+        med = float(np.median(innov[act]))
+        out: list[DetectedFault] = []
+        for g in np.flatnonzero(act):
+            self._diff[g].push(-(innov[g] - med) / std[g], now_s)
+        self._common.push(-common / common_std, now_s)
+        for g in np.flatnonzero(act):
+            c = self._diff[g]
+            if g in self._latched.parallel or not c.fired(self._p.min_samples):
+                continue
+            self._latched.parallel.add(int(g))
+            out.append(DetectedFault(
+                type=FaultType.CELL_LOSS, onset_s=c.started_s - 0.5, detected_s=now_s,
+                magnitude=self._cells_lost(b, int(g), c), arrangement="parallel", group=int(g)))
+        if not self._latched.parasitic and self._common.fired(self._p.min_samples) and not out:
+            self._latched.parasitic = True
+            step_v = self._common.first * common_std
+            amps = step_v / float(np.mean(b.fast_resistance_ohm[act]))
+            out.append(DetectedFault(
+                type=FaultType.PARASITIC_LOAD, onset_s=self._common.started_s - 0.5,
+                detected_s=now_s, magnitude=max(amps, 0.0), sensed=False))
+        return out
+
+    def _cells_lost(self, b: BatteryEstimate, g: int, c: Cusum) -> float:
+        live = b.parallel_live[g]
+        step_v = c.first * float(b.innovation_std_v[g])
+        r_fast = float(b.fast_resistance_ohm[g])
+        current = max(b.current_a, 1e-3)
+        ratio = step_v / (current * r_fast)  # r_new / r_old - 1 = n / (P - n)
+        cells = live * ratio / (1.0 + ratio)
+        return float(min(max(round(cells), 1), live - 1))
+
+    def _sensed_current(self, sample: TelemetrySample, now_s: float,
+                        wind_en: tuple[float, float], warm: bool) -> list[DetectedFault]:
+        v = sample.voltage_v
+        model_w = self._model_power_w(sample, wind_en)
+        measured_w = v * sample.current_a
+        # On the ground the rotors idle and the flight model means nothing.
+        if v <= 0 or measured_w < AIRBORNE_POWER_FRAC * model_w:
+            return []
+        if self._airborne_s is None:
+            self._airborne_s = now_s
+        if now_s - self._airborne_s < self._p.warmup_s:
+            warm = False
+        ratio = measured_w / model_w
+        residual_a = (measured_w - self._bias * model_w) / v
+        if warm and not self._latched.parasitic:
+            self._current.push(residual_a, now_s)
+        if self._current.value == 0.0:
+            # Learn the model's steady bias only while nothing is building up.
+            alpha = 1.0 / self._p.power_bias_tau_s
+            self._bias = min(max(self._bias + alpha * (ratio - self._bias), 0.8), 1.25)
+        if self._latched.parasitic or not self._current.fired(self._p.min_samples):
+            return []
+        self._latched.parasitic = True
+        amps = self._current.acc / self._current.count
+        return [DetectedFault(type=FaultType.PARASITIC_LOAD, onset_s=self._current.started_s - 0.5,
+                              detected_s=now_s, magnitude=amps, sensed=True)]
+
+    @property
+    def power_bias(self) -> float:
+        """Measured over modelled power, learnt while no fault builds up (1 before any data)."""
+        return self._bias
+
+    def _model_power_w(self, sample: TelemetrySample, wind_en: tuple[float, float]) -> float:
+        air = sample.airspeed_m_s
+        if not math.isfinite(air):
+            ve, vn, _ = sample.velocity_enu_m_s
+            air = math.hypot(ve - wind_en[0], vn - wind_en[1])
+        climb = max(sample.velocity_enu_m_s[2], 0.0)
+        p = self._perf
+        return float(level_power_w(air, p)) + p.mass_kg * GRAVITY_M_S2 * climb / p.climb_efficiency
+
+    def _speed_loss(self, sample: TelemetrySample, now_s: float, cruise_m_s: float,
+                    track_en: tuple[float, float]) -> list[DetectedFault]:
+        if self._latched.speed:
+            return []
+        ve, vn, _ = sample.velocity_enu_m_s
+        along = ve * track_en[0] + vn * track_en[1]
+        self._speed.push(1.0 - along / cruise_m_s, now_s)
+        if not self._speed.fired(self._p.min_samples):
+            return []
+        self._latched.speed = True
+        lost = self._speed.acc / self._speed.count
+        return [DetectedFault(type=FaultType.SPEED_LOSS, onset_s=self._speed.started_s - 0.5,
+                              detected_s=now_s, magnitude=min(max(lost, 0.0), 0.95))]

@@ -1,0 +1,132 @@
+"""The agent's health monitor: every estimator and the fault detector wired together (pure).
+
+``update(sample, now_s)`` runs per telemetry sample (battery filter, wind, fault detection, and
+the estimators' reconfiguration once a fault is isolated); ``assess(now_s)`` runs on the 10 s
+vehicle-time cadence and costs the rest of the mission against the battery's end of discharge.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from missions.performance import FlightCondition, PerformanceParams
+from missions.scenario import FaultType
+from onboard.estimators.auxiliary import (
+    AuxiliaryEstimator, LegBudget, MissionItemPlan, RemainingMission,
+)
+from onboard.estimators.battery import BatteryEstimator, BatteryFilterParams
+from onboard.estimators.cell_model import CellModel
+from onboard.estimators.rul import EodPrediction, predict_eod
+from onboard.estimators.wind import WindEstimate, WindEstimator
+from onboard.faults import DetectedFault, DetectorParams, FaultDetector
+from onboard.policy import FaultReport, Health
+from onboard.telemetry import TelemetrySample
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Assessment:
+    """What the policy decides on: the battery's end of discharge against the mission's need."""
+
+    time_s: float
+    battery: EodPrediction
+    mission: RemainingMission
+    wind: WindEstimate
+    faults: tuple[DetectedFault, ...]
+    speed_factor: float
+    parasitic_power_w: float
+    power_scale: float
+    position_enu_m: tuple[float, float, float]
+    cruise_speed_m_s: float
+
+    def health(self) -> Health:
+        """The policy's view of this assessment."""
+        b, m = self.battery, self.mission
+        return Health(
+            time_s=self.time_s, position_enu_m=self.position_enu_m, next_seq=m.next_seq,
+            battery_time_s=b.time_left_s, battery_time_std_s=b.time_left_std_s,
+            battery_time_low_s=min(b.time_left_p05_s, b.time_left_s),
+            battery_energy_wh=b.energy_left_wh, battery_energy_std_wh=b.energy_left_std_wh,
+            need_time_s=m.flight_time_s, need_energy_wh=m.energy_wh,
+            home_time_s=m.home_time_s, home_energy_wh=m.home_energy_wh,
+            ground_speed_m_s=self.cruise_speed_m_s * self.speed_factor,
+            wind_east_m_s=self.wind.east_m_s, wind_north_m_s=self.wind.north_m_s,
+            speed_factor=self.speed_factor, parasitic_power_w=self.parasitic_power_w,
+            faults=tuple(FaultReport(type=f.type, magnitude=f.magnitude, key=fault_key(f))
+                         for f in self.faults),
+        )
+
+
+def fault_key(fault: DetectedFault) -> str:
+    """One key per physical fault, whatever its onset estimate."""
+    return f"{fault.type.value}:{fault.arrangement}:{fault.group}:{fault.sensed}"
+
+
+class HealthMonitor:
+    def __init__(self, *, series_cells: int, parallel_cells: int, cell: CellModel,
+                 items: tuple[MissionItemPlan, ...], launch_enu_m: tuple[float, float, float],
+                 params: PerformanceParams, rng: np.random.Generator,
+                 budgets: tuple[LegBudget, ...] | None = None,
+                 filter_params: BatteryFilterParams | None = None,
+                 detector_params: DetectorParams | None = None) -> None:
+        self._params = params
+        self._rng = rng
+        self.battery = BatteryEstimator(series_cells=series_cells, parallel_cells=parallel_cells,
+                                        cell=cell, params=filter_params)
+        self.wind = WindEstimator()
+        self.mission = AuxiliaryEstimator(items=items, launch_enu_m=launch_enu_m,
+                                          params=params, budgets=budgets)
+        self.detector = FaultDetector(series_cells=series_cells, params=params,
+                                      detector=detector_params)
+        self._sample: TelemetrySample | None = None
+        self._speed_factor = 1.0
+        self._parasitic_a = 0.0
+        self._sensed = True
+
+    def update(self, sample: TelemetrySample, now_s: float) -> tuple[DetectedFault, ...]:
+        """Per sample; returns the faults isolated by this sample."""
+        battery = self.battery.update(sample, now_s)
+        wind = self.wind.update(sample, now_s)
+        cruising, track = self.mission.cruise_state(sample, now_s)
+        new = self.detector.update(
+            sample, now_s, battery=battery,
+            cruise_speed_m_s=self._params.cruise_speed_m_s if cruising else None,
+            track_en=track, wind_en_m_s=(wind.east_m_s, wind.north_m_s))
+        for fault in new:
+            self._reconfigure(fault)
+        self._sample = sample
+        return new
+
+    def assess(self, now_s: float) -> Assessment:
+        if self._sample is None or self.battery.estimate is None:
+            raise RuntimeError("assess() needs at least one update() first")
+        wind = self.wind.estimate
+        volts = self._sample.voltage_v
+        extra_w = self._parasitic_a * volts if self._sensed else 0.0
+        condition = FlightCondition(wind_east_m_s=wind.east_m_s, wind_north_m_s=wind.north_m_s,
+                                    speed_factor=self._speed_factor, extra_power_w=extra_w)
+        scale = self.detector.power_bias
+        mission = self.mission.update(self._sample, now_s, condition=condition, power_scale=scale)
+        eod = predict_eod(self.battery.estimate, mission.profile, rng=self._rng)
+        amps = self._parasitic_a if self._sensed else self.battery.estimate.extra_current_a
+        return Assessment(time_s=now_s, battery=eod, mission=mission, wind=wind,
+                          faults=self.detector.faults, speed_factor=self._speed_factor,
+                          parasitic_power_w=amps * volts, power_scale=scale,
+                          position_enu_m=self._sample.position_enu_m,
+                          cruise_speed_m_s=self._params.cruise_speed_m_s)
+
+    def _reconfigure(self, fault: DetectedFault) -> None:
+        if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
+            self.battery.apply_series_loss(fault.group)
+        elif fault.type is FaultType.CELL_LOSS:
+            self.battery.apply_parallel_loss(fault.group, int(fault.magnitude))
+        elif fault.type is FaultType.PARASITIC_LOAD:
+            self._parasitic_a, self._sensed = fault.magnitude, fault.sensed
+            if not fault.sensed:
+                self.battery.apply_unsensed_draw(fault.magnitude)
+        elif fault.type is FaultType.SPEED_LOSS:
+            self._speed_factor = min(max(1.0 - fault.magnitude, 0.05), 1.0)
+        if not math.isfinite(self._parasitic_a):
+            self._parasitic_a = 0.0
