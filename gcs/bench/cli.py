@@ -29,6 +29,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--horizon", type=float, default=30.0, metavar="S")
     t.add_argument("--out", type=Path, default=Path("out"))
     t.set_defaults(handler=_anytime)
+    w = kinds.add_parser("sweep", help="Tables 3-4, Figures 7-9: population x generations, cutoff")
+    w.add_argument("--scenario", default="default")
+    w.add_argument("--repeats", type=int, default=10)
+    w.add_argument("--pinned", action="store_true", help="also rerun on one pinned core (Table 4)")
+    w.add_argument("--out", type=Path, default=Path("out"))
+    w.set_defaults(handler=_sweep)
     o = kinds.add_parser("op", help="classic OP instances and our exports: GA, exact, OR-Tools, PyVRP")
     o.add_argument("rest", nargs=argparse.REMAINDER)
     o.set_defaults(handler=_op)
@@ -101,6 +107,79 @@ def _plot_anytime(doc: dict[str, object], path: Path) -> None:
     ax.set_xlabel("runtime (s)")
     ax.set_ylabel("reward (median over seeds)")
     ax.legend()
+    save(fig, path)
+
+
+def _sweep_job(scenario: str, repeats: int, core: int | None) -> dict[str, object]:
+    from gcs.bench.anytime import pin_to_core
+    from gcs.bench.sweep import sweep
+
+    if core is not None:
+        pin_to_core(core)
+    result = sweep(scenario, repeats=repeats)
+    result["pinned_core"] = core
+    return result
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from gcs.bench.sweep import best_under, cutoff_sensitivity
+
+    console = Console()
+    args.out.mkdir(parents=True, exist_ok=True)
+    results = []
+    for core in (None, 0) if args.pinned else (None,):
+        with ProcessPoolExecutor(max_workers=1) as pool:
+            results.append(pool.submit(_sweep_job, args.scenario, args.repeats, core).result())
+    for res in results:
+        where = "one pinned core" if res["pinned_core"] is not None else "unpinned"
+        table = Table(title=f"best settings under 5 s ({where}; optimum {res['optimum']:g})")
+        for col in ("n gen", "pop size", "avg time s", "avg reward"):
+            table.add_column(col)
+        for c in best_under(res, time_limit_s=5.0):
+            table.add_row(str(c["generations"]), str(c["population"]), f"{c['mean_time_s']:.2f}",
+                          f"{c['mean_reward']:.2f}")
+        console.print(table)
+        cells = {(c["population"], c["generations"]): c for c in res["cells"]}
+        for pop, gens in ((500, 100), (2000, 200)):
+            c = cells.get((pop, gens))
+            if c:
+                console.print(f"Figure 7 pair ({where}): {pop} x {gens}: reward "
+                              f"{c['mean_reward']:.2f} in {c['mean_time_s']:.2f} s")
+    cut = cutoff_sensitivity(args.scenario, repeats=min(args.repeats, 5))
+    table = Table(title="reward against the cutoff c (ABCD)")
+    for col in ("c m", "candidates", "mean reward", "optimum over that set", "mean time s"):
+        table.add_column(col)
+    for r in cut:
+        table.add_row(f"{r['cutoff_m']:g}", str(r["candidates"]), f"{r['mean_reward']:.2f}",
+                      f"{r['optimum']:g}", f"{r['mean_time_s']:.3f}")
+    console.print(table)
+    doc = {"sweeps": results, "cutoff": cut}
+    (args.out / "sweep.json").write_text(json.dumps(doc, indent=1))
+    _plot_sweep(results, args.out / "sweep.png")
+    console.print(f"wrote {args.out / 'sweep.json'} and {args.out / 'sweep.png'}")
+    return 0
+
+
+def _plot_sweep(results: list[dict[str, object]], path: Path) -> None:
+    """Figures 8/9: runtime over (generations, population), coloured by reward."""
+    import matplotlib.pyplot as plt
+
+    from missions.plotting import save
+
+    fig = plt.figure(figsize=(6 * len(results), 4.5))
+    for k, res in enumerate(results, start=1):
+        ax = fig.add_subplot(1, len(results), k, projection="3d")
+        cells = res["cells"]
+        g = [c["generations"] for c in cells]
+        p = [c["population"] for c in cells]
+        t = [c["mean_time_s"] for c in cells]
+        r = [c["mean_reward"] for c in cells]
+        sc = ax.scatter(g, p, t, c=r, cmap="viridis")
+        ax.set_xlabel("generations")
+        ax.set_ylabel("population")
+        ax.set_zlabel("time (s)")
+        ax.set_title("one pinned core" if res["pinned_core"] is not None else "unpinned")
+        fig.colorbar(sc, ax=ax, shrink=0.6, label="mean reward")
     save(fig, path)
 
 
