@@ -43,3 +43,8 @@ def print_plan(scenario: Scenario, result: PlanOutcome, *, plot: Path | None = N
                       if result.fallback else "[red]no feasible plan[/red]")
     if plot is not None:
         console.print(f"figure: {plot}")
+
+
+def new_console() -> Console:
+    """The console other gcs modules print through (so only this module imports rich)."""
+    return Console()

@@ -23,16 +23,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
-    from gcs.console import print_plan
+    from gcs.console import new_console, print_plan
     from gcs.planning import plan
     from gcs.plots import plot_plan
     from gcs.replan.build import build_problem, situation_from_scenario
     from missions.console import show_scenario
     from missions.loader import load_scenario
 
-    console = Console()
+    console = new_console()
     args.out.mkdir(parents=True, exist_ok=True)
     show_scenario(args.scenario, plot_path=args.out / f"{args.scenario}_scenario.png",
                   console=console)
