@@ -257,3 +257,184 @@ def _sample(pack: PackState, vehicle: Vehicle, vel: np.ndarray, air: float, mode
         airspeed_m_s=air + float(rng.normal(0.0, n.airspeed_m_s)) if math.isfinite(air) else math.nan,
         mode=mode, mission_seq=min(vehicle.seq, 10_000),
     )
+
+
+def _random_fault(kind: FaultType, rng: np.random.Generator, mission: Mission,
+                  spec_p: int) -> InjectedFault:
+    if kind is FaultType.SPEED_LOSS:
+        # A speed loss shows only while cruising, so it starts as a leg of >= 40 m begins.
+        starts = _long_leg_starts(mission)
+        return InjectedFault(type=kind, onset_s=float(rng.choice(starts)),
+                             magnitude=float(rng.uniform(0.1, 0.4)))
+    onset = float(rng.uniform(150.0, 500.0))
+    if kind is FaultType.CELL_LOSS:
+        arrangement = "series" if rng.random() < 0.5 else "parallel"
+        return InjectedFault(type=kind, onset_s=onset, magnitude=1.0, arrangement=arrangement,
+                             group=int(rng.integers(4)), cell=int(rng.integers(spec_p)))
+    return InjectedFault(type=kind, onset_s=onset, magnitude=float(rng.uniform(2.0, 10.0)),
+                         sensed=bool(rng.random() < 0.5))
+
+
+def _long_leg_starts(mission: Mission) -> list[float]:
+    """Vehicle times (s) at which a leg of at least 40 m horizontal starts, flown fault-free."""
+    vehicle = Vehicle(pos=np.array(mission.launch_enu_m, dtype=np.float64))
+    t, starts, prev_moving = 5.0, [], False
+    while vehicle.seq < len(mission.items):
+        seq = vehicle.seq
+        vel = vehicle.advance(mission.items, 1.0, TRUTH.cruise_speed_m_s)
+        t += 1.0
+        moving = bool(np.hypot(vel[0], vel[1]) > 0.5)
+        if moving and not prev_moving and seq < len(mission.items):
+            a = np.array(mission.launch_enu_m if seq == 0 else mission.items[seq - 1].position_enu_m)
+            b = np.array(mission.items[seq].position_enu_m)
+            if np.hypot(*(b - a)[:2]) >= 40.0 and t < 900:
+                starts.append(t - 1.0)
+        prev_moving = moving
+    return starts
+
+
+def outcome(record: FlightRecord) -> FlightOutcome:
+    """Score one flight: the first fault isolated at or after the onset, the EOD prediction."""
+    spec, fault = record.spec, record.spec.fault
+    if fault is None:
+        return FlightOutcome(fault_type=None, past_flights=spec.past_flights,
+                             false_alarm=bool(record.detections or record.triggers))
+    after = [d for d in record.detections if d.detected_s >= fault.onset_s]
+    first = after[0] if after else None
+    pred = record.prediction
+    return FlightOutcome(
+        fault_type=fault.type, past_flights=spec.past_flights, onset_s=fault.onset_s,
+        true_magnitude=fault.magnitude,
+        detected_type=first.type if first else None,
+        detected_s=first.detected_s if first else math.nan,
+        detected_magnitude=first.magnitude if first else math.nan,
+        predicted_eod_s=pred.eod_s if pred else math.nan,
+        predicted_at_s=pred.now_s if pred else math.nan,
+        true_eod_s=record.true_eod_s,
+    )
+
+
+def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, object]:
+    mission = default_mission()
+    outcomes: list[FlightOutcome] = []
+    cycles: list[float] = []
+    assess: list[float] = []
+    for kind in FaultType:
+        for seed in range(seeds):
+            rng = np.random.default_rng(1000 * (list(FaultType).index(kind) + 1) + seed)
+            spec = FlightSpec(seed=int(rng.integers(1 << 30)),
+                              past_flights=int(rng.integers(40, 81)),
+                              wind_force_n=float(rng.uniform(1.5, 3.5)),
+                              wind_from_deg=float(rng.uniform(0.0, 360.0)))
+            spec = FlightSpec(**{**_fields(spec), "fault": _random_fault(kind, rng, mission,
+                                                                         spec.parallel_cells)})
+            record = fly(spec, mission=mission)
+            outcomes.append(outcome(record))
+            cycles += record.cycle_s
+            assess += record.assess_s
+            if log:
+                _log(outcomes[-1], spec)
+    for seed in range(fault_free):
+        rng = np.random.default_rng(90_000 + seed)
+        spec = FlightSpec(seed=int(rng.integers(1 << 30)), past_flights=80, wind_force_n=3.5,
+                          wind_from_deg=float(rng.uniform(0.0, 360.0)))
+        record = fly(spec, mission=mission, to_cutoff=False)
+        outcomes.append(outcome(record))
+        cycles += record.cycle_s
+        if log:
+            _log(outcomes[-1], spec)
+    summary = summarise(outcomes, cycle_ms=[1000.0 * c for c in cycles])
+    if log:
+        print(f"assess (RUL + auxiliary) median {1000 * statistics.median(assess):.1f} ms",
+              file=sys.stderr)
+    return summary
+
+
+def _fields(spec: FlightSpec) -> dict[str, object]:
+    return {name: getattr(spec, name) for name in spec.__dataclass_fields__}
+
+
+def _log(o: FlightOutcome, spec: FlightSpec) -> None:
+    f = spec.fault
+    what = "fault-free" if f is None else (
+        f"{f.type.value}/{f.arrangement if f.type is FaultType.CELL_LOSS else ''}"
+        f"{'sensed' if f.type is FaultType.PARASITIC_LOAD and f.sensed else ''}"
+        f"{'unsensed' if f.type is FaultType.PARASITIC_LOAD and not f.sensed else ''}"
+        f" mag {f.magnitude:.2f} at {f.onset_s:.0f}s")
+    print(f"{what:40s} age {spec.past_flights:2d} wind {spec.wind_force_n:.1f}N "
+          f"detected {o.detected_type and o.detected_type.value} "
+          f"+{o.detected_s - o.onset_s:.0f}s mag {o.detected_magnitude:.2f} "
+          f"eod {o.predicted_eod_s:.0f} true {o.true_eod_s:.0f} false_alarm {o.false_alarm}",
+          file=sys.stderr)
+
+
+def fit_cell() -> None:
+    """Re-derive the agent's new-cell model from a characterisation of a new simulated cell."""
+    from scipy.optimize import least_squares
+
+    from onboard.estimators.cell_model import ocv_v
+
+    flat = AgingParams(capacity_spread_new=0.0, capacity_spread_per_flight=0.0,
+                       resistance_spread_new=0.0, resistance_spread_per_flight=0.0)
+    spec = PackSpec(series_cells=1, parallel_cells=1, aging=flat)
+
+    def discharge(currents: list[float], dt: float) -> np.ndarray:
+        pack = new_pack(spec, past_flights=0, rng=np.random.default_rng(0))
+        rows = []
+        for i in currents:
+            pack = step(pack, power_w=max(i * pack.voltage_v, 0.0), dt_s=dt)
+            rows.append((pack.current_a, pack.voltage_v, pack.charge_drawn_ah))
+            if pack.at_cutoff:
+                break
+        return np.array(rows)
+
+    cap = NEW_CELL.capacity_ah
+    slow = discharge([cap / 50.0] * 20000, 10.0)
+    grid = np.linspace(0.0, 1.0, 41)
+    soc = 1.0 - slow[:, 2] / cap
+    table = np.interp(grid, soc[::-1], (slow[:, 1] + slow[:, 0] * 0.124)[::-1])
+    print("ocv table (soc 0..1 step 0.025):", np.round(table, 4).tolist())
+    rng = np.random.default_rng(1)
+    currents: list[float] = []
+    while len(currents) < 4000:
+        currents += [float(rng.uniform(0.5, 6.0))] * int(rng.integers(10, 80))
+    dyn = discharge(currents, 1.0)
+    i, v, s = dyn[:, 0], dyn[:, 1], 1.0 - dyn[:, 2] / cap
+
+    def model(theta: np.ndarray) -> np.ndarray:
+        r0, r1, tau, gain, rate = theta
+        keep = math.exp(-1.0 / tau)
+        v1 = 0.0
+        out = np.empty_like(i)
+        for k in range(len(i)):
+            v1 = v1 * keep + i[k] * r1 * (1.0 - keep)
+            out[k] = ocv_v(s[k]) - i[k] * r0 * (1.0 + gain * math.exp(-rate * s[k])) - v1
+        return out
+
+    fit = least_squares(lambda th: model(th) - v, [0.07, 0.05, 12.0, 3.0, 37.0],
+                        bounds=([0, 0, 1, 0, 1], [1, 1, 100, 50, 200]))
+    print("r0, r1, tau1, low_soc_gain, low_soc_rate:", np.round(fit.x, 4).tolist(),
+          f"rms {1000 * float(np.sqrt(np.mean(fit.fun**2))):.1f} mV")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("command", nargs="?", default="run", choices=("run", "fit-cell"))
+    parser.add_argument("--seeds", type=int, default=4, help="flights per fault type")
+    parser.add_argument("--fault-free", type=int, default=20, help="fault-free flights")
+    parser.add_argument("--json", type=Path, help="write the summary JSON here")
+    args = parser.parse_args(argv)
+    if args.command == "fit-cell":
+        fit_cell()
+        return 0
+    summary = run_bench(seeds=args.seeds, fault_free=args.fault_free)
+    text = json.dumps(summary, indent=2)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(text + "\n", encoding="utf-8")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

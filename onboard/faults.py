@@ -53,8 +53,8 @@ class DetectorParams:
     """Thresholds: CUSUM drift ``k`` and alarm level ``h`` per residual, plus persistence."""
 
     series_samples: int = 2
-    differential_k_sigma: float = 3.0
-    differential_h_sigma: float = 25.0
+    differential_k_sigma: float = 1.5
+    differential_h_sigma: float = 15.0
     common_k_sigma: float = 2.0
     common_h_sigma: float = 20.0
     current_k_a: float = 0.8

@@ -119,13 +119,14 @@ class HealthMonitor:
 
     def _reconfigure(self, fault: DetectedFault) -> None:
         if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
-            self.battery.apply_series_loss(fault.group)
+            self.battery.apply_series_loss(fault.group, onset_s=fault.onset_s)
         elif fault.type is FaultType.CELL_LOSS:
-            self.battery.apply_parallel_loss(fault.group, int(fault.magnitude))
+            self.battery.apply_parallel_loss(fault.group, int(fault.magnitude),
+                                             onset_s=fault.onset_s)
         elif fault.type is FaultType.PARASITIC_LOAD:
             self._parasitic_a, self._sensed = fault.magnitude, fault.sensed
             if not fault.sensed:
-                self.battery.apply_unsensed_draw(fault.magnitude)
+                self.battery.apply_unsensed_draw(fault.magnitude, onset_s=fault.onset_s)
         elif fault.type is FaultType.SPEED_LOSS:
             self._speed_factor = min(max(1.0 - fault.magnitude, 0.05), 1.0)
         if not math.isfinite(self._parasitic_a):

@@ -135,7 +135,8 @@ class AuxiliaryEstimator:
             return False, (0.0, 0.0)
         track = leg / length
         along = float(np.dot(pos[:2] - start[:2], track))
-        off = float(abs(np.cross(track, pos[:2] - start[:2])))
+        rel = pos[:2] - start[:2]
+        off = float(abs(track[0] * rel[1] - track[1] * rel[0]))
         inside = CRUISE_GATE_M <= along <= length - CRUISE_GATE_M and off < 5.0
         return inside, (float(track[0]), float(track[1])) if inside else (0.0, 0.0)
 

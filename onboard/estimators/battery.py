@@ -9,12 +9,17 @@ tracks
 starting from a new pack (scales 1) and learning the aged ones as the pack is used. ``extra_a``
 stays pinned at 0 until fault isolation says a draw is hiding upstream of the current sensor;
 isolation also removes a shorted group or the cells lost from a group (``apply_*``), because a
-filter that must discover a step change through a random walk takes minutes to do so.
+filter that must discover a step change through a random walk takes minutes to do so. Given the
+fault's onset, ``apply_*`` also rewinds the filter to just before it and replays the samples
+since under the corrected model, so what the filter absorbed while the fault was unknown (a
+lower soc, a higher resistance) does not linger in the estimates.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,29 +131,50 @@ class BatteryEstimator:
         self._cov: Array | None = None
         self._last_s: float | None = None
         self._estimate: BatteryEstimate | None = None
+        # (time, volts, current, mean after, cov after) of recent samples, for rewinds.
+        self._history: deque[tuple[float, Array, float, Array, Array]] = deque(maxlen=120)
 
     @property
     def estimate(self) -> BatteryEstimate | None:
         return self._estimate
 
-    def apply_series_loss(self, group: int) -> None:
-        self._active[group] = False
+    def apply_series_loss(self, group: int, *, onset_s: float | None = None) -> None:
+        self._rewound(onset_s, lambda: self._active.__setitem__(group, False))
 
-    def apply_parallel_loss(self, group: int, cells: int) -> None:
+    def apply_parallel_loss(self, group: int, cells: int, *, onset_s: float | None = None) -> None:
         """``cells`` of ``group`` disconnected: the rest keep their soc and share its current."""
-        self._live[group] = max(self._live[group] - cells, 1.0)
-        if self._cov is not None:
-            self._cov[group, RES, RES] += 0.05**2
+        def change() -> None:
+            self._live[group] = max(self._live[group] - cells, 1.0)
+            if self._cov is not None:
+                self._cov[group, RES, RES] += 0.03**2
+        self._rewound(onset_s, change)
 
-    def apply_unsensed_draw(self, current_a: float) -> None:
+    def apply_unsensed_draw(self, current_a: float, *, onset_s: float | None = None) -> None:
         """Start estimating a draw the sensor misses; the step it caused is its, not aging's."""
-        if self._mean is None or self._cov is None:
+        def change() -> None:
+            if self._mean is None or self._cov is None:
+                return
+            self._extra_enabled[:] = True
+            self._mean[:, EXTRA] = current_a
+            self._cov[:, EXTRA, :] = 0.0
+            self._cov[:, :, EXTRA] = 0.0
+            self._cov[:, EXTRA, EXTRA] = (0.25 * current_a + 0.5) ** 2
+        self._rewound(onset_s, change)
+
+    def _rewound(self, onset_s: float | None, change: Callable[[], None]) -> None:
+        """Apply ``change`` as of ``onset_s`` (rewind, change, replay), or now without one."""
+        before = [h for h in self._history if onset_s is not None and h[0] < onset_s]
+        if not before:
+            change()
             return
-        self._extra_enabled[:] = True
-        self._mean[:, EXTRA] = current_a
-        self._cov[:, EXTRA, :] = 0.0
-        self._cov[:, :, EXTRA] = 0.0
-        self._cov[:, EXTRA, EXTRA] = (0.25 * current_a + 0.5) ** 2
+        replay = [h for h in self._history if h[0] >= onset_s]  # type: ignore[operator]
+        t0, _, _, mean, cov = before[-1]
+        self._mean, self._cov, self._last_s = mean.copy(), cov.copy(), t0
+        while self._history and self._history[-1][0] >= onset_s:  # type: ignore[operator]
+            self._history.pop()
+        change()
+        for t, volts, current, _, _ in replay:
+            self._advance(volts, current, t)
 
     def update(self, sample: TelemetrySample, now_s: float) -> BatteryEstimate:
         volts = np.asarray(sample.cell_voltages_v, dtype=np.float64)
@@ -156,7 +182,18 @@ class BatteryEstimator:
             raise ValueError(
                 f"expected {self._active.size} cell voltages, got {volts.size}"
             )
-        current = float(sample.current_a)
+        innovation, s = self._advance(volts, float(sample.current_a), now_s)
+        assert self._mean is not None and self._cov is not None
+        self._estimate = BatteryEstimate(
+            time_s=now_s, active=tuple(bool(a) for a in self._active),
+            parallel_live=tuple(int(p) for p in self._live), cell=self._cell,
+            mean=_frozen(self._mean), cov=_frozen(self._cov),
+            innovation_v=_frozen(innovation), innovation_std_v=_frozen(np.sqrt(s)),
+            current_a=float(sample.current_a),
+        )
+        return self._estimate
+
+    def _advance(self, volts: Array, current: float, now_s: float) -> tuple[Array, Array]:
         if self._mean is None or self._cov is None or self._last_s is None:
             self._initialise(volts, current)
             innovation = np.zeros_like(volts)
@@ -165,14 +202,9 @@ class BatteryEstimator:
             dt = max(now_s - self._last_s, 1e-3)
             self._mean, self._cov, innovation, s = self._step(volts, current, dt)
         self._last_s = now_s
-        self._estimate = BatteryEstimate(
-            time_s=now_s, active=tuple(bool(a) for a in self._active),
-            parallel_live=tuple(int(p) for p in self._live), cell=self._cell,
-            mean=_frozen(self._mean), cov=_frozen(self._cov),
-            innovation_v=_frozen(innovation), innovation_std_v=_frozen(np.sqrt(s)),
-            current_a=current,
-        )
-        return self._estimate
+        assert self._mean is not None and self._cov is not None
+        self._history.append((now_s, volts, current, self._mean.copy(), self._cov.copy()))
+        return innovation, s
 
     def _initialise(self, volts: Array, current: float) -> None:
         p, cell = self._params, self._cell

@@ -1,0 +1,37 @@
+"""The auxiliary model against the pre-departure leg budgets."""
+
+from __future__ import annotations
+
+import pytest
+
+from missions.loader import load_scenario
+from missions.performance import PLANNER_ESTIMATE
+from onboard.estimators.auxiliary import AuxiliaryEstimator
+from onboard.telemetry import TelemetrySample
+
+
+def _sample(mission, seq: int = 0) -> TelemetrySample:  # type: ignore[no-untyped-def]
+    return TelemetrySample(time_s=0.0, voltage_v=15.0, cell_voltages_v=(3.8,) * 4, current_a=1.0,
+                           position_enu_m=mission.launch_enu_m, velocity_enu_m_s=(0.0, 0.0, 0.0),
+                           mode="MISSION", mission_seq=seq)
+
+
+def test_start_of_mission_matches_the_budgets(mission) -> None:  # type: ignore[no-untyped-def]
+    """At launch, in the planned wind, the remaining time and energy equal the budgets' sums."""
+    aux = AuxiliaryEstimator(items=mission.items, launch_enu_m=mission.launch_enu_m,
+                             params=PLANNER_ESTIMATE, budgets=mission.budgets)
+    condition = load_scenario("default").wind.condition(PLANNER_ESTIMATE)
+    rest = aux.update(_sample(mission), 0.0, condition=condition)
+    assert rest.flight_time_s == pytest.approx(rest.budget_time_s, rel=1e-6)
+    assert rest.energy_wh == pytest.approx(rest.budget_energy_wh, rel=0.01)
+    assert rest.profile.energy_wh(rest.flight_time_s) == pytest.approx(rest.energy_wh, rel=1e-6)
+
+
+def test_speed_loss_lengthens_the_rest(mission) -> None:  # type: ignore[no-untyped-def]
+    """A speed factor below 1 adds travel time (dwells unchanged)."""
+    from missions.performance import FlightCondition
+    aux = AuxiliaryEstimator(items=mission.items, launch_enu_m=mission.launch_enu_m,
+                             params=PLANNER_ESTIMATE)
+    normal = aux.update(_sample(mission), 0.0, condition=FlightCondition())
+    slow = aux.update(_sample(mission), 0.0, condition=FlightCondition(speed_factor=0.5))
+    assert slow.flight_time_s > normal.flight_time_s + 100.0

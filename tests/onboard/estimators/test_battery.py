@@ -1,0 +1,82 @@
+"""The battery UKF and the RUL prediction against the simulator's pack (the truth)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mavlink_sim.battery import PackSpec, new_pack, step
+from mavlink_sim.battery.cell import CellParams
+from onboard.estimators.battery import CAP, RES, BatteryEstimator
+from onboard.estimators.cell_model import ocv_v
+from onboard.estimators.rul import PowerProfile, predict_eod
+from onboard.telemetry import TelemetrySample
+
+
+def _power(k: int) -> float:
+    return 8.0 if k < 10 else (223.0 if (k // 100) % 2 else 190.0)
+
+
+@pytest.fixture(scope="module")
+def flown() -> tuple[BatteryEstimator, object]:
+    rng = np.random.default_rng(3)
+    pack = new_pack(PackSpec(series_cells=4, parallel_cells=4), past_flights=80, rng=rng)
+    est = BatteryEstimator(series_cells=4, parallel_cells=4)
+    for k in range(900):
+        pack = step(pack, power_w=_power(k), dt_s=1.0)
+        volts = np.array(pack.cell_voltages_v) + rng.normal(0.0, 0.01, 4)
+        est.update(TelemetrySample(
+            time_s=pack.time_s, voltage_v=float(volts.sum()), cell_voltages_v=tuple(volts),
+            current_a=pack.measured_current_a + float(rng.normal(0.0, 0.2)),
+            position_enu_m=(0.0, 0.0, 0.0), velocity_enu_m_s=(0.0, 0.0, 0.0)), pack.time_s)
+    return est, pack
+
+
+def test_ocv_table_matches_a_new_cell_at_rest() -> None:
+    """The agent's OCV table reproduces the new cell's rest voltage at full charge."""
+    cell = CellParams()
+    cb_full = cell.cb3_f + cell.cb2_f + cell.cb1_f + cell.cb0_f
+    assert abs(float(ocv_v(1.0)) - cell.charge_max_c / cb_full) < 0.01
+
+
+def test_filter_learns_aged_capacity_and_resistance(flown) -> None:  # type: ignore[no-untyped-def]
+    """From a new pack's parameters, 15 min of flight finds capacity and resistance within 5 %."""
+    est, pack = flown
+    truth_cap = np.array(pack.bank.capacity_c).reshape(4, 4).mean(axis=1) / 7777.0
+    truth_res = np.array(pack.bank.resistance_factor).reshape(4, 4).mean(axis=1)
+    assert np.all(np.abs(est.estimate.mean[:, CAP] - truth_cap) < 0.05)
+    assert np.all(np.abs(est.estimate.mean[:, RES] / truth_res - 1.0) < 0.05)
+    truth_soc = pack.cell_grid("cell_soc").mean(axis=1)
+    assert np.all(np.abs(est.estimate.soc - truth_soc) < 0.03)
+
+
+def test_rul_matches_the_pack_flown_to_cutoff(flown) -> None:  # type: ignore[no-untyped-def]
+    """Predicted end of discharge under the same load is within 10 % of the truth."""
+    est, pack = flown
+    k0 = 900
+    profile = PowerProfile(durations_s=(1.0,) * 3000,
+                           power_w=tuple(_power(k) for k in range(k0, k0 + 3000)),
+                           tail_power_w=200.0)
+    pred = predict_eod(est.estimate, profile, rng=np.random.default_rng(0))
+    truth, k = pack, k0
+    while not truth.at_cutoff:
+        truth = step(truth, power_w=_power(k), dt_s=1.0)
+        k += 1
+    assert abs(pred.time_left_s - (k - k0)) <= 0.1 * (k - k0)
+    assert pred.time_left_p05_s <= pred.time_left_s <= pred.time_left_p95_s
+
+
+def test_a_shorted_group_is_left_out() -> None:
+    """After apply_series_loss the group no longer counts towards the pack."""
+    est = BatteryEstimator(series_cells=4, parallel_cells=3)
+    sample = TelemetrySample(time_s=0.0, voltage_v=16.0, cell_voltages_v=(4.0,) * 4, current_a=0.0,
+                             position_enu_m=(0.0, 0.0, 0.0), velocity_enu_m_s=(0.0, 0.0, 0.0))
+    est.update(sample, 0.0)
+    est.apply_series_loss(2)
+    assert est.update(sample, 1.0).active == (True, True, False, True)
+
+
+def test_power_profile_energy() -> None:
+    """Energy over a horizon sums the pieces and the tail."""
+    profile = PowerProfile(durations_s=(3600.0,), power_w=(100.0,), tail_power_w=50.0)
+    assert profile.energy_wh(7200.0) == pytest.approx(150.0)

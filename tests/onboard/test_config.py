@@ -1,0 +1,42 @@
+"""AgentConfig from YAML with UAV_* overrides."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from missions.loader import load_scenario
+from onboard.config import AgentConfig, ConfigError, load_config
+
+
+def test_defaults_without_file() -> None:
+    """No file and no environment gives the defaults."""
+    assert load_config() == AgentConfig()
+
+
+def test_yaml_then_env_override(tmp_path: Path) -> None:
+    """The file sets values; UAV_SECTION__FIELD overrides them."""
+    path = tmp_path / "agent.yaml"
+    path.write_text("period_s: 5\npolicy: {max_replans: 1, plan_timeout_s: 20}\n")
+    config = load_config(path, env={"UAV_POLICY__MAX_REPLANS": "3", "UAV_LINK__CONNECT": "udpin:x:1",
+                                    "HOME": "/x"})
+    assert config.period_s == 5.0 and config.policy.plan_timeout_s == 20.0
+    assert config.policy.max_replans == 3 and config.link.connect == "udpin:x:1"
+
+
+@pytest.mark.parametrize("text", ["nope: 1\n", "policy: {max_replans: many}\n", "period_s: -1\n"])
+def test_bad_values_raise(tmp_path: Path, text: str) -> None:
+    """Unknown keys, wrong types and invalid values raise ConfigError naming the field."""
+    path = tmp_path / "agent.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError):
+        load_config(path)
+
+
+def test_from_scenario_takes_margin_and_pack() -> None:
+    """The scenario's agent margin, replan limit and pack layout carry over."""
+    scenario = load_scenario("default")
+    config = AgentConfig.from_scenario(scenario)
+    assert config.policy.margin_frac == scenario.replanning.agent_margin_frac
+    assert config.battery.parallel_cells == scenario.vehicle.battery.parallel_cells
