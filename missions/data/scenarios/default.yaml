@@ -6,8 +6,10 @@ name: default
 description: Figure 4 - series cell loss at 207 s after the 3rd waypoint, counter-clockwise
 environment: ../environments/urban.yaml
 vehicle:
-  past_flights: 60
-  battery: {series_cells: 4, parallel_cells: 3, cell_capacity_ah: 2.2, cell_cutoff_v: 3.0}
+  # 4S4P of 2.2 Ah cells, 2.5 V cell cut-off (the datasheet floor): progpy's cell sags ~1 V at
+  # 300 W headwind legs, so 4S3P or a 3.0 V cut-off fail mid-flight even without a fault.
+  past_flights: 65
+  battery: {series_cells: 4, parallel_cells: 4, cell_capacity_ah: 2.2, cell_cutoff_v: 2.5}
 trajectory: loop_c
 direction: counter_clockwise
 wind: {force_n: 2.5, from_deg: 250.0}

@@ -4,8 +4,10 @@ name: figure5
 description: Figure 5 - series cell loss at 135 s, clockwise (the ablation's scenario)
 environment: ../environments/urban.yaml
 vehicle:
-  past_flights: 70
-  battery: {series_cells: 4, parallel_cells: 3, cell_capacity_ah: 2.2, cell_cutoff_v: 3.0}
+  # 4S4P of 2.2 Ah cells, 2.5 V cell cut-off (the datasheet floor): progpy's cell sags ~1 V at
+  # 300 W headwind legs, so 4S3P or a 3.0 V cut-off fail mid-flight even without a fault.
+  past_flights: 75
+  battery: {series_cells: 4, parallel_cells: 4, cell_capacity_ah: 2.2, cell_cutoff_v: 2.5}
 trajectory: loop_a
 direction: clockwise
 wind: {force_n: 3.0, from_deg: 200.0}

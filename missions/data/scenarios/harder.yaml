@@ -5,8 +5,10 @@ name: harder
 description: parasitic load (8 A, sensed) at 120 s on the long loop; the optimum drops originals
 environment: ../environments/urban.yaml
 vehicle:
+  # 4S4P of 2.2 Ah cells, 2.5 V cell cut-off (the datasheet floor): progpy's cell sags ~1 V at
+  # 300 W headwind legs, so 4S3P or a 3.0 V cut-off fail mid-flight even without a fault.
   past_flights: 80
-  battery: {series_cells: 4, parallel_cells: 3, cell_capacity_ah: 2.2, cell_cutoff_v: 3.0}
+  battery: {series_cells: 4, parallel_cells: 4, cell_capacity_ah: 2.2, cell_cutoff_v: 2.5}
 trajectory: loop_b
 direction: counter_clockwise
 wind: {force_n: 3.5, from_deg: 90.0}
