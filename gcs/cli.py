@@ -90,7 +90,9 @@ REGISTRARS: list[Callable[[argparse._SubParsersAction], None]] = [_add_plan]
 def _optional_registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live in their own modules (imported lazily to keep start-up quick)."""
     found = []
-    for module in ("gcs.bench.cli", "gcs.daemon_cli", "gcs.demo", "gcs.campaign.cli"):
+    # campaigns compose the simulator, the agent and the planner in process; the gcs package
+    # itself never imports onboard, so `gcs campaign` is loaded from that package by name.
+    for module in ("gcs.bench.cli", "gcs.daemon_cli", "gcs.demo", "campaigns.cli"):
         try:
             mod = __import__(module, fromlist=["register"])
         except ModuleNotFoundError as exc:

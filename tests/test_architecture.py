@@ -8,11 +8,11 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("missions", "gcs", "onboard", "mavlink_sim")
+PACKAGES = ("missions", "gcs", "onboard", "mavlink_sim", "campaigns")
 
 
 def _modules() -> list[Path]:
-    return sorted(p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py"))
+    return sorted(p for pkg in PACKAGES if (ROOT / pkg).is_dir() for p in (ROOT / pkg).rglob("*.py"))
 
 
 def _imports(path: Path) -> set[str]:
@@ -102,8 +102,13 @@ def test_part_boundaries(path: Path) -> None:
         "gcs": {"onboard", "mavlink_sim"},
         "onboard": {"gcs", "mavlink_sim"},
         "mavlink_sim": {"gcs", "onboard"},
-        "missions": {"gcs", "onboard", "mavlink_sim"},
+        "missions": {"gcs", "onboard", "mavlink_sim", "campaigns"},
+        # campaigns is the in-process composition root (sim + agent + planner): it may import
+        # every part, and no part imports it.
+        "campaigns": set(),
     }[part]
+    if part != "campaigns":
+        forbidden = forbidden | {"campaigns"}
     assert not (tops & forbidden), f"{rel} imports {tops & forbidden}"
 
 
