@@ -94,6 +94,7 @@ class SimVehicle:
         self._visited: list[str] = []
         self._reached = 0
         self._outcome: Outcome | None = None
+        self._home_lla = tuple(float(v) for v in world.env.to_geodetic(np.array(world.home_enu_m)))
 
     # --- inspection -------------------------------------------------------------------------
     @property
@@ -582,7 +583,7 @@ class SimVehicle:
         env = self.world.env
         lat, lon, alt = (float(v) for v in env.to_geodetic(np.array([e, n, u])))
         home = self.world.home_enu_m
-        hlat, hlon, halt = (float(v) for v in env.to_geodetic(np.array(home)))
+        hlat, hlon, halt = self._home_lla
         we, wn = self.wind_en_m_s()
         ae, an = vx - we, vy - wn
         airspeed = math.hypot(ae, an) if self.airborne else 0.0
@@ -601,7 +602,8 @@ class SimVehicle:
         hover = self.hover_power_w()
         throttle = 0 if not self.airborne else int(max(0, min(100, 50 * self.power_w / hover)))
         return Snapshot(
-            time_s=self.time_s, east_m=e, north_m=n, up_m=u, lat_deg=lat, lon_deg=lon,
+            time_s=self.time_s, east_m=e, north_m=n, up_m=u, local_north_m=n - home[1],
+            local_east_m=e - home[0], lat_deg=lat, lon_deg=lon,
             alt_amsl_m=alt, alt_rel_m=u - home[2], v_east_m_s=vx, v_north_m_s=vy, v_up_m_s=vz,
             heading_deg=self.heading_deg, roll_rad=roll, pitch_rad=pitch, airspeed_m_s=airspeed,
             throttle_pct=throttle, mode=self.mode, armed=self.armed, landed=self.landed,

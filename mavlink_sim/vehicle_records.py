@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from enum import IntEnum, StrEnum
 
 
@@ -74,6 +74,8 @@ class Snapshot:
     east_m: float
     north_m: float
     up_m: float
+    local_north_m: float  # from home, as LOCAL_POSITION_NED reports it
+    local_east_m: float
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
@@ -104,4 +106,3 @@ class Snapshot:
     home_lat_deg: float
     home_lon_deg: float
     home_alt_amsl_m: float
-    extra: dict[str, float] = field(default_factory=dict, compare=False)

@@ -1,0 +1,125 @@
+"""UDP links on 127.0.0.1 (asyncio datagrams) and the parser each one feeds.
+
+A link is ``udpout:HOST:PORT`` (send there from an ephemeral port, as PX4 SITL does towards
+14550/14540) or ``udpin:HOST:PORT`` (bind there). Either way it answers every peer that writes to
+it. Datagrams carry whole MAVLink frames, so the parser is reset before each one: a garbage
+datagram can then never swallow the start of the next good frame.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+from dataclasses import dataclass
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
+
+log = logging.getLogger(__name__)
+INBOX_LIMIT = 20000
+Address = tuple[str, int]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LinkSpec:
+    name: str
+    mode: str  # "udpout" or "udpin"
+    host: str
+    port: int
+
+    @classmethod
+    def parse(cls, url: str, *, name: str) -> LinkSpec:
+        """``udpout:127.0.0.1:14550``, ``udpin:0.0.0.0:14560`` (``udpout://...`` too)."""
+        text = url.replace("://", ":")
+        parts = text.split(":")
+        if len(parts) != 3 or parts[0] not in ("udpout", "udpin"):
+            raise ValueError(f"link {url!r}: expected udpout:HOST:PORT or udpin:HOST:PORT")
+        mode, host, port_text = parts
+        try:
+            port = int(port_text)
+        except ValueError:
+            raise ValueError(f"link {url!r}: port {port_text!r} is not a number") from None
+        if not 0 <= port <= 65535 or (mode == "udpout" and port == 0):
+            raise ValueError(f"link {url!r}: port out of range")
+        return cls(name=name, mode=mode, host=host or "127.0.0.1", port=port)
+
+    @property
+    def url(self) -> str:
+        return f"{self.mode}:{self.host}:{self.port}"
+
+
+def new_parser() -> mavlink.MAVLink:
+    parser = mavlink.MAVLink(None, 0, 0)
+    parser.robust_parsing = True
+    return parser
+
+
+def parse_datagram(parser: mavlink.MAVLink, data: bytes) -> list[Any]:
+    """The good messages in one datagram; bad bytes are dropped, never raised."""
+    parser.buf = bytearray()
+    parser.buf_index = 0
+    parser.expected_length = mavlink.HEADER_LEN_V1 + 2
+    parser.have_prefix_error = False
+    try:
+        msgs = parser.parse_buffer(data) or []
+    except Exception:  # pymavlink raises a zoo of types on hostile bytes; a vehicle must not die
+        log.debug("undecodable datagram of %d bytes", len(data), exc_info=True)
+        return []
+    return [m for m in msgs if m.get_type() != "BAD_DATA"]
+
+
+class UdpLink(asyncio.DatagramProtocol):
+    def __init__(self, spec: LinkSpec) -> None:
+        self.spec = spec
+        self.inbox: asyncio.Queue[tuple[bytes, Address]] = asyncio.Queue(INBOX_LIMIT)
+        self.peers: set[Address] = set()
+        self.dropped = 0
+        self.sent = 0
+        self._transport: asyncio.DatagramTransport | None = None
+        self._default: Address | None = (spec.host, spec.port) if spec.mode == "udpout" else None
+
+    async def open(self) -> UdpLink:
+        loop = asyncio.get_running_loop()
+        if self.spec.mode == "udpout":
+            await loop.create_datagram_endpoint(lambda: self, local_addr=("127.0.0.1", 0))
+        else:
+            await loop.create_datagram_endpoint(lambda: self,
+                                                local_addr=(self.spec.host, self.spec.port))
+        return self
+
+    @property
+    def local_address(self) -> Address:
+        assert self._transport is not None
+        host, port = self._transport.get_extra_info("sockname")[:2]
+        return str(host), int(port)
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        self._transport = transport  # type: ignore[assignment]
+
+    def datagram_received(self, data: bytes, addr: Address) -> None:
+        self.peers.add((str(addr[0]), int(addr[1])))
+        try:
+            self.inbox.put_nowait((data, addr))
+        except asyncio.QueueFull:
+            self.dropped += 1
+
+    def error_received(self, exc: Exception) -> None:
+        # Nobody listening on a default destination yet (ICMP port unreachable): normal.
+        log.debug("link %s: %s", self.spec.name, exc)
+
+    def send(self, buf: bytes) -> None:
+        if self._transport is None or self._transport.is_closing():
+            return
+        targets = set(self.peers)
+        if self._default is not None:
+            targets.add(self._default)
+        for addr in targets:
+            self._transport.sendto(buf, addr)
+            self.sent += 1
+
+    def close(self) -> None:
+        if self._transport is not None:
+            self._transport.close()
