@@ -173,3 +173,32 @@ def test_start_at_resumes_just_before_the_fault(default_scenario: Scenario,
         onset = sim.call(lambda: sim.vehicle_endpoint.vehicle.fault_onset_s)
         assert onset == pytest.approx(207.0, abs=1.0)
     gcs.close()
+
+
+def test_one_process_serves_several_vehicles(default_scenario: Scenario,
+                                             ports: tuple[int, int]) -> None:
+    """--vehicles 2: sysids 1 and 2 both heartbeat to the GCS port."""
+    gcs = gcs_client(ports[0])
+    with _sim(default_scenario, (ports[0], 20000 + ports[1] % 20000), vehicles=2):
+        seen: set[int] = set()
+        for _ in range(20):
+            beat = wait_for(gcs, "HEARTBEAT", timeout_s=1.0)
+            if beat is not None:
+                seen.add(beat.get_srcSystem())
+            if seen == {1, 2}:
+                break
+    gcs.close()
+    assert seen == {1, 2}
+
+
+def test_udpin_link_answers_whoever_writes(default_scenario: Scenario) -> None:
+    """With --link udpin:127.0.0.1:P the vehicle binds P and replies to a udpout client."""
+    from pymavlink import mavutil
+    port = free_udp_port()
+    config = SimConfig(scenario=default_scenario, links=(f"udpin:127.0.0.1:{port}",))
+    with SimThread(config):
+        client = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255,
+                                            source_component=190)
+        client.mav.heartbeat_send(6, 8, 0, 0, 0)
+        assert wait_for(client, "HEARTBEAT", timeout_s=3.0) is not None
+        client.close()

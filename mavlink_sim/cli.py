@@ -1,0 +1,101 @@
+"""``mavlink-sim run``: the composition root (arguments -> SimConfig -> service -> outcome).
+
+Exit codes: 0 done (SIGTERM/Ctrl-C included), 2 bad arguments or a malformed scenario.
+At exit every vehicle's outcome is printed as one JSON line and written to --outcome.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import logging
+import signal
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from missions.errors import MissionsError
+from missions.items import Flavour
+from missions.loader import load_scenario
+from mavlink_sim.config import COMPANION_PORT, GCS_PORT, SimConfig
+from mavlink_sim.server import build, serve
+from mavlink_sim.vehicle_records import Outcome
+
+log = logging.getLogger("mavlink_sim")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="mavlink-sim", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="serve a simulated vehicle over MAVLink 2 / UDP")
+    run.add_argument("--scenario", default="default", help="scenario name or YAML file")
+    run.add_argument("--speedup", type=float, default=1.0,
+                     help="vehicle clock / wall clock (real time while holding)")
+    run.add_argument("--start-at", type=float, default=None, metavar="S",
+                     help="fly the scenario's mission headless to S s of flight, then go live")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--flavour", choices=[f.value for f in Flavour], default="px4")
+    run.add_argument("--autostart", action="store_true",
+                     help="upload the scenario's mission to itself, arm, take off and fly it")
+    run.add_argument("--vehicles", type=int, default=1, help="sysids 1..N in one process")
+    run.add_argument("--gcs-port", type=int, default=GCS_PORT)
+    run.add_argument("--companion-port", type=int, default=COMPANION_PORT)
+    run.add_argument("--link", action="append", default=[], metavar="URL",
+                     help="udpout:HOST:PORT or udpin:HOST:PORT; replaces the default links")
+    run.add_argument("--log", type=Path, default=None, help="truth log (JSON lines)")
+    run.add_argument("--outcome", type=Path, default=None, help="outcome record (JSON)")
+    run.add_argument("--until", type=float, default=None, metavar="S",
+                     help="stop at this vehicle time")
+    run.add_argument("--exit-on-end", action="store_true",
+                     help="stop once every vehicle has landed or failed")
+    run.add_argument("--gust-sigma", type=float, default=0.3, help="gust strength, m/s")
+    run.add_argument("-v", "--verbose", action="store_true")
+    return p
+
+
+def config_from(args: argparse.Namespace) -> SimConfig:
+    scenario = load_scenario(args.scenario)
+    return SimConfig(
+        scenario=scenario, seed=args.seed, speedup=args.speedup, start_at_s=args.start_at,
+        flavour=Flavour(args.flavour), autostart=args.autostart, vehicles=args.vehicles,
+        gcs_port=args.gcs_port, companion_port=args.companion_port, links=tuple(args.link),
+        log_path=args.log, outcome_path=args.outcome, until_s=args.until,
+        exit_on_end=args.exit_on_end, gust_sigma_m_s=args.gust_sigma,
+    )
+
+
+async def _run(config: SimConfig) -> list[Outcome]:
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(sig, stop.set)
+    endpoints = await build(config)
+    for ep in endpoints:
+        where = ", ".join(f"{lk.spec.name} {lk.spec.url} from {lk.local_address[1]}"
+                          for lk in ep.links)
+        log.info("vehicle %d (%s) ready: %s", ep.system_id, config.flavour.value, where)
+    return await serve(config, stop=stop, endpoints=endpoints)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code) if isinstance(exc.code, int) else 2
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(name)s: %(message)s", stream=sys.stderr)
+    try:
+        config = config_from(args)
+    except (MissionsError, ValueError) as exc:
+        print(f"mavlink-sim: {exc}", file=sys.stderr)
+        return 2
+    outcomes = asyncio.run(_run(config))
+    lines = [json.dumps({"system_id": k + 1, **o.as_json()}) for k, o in enumerate(outcomes)]
+    for line in lines:
+        print(line, flush=True)
+    if config.outcome_path is not None:
+        config.outcome_path.parent.mkdir(parents=True, exist_ok=True)
+        config.outcome_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return 0

@@ -1,0 +1,82 @@
+"""``mavlink-sim run`` end to end: exit codes, outcome line and file, truth log, SIGTERM."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mavlink_sim.cli import main
+from tests.mavlink_sim.live import free_udp_port, gcs_client, wait_for
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("argv", [["run", "--speedup", "x"], ["run", "--speedup", "0"],
+                                  ["run", "--link", "tcp:1.2.3.4:5"], ["fly"],
+                                  ["run", "--flavour", "inav"]])
+def test_bad_arguments_exit_2(argv: list[str]) -> None:
+    """Unparseable or out-of-range arguments exit with code 2."""
+    assert main(argv) == 2
+
+
+def test_malformed_scenario_names_file_and_field(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """A scenario with a bad field exits 2 and the message names the file and the field."""
+    bad = tmp_path / "bad.yaml"
+    source = (ROOT / "missions/data/scenarios/default.yaml").read_text()
+    env = (ROOT / "missions/data/environments/urban.yaml").as_posix()
+    bad.write_text(source.replace("../environments/urban.yaml", env)
+                   .replace("series_cells: 4", "series_cells: many"))
+    assert main(["run", "--scenario", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.yaml" in err and "series_cells" in err
+
+
+def _sim(args: list[str], gcs_port: int) -> subprocess.Popen[str]:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.Popen(
+        [sys.executable, "-m", "mavlink_sim", "run", "--gcs-port", str(gcs_port),
+         "--companion-port", str(free_udp_port()), *args],
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.integration
+def test_fault_flight_ends_in_failure_with_outcome_and_log(tmp_path: Path) -> None:
+    """From 1100 s at 50x the faulty pack cuts off short of base: the outcome line says so,
+    the outcome file matches it and the truth log ends with it."""
+    log, out = tmp_path / "truth.jsonl", tmp_path / "outcome.json"
+    proc = _sim(["--speedup", "50", "--start-at", "1100", "--exit-on-end", "--log", str(log),
+                 "--outcome", str(out)], free_udp_port())
+    stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 0, stderr
+    printed = json.loads(stdout.strip().splitlines()[-1])
+    assert printed["result"] == "failed" and "cut-off" in printed["reason"]
+    assert len(printed["waypoints"]) == 12 and printed["distance_to_base_m"] > 5
+    assert json.loads(out.read_text()) == printed
+    lines = log.read_text().splitlines()
+    assert json.loads(lines[-1])["outcome"]["result"] == "failed"
+    assert json.loads(lines[0])["t_s"] <= 1.0  # the fast-forward is in the log too
+
+
+@pytest.mark.integration
+def test_sigterm_exits_cleanly_and_flushes_the_log(tmp_path: Path) -> None:
+    """A waiting vehicle killed with SIGTERM exits 0 with its log complete."""
+    log = tmp_path / "truth.jsonl"
+    port = free_udp_port()
+    gcs = gcs_client(port)
+    proc = _sim(["--log", str(log)], port)
+    try:
+        assert wait_for(gcs, "HEARTBEAT", timeout_s=15) is not None
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=15)
+        gcs.close()
+    assert proc.returncode == 0, stderr
+    assert json.loads(stdout.strip().splitlines()[-1])["result"] == "not_finished"
+    assert "outcome" in json.loads(log.read_text().splitlines()[-1])
