@@ -42,9 +42,18 @@ from missions.commands import MavCmd, MavFrame  # noqa: E402
 from missions.items import ItemRow, mission_to_rows  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.mission_client import UploadClient  # noqa: E402
-from missions.mavlink.mission_server import MissionReplaced, MissionServer, ServerConfig  # noqa: E402
+from missions.mavlink.mission_server import (  # noqa: E402
+    MissionReplaced,
+    MissionServer,
+    ServerConfig,
+)
 from missions.mavlink.signing import LinkPolicy, SigningKey, apply_signing  # noqa: E402
-from missions.mavlink.transfer import Failed, ProtocolTimeouts, Succeeded, TransferResult  # noqa: E402
+from missions.mavlink.transfer import (  # noqa: E402
+    Failed,
+    ProtocolTimeouts,
+    Succeeded,
+    TransferResult,
+)
 from missions.mission import Mission, MissionItem, waypoint  # noqa: E402
 
 GCS = (255, 190)
@@ -112,7 +121,7 @@ class VehicleEndpoint:
                  policy: LinkPolicy | None = None, link_id: int = 11,
                  tick_s: float = 0.01) -> None:
         self.server = server
-        self._link_args = {"key": key, "policy": policy, "link_id": link_id}
+        self._key, self._policy, self._link_id = key, policy, link_id
         self.tick_s = tick_s
         self.link: UdpLink | None = None
         self._ticker: asyncio.Task[None] | None = None
@@ -125,7 +134,8 @@ class VehicleEndpoint:
     async def __aenter__(self) -> VehicleEndpoint:
         cfg = self.server.config
         self.link = UdpLink("udpin:127.0.0.1:0", source_system=cfg.system_id,
-                            source_component=cfg.component_id, **self._link_args)  # type: ignore[arg-type]
+                            source_component=cfg.component_id, key=self._key,
+                            policy=self._policy, link_id=self._link_id)
         self.link.handler = self._on_message
         self.link.start()
         self._ticker = asyncio.create_task(self._tick(), name="vehicle-endpoint-tick")
@@ -373,7 +383,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 async def run(args: argparse.Namespace) -> list[LevelResult]:
     extra = Impairment(duplicate_p=args.duplicate, reorder_p=args.reorder,
                        corrupt_p=args.corrupt, delay_ms=args.delay_ms, jitter_ms=args.jitter_ms)
-    key = SigningKey.from_passphrase("bench-lossy test key", source="bench") if args.signed else None
+    key = (SigningKey.from_passphrase("bench-lossy test key", source="bench")
+           if args.signed else None)
     results = []
     for level in (float(x) / 100.0 for x in args.levels.split(",")):
         results.append(await run_level(

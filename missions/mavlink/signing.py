@@ -97,7 +97,7 @@ class SigningKey:
 
     @classmethod
     def from_text(cls, text: str, *, source: str = "text") -> SigningKey:
-        """``hex:`` or ``passphrase:`` prefix, else 64 hex digits are hex, anything else a passphrase."""
+        """``hex:``/``passphrase:`` prefix; else 64 hex digits are hex, other text a passphrase."""
         body = text.rstrip("\r\n")
         if body.startswith("hex:"):
             return cls.from_hex(body[4:], source=source)
@@ -124,12 +124,13 @@ class SigningKey:
         except UnicodeDecodeError:
             raise ValueError(f"signing key ({source}): neither {KEY_LEN} raw bytes nor UTF-8 text"
                              f" ({len(data)} bytes)") from None
-        readers = {"auto": cls.from_text, "hex": cls.from_hex,
-                   "passphrase": lambda t, source: cls.from_passphrase(t.rstrip("\r\n"),
-                                                                        source=source)}
-        if fmt not in readers:
-            raise ValueError(f"signing key format {fmt!r}: expected auto, raw, hex or passphrase")
-        return readers[fmt](text, source=source)
+        if fmt == "auto":
+            return cls.from_text(text, source=source)
+        if fmt == "hex":
+            return cls.from_hex(text, source=source)
+        if fmt == "passphrase":
+            return cls.from_passphrase(text.rstrip("\r\n"), source=source)
+        raise ValueError(f"signing key format {fmt!r}: expected auto, raw, hex or passphrase")
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None) -> SigningKey | None:
@@ -197,7 +198,8 @@ class LinkPolicy:
 
     @classmethod
     def parse(cls, text: str) -> LinkPolicy:
-        """Config form: ``require_signed``, ``accept_unsigned``, ``require_signed:HEARTBEAT,RADIO_STATUS``."""
+        """Config form: ``accept_unsigned``, ``require_signed`` or ``require_signed:MSG,MSG``
+        (message names or ids allowed unsigned, e.g. ``require_signed:HEARTBEAT,RADIO_STATUS``)."""
         mode, _, names = text.partition(":")
         try:
             parsed = SigningMode(mode.strip())
@@ -262,7 +264,7 @@ def _mav_of(conn_or_mav: Any) -> Any:
     return conn_or_mav if hasattr(conn_or_mav, "signing") else conn_or_mav.mav
 
 
-def _verifier(mav: Any, state: _WallClockSigning) -> Callable[[bytearray, int, int], bool]:
+def _verifier(state: _WallClockSigning) -> Callable[[bytearray, int, int], bool]:
     """Signature first, then the per-stream timestamp (see the module docstring)."""
 
     def check_signature(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
@@ -333,7 +335,7 @@ def apply_signing(conn_or_mav: Any, key: SigningKey, *, policy: LinkPolicy, link
     state.timestamp = wall_ticks(clock())
     state.allow_unsigned_callback = _unsigned_gate(policy, link_id, state)
     mav.signing = state
-    mav.check_signature = _verifier(mav, state)
+    mav.check_signature = _verifier(state)
     log.info("signing link %d: %s, key from %s, unsigned ids allowed %s", link_id,
              policy.mode.value, key.source, sorted(policy.unsigned_message_ids) or "none")
     return mav
@@ -362,3 +364,31 @@ def is_guarded(conn_or_mav: Any) -> bool:
     """True when the hardened verifier is in place (False after a later ``mavlink_for``)."""
     mav = _mav_of(conn_or_mav)
     return "check_signature" in mav.__dict__ and isinstance(mav.signing, _WallClockSigning)
+
+
+# --- what the GCS daemon, the onboard agent and the simulator call ---------------------------
+def load_signing_key(path: str | Path | None = None, *,
+                     environ: Mapping[str, str] | None = None) -> SigningKey | None:
+    """The configured key: ``path`` (a flag or config entry) if given, else the environment.
+
+    None means no key is configured: the caller runs unsigned (and should say so once).
+    """
+    if path is not None and str(path):
+        return SigningKey.from_file(path)
+    return SigningKey.from_env(environ)
+
+
+def secure_link(conn_or_mav: Any, key: SigningKey | None, *,
+                policy: LinkPolicy | str = SigningMode.REQUIRE_SIGNED, link_id: int,
+                sign_outgoing: bool = True) -> bool:
+    """``apply_signing`` when a key is configured; True if it was. Call after ``mavlink_for``.
+
+    ``policy`` may be the config form (``"accept_unsigned"``, ``"require_signed:HEARTBEAT"``).
+    """
+    if key is None:
+        log.warning("link %d: no signing key configured, running unsigned", link_id)
+        return False
+    if isinstance(policy, str):
+        policy = LinkPolicy.parse(policy)
+    apply_signing(conn_or_mav, key, policy=policy, link_id=link_id, sign_outgoing=sign_outgoing)
+    return True

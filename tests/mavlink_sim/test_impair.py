@@ -240,7 +240,8 @@ def test_uploads_through_30_percent_loss_complete_and_never_mix() -> None:
     assert r.ok_within_slack == 3 and r.violations == 0 and r.integrity_checks >= 9
 
 
-def test_cli_runs_for_a_bounded_time_and_prints_counters(capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_runs_for_a_bounded_time_and_prints_counters(
+        capsys: pytest.CaptureFixture[str]) -> None:
     """``python -m mavlink_sim.impair ... --duration-s`` exits 0 with one JSON object."""
     assert cli_main(["--listen", "127.0.0.1:0", "--forward", "127.0.0.1:9", "--loss", "0.3,0.1",
                      "--duration-s", "0.1"]) == 0

@@ -35,6 +35,8 @@ from missions.mavlink.signing import (
     SigningMode,
     apply_signing,
     is_guarded,
+    load_signing_key,
+    secure_link,
     signing_counters,
     wall_ticks,
 )
@@ -103,7 +105,8 @@ def test_policy_parses_the_config_form() -> None:
     assert policy.unsigned_message_ids == {mavlink.MAVLINK_MSG_ID_HEARTBEAT,
                                            mavlink.MAVLINK_MSG_ID_RADIO_STATUS}
     assert not policy.allows_unsigned(mavlink.MAVLINK_MSG_ID_REPLAN_REQUEST)
-    assert LinkPolicy.parse("accept_unsigned").allows_unsigned(mavlink.MAVLINK_MSG_ID_REPLAN_REQUEST)
+    mavsdk_link = LinkPolicy.parse("accept_unsigned")
+    assert mavsdk_link.allows_unsigned(mavlink.MAVLINK_MSG_ID_REPLAN_REQUEST)
     with pytest.raises(ValueError):
         LinkPolicy.parse("sign_sometimes")
 
@@ -349,3 +352,17 @@ def test_key_material_never_reaches_the_logs(pair: Pair, tmp_path: Path,
     for form in (PASSPHRASE, key.secret.hex(), repr(key.secret), key.secret.hex().upper()):
         assert form not in text
     assert "refused" in caplog.text
+
+
+def test_secure_link_signs_only_when_a_key_is_configured(tmp_path: Path) -> None:
+    """The adopters' call: no key leaves the link unsigned; a key file and a policy string sign."""
+    path = tmp_path / "key"
+    path.write_bytes(KEY.secret)
+    path.chmod(0o600)
+    plain = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    assert not secure_link(plain, load_signing_key(None, environ={}), link_id=1)
+    assert plain.signing.secret_key is None
+    signed = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    assert secure_link(signed, load_signing_key(path), policy="accept_unsigned", link_id=9)
+    assert signed.signing.secret_key == KEY.secret and is_guarded(signed)
+    assert signed.signing.allow_unsigned_callback(signed, mavlink.MAVLINK_MSG_ID_COMMAND_LONG)
