@@ -1,0 +1,352 @@
+"""OnboardAgent.run(): one TaskGroup of ingest, estimate (and detect), act, over a VehicleLink.
+
+- ingest: telemetry samples off the link, in vehicle-time order;
+- estimate: the health monitor per sample (estimators and fault isolation); an assessment every
+  ``period_s`` of *vehicle* time, and at once when a fault is isolated;
+- listen: REPLAN_STATUS, LEG_BUDGETS and mission changes off the link;
+- act: the policy on each of those, with the vehicle clock as ``now_s`` (so the wait-for-plan
+  timeout is vehicle time), and whatever it decides carried out on the link.
+
+On start it downloads the vehicle's mission and rebuilds from it and from telemetry (a restart
+mid-flight keeps flying the mission the vehicle holds; RTL or LAND in progress is kept).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from missions.performance import PerformanceParams
+from onboard.config import AgentConfig
+from onboard.estimators.auxiliary import AuxiliaryEstimator
+from onboard.estimators.battery import BatteryFilterParams
+from onboard.estimators.cell_model import NEW_CELL, CellModel
+from onboard.link.api import LinkEvent, MissionChanged, VehicleLink
+from onboard.link.budgets import MissionBudgets
+from onboard.link.connection import LinkError
+from onboard.link.mission import VehicleMission, vehicle_mission
+from onboard.link.modes import Autopilot, Mode
+from onboard.monitor import HealthMonitor
+from onboard.policy import (
+    Action, ActionKind, Decision, DownloadedMission, Health, Phase, PolicyState, ReplanStatus,
+    decide,
+)
+from onboard.telemetry import TelemetrySample
+
+log = logging.getLogger(__name__)
+
+READY_TIMEOUT_S = 15.0
+_MODE_OF = {ActionKind.RTL: Mode.RTL, ActionKind.LAND: Mode.LAND}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AgentEvent:
+    """What the agent did or saw, stamped with both clocks (observers: console, tests)."""
+
+    kind: str  # ready, mission, fault, decision, hold_sent, request_sent, status, verified, error
+    wall_s: float
+    vehicle_s: float
+    detail: str = ""
+    action: ActionKind | None = None
+    request_id: int = 0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Tick:
+    time_s: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AgentView:
+    """A snapshot for the status view."""
+
+    vehicle_s: float
+    mode: str
+    phase: Phase
+    mission_items: int
+    mission_crc32: int
+    budgets_from_gcs: bool
+    mission_seq: int
+    health: Health | None
+    faults: tuple[str, ...]
+    last_decision: str
+    request_id: int
+    replans: int
+    sample: TelemetrySample | None
+
+
+Observer = Callable[[AgentEvent], None]
+
+
+def _ignore(_: AgentEvent) -> None:
+    return None
+
+
+class OnboardAgent:
+    def __init__(self, link: VehicleLink, config: AgentConfig, *, params: PerformanceParams,
+                 cell: CellModel | None = None, observer: Observer = _ignore,
+                 ready_timeout_s: float = READY_TIMEOUT_S) -> None:
+        self.link = link
+        self.config = config
+        self.params = params
+        b = config.battery
+        self.cell = cell or dataclasses.replace(NEW_CELL, capacity_ah=b.cell_capacity_ah,
+                                                cutoff_v=b.cell_cutoff_v)
+        self._filter = BatteryFilterParams(voltage_noise_v=b.voltage_noise_v,
+                                           current_noise_a=b.current_noise_a)
+        self._observer = observer
+        self._ready_timeout_s = ready_timeout_s
+        self._rng = np.random.default_rng(config.seed)
+        self.monitor: HealthMonitor | None = None
+        self.mission: VehicleMission | None = None
+        self.policy = PolicyState()
+        self._budgets: MissionBudgets | None = None
+        self._samples: asyncio.Queue[TelemetrySample] = asyncio.Queue()
+        self._inbox: asyncio.Queue[Health | LinkEvent | Tick] = asyncio.Queue()
+        self._health: Health | None = None
+        self._sample: TelemetrySample | None = None
+        self._last_decision = ""
+        self._fetched: VehicleMission | None = None
+
+    # --- the service -------------------------------------------------------------------------
+    async def run(self) -> None:
+        async with asyncio.TaskGroup() as tg:
+            tg.create_task(self.link.run(), name="link")
+            await self.link.wait_ready(self._ready_timeout_s)
+            await self._start()
+            tg.create_task(self._ingest(), name="ingest")
+            tg.create_task(self._estimate(), name="estimate")
+            tg.create_task(self._listen(), name="listen")
+            tg.create_task(self._act(), name="act")
+
+    def view(self) -> AgentView:
+        state = self.link.state()
+        m = self.mission
+        faults = tuple(f"{f.type.value}@{f.onset_s:.0f}s"
+                       for f in (self.monitor.detector.faults if self.monitor else ()))
+        return AgentView(
+            vehicle_s=state.time_s, mode=str(state.mode), phase=self.policy.phase,
+            mission_items=m.count if m else 0, mission_crc32=m.crc32 if m else 0,
+            budgets_from_gcs=m.budgets_from_gcs if m else False, mission_seq=state.mission_seq,
+            health=self._health, faults=faults, last_decision=self._last_decision,
+            request_id=self.policy.request_id, replans=self.policy.replans, sample=self._sample)
+
+    async def _start(self) -> None:
+        state = self.link.state()
+        # Request ids must keep rising across restarts (the GCS refuses older ones as stale);
+        # the vehicle clock in seconds does that without any state on disk.
+        base = int(state.time_s) % 60000
+        phase = {Mode.RTL: Phase.RETURNING, Mode.LAND: Phase.LANDING}.get(state.mode, Phase.FLYING)
+        self.policy = PolicyState(phase=phase, request_id=base)
+        try:
+            await self._load_mission()
+        except LinkError as exc:
+            # Keep serving: the next mission change or LEG_BUDGETS tries again.
+            log.warning("event=mission_download_failed error=%s", exc)
+        self._emit("ready", f"autopilot={state.autopilot} mode={state.mode} phase={phase}")
+        log.info("event=agent_ready sysid=%d vehicle_s=%.1f mode=%s phase=%s items=%d",
+                 self.config.link.system_id, state.time_s, state.mode, phase,
+                 self.mission.count if self.mission else 0)
+
+    async def _load_mission(self) -> VehicleMission | None:
+        rows = await self.link.download_mission()
+        home = self.link.home
+        assert home is not None, "wait_ready guarantees home"
+        budgets = self._budgets.legs if self._budgets is not None else None
+        mission = vehicle_mission(rows, home, self.params, gcs_budgets=budgets)
+        if self._budgets is not None and self._budgets.mission_crc32 != mission.crc32:
+            mission = vehicle_mission(rows, home, self.params)
+        self._install(mission)
+        return mission
+
+    def _install(self, mission: VehicleMission) -> None:
+        self.mission = mission
+        self._emit("mission", f"items={mission.count} crc32={mission.crc32:08x} "
+                              f"budgets={'gcs' if mission.budgets_from_gcs else 'model'}")
+        log.info("event=mission items=%d crc32=%08x budgets=%s", mission.count, mission.crc32,
+                 "gcs" if mission.budgets_from_gcs else "model")
+        if not mission.items:
+            return
+        if self.monitor is None:
+            b = self.config.battery
+            self.monitor = HealthMonitor(
+                series_cells=b.series_cells, parallel_cells=b.parallel_cells, cell=self.cell,
+                items=mission.items, launch_enu_m=mission.launch_enu_m, params=self.params,
+                rng=self._rng, budgets=mission.budgets, filter_params=self._filter)
+        else:
+            # The battery filter and the fault latches outlive a mission change; only the
+            # remaining-mission model is about the items.
+            self.monitor.mission = AuxiliaryEstimator(
+                items=mission.items, launch_enu_m=mission.launch_enu_m, params=self.params,
+                budgets=mission.budgets)
+
+    # --- tasks -------------------------------------------------------------------------------
+    async def _ingest(self) -> None:
+        async for sample in self.link.samples():
+            self._sample = sample
+            self._samples.put_nowait(sample)
+
+    async def _estimate(self) -> None:
+        next_assess_s = math.nan
+        while True:
+            sample = await self._samples.get()
+            now_s = sample.time_s
+            monitor = self.monitor
+            if monitor is not None:
+                try:
+                    new = monitor.update(sample, now_s)
+                except ValueError as exc:
+                    # A pack that does not match the configured layout: say so, keep the link.
+                    log.error("event=sample_rejected vehicle_s=%.1f error=%s", now_s, exc)
+                    continue
+                for fault in new:
+                    self._emit("fault", f"{fault.type.value} magnitude={fault.magnitude:.3g} "
+                                        f"onset_s={fault.onset_s:.1f}")
+                    log.info("event=fault type=%s magnitude=%.3g onset_s=%.1f detected_s=%.1f",
+                             fault.type.value, fault.magnitude, fault.onset_s, now_s)
+                if math.isnan(next_assess_s):
+                    next_assess_s = now_s + self.config.period_s
+                due = now_s >= next_assess_s
+                if due:
+                    while next_assess_s <= now_s:
+                        next_assess_s += self.config.period_s  # on the cadence, never drifting
+                if new or due:
+                    self._health = monitor.assess(now_s).health()
+                    self._inbox.put_nowait(self._health)
+            self._inbox.put_nowait(Tick(time_s=now_s))
+
+    async def _listen(self) -> None:
+        async for event in self.link.events():
+            self._inbox.put_nowait(event)
+
+    async def _act(self) -> None:
+        while True:
+            item = await self._inbox.get()
+            now_s = self.link.state().time_s
+            if isinstance(item, Tick):
+                if self.policy.phase in (Phase.WAITING, Phase.FETCHING):
+                    await self._decide(item.time_s)
+            elif isinstance(item, Health):
+                await self._decide(item.time_s, health=item)
+            elif isinstance(item, ReplanStatus):
+                self._emit("status", f"state={item.state.name.lower()} items={item.item_count} "
+                                     f"crc32={item.mission_crc32:08x}", request_id=item.request_id)
+                await self._decide(now_s, status=item)
+            elif isinstance(item, MissionBudgets):
+                await self._on_budgets(item)
+            elif isinstance(item, MissionChanged):
+                await self._on_mission_changed(item)
+
+    # --- decisions ---------------------------------------------------------------------------
+    async def _decide(self, now_s: float, *, health: Health | None = None,
+                      status: ReplanStatus | None = None,
+                      downloaded: DownloadedMission | None = None) -> None:
+        decision = decide(self.policy, now_s=now_s, config=self.config.policy, health=health,
+                          status=status, downloaded=downloaded)
+        self.policy = decision.state
+        if decision.action.kind is not ActionKind.CONTINUE:
+            await self._carry_out(decision, now_s)
+
+    async def _carry_out(self, decision: Decision, now_s: float) -> None:
+        action = decision.action
+        self._last_decision = f"{action.kind.value}: {action.reason}" if action.reason \
+            else action.kind.value
+        self._emit("decision", action.reason, action=action.kind, request_id=action.request_id)
+        log.info("event=decision action=%s reason=%r vehicle_s=%.1f request=%d", action.kind.value,
+                 action.reason, now_s, action.request_id)
+        if action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN:
+            await self._hold_and_request(action)
+        elif action.kind is ActionKind.FETCH_MISSION:
+            await self._fetch(action, now_s)
+        elif action.kind is ActionKind.RESUME:
+            await self._resume(action)
+        elif action.kind in _MODE_OF:
+            self.link.cancel_request()
+            await self._command(_MODE_OF[action.kind])
+
+    async def _hold_and_request(self, action: Action) -> None:
+        assert action.request is not None
+        async with asyncio.TaskGroup() as tg:
+            tg.create_task(self._command(Mode.HOLD))
+            await asyncio.sleep(0)  # the HOLD goes out first; its ACK is awaited meanwhile
+            self.link.request_replan(action.request)
+            self._emit("request_sent", action.reason, request_id=action.request_id)
+
+    async def _fetch(self, action: Action, now_s: float) -> None:
+        home = self.link.home
+        try:
+            rows = await self.link.download_mission()
+        except LinkError as exc:
+            self._emit("error", f"download: {exc}")
+            log.warning("event=replan_download_failed request=%d error=%s", action.request_id, exc)
+            await self._decide(now_s, downloaded=DownloadedMission(
+                request_id=action.request_id, item_count=-1, mission_crc32=0))
+            return
+        assert home is not None
+        mission = vehicle_mission(rows, home, self.params)
+        self._fetched = mission
+        await self._decide(self.link.state().time_s, downloaded=DownloadedMission(
+            request_id=action.request_id, item_count=mission.count,
+            mission_crc32=mission.crc32))
+
+    async def _resume(self, action: Action) -> None:
+        assert self._fetched is not None, "RESUME follows a verified download"
+        self._install(self._fetched)
+        self._emit("verified", f"items={action.item_count} crc32={action.mission_crc32:08x}",
+                   request_id=action.request_id)
+        seq = action.resume_seq
+        if self.link.state().autopilot is Autopilot.ARDUPILOT and seq == 0:
+            seq = 1  # ArduPilot keeps home at seq 0
+        try:
+            await self.link.set_current(seq)
+        except LinkError as exc:
+            self._emit("error", f"set current: {exc}")
+            log.warning("event=set_current_failed seq=%d error=%s", seq, exc)
+        await self._command(Mode.MISSION)
+
+    async def _command(self, mode: Mode) -> None:
+        if mode is Mode.HOLD:
+            self._emit("hold_sent", "")
+        try:
+            await self.link.set_mode(mode)
+        except LinkError as exc:
+            self._emit("error", f"mode {mode}: {exc}")
+            log.error("event=mode_command_failed mode=%s error=%s", mode, exc)
+
+    async def _on_budgets(self, budgets: MissionBudgets) -> None:
+        self._budgets = budgets
+        if self.policy.phase in (Phase.WAITING, Phase.FETCHING):
+            return  # a replan is on its way; its own mission replaces this one
+        if self.mission is not None and self.mission.crc32 == budgets.mission_crc32:
+            home = self.link.home
+            assert home is not None
+            self._install(vehicle_mission(self.mission.rows, home, self.params,
+                                          gcs_budgets=budgets.legs))
+            return
+        await self._reload("leg budgets for another mission")
+
+    async def _on_mission_changed(self, change: MissionChanged) -> None:
+        if self.policy.phase in (Phase.WAITING, Phase.FETCHING):
+            return
+        if self.mission is not None and self.mission.count == change.count:
+            return
+        await self._reload(f"vehicle reports {change.count} items")
+
+    async def _reload(self, why: str) -> None:
+        log.info("event=mission_reload reason=%r", why)
+        try:
+            await self._load_mission()
+        except LinkError as exc:
+            log.warning("event=mission_download_failed error=%s", exc)
+
+    def _emit(self, kind: str, detail: str, *, action: ActionKind | None = None,
+              request_id: int = 0) -> None:
+        loop = asyncio.get_running_loop()
+        self._observer(AgentEvent(kind=kind, wall_s=loop.time(), vehicle_s=self.link.state().time_s,
+                                  detail=detail, action=action, request_id=request_id))

@@ -1,0 +1,179 @@
+"""``onboard run``: the agent's composition root (arguments -> AgentConfig -> link -> agent).
+
+Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
+then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs``.
+Exit codes: 0 stopped (SIGTERM/Ctrl-C included); 2 bad arguments or configuration, the message
+naming the field and value; 4 no vehicle (heartbeat, clock and home) within ``--wait``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import dataclasses
+import logging
+import os
+import signal
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from missions.errors import MissionsError
+from missions.loader import load_scenario
+from missions.performance import PLANNER_ESTIMATE, PerformanceParams
+from onboard.agent import OnboardAgent
+from onboard.config import AgentConfig, ConfigError, load_config
+from onboard.link.connection import LinkError, check_url
+from onboard.link.vehicle import MavlinkVehicleLink
+
+log = logging.getLogger("onboard")
+EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_VEHICLE = 0, 2, 4
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        print(f"onboard: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="onboard", description="uav-replan onboard agent")
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="serve one vehicle: estimate, detect, hold, replan, resume")
+    run.add_argument("--connect", metavar="URL", help="vehicle link (default udpin:0.0.0.0:14540)")
+    run.add_argument("--gcs", metavar="URL", help="a direct GCS link for the replan messages")
+    run.add_argument("--config", type=Path, metavar="FILE", help="YAML settings")
+    run.add_argument("--scenario", metavar="NAME", help="scenario name or file (pack, margins)")
+    run.add_argument("--wait", type=float, default=15.0, metavar="S",
+                     help="how long to wait for the vehicle (wall s)")
+    run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
+    run.add_argument("-v", "--verbose", action="store_true")
+    return p
+
+
+def _overlay_scenario(config: AgentConfig, scenario_config: AgentConfig) -> AgentConfig:
+    """The scenario's values wherever the file and environment left a default."""
+    base = AgentConfig()
+
+    def merge(mine: object, theirs: object, default: object) -> object:
+        if not dataclasses.is_dataclass(mine):
+            return theirs if mine == default else mine
+        return dataclasses.replace(mine, **{  # type: ignore[type-var]
+            f.name: merge(getattr(mine, f.name), getattr(theirs, f.name), getattr(default, f.name))
+            for f in dataclasses.fields(mine)})
+    merged = merge(config, scenario_config, base)
+    assert isinstance(merged, AgentConfig)
+    return merged
+
+
+def build_config(args: argparse.Namespace, env: dict[str, str]
+                 ) -> tuple[AgentConfig, PerformanceParams]:
+    config = load_config(args.config, env=env)
+    params = PLANNER_ESTIMATE
+    if args.scenario:
+        scenario = load_scenario(args.scenario)
+        config = _overlay_scenario(config, AgentConfig.from_scenario(scenario))
+        params = scenario.vehicle.planner_params
+    link = config.link
+    if args.connect:
+        link = dataclasses.replace(link, connect=args.connect)
+    if args.gcs:
+        link = dataclasses.replace(link, gcs=args.gcs)
+    for name in ("connect", "gcs"):
+        url = getattr(link, name)
+        if url or name == "connect":
+            try:
+                check_url(url)
+            except ValueError as exc:
+                raise ConfigError(f"link.{name}: {exc}") from exc
+    return dataclasses.replace(config, link=link), params
+
+
+def _logging(verbose: bool, rich_console: object | None) -> None:
+    level = logging.DEBUG if verbose else logging.INFO
+    if rich_console is not None:
+        from rich.logging import RichHandler
+
+        handler: logging.Handler = RichHandler(console=rich_console, show_path=False)  # type: ignore[arg-type]
+        handler.setFormatter(logging.Formatter("%(name)s %(message)s"))
+    else:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter(
+            "%(asctime)s %(levelname)s %(name)s %(message)s"))
+    root = logging.getLogger()
+    root.handlers[:] = [handler]
+    root.setLevel(level)
+
+
+async def serve(agent: OnboardAgent, *, live: bool, console: object | None = None) -> int:
+    """Run until the agent fails or a signal arrives; 0 on a signal."""
+    loop = asyncio.get_running_loop()
+    stop = asyncio.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(sig, stop.set)
+    try:
+        async with asyncio.TaskGroup() as tg:
+            runner = tg.create_task(agent.run(), name="agent")
+            view = None
+            if live and console is not None:
+                from onboard.console import live_view
+
+                view = tg.create_task(live_view(agent.view, console), name="view")  # type: ignore[arg-type]
+            waiter = tg.create_task(stop.wait(), name="signals")
+            done, _ = await asyncio.wait({runner, waiter}, return_when=asyncio.FIRST_COMPLETED)
+            for task in (runner, waiter, view):
+                if task is not None and not task.done():
+                    task.cancel()
+    finally:
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            loop.remove_signal_handler(sig)
+    log.info("event=stopped")
+    return EXIT_OK
+
+
+def _leaves(group: BaseExceptionGroup) -> list[BaseException]:
+    out: list[BaseException] = []
+    for exc in group.exceptions:
+        out += _leaves(exc) if isinstance(exc, BaseExceptionGroup) else [exc]
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    try:
+        config, params = build_config(args, dict(os.environ))
+    except (ConfigError, MissionsError, ValueError) as exc:
+        print(f"onboard: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    live = sys.stderr.isatty() and not args.plain
+    console = None
+    if live:
+        from rich.console import Console
+
+        console = Console(stderr=True)
+    _logging(args.verbose, console)
+    try:
+        link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells)
+    except OSError as exc:
+        print(f"onboard: link.connect {config.link.connect!r}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    agent = OnboardAgent(link, config, params=params, ready_timeout_s=args.wait)
+    log.info("event=starting connect=%s gcs=%s sysid=%d compid=%d", config.link.connect,
+             config.link.gcs or "-", config.link.system_id, config.link.component_id)
+    try:
+        return asyncio.run(serve(agent, live=live, console=console))
+    except ExceptionGroup as group:
+        lost, rest = group.split(LinkError)
+        if lost is None or rest is not None:
+            raise
+        for exc in _leaves(lost):
+            log.error("event=no_vehicle error=%s", exc)
+        return EXIT_NO_VEHICLE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,129 @@
+"""MAVLink telemetry -> TelemetrySample (pure: messages in, samples out, no sockets).
+
+The vehicle clock is the latest ``time_boot_ms`` seen (SYSTEM_TIME, GLOBAL_POSITION_INT, ...).
+One sample is made per BATTERY_STATUS, with the latest position, velocity, airspeed, mode and
+mission seq. Positions are ENU about home (HOME_POSITION), up being the height above home, the
+frame mission items with relative altitudes use; no sample is made before home is known.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from missions.geo import GeodeticOrigin, enu_to_geodetic, geodetic_to_enu
+from onboard.link.modes import Autopilot, Mode, autopilot_of, decode_mode
+from onboard.telemetry import TelemetrySample
+
+UINT16_MAX = 65535
+AUTOPILOT_COMPONENT = 1
+_TIMED = frozenset({"SYSTEM_TIME", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE"})
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Home:
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+
+    @property
+    def origin(self) -> GeodeticOrigin:
+        return GeodeticOrigin(lat_deg=self.lat_deg, lon_deg=self.lon_deg,
+                              alt_amsl_m=self.alt_amsl_m)
+
+    def to_enu(self, lat_deg: float, lon_deg: float, up_m: float) -> tuple[float, float, float]:
+        # Only the horizontal part comes from the geodesy; up stays the height above home, so
+        # it matches relative-altitude items exactly.
+        e, n, _ = geodetic_to_enu(self.origin, np.array([lat_deg, lon_deg, self.alt_amsl_m]))
+        return float(e), float(n), float(up_m)
+
+    def to_geodetic(self, enu_m: tuple[float, float, float]) -> tuple[float, float, float]:
+        lat, lon, _ = enu_to_geodetic(self.origin, np.array([enu_m[0], enu_m[1], 0.0]))
+        return float(lat), float(lon), self.alt_amsl_m + float(enu_m[2])
+
+
+def cell_voltages_v(msg: Any, expected: int) -> tuple[float, ...]:
+    """Per-series-group voltages of a BATTERY_STATUS (voltages[] then voltages_ext[])."""
+    raw = [v for v in list(msg.voltages) if v != UINT16_MAX]
+    ext = [v for v in list(getattr(msg, "voltages_ext", []) or []) if v not in (0, UINT16_MAX)]
+    cells = [v / 1000.0 for v in raw + (ext if len(raw) == 10 else [])]
+    if len(cells) == 1 and expected > 1:
+        # Some autopilots report only the pack; an even split keeps the filter's shape.
+        return tuple([cells[0] / expected] * expected)
+    return tuple(cells)
+
+
+class TelemetryAssembler:
+    """Feed every message of the vehicle's autopilot to ``on_message``; it returns samples."""
+
+    def __init__(self, *, system_id: int, series_cells: int) -> None:
+        self.system_id = system_id
+        self._series = series_cells
+        self.autopilot: Autopilot | None = None
+        self.home: Home | None = None
+        self.mode = Mode.MANUAL
+        self.armed = False
+        self.time_s = math.nan
+        self.mission_seq = -1
+        self.mission_total = -1
+        self._lat_lon_up: tuple[float, float, float] | None = None
+        self._velocity_enu: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self._airspeed = math.nan
+        self._sys_current_a = math.nan
+        self._last_sample_s = -math.inf
+
+    @property
+    def ready(self) -> bool:
+        return self.autopilot is not None and self.home is not None and math.isfinite(self.time_s)
+
+    def on_message(self, msg: Any) -> TelemetrySample | None:
+        if msg.get_srcSystem() != self.system_id:
+            return None
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.get_srcComponent() == AUTOPILOT_COMPONENT:
+                self.autopilot = autopilot_of(int(msg.autopilot))
+                self.mode = decode_mode(int(msg.custom_mode), self.autopilot)
+                self.armed = bool(int(msg.base_mode) & 128)
+            return None
+        if kind in _TIMED:
+            self.time_s = int(msg.time_boot_ms) / 1000.0
+        if kind == "GLOBAL_POSITION_INT":
+            self._lat_lon_up = (msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000.0)
+            self._velocity_enu = (msg.vy / 100.0, msg.vx / 100.0, -msg.vz / 100.0)
+        elif kind == "HOME_POSITION":
+            self.home = Home(lat_deg=msg.latitude / 1e7, lon_deg=msg.longitude / 1e7,
+                             alt_amsl_m=msg.altitude / 1000.0)
+        elif kind == "VFR_HUD":
+            self._airspeed = float(msg.airspeed)
+        elif kind == "MISSION_CURRENT":
+            self.mission_seq = int(msg.seq)
+            total = int(getattr(msg, "total", UINT16_MAX))
+            self.mission_total = 0 if total == UINT16_MAX else total
+        elif kind == "SYS_STATUS":
+            self._sys_current_a = msg.current_battery / 100.0 if msg.current_battery >= 0 \
+                else math.nan
+        elif kind == "BATTERY_STATUS":
+            return self._sample(msg)
+        return None
+
+    def _sample(self, msg: Any) -> TelemetrySample | None:
+        if not self.ready or self._lat_lon_up is None or self.home is None:
+            return None
+        if self.time_s <= self._last_sample_s:
+            return None  # a repeat at the same vehicle instant says nothing new
+        current = msg.current_battery / 100.0 if msg.current_battery >= 0 else self._sys_current_a
+        cells = cell_voltages_v(msg, self._series)
+        if not math.isfinite(current) or not cells:
+            return None
+        consumed = msg.current_consumed / 1000.0 if msg.current_consumed >= 0 else math.nan
+        self._last_sample_s = self.time_s
+        return TelemetrySample(
+            time_s=self.time_s, voltage_v=sum(cells), cell_voltages_v=cells, current_a=current,
+            consumed_ah=consumed, position_enu_m=self.home.to_enu(*self._lat_lon_up),
+            velocity_enu_m_s=self._velocity_enu, airspeed_m_s=self._airspeed,
+            mode=str(self.mode), mission_seq=self.mission_seq,
+        )

@@ -1,0 +1,91 @@
+"""The vehicle's mission as the health monitor needs it: one position and dwell per item.
+
+Pure. Items are numbered as the vehicle numbers them (so MISSION_CURRENT indexes them directly):
+with ArduPilot, seq 0 is home and stays in as a zero-length item. An item without a position of
+its own (DO_*, a take-off or landing with no coordinates) sits where the one before it ends; RTL
+ends at home on the ground. Leg budgets come from LEG_BUDGETS when the GCS sent them for this
+very mission (same CRC32), else from the performance model in calm air.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from missions.commands import MavCmd, MavFrame
+from missions.items import ItemRow, row_to_item, rows_crc32
+from missions.performance import FlightCondition, PerformanceParams, hover_power_w, segment_resources
+from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
+from onboard.link.assembler import Home
+
+_AMSL = frozenset({MavFrame.GLOBAL, MavFrame.GLOBAL_INT})
+_RELATIVE = frozenset({MavFrame.GLOBAL_RELATIVE_ALT, MavFrame.GLOBAL_RELATIVE_ALT_INT,
+                       MavFrame.GLOBAL_TERRAIN_ALT, MavFrame.GLOBAL_TERRAIN_ALT_INT})
+_DWELL_IN_PARAM1 = frozenset({MavCmd.NAV_WAYPOINT, MavCmd.NAV_LOITER_TIME})
+_ON_GROUND = frozenset({MavCmd.NAV_LAND})
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VehicleMission:
+    """Rows as downloaded, their CRC32, and the monitor's view of them."""
+
+    rows: tuple[ItemRow, ...]
+    crc32: int
+    items: tuple[MissionItemPlan, ...]
+    launch_enu_m: tuple[float, float, float]
+    budgets: tuple[LegBudget, ...]
+    budgets_from_gcs: bool
+
+    @property
+    def count(self) -> int:
+        return len(self.rows)
+
+
+def item_plans(rows: Sequence[ItemRow], home: Home) -> tuple[MissionItemPlan, ...]:
+    here = (0.0, 0.0, 0.0)
+    out = []
+    for row in sorted(rows, key=lambda r: r.seq):
+        item = row_to_item(row)
+        command = int(row.command)
+        if command == MavCmd.NAV_RETURN_TO_LAUNCH:
+            here = (0.0, 0.0, 0.0)
+        elif row.frame in _AMSL | _RELATIVE and command < 100:
+            up = item.z - home.alt_amsl_m if row.frame in _AMSL else item.z
+            if command in _ON_GROUND or not math.isfinite(up):
+                up = 0.0 if command in _ON_GROUND else here[2]
+            if row.x == 0 and row.y == 0:
+                here = (here[0], here[1], float(up))
+            else:
+                here = home.to_enu(item.x, item.y, float(up))
+        dwell = float(item.param1) if command in _DWELL_IN_PARAM1 else 0.0
+        out.append(MissionItemPlan(position_enu_m=here,
+                                   dwell_s=dwell if math.isfinite(dwell) and dwell > 0 else 0.0))
+    return tuple(out)
+
+
+def model_budgets(items: Sequence[MissionItemPlan], launch_enu_m: tuple[float, float, float],
+                  params: PerformanceParams) -> tuple[LegBudget, ...]:
+    """Leg k: from item k-1 (the launch point for k = 0) to item k, plus the dwell there."""
+    calm = FlightCondition()
+    ends = np.array([i.position_enu_m for i in items], dtype=np.float64)
+    starts = np.vstack([np.asarray(launch_enu_m, dtype=np.float64)[None, :], ends[:-1]])
+    _, time_s, energy_wh = segment_resources(starts, ends, params, calm)
+    hover_w = hover_power_w(params, calm)
+    return tuple(LegBudget(time_s=float(t + i.dwell_s),
+                           energy_wh=float(e + hover_w * i.dwell_s / 3600.0))
+                 for t, e, i in zip(time_s, energy_wh, items))
+
+
+def vehicle_mission(rows: Sequence[ItemRow], home: Home, params: PerformanceParams, *,
+                    gcs_budgets: tuple[LegBudget, ...] | None = None) -> VehicleMission:
+    rows = tuple(sorted(rows, key=lambda r: r.seq))
+    items = item_plans(rows, home)
+    launch = (0.0, 0.0, 0.0)
+    use_gcs = gcs_budgets is not None and len(gcs_budgets) == len(items)
+    budgets = gcs_budgets if use_gcs and gcs_budgets is not None else (
+        model_budgets(items, launch, params) if items else ())
+    return VehicleMission(rows=rows, crc32=rows_crc32(list(rows)), items=items,
+                          launch_enu_m=launch, budgets=budgets, budgets_from_gcs=use_gcs)

@@ -1,0 +1,295 @@
+"""The agent's pymavlink link to its vehicle (and, with ``--gcs``, straight to the GCS).
+
+Identity: the vehicle's sysid, compid 191 (MAV_COMP_ID_ONBOARD_COMPUTER), a 1 Hz heartbeat as
+MAV_TYPE_ONBOARD_CONTROLLER. Telemetry becomes TelemetrySamples; REPLAN_STATUS and complete
+LEG_BUDGETS become events (each LEG_BUDGETS chunk is acknowledged on the link it came in on).
+Without ``--gcs`` replan messages reach the GCS through the vehicle's router.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+from collections.abc import AsyncIterator
+from typing import Any
+
+from missions.items import ItemRow
+from missions.mavlink.mission_client import DownloadClient
+from missions.mavlink.transfer import ProtocolTimeouts, Succeeded
+from onboard.config import LinkConfig
+from onboard.link.api import LinkEvent, MissionChanged, VehicleState
+from onboard.link.assembler import AUTOPILOT_COMPONENT, Home, TelemetryAssembler
+from onboard.link.budgets import BudgetsAssembler
+from onboard.link.commands import CommandSender, CommandTimeouts
+from onboard.link.connection import Connection, LinkError
+from onboard.link.modes import Mode, set_mode_params
+from onboard.policy import ReplanRequestFields, ReplanStatus, StatusState
+from onboard.telemetry import TelemetrySample
+
+log = logging.getLogger(__name__)
+
+MAV_TYPE_ONBOARD_CONTROLLER = 18
+MAV_AUTOPILOT_INVALID = 8
+MAV_STATE_ACTIVE = 4
+MAV_CMD_DO_SET_MODE = 176
+MAV_CMD_REQUEST_MESSAGE = 512
+HOME_POSITION_ID = 242
+MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK",
+                              "MISSION_REQUEST", "MISSION_REQUEST_INT"})
+REQUEST_RESEND_S = 1.0
+HEARTBEAT_S = 1.0
+_SET_CURRENT_WAIT_S = 0.5
+_IDLE_WAKE_S = 0.05
+
+
+class MavlinkVehicleLink:
+    def __init__(self, config: LinkConfig, *, series_cells: int,
+                 mission_timeouts: ProtocolTimeouts = ProtocolTimeouts(),
+                 command_timeouts: CommandTimeouts = CommandTimeouts()) -> None:
+        self.config = config
+        self._sysid, self._compid = config.system_id, config.component_id
+        self._gcs_ids = (config.gcs_system_id, config.gcs_component_id)
+        self.vehicle = Connection(config.connect, handler=self._on_message,
+                                  source_system=self._sysid, source_component=self._compid)
+        self.gcs = Connection(config.gcs, handler=self._on_message, source_system=self._sysid,
+                              source_component=self._compid) if config.gcs else None
+        self._telemetry = TelemetryAssembler(system_id=self._sysid, series_cells=series_cells)
+        self._budgets = BudgetsAssembler()
+        self._commands = CommandSender(mav=lambda: self.vehicle.mav, send=self.vehicle.send,
+                                       target_system=self._sysid,
+                                       target_component=AUTOPILOT_COMPONENT,
+                                       timeouts=command_timeouts)
+        self._mission_timeouts = mission_timeouts
+        self._samples: asyncio.Queue[TelemetrySample] = asyncio.Queue()
+        self._events: asyncio.Queue[LinkEvent] = asyncio.Queue()
+        self._mission_inbox: asyncio.Queue[Any] | None = None
+        self._mission_lock = asyncio.Lock()
+        self._pending: tuple[int, Any] | None = None  # (request id, REPLAN_REQUEST message)
+        self._ready = asyncio.Event()
+        self._current_waiters: list[tuple[int, asyncio.Future[None]]] = []
+        self._last_total = -1
+
+    # --- the VehicleLink protocol ------------------------------------------------------------
+    @property
+    def home(self) -> Home | None:
+        return self._telemetry.home
+
+    def state(self) -> VehicleState:
+        t = self._telemetry
+        return VehicleState(autopilot=t.autopilot, mode=t.mode, armed=t.armed, time_s=t.time_s,
+                            mission_seq=t.mission_seq, mission_total=t.mission_total)
+
+    async def run(self) -> None:
+        try:
+            async with asyncio.TaskGroup() as tg:
+                tg.create_task(self.vehicle.run())
+                if self.gcs is not None:
+                    tg.create_task(self.gcs.run())
+                tg.create_task(self._heartbeats())
+                tg.create_task(self._resend_requests())
+        finally:
+            self.close()
+
+    async def wait_ready(self, timeout_s: float) -> None:
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout_s
+        next_home_request = loop.time() + 1.0
+        while not self._ready.is_set():
+            left = deadline - loop.time()
+            if left <= 0:
+                missing = [name for name, ok in (
+                    ("heartbeat", self._telemetry.autopilot is not None),
+                    ("vehicle clock", math.isfinite(self._telemetry.time_s)),
+                    ("HOME_POSITION", self._telemetry.home is not None)) if not ok]
+                raise LinkError(f"vehicle {self._sysid} on {self.config.connect}: no "
+                                f"{', '.join(missing)} within {timeout_s:g} s")
+            if self._telemetry.autopilot is not None and loop.time() >= next_home_request:
+                # Autopilots that do not stream HOME_POSITION send it when asked.
+                self.vehicle.send(self.vehicle.mav.command_long_encode(
+                    self._sysid, AUTOPILOT_COMPONENT, MAV_CMD_REQUEST_MESSAGE, 0,
+                    HOME_POSITION_ID, 0, 0, 0, 0, 0, 0))
+                next_home_request = loop.time() + 2.0
+            try:
+                await asyncio.wait_for(self._ready.wait(), timeout=min(left, 0.25))
+            except TimeoutError:
+                pass
+
+    async def samples(self) -> AsyncIterator[TelemetrySample]:
+        while True:
+            yield await self._samples.get()
+
+    async def events(self) -> AsyncIterator[LinkEvent]:
+        while True:
+            yield await self._events.get()
+
+    async def set_mode(self, mode: Mode) -> None:
+        autopilot = self._telemetry.autopilot
+        if autopilot is None:
+            raise LinkError("no autopilot heartbeat yet: its mode numbering is unknown")
+        log.info("event=mode_command mode=%s", mode)
+        await self._commands.send(MAV_CMD_DO_SET_MODE, set_mode_params(mode, autopilot))
+
+    async def set_current(self, seq: int) -> None:
+        loop = asyncio.get_running_loop()
+        for _ in range(3):
+            done: asyncio.Future[None] = loop.create_future()
+            self._current_waiters.append((seq, done))
+            self.vehicle.send(self.vehicle.mav.mission_set_current_encode(
+                self._sysid, AUTOPILOT_COMPONENT, seq))
+            try:
+                await asyncio.wait_for(done, timeout=_SET_CURRENT_WAIT_S)
+                return
+            except TimeoutError:
+                continue
+            finally:
+                self._current_waiters = [w for w in self._current_waiters if w[1] is not done]
+        raise LinkError(f"MISSION_SET_CURRENT {seq}: MISSION_CURRENT never showed it")
+
+    def request_replan(self, request: ReplanRequestFields) -> None:
+        msg = self._request_msg(request)
+        self._pending = (request.request_id, msg)
+        self._send_gcs(msg)
+        log.info("event=replan_request_sent request=%d fault=%s", request.request_id,
+                 request.fault_type.name)
+
+    def cancel_request(self) -> None:
+        self._pending = None
+
+    async def download_mission(self) -> tuple[ItemRow, ...]:
+        async with self._mission_lock:
+            loop = asyncio.get_running_loop()
+            inbox: asyncio.Queue[Any] = asyncio.Queue()
+            machine = DownloadClient(target_system=self._sysid,
+                                     target_component=AUTOPILOT_COMPONENT,
+                                     timeouts=self._mission_timeouts, source_system=self._sysid,
+                                     source_component=self._compid)
+            self._mission_inbox = inbox
+            try:
+                for m in machine.start(loop.time()):
+                    self.vehicle.send(m)
+                while not machine.done:
+                    due = machine.next_deadline_s
+                    wait_s = _IDLE_WAKE_S if due is None else min(max(due - loop.time(), 0.0),
+                                                                  _IDLE_WAKE_S)
+                    try:
+                        msg = await asyncio.wait_for(inbox.get(), timeout=wait_s)
+                    except TimeoutError:
+                        msg = None
+                    now_s = loop.time()
+                    out = [] if msg is None else machine.on_message(msg, now_s)
+                    for m in out + machine.on_tick(now_s):
+                        self.vehicle.send(m)
+            finally:
+                self._mission_inbox = None
+            result = machine.result
+            if not isinstance(result, Succeeded):
+                raise LinkError(f"mission download: {result.describe() if result else 'no result'}")
+            return result.rows
+
+    def close(self) -> None:
+        for conn in (self.vehicle, self.gcs):
+            if conn is not None:
+                conn.close()
+
+    # --- receive -----------------------------------------------------------------------------
+    def _on_message(self, msg: Any, conn: Connection) -> None:
+        kind = msg.get_type()
+        if kind == "REPLAN_STATUS":
+            self._on_status(msg)
+            return
+        if kind == "LEG_BUDGETS":
+            self._on_budgets(msg, conn)
+            return
+        if msg.get_srcSystem() != self._sysid or conn is not self.vehicle:
+            return
+        if kind in MISSION_MESSAGES:
+            if self._mission_inbox is not None:
+                self._mission_inbox.put_nowait(msg)
+            return
+        if kind == "COMMAND_ACK":
+            self._commands.on_ack(msg)
+            return
+        sample = self._telemetry.on_message(msg)
+        if kind == "MISSION_CURRENT":
+            self._on_mission_current()
+        if self._telemetry.ready:
+            self._ready.set()
+        if sample is not None:
+            self._samples.put_nowait(sample)
+
+    def _on_mission_current(self) -> None:
+        seq, total = self._telemetry.mission_seq, self._telemetry.mission_total
+        for want, done in self._current_waiters:
+            if want == seq and not done.done():
+                done.set_result(None)
+        if total != self._last_total:
+            if self._last_total >= 0:
+                self._events.put_nowait(MissionChanged(count=total))
+            self._last_total = total
+
+    def _addressed_to_us(self, msg: Any) -> bool:
+        return (int(msg.target_system) in (0, self._sysid)
+                and int(msg.target_component) in (0, self._compid))
+
+    def _on_status(self, msg: Any) -> None:
+        if not self._addressed_to_us(msg):
+            return
+        try:
+            state = StatusState(int(msg.state))
+        except ValueError:
+            log.warning("event=status_unknown_state state=%d", int(msg.state))
+            return
+        status = ReplanStatus(request_id=int(msg.request_id), state=state,
+                              item_count=int(msg.item_count), mission_crc32=int(msg.mission_crc32),
+                              reason=int(msg.reason))
+        if self._pending is not None and self._pending[0] == status.request_id:
+            self._pending = None
+        log.info("event=replan_status request=%d state=%s items=%d crc32=%08x reason=%d",
+                 status.request_id, state.name.lower(), status.item_count,
+                 status.mission_crc32, status.reason)
+        self._events.put_nowait(status)
+
+    def _on_budgets(self, msg: Any, conn: Connection) -> None:
+        if not self._addressed_to_us(msg):
+            return
+        ack, done = self._budgets.on_chunk(msg)
+        conn.send(conn.mav.leg_budgets_ack_encode(
+            msg.get_srcSystem(), msg.get_srcComponent(), ack.mission_crc32, ack.total_legs,
+            ack.next_leg_index))
+        if done is not None:
+            log.info("event=leg_budgets crc32=%08x legs=%d", done.mission_crc32, len(done.legs))
+            self._events.put_nowait(done)
+
+    # --- send --------------------------------------------------------------------------------
+    def _send_gcs(self, msg: Any) -> None:
+        (self.gcs or self.vehicle).send(msg)
+
+    def _request_msg(self, r: ReplanRequestFields) -> Any:
+        home = self._telemetry.home
+        lat, lon, alt = home.to_geodetic(r.position_enu_m) if home else (0.0, 0.0, 0.0)
+        return self.vehicle.mav.replan_request_encode(
+            *self._gcs_ids, r.request_id & 0xFFFF, r.time_boot_ms & 0xFFFFFFFF,
+            round(lat * 1e7), round(lon * 1e7), alt, max(r.next_seq, 0),
+            r.remaining_distance_m, r.remaining_distance_std_m, r.remaining_flight_time_s,
+            r.remaining_flight_time_std_s, r.remaining_energy_wh, r.remaining_energy_std_wh,
+            int(r.fault_type), r.fault_magnitude, r.wind_north_m_s, r.wind_east_m_s,
+            r.speed_factor, r.parasitic_power_w)
+
+    async def _heartbeats(self) -> None:
+        loop = asyncio.get_running_loop()
+        next_at = loop.time()
+        while True:
+            for conn in (self.vehicle, self.gcs):
+                if conn is not None:
+                    conn.send(conn.mav.heartbeat_encode(
+                        MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, 0, 0,
+                        MAV_STATE_ACTIVE))
+            next_at += HEARTBEAT_S  # from the previous slot, so the period does not drift
+            await asyncio.sleep(max(next_at - loop.time(), 0.0))
+
+    async def _resend_requests(self) -> None:
+        while True:
+            await asyncio.sleep(REQUEST_RESEND_S)
+            if self._pending is not None:
+                self._send_gcs(self._pending[1])
