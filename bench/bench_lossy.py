@@ -47,7 +47,12 @@ from missions.mavlink.mission_server import (  # noqa: E402
     MissionServer,
     ServerConfig,
 )
-from missions.mavlink.signing import LinkPolicy, SigningKey, apply_signing  # noqa: E402
+from missions.mavlink.signing import (  # noqa: E402
+    LinkPolicy,
+    SigningKey,
+    apply_signing,
+    signing_counters,
+)
 from missions.mavlink.transfer import (  # noqa: E402
     Failed,
     ProtocolTimeouts,
@@ -282,6 +287,7 @@ class LevelResult:
     integrity_checks: int
     violations: int
     counters: dict[str, dict[str, int]]
+    signing: dict[str, dict[str, int]]
     wall_s: float
 
 
@@ -312,6 +318,7 @@ async def run_level(*, loss: float, n: int, seed: int, n_items: int, extra: Impa
     attempts: list[int] = []
     ok_slack = ok_total = 0
     async with VehicleEndpoint(server, key=key) as vehicle:
+        assert vehicle.link is not None
         async with ImpairmentProxy(target=("127.0.0.1", vehicle.port), to_target=imp,
                                    to_client=imp, seed=seed) as proxy:
             client = UdpLink(f"udpout:127.0.0.1:{proxy.port}", source_system=GCS[0],
@@ -331,6 +338,8 @@ async def run_level(*, loss: float, n: int, seed: int, n_items: int, extra: Impa
                     await asyncio.sleep(quiet_s)
                     integrity.check(server.stored(0), "after trial")
                 c = proxy.counters()
+                signing = {"vehicle": asdict(signing_counters(vehicle.link.conn)),
+                           "client": asdict(signing_counters(client.conn))}
             finally:
                 client.close()
     return LevelResult(
@@ -341,7 +350,7 @@ async def run_level(*, loss: float, n: int, seed: int, n_items: int, extra: Impa
         attempts_mean=statistics.fmean(attempts), attempts_max=max(attempts),
         integrity_checks=integrity.checks, violations=len(integrity.violations),
         counters={"to_target": c.to_target.as_dict(), "to_client": c.to_client.as_dict()},
-        wall_s=loop.time() - t_start,
+        signing=signing, wall_s=loop.time() - t_start,
     )
 
 
