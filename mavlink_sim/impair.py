@@ -136,7 +136,7 @@ class Impairer:
             self._n["reordered"] += 1
             out = out[1:]  # a duplicate still goes now; the original after the next datagram
         else:
-            out += self._take_held()
+            out += self._take_held(after_s=max((d for d, _ in out), default=0.0))
         return self._count_out(out)
 
     def release(self) -> list[Emission]:
@@ -148,11 +148,14 @@ class Impairer:
         self._n["delayed"] += sum(1 for delay_s, _ in out if delay_s > 0.0)
         return out
 
-    def _take_held(self) -> list[Emission]:
+    def _take_held(self, *, after_s: float = 0.0) -> list[Emission]:
         if self._held is None:
             return []
         held, self._held = self._held, None
-        return [(self._delay_s(0.0), held)]
+        # Just after the datagram that overtook it, even when that one drew more jitter; timers
+        # due at the same instant have no guaranteed order, hence the 0.1 ms.
+        delay_s = max(self._delay_s(0.0), after_s + 1e-4 if after_s > 0.0 else 0.0)
+        return [(delay_s, held)]
 
     def _delay_s(self, u_jitter: float) -> float:
         imp = self.impairment

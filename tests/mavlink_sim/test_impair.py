@@ -256,3 +256,17 @@ def test_cli_bad_arguments_exit_2() -> None:
         with pytest.raises(SystemExit) as info:
             cli_main(argv)
         assert info.value.code == 2
+
+
+def test_held_datagram_goes_after_the_one_that_overtook_it_despite_jitter() -> None:
+    """With jitter, the released datagram is still scheduled after the one that overtook it."""
+    imp = Impairment(reorder_p=0.5, delay_ms=1.0, jitter_ms=20.0)
+    impairer = Impairer(imp, random.Random(2))
+    releases = 0
+    for i in range(300):
+        out = impairer.process(b"%03d" % i)
+        if len(out) == 2:
+            (d_next, _), (d_held, _) = out
+            assert d_held > d_next
+            releases += 1
+    assert releases > 50
