@@ -1,0 +1,5 @@
+"""Campaigns: the paper's fault experiments as a Monte Carlo co-simulation (issue 8).
+
+A composition root: it joins the simulator, the onboard agent and the planner in one process,
+which ``gcs`` and ``onboard`` may not do themselves. Nothing imports it but its CLI hook.
+"""
