@@ -143,7 +143,9 @@ class OnboardAgent:
         # the vehicle clock in seconds does that without any state on disk.
         base = int(state.time_s) % 60000
         phase = {Mode.RTL: Phase.RETURNING, Mode.LAND: Phase.LANDING}.get(state.mode, Phase.FLYING)
-        self.policy = PolicyState(phase=phase, request_id=base)
+        # A (re)start counts as a resume: the battery filter starts from a voltage reading under
+        # load, and its first band is too wide to call a shortfall on (faults still trigger).
+        self.policy = PolicyState(phase=phase, request_id=base, last_resume_s=state.time_s)
         try:
             await self._load_mission()
         except LinkError as exc:

@@ -1,0 +1,159 @@
+"""The pymavlink link against a small fake autopilot over UDP on 127.0.0.1."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Awaitable, Callable
+from typing import Any
+
+import pytest
+
+from missions.items import Flavour, mission_to_rows
+from missions.loader import load_scenario
+from missions.mavlink import uav_replan_dialect as d
+from onboard.config import LinkConfig
+from onboard.link.budgets import MissionBudgets
+from onboard.link.commands import CommandTimeouts
+from onboard.link.connection import LinkError
+from onboard.link.modes import Mode
+from onboard.link.vehicle import MavlinkVehicleLink
+from onboard.policy import ReplanRequestFields, ReplanStatus, StatusState, WireFaultType
+from tests.onboard.integration.wire import FakeVehicle, free_udp_port
+
+pytestmark = pytest.mark.timeout(30)
+
+
+def _rows() -> tuple[Any, ...]:
+    from gcs.services.original import original_mission
+
+    return tuple(mission_to_rows(original_mission(load_scenario("default")).mission,
+                                 Flavour.PX4))
+
+
+def _with_link(body: Callable[[MavlinkVehicleLink, FakeVehicle], Awaitable[None]], *,
+               rows: tuple[Any, ...] = ()) -> None:
+    async def main() -> None:
+        port = free_udp_port()
+        link = MavlinkVehicleLink(LinkConfig(connect=f"udpin:127.0.0.1:{port}"), series_cells=4,
+                                  command_timeouts=CommandTimeouts(ack_timeout_s=0.2, attempts=3))
+        vehicle = FakeVehicle(port, rows=rows)
+        try:
+            async with asyncio.TaskGroup() as tg:
+                tasks = [tg.create_task(link.run()), tg.create_task(vehicle.run())]
+                await link.wait_ready(5.0)
+                try:
+                    await body(link, vehicle)
+                finally:
+                    for t in tasks:
+                        t.cancel()
+        finally:
+            vehicle.close()
+    asyncio.run(main())
+
+
+def _request(request_id: int) -> ReplanRequestFields:
+    return ReplanRequestFields(
+        request_id=request_id, time_boot_ms=100_000, position_enu_m=(0.0, 10.0, 30.0),
+        next_seq=4, remaining_distance_m=5000.0, remaining_distance_std_m=300.0,
+        remaining_flight_time_s=800.0, remaining_flight_time_std_s=50.0,
+        remaining_energy_wh=40.0, remaining_energy_std_wh=3.0,
+        fault_type=WireFaultType.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=1.0,
+        wind_east_m_s=-2.0, speed_factor=1.0, parasitic_power_w=0.0)
+
+
+def test_samples_flow_and_the_agent_heartbeats_as_an_onboard_computer() -> None:
+    """After wait_ready samples arrive; the vehicle hears a type-18 heartbeat from 1/191."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        sample = await anext(aiter(link.samples()))
+        assert sample.cell_voltages_v == (3.9,) * 4 and sample.mode == "MISSION"
+        await asyncio.sleep(1.2)
+        beats = vehicle.of_type("HEARTBEAT")
+        assert beats and all(b.type == 18 and b.autopilot == 8 for b in beats)
+        assert {(b.get_srcSystem(), b.get_srcComponent()) for b in beats} == {(1, 191)}
+    _with_link(body)
+
+
+def test_set_mode_waits_for_the_ack() -> None:
+    """HOLD goes out as DO_SET_MODE(1, 4, 3) to 1/1 and returns once ACCEPTED."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        await link.set_mode(Mode.HOLD)
+        [cmd] = vehicle.of_type("COMMAND_LONG")
+        assert (cmd.command, cmd.target_system, cmd.target_component) == (176, 1, 1)
+        assert (cmd.param1, cmd.param2, cmd.param3) == (1.0, 4.0, 3.0)
+        await asyncio.sleep(0.2)
+        assert link.state().mode is Mode.HOLD
+    _with_link(body)
+
+
+def test_an_unanswered_command_is_retried_then_fails() -> None:
+    """Without an ACK the command is repeated with confirmation 0, 1, 2, then LinkError."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        vehicle.ack_result = None
+        with pytest.raises(LinkError, match="no COMMAND_ACK"):
+            await link.set_mode(Mode.RTL)
+        assert [c.confirmation for c in vehicle.of_type("COMMAND_LONG")] == [0, 1, 2]
+    _with_link(body)
+
+
+def test_a_denied_command_fails_at_once() -> None:
+    """DENIED is an answer: no retry."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        vehicle.ack_result = 2
+        with pytest.raises(LinkError, match="denied"):
+            await link.set_mode(Mode.LAND)
+        assert len(vehicle.of_type("COMMAND_LONG")) == 1
+    _with_link(body)
+
+
+def test_download_returns_the_rows_on_the_vehicle() -> None:
+    """The mission protocol download gives back the stored rows, row for row."""
+    rows = _rows()
+
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        got = await link.download_mission()
+        assert len(got) == len(rows) and all(a.same_content(b) for a, b in zip(got, rows))
+    _with_link(body, rows=rows)
+
+
+def test_set_current_waits_for_mission_current() -> None:
+    """MISSION_SET_CURRENT returns once MISSION_CURRENT shows the new seq."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        await link.set_current(7)
+        assert [m.seq for m in vehicle.of_type("MISSION_SET_CURRENT")] == [7]
+        assert link.state().mission_seq == 7
+    _with_link(body, rows=_rows())
+
+
+def test_request_is_resent_until_a_status_for_it_arrives() -> None:
+    """REPLAN_REQUEST goes to 255/190 every second; a REPLAN_STATUS for its id stops that."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        await asyncio.sleep(2.3)
+        sent = vehicle.of_type("REPLAN_REQUEST")
+        assert len(sent) >= 3 and {m.request_id for m in sent} == {5}
+        assert (sent[0].target_system, sent[0].target_component) == (255, 190)
+        assert sent[0].lat_deg_e7 == pytest.approx(473977420 + 899, abs=2)
+        gcs = d.MAVLink(vehicle.conn, srcSystem=255, srcComponent=190)
+        gcs.send(gcs.replan_status_encode(1, 191, 5, int(StatusState.RECEIVED), 0, 0, 0.0, 0))
+        event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert isinstance(event, ReplanStatus) and event.request_id == 5
+        count = len(vehicle.of_type("REPLAN_REQUEST"))
+        await asyncio.sleep(1.5)
+        assert len(vehicle.of_type("REPLAN_REQUEST")) == count
+    _with_link(body)
+
+
+def test_leg_budgets_are_acknowledged_to_their_sender() -> None:
+    """Each chunk gets LEG_BUDGETS_ACK to 255/190; the complete budgets become an event."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        gcs = d.MAVLink(vehicle.conn, srcSystem=255, srcComponent=190)
+        gcs.send(gcs.leg_budgets_encode(1, 191, 0xABC, 3, 0, 3, 0.08, [10.0] * 3 + [0.0] * 17,
+                                        [0.5] * 3 + [0.0] * 17))
+        event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert isinstance(event, MissionBudgets) and len(event.legs) == 3
+        await asyncio.sleep(0.2)
+        vehicle.serve(0.0)
+        [ack] = vehicle.of_type("LEG_BUDGETS_ACK")
+        assert (ack.target_system, ack.target_component) == (255, 190)
+        assert (ack.mission_crc32, ack.next_leg_index) == (0xABC, 3)
+    _with_link(body)
