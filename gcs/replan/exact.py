@@ -19,13 +19,13 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import Bounds, LinearConstraint, milp
-from scipy.sparse import coo_matrix
+from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, milp
+from scipy.sparse import coo_matrix, csr_matrix, hstack
 from scipy.sparse.csgraph import shortest_path
 
 from gcs.replan._incumbent import quick_route
@@ -40,6 +40,10 @@ _TOL = 1e-9
 # Passed through scipy to HiGHS verbatim. The incumbent comes from quick_route, so HiGHS's own
 # primal heuristics mostly cost time (measured: about 2x slower on the classic instances).
 _HIGHS = {"mip_heuristic_effort": 0.0}
+# Free order starts with lazy subtour cuts alone (small, fast LPs: the replanning scenarios need
+# 2-3 rounds); if subtours keep coming back, the resource flow joins in (classic OP instances
+# needed up to 25 lazy rounds, and one round with the flow).
+_LAZY_ROUNDS = 3
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -69,11 +73,16 @@ class _Model:
     costs: NDArray[np.float64]  # (3, A) distance, time, energy per arc
     lower: NDArray[np.float64]  # (3, A) least resource on arrival over the arc
     upper: NDArray[np.float64]  # (3, A) most resource on arrival that still reaches the goal
-    flowed: tuple[int, ...]  # resources that carry a flow (duplicates of another are skipped)
+    flowed: tuple[int, ...]  # resources that carry a flow
 
     @property
     def n_arc(self) -> int:
         return len(self.arcs)
+
+    @property
+    def n_core(self) -> int:
+        """Arc and visit variables; flow variables, if any, come after them."""
+        return self.n_arc + len(self.cands)
 
     @property
     def n_var(self) -> int:
@@ -86,7 +95,7 @@ class _Model:
         return self.n_arc + len(self.cands) + r_pos * self.n_arc
 
 
-def _usable_arcs(problem: ReplanProblem, order: Order) -> _Model:
+def _usable_arcs(problem: ReplanProblem, order: Order, flow: int) -> _Model:
     s, g = problem.start, problem.goal
     cands = problem.candidates
     m = len(cands)
@@ -122,16 +131,19 @@ def _usable_arcs(problem: ReplanProblem, order: Order) -> _Model:
     lower = np.stack([sp[s, i] + mat[i, j] for mat, sp in zip(mats, sps)])
     upper = np.stack([limit - sp[j, g] for sp, limit in zip(sps, limits)])
     upper = np.maximum(upper + _TOL * (1 + limits[:, None]), lower)
-    flowed: list[int] = []
-    for r in range(3):
-        dup = any(
-            limits[q] == limits[r] and np.array_equal(costs[q], costs[r]) for q in flowed
-        )
-        if not dup:
-            flowed.append(r)
     return _Model(
-        arcs=arcs, cands=used, costs=costs, lower=lower, upper=upper, flowed=tuple(flowed)
+        arcs=arcs, cands=used, costs=costs, lower=lower, upper=upper, flowed=(flow,)
     )
+
+
+def _binding_resource(problem: ReplanProblem, route: list[int] | None) -> int:
+    """The resource the incumbent (or the direct flight) uses most of, relative to its limit.
+
+    Only this one carries a flow: measured on the default scenario, a flow per resource made
+    each LP about six times slower for the same root bound.
+    """
+    used = problem.route_resources(route or []).as_array()
+    return int(np.argmax(used / np.maximum(problem.limits.as_array(), 1e-12)))
 
 
 def _rows(model: _Model, problem: ReplanProblem) -> list[LinearConstraint]:
@@ -206,7 +218,7 @@ def _two_cycle_rows(model: _Model) -> list[LinearConstraint]:
         r += 1
     if r == 0:
         return []
-    a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_var)).tocsr()
+    a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_core)).tocsr()
     return [LinearConstraint(a, -np.inf, 0.0)]
 
 
@@ -225,7 +237,7 @@ def _subtour_rows(model: _Model, cycles: list[list[int]]) -> LinearConstraint:
             cols += inside + others
             vals += [1.0] * len(inside) + [-1.0] * len(others)
             r += 1
-    a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_var)).tocsr()
+    a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_core)).tocsr()
     return LinearConstraint(a, -np.inf, 0.0)
 
 
@@ -256,7 +268,7 @@ def _nogood_row(model: _Model, x: NDArray[np.float64]) -> LinearConstraint:
     used = np.flatnonzero(x[: len(model.arcs)] > 0.5)
     a = coo_matrix(
         (np.ones(len(used)), (np.zeros(len(used), dtype=int), used)),
-        shape=(1, model.n_var),
+        shape=(1, model.n_core),
     ).tocsr()
     return LinearConstraint(a, -np.inf, len(used) - 1.0)
 
@@ -272,7 +284,7 @@ def _cutoff_rows(
     """Ask only for routes strictly better than the incumbent."""
     if best is None:
         return []
-    row = np.zeros((1, model.n_var))
+    row = np.zeros((1, model.n_core))
     row[0, model.n_arc : model.n_arc + len(model.cands)] = problem.rewards[model.cands]
     return [LinearConstraint(row, _better(problem.route_reward(best)), np.inf)]
 
@@ -281,22 +293,49 @@ def _gap(bound: float, reward: float) -> float:
     return max(0.0, (bound - reward) / max(abs(bound), 1e-9))
 
 
+def _solve_round(
+    model: _Model, problem: ReplanProblem, extra: list[LinearConstraint], time_limit_s: float
+) -> OptimizeResult:
+    n_var = model.n_var
+    integrality = np.zeros(n_var)
+    integrality[: model.n_core] = 1
+    upper = np.ones(n_var)
+    upper[model.n_core :] = np.inf
+    c = np.zeros(n_var)
+    c[model.n_arc : model.n_core] = -problem.rewards[model.cands]
+    with warnings.catch_warnings():
+        # scipy warns that it passes HiGHS options it does not know; that is what we want.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return milp(
+            c,
+            constraints=_rows(model, problem) + _padded(extra, n_var),
+            integrality=integrality,
+            bounds=Bounds(0.0, upper),
+            options={"time_limit": time_limit_s, "mip_rel_gap": _MIP_REL_GAP, **_HIGHS},
+        )
+
+
+def _padded(rows: list[LinearConstraint], n_var: int) -> list[LinearConstraint]:
+    """Core-width rows widened with zero columns for the flow variables."""
+    out = []
+    for row in rows:
+        a = csr_matrix(row.A)
+        extra = csr_matrix((a.shape[0], n_var - a.shape[1]))
+        out.append(LinearConstraint(hstack([a, extra]).tocsr(), row.lb, row.ub))
+    return out
+
+
 def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) -> ExactResult:
     """The proven optimum of ``problem``, or incumbent, bound and gap at ``time_limit_s``."""
     t0 = time.perf_counter()
     ordered = order == "ordered"
-    model = _usable_arcs(problem, order)
-    base = _rows(model, problem)
-    n_var = model.n_var
-    integrality = np.zeros(n_var)
-    integrality[: model.n_arc + len(model.cands)] = 1
-    upper = np.ones(n_var)
-    upper[model.n_arc + len(model.cands):] = np.inf
-    cuts = [] if ordered else _two_cycle_rows(model)
-    c = np.zeros(n_var)
-    c[model.n_arc : model.n_arc + len(model.cands)] = -problem.rewards[model.cands]
-    best = quick_route(problem, ordered=ordered, rng=np.random.default_rng(0))
-    bound = float(np.sum(np.maximum(problem.rewards[model.cands], 0.0)))
+    best = quick_route(
+        problem, ordered=ordered, rng=np.random.default_rng(0), budget_s=min(0.5, 0.2 * time_limit_s)
+    )
+    core = _usable_arcs(problem, order, _binding_resource(problem, best))
+    flowing = replace(core, flowed=core.flowed if ordered else ())
+    cuts = [] if ordered else _two_cycle_rows(core)
+    bound = float(np.sum(np.maximum(problem.rewards[core.cands], 0.0)))
     rounds = 0
     status = "time_limit"
     while True:
@@ -304,19 +343,15 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
         if best is not None and bound <= _better(problem.route_reward(best)):
             status = "optimal"
             break
+        if core.n_arc == 0:
+            status = "infeasible"  # pruning left no arc: not even start->goal fits
+            break
         if left_s <= 0:
             break
         rounds += 1
-        with warnings.catch_warnings():
-            # scipy warns that it passes HiGHS options it does not know; that is what we want.
-            warnings.simplefilter("ignore", RuntimeWarning)
-            res = milp(
-                c,
-                constraints=base + cuts + _cutoff_rows(model, problem, best),
-                integrality=integrality,
-                bounds=Bounds(0.0, upper),
-                options={"time_limit": left_s, "mip_rel_gap": _MIP_REL_GAP, **_HIGHS},
-            )
+        if rounds > _LAZY_ROUNDS:
+            flowing = core
+        res = _solve_round(flowing, problem, cuts + _cutoff_rows(core, problem, best), left_s)
         if res.status == 2:
             # Only routes no better than the incumbent, non-simple ones, or ones out of
             # tolerance were cut off, so an incumbent is optimal.
@@ -329,15 +364,15 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
             bound = min(bound, -float(dual))
         if res.x is None:
             break
-        path, cycles = _split(model, res.x, problem.start, problem.goal)
+        path, cycles = _split(core, res.x, problem.start, problem.goal)
         fits = not problem.check_route(path, ordered=ordered)
         if fits and (best is None or problem.route_reward(path) > problem.route_reward(best)):
             best = path
         if cycles:
-            cuts.append(_subtour_rows(model, cycles))
+            cuts.append(_subtour_rows(core, cycles))
             continue
         if not fits:
-            cuts.append(_nogood_row(model, res.x))
+            cuts.append(_nogood_row(core, res.x))
             continue
         if res.status == 0:
             status = "optimal"
@@ -351,7 +386,8 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
             rounds=rounds,
         )
     reward = problem.route_reward(best)
-    bound = max(bound, reward)
+    # An optimum is its own bound; the running bound may still be the trivial one.
+    bound = reward if status == "optimal" else max(bound, reward)
     return ExactResult(
         route=best, reward=reward, resources=problem.route_resources(best),
         optimal=status == "optimal", bound=bound,
