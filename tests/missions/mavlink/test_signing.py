@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import hashlib
 import logging
-import os
 import socket
 import time
 from collections.abc import Iterator
@@ -339,7 +338,6 @@ def test_key_material_never_reaches_the_logs(pair: Pair, tmp_path: Path,
     path.write_text(PASSPHRASE)
     path.chmod(0o644)
     with caplog.at_level(logging.DEBUG):
-        os.environ.pop(ENV_KEY, None)
         key = SigningKey.from_file(path)
         apply_signing(pair.rx, key, policy=LinkPolicy.require_signed(), link_id=1)
         apply_signing(pair.tx, key, policy=LinkPolicy.require_signed(), link_id=2)
