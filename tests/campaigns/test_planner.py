@@ -1,0 +1,39 @@
+"""The GCS model's limits: the request minus the modelled hover, shrunk by the margin."""
+
+from __future__ import annotations
+
+import math
+
+from campaigns.draws import base_scenario
+from campaigns.planner import PlannerSettings, planning_limits
+from missions.performance import FlightCondition, PLANNER_ESTIMATE, hover_power_w
+from onboard.policy import ReplanRequestFields, WireFaultType
+
+
+def _request() -> ReplanRequestFields:
+    return ReplanRequestFields(
+        request_id=1, time_boot_ms=0, position_enu_m=(0.0, 0.0, 30.0), next_seq=3,
+        remaining_distance_m=2000.0, remaining_distance_std_m=0.0,
+        remaining_flight_time_s=800.0, remaining_flight_time_std_s=0.0,
+        remaining_energy_wh=40.0, remaining_energy_std_wh=0.0,
+        fault_type=WireFaultType.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=0.0,
+        wind_east_m_s=0.0, speed_factor=1.0, parasitic_power_w=0.0)
+
+
+def test_limits_subtract_the_hover_then_apply_the_margin() -> None:
+    """3.5 s of hover (2 s round trip + 1.5 s planning) comes off before the 10 % margin."""
+    cond = FlightCondition()
+    got = planning_limits(_request(), params=PLANNER_ESTIMATE, condition=cond, hover_s=3.5,
+                          margin=0.1)
+    assert math.isclose(got.time_s, (800.0 - 3.5) * 0.9)
+    hover_wh = hover_power_w(PLANNER_ESTIMATE, cond) * 3.5 / 3600.0
+    assert math.isclose(got.energy_wh, (40.0 - hover_wh) * 0.9)
+    assert math.isclose(got.distance_m, 1800.0)
+
+
+def test_margin_is_floored_at_the_agents_unless_the_risk_study_lifts_it() -> None:
+    """DESIGN.md step 3: never below the agent's 5 %; the risk study may go lower."""
+    sc = base_scenario()
+    assert PlannerSettings(gcs_margin_frac=0.0).margin_frac(sc) == sc.replanning.agent_margin_frac
+    assert PlannerSettings(gcs_margin_frac=0.0, floor_at_agent_margin=False).margin_frac(sc) == 0.0
+    assert PlannerSettings(gcs_margin_frac=0.12).margin_frac(sc) == 0.12
