@@ -209,7 +209,7 @@ class OnboardAgent:
                     continue
                 for fault in new:
                     self._emit("fault", f"{fault.type.value} magnitude={fault.magnitude:.3g} "
-                                        f"onset_s={fault.onset_s:.1f}")
+                                        f"onset_s={fault.onset_s:.1f}", vehicle_s=now_s)
                     log.info("event=fault type=%s magnitude=%.3g onset_s=%.1f detected_s=%.1f",
                              fault.type.value, fault.magnitude, fault.onset_s, now_s)
                 if math.isnan(next_assess_s):
@@ -259,7 +259,8 @@ class OnboardAgent:
         action = decision.action
         self._last_decision = f"{action.kind.value}: {action.reason}" if action.reason \
             else action.kind.value
-        self._emit("decision", action.reason, action=action.kind, request_id=action.request_id)
+        self._emit("decision", action.reason, action=action.kind, request_id=action.request_id,
+                   vehicle_s=now_s)
         log.info("event=decision action=%s reason=%r vehicle_s=%.1f request=%d", action.kind.value,
                  action.reason, now_s, action.request_id)
         if action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN:
@@ -348,7 +349,8 @@ class OnboardAgent:
             log.warning("event=mission_download_failed error=%s", exc)
 
     def _emit(self, kind: str, detail: str, *, action: ActionKind | None = None,
-              request_id: int = 0) -> None:
+              request_id: int = 0, vehicle_s: float | None = None) -> None:
         loop = asyncio.get_running_loop()
-        self._observer(AgentEvent(kind=kind, wall_s=loop.time(), vehicle_s=self.link.state().time_s,
-                                  detail=detail, action=action, request_id=request_id))
+        when = self.link.state().time_s if vehicle_s is None else vehicle_s
+        self._observer(AgentEvent(kind=kind, wall_s=loop.time(), vehicle_s=when, detail=detail,
+                                  action=action, request_id=request_id))
