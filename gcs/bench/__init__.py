@@ -1,0 +1,1 @@
+"""Benchmarks: solvers measured against each other and against proven optima."""
