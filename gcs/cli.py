@@ -92,7 +92,8 @@ def _optional_registrars() -> list[Callable[[argparse._SubParsersAction], None]]
     found = []
     # campaigns compose the simulator, the agent and the planner in process; the gcs package
     # itself never imports onboard, so `gcs campaign` is loaded from that package by name.
-    for module in ("gcs.bench.cli", "gcs.daemon_cli", "gcs.demo", "campaigns.cli"):
+    for module in ("gcs.bench.cli", "gcs.daemon_cli", "gcs.operator_cli", "gcs.demo",
+                   "campaigns.cli"):
         try:
             mod = __import__(module, fromlist=["register"])
         except ModuleNotFoundError as exc:

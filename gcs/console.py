@@ -48,3 +48,25 @@ def print_plan(scenario: Scenario, result: PlanOutcome, *, plot: Path | None = N
 def new_console() -> Console:
     """The console other gcs modules print through (so only this module imports rich)."""
     return Console()
+
+
+def print_demo(scenario: Scenario, runs: list[dict[str, object]], *,
+               console: Console | None = None) -> None:
+    """The demo's side-by-side table: without and with replanning."""
+    console = console or Console()
+    table = Table(title=f"{scenario.name}: {scenario.description}")
+    table.add_column("")
+    for run in runs:
+        table.add_column("with replanning" if run["replanning"] else "without replanning")
+
+    def row(label: str, fmt: object) -> None:
+        table.add_row(label, *(fmt(r) for r in runs))  # type: ignore[operator]
+
+    row("outcome", lambda r: str(r["outcome"]).replace("_", " ")
+        + (f" ({r['reason']})" if r["outcome"] == "failed" else ""))
+    row("waypoints reached", lambda r: f"{len(r['waypoints_reached'])}")
+    row("reward", lambda r: f"{r['reward']:g}")
+    row("flight time left at landing", lambda r: f"{r['margin_s']:.0f} s")
+    row("replan latency", lambda r: "-" if not r["replanning"] else (
+        f"{r['replan_latency_s']:.2f} s" if r.get("replan_latency_s") is not None else "none"))
+    console.print(table)

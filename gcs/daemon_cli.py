@@ -57,7 +57,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser("serve", help="answer replan requests from vehicles (the GCS daemon)")
     _common(s)
-    s.add_argument("--solver", choices=("ga", "exact", "greedy"), default=None)
+    s.add_argument("--solver", choices=("ga", "ga+ls", "exact", "greedy"), default=None)
     s.add_argument("--mods", default=None, help="GA modifications (default ABCD)")
     s.add_argument("--seed", type=int, default=None)
     s.add_argument("--deadline", type=float, default=None, metavar="S", dest="deadline_s",

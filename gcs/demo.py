@@ -1,28 +1,125 @@
 """`gcs demo`: the main job on the embedded default.
 
-Today it replans the `default` scenario once (the paper's Figure 4 situation: series cell loss
-207 s into the flight) with the GA, checks the plan against the proven optimum, and draws the
-scenario and the plan. The full loop (simulator, onboard agent and GCS daemon as processes over
-loopback MAVLink) replaces this as those parts land (issue 7).
+Starts the simulator, the onboard agent and the GCS daemon as separate processes on loopback with
+the `default` scenario (the paper's Figure 4 fault), sped up; flies it twice at once, without and
+with replanning; prints a side-by-side table, writes JSON and a three-panel figure like Figure 4.
+``--one-shot`` instead replans the scenario once in process (no simulator), in about a second.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import time
 from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="run the main job on the default scenario")
+    p = sub.add_parser("demo", help="fly the default scenario without and with replanning")
     p.add_argument("--scenario", default="default")
-    p.add_argument("--out", type=Path, default=Path("out"))
-    p.add_argument("--json", type=Path, default=None, metavar="FILE")
+    p.add_argument("--speedup", type=float, default=25.0)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path("out/demo"))
+    p.add_argument("--json", type=Path, default=None, metavar="FILE")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE")
+    p.add_argument("--one-shot", action="store_true", help="plan once in process, no flight")
     p.set_defaults(handler=run)
 
 
+def _reward(scenario: object, waypoints: list[str]) -> float:
+    originals = set(scenario.waypoint_ids)  # type: ignore[attr-defined]
+    r = scenario.replanning  # type: ignore[attr-defined]
+    return sum(r.reward_original if w in originals else r.reward_alternate for w in waypoints)
+
+
+def _run_record(scenario: object, outcome: dict[str, object], *, replanning: bool,
+                latency: list[float]) -> dict[str, object]:
+    result = str(outcome["result"])
+    reached = [str(w) for w in outcome.get("waypoints", [])]  # type: ignore[union-attr]
+    rec: dict[str, object] = {
+        "replanning": replanning, "outcome": result,
+        "margin_s": 0.0 if result == "failed" else float(outcome.get("flight_left_s", 0.0)),
+        "reward": _reward(scenario, reached), "waypoints_reached": reached,
+        "reason": outcome.get("reason"), "distance_to_base_m": outcome.get("distance_to_base_m"),
+        "flight_time_s": outcome.get("flight_time_s"),
+    }
+    if replanning:
+        rec["replan_latency_s"] = latency[0] if latency else None
+        rec["replans"] = len(latency)
+    return rec
+
+
+def _planned_waypoints(state_dir: Path) -> list[str] | None:
+    path = state_dir / "vehicle-1.json"
+    if not path.exists():
+        return None
+    rec = json.loads(path.read_text())
+    if rec.get("kind") != "replan":
+        return None
+    seen: list[str] = []
+    for w in rec["waypoint_of_row"]:
+        if w is not None and w not in seen:
+            seen.append(w)
+    return seen
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.one_shot:
+        return _one_shot(args)
+    from gcs.console import new_console, print_demo
+    from gcs.demo_figure import figure4, read_flight
+    from gcs.demo_run import (
+        DemoError, processes, read_outcome, replan_latencies, wait_exit, with_replanning,
+        without_replanning,
+    )
+    from missions.loader import load_scenario
+
+    console = new_console()
+    scenario = load_scenario(args.scenario)
+    out: Path = args.out
+    logs = out / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    for stale in ("gcs/vehicle-1.json",):
+        (out / stale).unlink(missing_ok=True)
+    budget_s = 1500.0 / args.speedup + 90.0
+    t0 = time.monotonic()
+    try:
+        with processes(logs) as group:
+            console.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
+                          f"{args.speedup:g}x, logs in {logs})")
+            sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
+                                                speedup=args.speedup, seed=args.seed)
+            sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
+                                             speedup=args.speedup, seed=args.seed, log_dir=logs)
+            console.print("both vehicles flying; waiting for them to land or fail")
+            wait_exit(sim_a, budget_s)
+            wait_exit(sim_b, budget_s)
+    except DemoError as exc:
+        console.print(f"[red]demo failed[/red]: {exc}")
+        return 1
+    except KeyboardInterrupt:
+        console.print("interrupted: every process stopped")
+        return 130
+    runs = [
+        _run_record(scenario, read_outcome(files_a.outcome), replanning=False, latency=[]),
+        _run_record(scenario, read_outcome(files_b.outcome), replanning=True,
+                    latency=replan_latencies(files_b.gcs_log)),
+    ]
+    plan = _planned_waypoints(out / "gcs")
+    figure = figure4(scenario, without=read_flight(files_a.truth_log),
+                     with_replan=read_flight(files_b.truth_log), plan_waypoints=plan,
+                     path=args.plot or out / "figure4.png")
+    doc = {"scenario": scenario.name, "speedup": args.speedup, "seed": args.seed,
+           "wall_s": time.monotonic() - t0, "planned_waypoints": plan, "runs": runs,
+           "figure": str(figure)}
+    path = args.json or out / "demo.json"
+    path.write_text(json.dumps(doc, indent=1))
+    print_demo(scenario, runs, console=console)
+    console.print(f"wrote {path} and {figure} ({doc['wall_s']:.0f} s)")
+    return 0
+
+
+def _one_shot(args: argparse.Namespace) -> int:
     from gcs.console import new_console, print_plan
     from gcs.planning import plan
     from gcs.plots import plot_plan
@@ -40,13 +137,13 @@ def run(args: argparse.Namespace) -> int:
     ga = plan(built.problem, solver="ga", mods="ABCD", seed=args.seed,
               deadline_s=scenario.replanning.deadline_s, cutoff_m=cutoff)
     exact = plan(built.problem, solver="exact", mods="ABCD", cutoff_m=cutoff, deadline_s=60.0)
-    figure = plot_plan(scenario, built, ga, args.out / f"{args.scenario}_replan.png")
+    figure = plot_plan(scenario, built, ga, args.plot or args.out / f"{args.scenario}_replan.png")
     print_plan(scenario, ga, plot=figure, console=console)
     console.print(f"proven optimum over the same nodes: {exact.reward:g} "
                   f"(GA reaches {ga.reward / exact.reward:.1%} in {ga.runtime_s:.2f} s)")
     doc = {"scenario": scenario.name, "ga": ga.to_json(), "exact": exact.to_json(),
            "figures": [str(args.out / f"{args.scenario}_scenario.png"), str(figure)]}
-    path = args.json or args.out / "demo.json"
+    path = args.json or args.out / "demo_one_shot.json"
     path.write_text(json.dumps(doc, indent=1))
     console.print(f"wrote {path}")
     return 0 if ga.feasible else 3

@@ -1,0 +1,217 @@
+"""The demo's process orchestration: simulator, onboard agent and GCS daemon as separate processes
+on loopback, and a flight without replanning beside it. Every process is started in its own
+session and torn down (SIGTERM, then SIGKILL) however the demo ends, Ctrl-C included.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+
+class DemoError(RuntimeError):
+    """A demo step failed; the message says which and where its log is."""
+
+
+def free_udp_ports(n: int) -> list[int]:
+    """n distinct UDP ports free on 127.0.0.1 right now."""
+    socks, ports = [], []
+    for _ in range(n):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("127.0.0.1", 0))
+        socks.append(s)
+        ports.append(s.getsockname()[1])
+    for s in socks:
+        s.close()
+    return ports
+
+
+def _bin(name: str) -> str:
+    """The console script beside this interpreter (the venv's), falling back to PATH."""
+    candidate = Path(sys.executable).with_name(name)
+    return str(candidate) if candidate.exists() else name
+
+
+@dataclass
+class Proc:
+    name: str
+    popen: subprocess.Popen[bytes]
+    log_path: Path
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+
+class ProcessGroup:
+    """Started processes, stopped in reverse order on exit."""
+
+    def __init__(self, log_dir: Path) -> None:
+        self.log_dir = log_dir
+        self.procs: list[Proc] = []
+
+    def start(self, name: str, argv: list[str]) -> Proc:
+        log_path = self.log_dir / f"{name}.log"
+        fh = open(log_path, "wb")  # noqa: SIM115 - closed by the child's lifetime
+        env = {**os.environ, "MAVLINK20": "1", "PYTHONUNBUFFERED": "1", "MPLBACKEND": "Agg"}
+        popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                 env=env, start_new_session=True)
+        fh.close()
+        proc = Proc(name=name, popen=popen, log_path=log_path)
+        self.procs.append(proc)
+        return proc
+
+    def stop_all(self, grace_s: float = 5.0) -> None:
+        for proc in reversed(self.procs):
+            if proc.alive():
+                try:
+                    os.killpg(proc.popen.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + grace_s
+        for proc in self.procs:
+            left = max(deadline - time.monotonic(), 0.1)
+            try:
+                proc.popen.wait(timeout=left)
+            except subprocess.TimeoutExpired:
+                try:
+                    os.killpg(proc.popen.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                proc.popen.wait(timeout=5)
+
+
+@contextmanager
+def processes(log_dir: Path) -> Iterator[ProcessGroup]:
+    group = ProcessGroup(log_dir)
+    previous = signal.getsignal(signal.SIGTERM)
+
+    def on_term(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield group
+    finally:
+        group.stop_all()
+        signal.signal(signal.SIGTERM, previous)
+
+
+def wait_for_line(proc: Proc, pattern: str, timeout_s: float) -> str:
+    """Block until the process's log has a line matching ``pattern``."""
+    rx = re.compile(pattern)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = proc.log_path.read_text(errors="replace") if proc.log_path.exists() else ""
+        for line in text.splitlines():
+            if rx.search(line):
+                return line
+        if not proc.alive():
+            raise DemoError(f"{proc.name} exited (code {proc.popen.returncode}) before "
+                            f"{pattern!r}; see {proc.log_path}")
+        time.sleep(0.1)
+    raise DemoError(f"{proc.name} did not log {pattern!r} within {timeout_s} s; see {proc.log_path}")
+
+
+def run_checked(argv: list[str], *, name: str, log_dir: Path, timeout_s: float) -> str:
+    log_path = log_dir / f"{name}.log"
+    env = {**os.environ, "MAVLINK20": "1", "MPLBACKEND": "Agg"}
+    res = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, env=env,
+                         stdin=subprocess.DEVNULL)
+    log_path.write_text(res.stdout + res.stderr)
+    if res.returncode != 0:
+        raise DemoError(f"{name} failed with exit code {res.returncode}; see {log_path}")
+    return res.stdout
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RunFiles:
+    truth_log: Path
+    outcome: Path
+    gcs_log: Path | None
+
+
+def sim_argv(scenario: str, *, links: list[str], speedup: float, truth: Path, outcome: Path,
+             autostart: bool, seed: int) -> list[str]:
+    argv = [_bin("mavlink-sim"), "run", "--scenario", scenario, "--speedup", str(speedup),
+            "--log", str(truth), "--outcome", str(outcome), "--exit-on-end", "--seed", str(seed)]
+    for url in links:
+        argv += ["--link", url]
+    if autostart:
+        argv.append("--autostart")
+    return argv
+
+
+def without_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: float,
+                       seed: int) -> tuple[Proc, RunFiles]:
+    """The vehicle alone flies its original mission; nobody watches its health."""
+    (port,) = free_udp_ports(1)
+    files = RunFiles(truth_log=out / "truth_without.jsonl", outcome=out / "outcome_without.json",
+                     gcs_log=None)
+    sim = group.start("sim_without", sim_argv(
+        scenario, links=[f"udpout:127.0.0.1:{port}"], speedup=speedup, truth=files.truth_log,
+        outcome=files.outcome, autostart=True, seed=seed))
+    return sim, files
+
+
+def with_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: float,
+                    seed: int, log_dir: Path) -> tuple[Proc, RunFiles]:
+    """Simulator, agent and daemon as processes; the GCS uploads, the operator starts."""
+    gcs_port, agent_port, operator_port = free_udp_ports(3)
+    files = RunFiles(truth_log=out / "truth_with.jsonl", outcome=out / "outcome_with.json",
+                     gcs_log=log_dir / "gcs_serve.log")
+    sim = group.start("sim_with", sim_argv(
+        scenario, links=[f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{agent_port}",
+                         f"udpout:127.0.0.1:{operator_port}"],
+        speedup=speedup, truth=files.truth_log, outcome=files.outcome, autostart=False, seed=seed))
+    wait_for_line(sim, r"ready", 20.0)
+    agent = group.start("onboard_agent", [_bin("onboard"), "run", "--connect",
+                                          f"udpin:127.0.0.1:{agent_port}", "--scenario", scenario])
+    wait_for_line(agent, r"event=agent_started|event=link_up|event=vehicle_seen", 20.0)
+    state_dir = out / "gcs"
+    run_checked([_bin("gcs"), "upload", "--scenario", scenario, "--connect",
+                 f"udpin:127.0.0.1:{gcs_port}", "--json", "--state-dir", str(state_dir)],
+                name="gcs_upload", log_dir=log_dir, timeout_s=60.0)
+    serve = group.start("gcs_serve", [_bin("gcs"), "serve", "--connect",
+                                      f"udpin:127.0.0.1:{gcs_port}", "--plain",
+                                      "--scenario", scenario, "--state-dir", str(state_dir)])
+    wait_for_line(serve, r"event=(serving|daemon_ready|vehicle_seen)", 30.0)
+    run_checked([_bin("gcs"), "start", "--connect", f"udpin:127.0.0.1:{operator_port}",
+                 "--json"], name="gcs_start", log_dir=log_dir, timeout_s=30.0)
+    return sim, files
+
+
+def wait_exit(proc: Proc, timeout_s: float) -> None:
+    try:
+        proc.popen.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired as exc:
+        raise DemoError(f"{proc.name} still running after {timeout_s:.0f} s; see "
+                        f"{proc.log_path}") from exc
+
+
+def read_outcome(path: Path) -> dict[str, object]:
+    if not path.exists():
+        raise DemoError(f"no outcome written at {path}")
+    return json.loads(path.read_text())
+
+
+def replan_latencies(gcs_log: Path | None) -> list[float]:
+    """GCS latency of each uploaded replan: request received -> UPLOADED sent (readback incl.)."""
+    if gcs_log is None or not gcs_log.exists():
+        return []
+    out = []
+    for line in gcs_log.read_text(errors="replace").splitlines():
+        if "event=replan_status" in line and "state=uploaded" in line:
+            m = re.search(r"latency_s=([0-9.]+)", line)
+            if m:
+                out.append(float(m.group(1)))
+    return out

@@ -1,0 +1,38 @@
+"""`gcs start`: the operator arms the vehicle and starts its uploaded mission (explicit, never
+implied by an upload or a replan)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("start", help="arm the vehicle and start its mission (operator action)")
+    p.add_argument("--connect", default="udpin:0.0.0.0:14550", metavar="URL")
+    p.add_argument("--vehicle", type=int, default=1, metavar="N", help="sysid (default 1)")
+    p.add_argument("--wait", type=float, default=10.0, metavar="S",
+                   help="how long to wait for the vehicle's heartbeat")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=_start)
+
+
+def _start(args: argparse.Namespace) -> int:
+    from gcs.link.connection import check_url
+    from gcs.link.operator import OperatorError, arm_and_start
+
+    try:
+        url = check_url(args.connect)
+    except ValueError as exc:
+        from gcs.cli import ArgumentError
+
+        raise ArgumentError(str(exc)) from exc
+    try:
+        res = arm_and_start(url, system_id=args.vehicle, wait_s=args.wait)
+    except OperatorError as exc:
+        print(f"error: {exc}")
+        return 4
+    out = {"system_id": res.system_id, "armed_s": res.armed_s, "started_s": res.started_s}
+    print(json.dumps(out) if args.json else f"vehicle {res.system_id} armed and started "
+          f"({res.started_s:.2f} s)")
+    return 0
