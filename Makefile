@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/gcs demo --out out
+	$(VENV)/bin/gcs demo --out out/demo
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest
