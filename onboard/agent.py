@@ -49,7 +49,7 @@ _MODE_OF = {ActionKind.RTL: Mode.RTL, ActionKind.LAND: Mode.LAND}
 class AgentEvent:
     """What the agent did or saw, stamped with both clocks (observers: console, tests)."""
 
-    kind: str  # ready, mission, fault, decision, hold_sent, request_sent, status, verified, error
+    kind: str  # ready mission fault decision hold_sent request_sent mode_set status verified error
     wall_s: float
     vehicle_s: float
     detail: str = ""
@@ -321,6 +321,8 @@ class OnboardAgent:
         except LinkError as exc:
             self._emit("error", f"mode {mode}: {exc}")
             log.error("event=mode_command_failed mode=%s error=%s", mode, exc)
+            return
+        self._emit("mode_set", str(mode))
 
     async def _on_budgets(self, budgets: MissionBudgets) -> None:
         self._budgets = budgets

@@ -1,0 +1,210 @@
+"""The agent against the real simulator (``mavlink-sim run`` as a subprocess) on 127.0.0.1.
+
+Each flight starts shortly before its fault (``--start-at``) at ``--speedup`` 10-20; the
+vehicle clock drops to real time while it holds, so the plan timeout is set to 3 s of vehicle
+time. The test plays the GCS with pymavlink on the simulator's GCS port.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import pytest
+
+from missions.items import ItemRow, rows_crc32
+from missions.loader import load_scenario
+from missions.mavlink.mission_client import UploadClient
+from missions.mavlink.transfer import Succeeded
+from missions.scenario import FaultType
+from onboard.agent import AgentEvent, OnboardAgent
+from onboard.config import AgentConfig
+from onboard.link.modes import Autopilot, Mode, decode_mode
+from onboard.link.vehicle import MavlinkVehicleLink
+from onboard.policy import ActionKind, StatusState
+from tests.onboard.integration.wire import DATA, free_udp_port, gcs_client, simulator, stop
+
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
+
+PLAN_TIMEOUT_S = 3.0
+MISSION_MESSAGES = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
+
+
+@dataclass
+class Flight:
+    events: list[AgentEvent] = field(default_factory=list)
+    gcs: list[tuple[float, Any]] = field(default_factory=list)  # (wall s, message) at the GCS
+    agent: OnboardAgent | None = None
+
+    def first(self, kind: str, action: ActionKind | None = None) -> AgentEvent:
+        return next(e for e in self.events if e.kind == kind
+                    and (action is None or e.action is action))
+
+    def has(self, kind: str, action: ActionKind | None = None, detail: str | None = None) -> bool:
+        return any(e.kind == kind and (action is None or e.action is action)
+                   and (detail is None or e.detail == detail) for e in self.events)
+
+    def modes_seen(self) -> list[Mode]:
+        return [decode_mode(m.custom_mode, Autopilot.PX4) for _, m in self.gcs
+                if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1]
+
+
+GcsPlay = Callable[[Any, Any, Flight], None]  # (GCS connection, REPLAN_REQUEST, flight)
+
+
+def fly(scenario: str, *, start_at_s: float, speedup: float, done: Callable[[Flight], bool],
+        answer: GcsPlay | None = None, wall_limit_s: float = 25.0) -> Flight:
+    gcs_port, companion_port = free_udp_port(), free_udp_port()
+    gcs = gcs_client(gcs_port)
+    proc = simulator(scenario=scenario, start_at_s=start_at_s, speedup=speedup,
+                     gcs_port=gcs_port, companion_port=companion_port)
+    spec = load_scenario(scenario)
+    base = AgentConfig.from_scenario(spec)
+    config = dataclasses.replace(
+        base, link=dataclasses.replace(base.link, connect=f"udpin:127.0.0.1:{companion_port}"),
+        policy=dataclasses.replace(base.policy, plan_timeout_s=PLAN_TIMEOUT_S))
+    flight = Flight()
+
+    async def play_gcs() -> None:
+        loop = asyncio.get_running_loop()
+        next_beat = 0.0
+        while True:
+            now = loop.time()
+            if now >= next_beat:
+                gcs.mav.heartbeat_send(6, 8, 0, 0, 4)
+                next_beat = now + 1.0
+            while (msg := gcs.recv_msg()) is not None:
+                if msg.get_type() == "BAD_DATA":
+                    continue
+                flight.gcs.append((loop.time(), msg))
+                if msg.get_type() == "REPLAN_REQUEST" and answer is not None:
+                    if sum(m.get_type() == "REPLAN_REQUEST" for _, m in flight.gcs) == 1:
+                        await asyncio.to_thread(answer, gcs, msg, flight)
+            await asyncio.sleep(0.002)
+
+    async def main() -> None:
+        link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells)
+        agent = OnboardAgent(link, config, params=spec.vehicle.planner_params,
+                             observer=flight.events.append, ready_timeout_s=15.0)
+        flight.agent = agent
+        loop = asyncio.get_running_loop()
+        async with asyncio.TaskGroup() as tg:
+            tasks = [tg.create_task(agent.run()), tg.create_task(play_gcs())]
+            deadline = loop.time() + wall_limit_s
+            while not done(flight) and loop.time() < deadline:
+                await asyncio.sleep(0.05)
+            for t in tasks:
+                t.cancel()
+
+    try:
+        asyncio.run(main())
+    finally:
+        err = stop(proc)
+        gcs.close()
+    assert done(flight), f"flight did not get there; events: {flight.events}\nsim: {err[-800:]}"
+    return flight
+
+
+def _returned(flight: Flight) -> bool:
+    return flight.has("mode_set", detail="RTL") and Mode.RTL in flight.modes_seen()
+
+
+FAULTS = {
+    FaultType.CELL_LOSS: ("default", 195.0, 10.0),
+    FaultType.PARASITIC_LOAD: (str(DATA / "parasitic_load.yaml"), 85.0, 20.0),
+    FaultType.SPEED_LOSS: (str(DATA / "speed_loss.yaml"), 470.0, 20.0),
+}
+
+
+@pytest.mark.parametrize("kind", list(FAULTS), ids=[k.value for k in FAULTS])
+def test_fault_is_detected_held_requested_and_without_a_gcs_returned(kind: FaultType) -> None:
+    """Detected within 30 s of vehicle time; HOLD accepted and REPLAN_REQUEST at the GCS within
+    1 s (wall) of the decision; nobody answers, so RTL follows the plan timeout."""
+    scenario, start_at_s, speedup = FAULTS[kind]
+    onset_s = load_scenario(scenario).fault.onset_s  # type: ignore[union-attr]
+    flight = fly(scenario, start_at_s=start_at_s, speedup=speedup, done=_returned)
+    fault = flight.first("fault")
+    assert fault.detail.startswith(kind.value)
+    assert 0.0 <= fault.vehicle_s - onset_s <= 30.0
+    decision = flight.first("decision", ActionKind.HOLD_AND_REQUEST_REPLAN)
+    held = next(e for e in flight.events if e.kind == "mode_set" and e.detail == "HOLD")
+    assert held.wall_s - decision.wall_s < 1.0
+    arrived, request = next((t, m) for t, m in flight.gcs if m.get_type() == "REPLAN_REQUEST")
+    assert arrived - decision.wall_s < 1.0
+    assert (request.get_srcSystem(), request.get_srcComponent()) == (1, 191)
+    assert request.request_id == decision.request_id
+    rtl = flight.first("decision", ActionKind.RTL)
+    assert "timeout" in rtl.detail
+    assert rtl.vehicle_s - decision.vehicle_s == pytest.approx(PLAN_TIMEOUT_S, abs=1.5)
+    assert Mode.HOLD in flight.modes_seen()
+
+
+def _replanned(gcs: Any) -> tuple[ItemRow, ...]:
+    """Read the vehicle's mission, keep its tail from item 5 on (a stand-in for a plan)."""
+    from missions.mavlink.mission_client import DownloadClient
+
+    down = DownloadClient(target_system=1, target_component=1, source_system=255,
+                          source_component=190)
+    rows = _drive(gcs, down).rows
+    return tuple(dataclasses.replace(r, seq=k, current=int(k == 0))
+                 for k, r in enumerate(rows[5:]))
+
+
+def _drive(gcs: Any, machine: Any) -> Succeeded:
+    import time
+
+    for m in machine.start(time.monotonic()):
+        gcs.mav.send(m)
+    while not machine.done:
+        msg = gcs.recv_match(type=list(MISSION_MESSAGES | {"MISSION_COUNT", "MISSION_ITEM_INT"}),
+                             blocking=True, timeout=0.05)
+        now = time.monotonic()
+        out = [] if msg is None else machine.on_message(msg, now)
+        for m in out + machine.on_tick(now):
+            gcs.mav.send(m)
+    assert isinstance(machine.result, Succeeded), machine.result
+    return machine.result
+
+
+def _gcs_answer(*, crc_xor: int = 0, id_offset: int = 0) -> GcsPlay:
+    def answer(gcs: Any, request: Any, flight: Flight) -> None:
+        rows = _replanned(gcs)
+        _drive(gcs, UploadClient(rows, target_system=1, target_component=1, source_system=255,
+                                 source_component=190))
+        gcs.mav.send(gcs.mav.replan_status_encode(
+            1, 191, request.request_id + id_offset, int(StatusState.UPLOADED), len(rows),
+            rows_crc32(list(rows)) ^ crc_xor, 42.0, 0))
+    return answer
+
+
+@pytest.mark.parametrize("answer", [_gcs_answer(crc_xor=0x5A5A), _gcs_answer(id_offset=1)],
+                         ids=["crc_mismatch", "other_request_id"])
+def test_a_status_that_does_not_match_is_refused_and_rtl_follows(answer: GcsPlay) -> None:
+    """UPLOADED whose CRC32 differs from the mission on the vehicle, or that answers another
+    request id: the agent does not resume it; it commands RTL at once (before the timeout)."""
+    flight = fly("default", start_at_s=195.0, speedup=10.0, done=_returned, answer=answer)
+    assert flight.has("status")
+    assert not flight.has("verified") and not flight.has("mode_set", detail="MISSION")
+    rtl = flight.first("decision", ActionKind.RTL)
+    assert "timeout" not in rtl.detail
+    decision = flight.first("decision", ActionKind.HOLD_AND_REQUEST_REPLAN)
+    assert rtl.vehicle_s - decision.vehicle_s < PLAN_TIMEOUT_S
+
+
+def test_a_verified_upload_is_resumed() -> None:
+    """The matching UPLOADED: downloaded, checked, seq 0, MISSION mode on the vehicle."""
+    def resumed(flight: Flight) -> bool:
+        if not flight.has("mode_set", detail="MISSION"):
+            return False
+        at = next(e.wall_s for e in flight.events if e.kind == "mode_set" and e.detail == "MISSION")
+        return any(t > at and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1
+                   and decode_mode(m.custom_mode, Autopilot.PX4) is Mode.MISSION
+                   for t, m in flight.gcs)
+    flight = fly("default", start_at_s=195.0, speedup=10.0, done=resumed, answer=_gcs_answer())
+    assert flight.has("verified") and not flight.has("decision", ActionKind.RTL)
+    assert flight.agent is not None and flight.agent.mission is not None
+    currents = [m for _, m in flight.gcs if m.get_type() == "MISSION_CURRENT"]
+    assert currents[-1].total == flight.agent.mission.count
