@@ -34,6 +34,10 @@ from gcs.replan.problem import ReplanProblem
 
 log = logging.getLogger(__name__)
 
+# PyVRP penalises excess load per unit, with a bounded penalty; one original of load must cost
+# more than the prize it brings, or the search prefers to keep too many originals.
+_LOAD_UNIT = 10**6
+
 
 def _nodes(problem: ReplanProblem) -> NDArray[np.int64]:
     """Local numbering: 0 = start, 1..m = candidates, m + 1 = goal."""
@@ -141,8 +145,10 @@ def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0) -
     per_reward = _prize_units(problem) * units * 10
     for local in range(1, m - 1):
         prize = int(round(max(float(problem.rewards[nodes[local]]), 0.0) * per_reward))
-        model.add_client(locs[local], delivery=[int(is_orig[local])], prize=prize, required=False)
-    cap = problem.max_originals if problem.max_originals is not None else m
+        model.add_client(
+            locs[local], delivery=[int(is_orig[local]) * _LOAD_UNIT], prize=prize, required=False
+        )
+    cap = (problem.max_originals if problem.max_originals is not None else m) * _LOAD_UNIT
     model.add_vehicle_type(
         num_available=1, capacity=[int(cap)], start_depot=start, end_depot=goal,
         max_distance=max_dist, shift_duration=max_dur,
