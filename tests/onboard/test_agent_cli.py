@@ -1,0 +1,92 @@
+"""``onboard run``: exit codes, messages naming the bad field, clean stop on SIGTERM."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from onboard.cli import main
+from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
+
+pytestmark = pytest.mark.timeout(60)
+
+
+@pytest.mark.parametrize("argv", [["fly"], ["run", "--bogus"], ["run", "--wait", "soon"]])
+def test_bad_arguments_exit_2(argv: list[str]) -> None:
+    """Unknown subcommands, flags or values exit with code 2."""
+    assert main(argv) == 2
+
+
+def test_a_bad_url_exits_2_naming_the_field(capsys: pytest.CaptureFixture[str]) -> None:
+    """--connect with an unknown transport names link.connect and the value."""
+    assert main(["run", "--connect", "serial:/dev/ttyS0"]) == 2
+    err = capsys.readouterr().err
+    assert "link.connect" in err and "serial:/dev/ttyS0" in err
+
+
+def test_a_bad_config_file_exits_2_naming_the_field(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """A wrong type in the YAML names the setting and the value."""
+    bad = tmp_path / "agent.yaml"
+    bad.write_text("policy:\n  max_replans: lots\n")
+    assert main(["run", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "policy.max_replans" in err and "lots" in err
+
+
+def test_no_vehicle_exits_4(capsys: pytest.CaptureFixture[str]) -> None:
+    """Nothing on the port within --wait: exit 4, saying what never arrived."""
+    port = free_udp_port()
+    assert main(["run", "--connect", f"udpin:127.0.0.1:{port}", "--wait", "0.5", "--plain"]) == 4
+    assert "event=no_vehicle" in capsys.readouterr().err
+
+
+def _agent(args: list[str], **extra_env: str) -> subprocess.Popen[str]:
+    env = dict(os.environ, PYTHONPATH=str(ROOT), **extra_env)
+    return subprocess.Popen([sys.executable, "-m", "onboard.cli", "run", *args], cwd=ROOT,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_sigterm_stops_cleanly() -> None:
+    """SIGTERM while waiting for a vehicle: exit 0 and a last event=stopped line."""
+    proc = _agent(["--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--wait", "30"])
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0, err
+    assert "event=stopped" in err.splitlines()[-1]
+
+
+@pytest.mark.integration
+def test_the_service_holds_and_returns_against_the_simulator() -> None:
+    """onboard run against mavlink-sim, no GCS: structured lines for the fault, the hold and
+    request, and RTL after the timeout (UAV_POLICY__PLAN_TIMEOUT_S=3)."""
+    gcs_port, companion_port = free_udp_port(), free_udp_port()
+    sim = simulator(scenario="default", start_at_s=195.0, speedup=10.0, gcs_port=gcs_port,
+                    companion_port=companion_port)
+    agent = _agent(["--connect", f"udpin:127.0.0.1:{companion_port}", "--scenario", "default"],
+                   UAV_POLICY__PLAN_TIMEOUT_S="3")
+    try:
+        deadline = time.monotonic() + 20
+        lines: list[str] = []
+        assert agent.stderr is not None
+        while time.monotonic() < deadline:
+            line = agent.stderr.readline()
+            lines.append(line)
+            if "event=decision action=rtl" in line:
+                break
+    finally:
+        agent.send_signal(signal.SIGTERM)
+        agent.communicate(timeout=10)
+        stop(sim)
+    text = "".join(lines)
+    assert "event=agent_ready" in text and "event=fault type=cell_loss" in text
+    assert "event=decision action=hold_and_request_replan" in text
+    assert "event=replan_request_sent" in text and "event=decision action=rtl" in text
+    assert agent.returncode == 0
