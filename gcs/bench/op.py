@@ -77,8 +77,8 @@ def run_op_bench(
 
 def summarize(rows: list[dict[str, object]]) -> list[dict[str, object]]:
     """Per solver and time limit: median and mean gap %, median time, optimal hits, failures."""
-    keys = sorted({(str(r["solver"]), float(r["time_limit_s"])) for r in rows},  # type: ignore[arg-type]
-                  key=lambda k: (k[1], k[0]))
+    pairs = {(str(r["solver"]), float(r["time_limit_s"])) for r in rows}  # type: ignore[arg-type]
+    keys = sorted(pairs, key=lambda k: (k[1], k[0]))
     out = []
     for solver, limit in keys:
         sel = [r for r in rows if r["solver"] == solver and r["time_limit_s"] == limit]
@@ -87,7 +87,9 @@ def summarize(rows: list[dict[str, object]]) -> list[dict[str, object]]:
             "solver": solver, "time_limit_s": limit, "instances": len(sel),
             "median_gap_pct": statistics.median(gaps), "mean_gap_pct": statistics.fmean(gaps),
             "max_gap_pct": max(gaps),
-            "median_time_s": statistics.median(float(r["time_s"]) for r in sel),  # type: ignore[arg-type]
+            "median_time_s": statistics.median(
+                float(r["time_s"]) for r in sel  # type: ignore[arg-type]
+            ),
             "optimal_hits": sum(1 for g in gaps if g <= 1e-9),
             "no_solution": sum(1 for r in sel if not r["feasible"]),
         })

@@ -79,7 +79,8 @@ def quick_route(
     pool = problem.candidates[problem.rewards[problem.candidates] > 0]
 
     def key(r: list[int]) -> tuple[float, float]:
-        return (problem.route_reward(r), -float(scale @ _used(mats, [problem.start, *r, problem.goal])))
+        used = _used(mats, [problem.start, *r, problem.goal])
+        return (problem.route_reward(r), -float(scale @ used))
 
     best = _fill(problem, mats, [], ordered=ordered, pool=pool)
     best_key = key(best)
@@ -90,7 +91,8 @@ def quick_route(
             break
         n_drop = int(rng.integers(1, max(2, len(current) // 3) + 1))
         drop = set(rng.choice(current, size=min(n_drop, len(current)), replace=False).tolist())
-        trial = _fill(problem, mats, [v for v in current if v not in drop], ordered=ordered, pool=pool)
+        kept = [v for v in current if v not in drop]
+        trial = _fill(problem, mats, kept, ordered=ordered, pool=pool)
         trial_key = key(trial)
         if trial_key >= current_key:
             current, current_key = trial, trial_key

@@ -44,7 +44,9 @@ def _nodes(problem: ReplanProblem) -> NDArray[np.int64]:
     return np.array([problem.start, *problem.candidates, problem.goal], dtype=np.int64)
 
 
-def _scaled(matrix: NDArray[np.float64], limit: float, units: float) -> tuple[NDArray[np.int64], int]:
+def _scaled(
+    matrix: NDArray[np.float64], limit: float, units: float
+) -> tuple[NDArray[np.int64], int]:
     """Costs rounded up and the limit rounded down, ``units`` integer steps per limit."""
     scale = units / limit if limit > 0 else units
     return np.ceil(matrix * scale).astype(np.int64), int(math.floor(limit * scale))
@@ -132,7 +134,8 @@ def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0) -
     lt = problem.limits.time_s
     le = problem.limits.energy_wh
     folded = np.maximum(
-        problem.time_s[sub] / (lt if lt > 0 else 1e-12), problem.energy_wh[sub] / (le if le > 0 else 1e-12)
+        problem.time_s[sub] / (lt if lt > 0 else 1e-12),
+        problem.energy_wh[sub] / (le if le > 0 else 1e-12),
     )
     dur, max_dur = _scaled(folded, 1.0, units)
     model = Model()

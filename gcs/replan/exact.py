@@ -241,7 +241,9 @@ def _subtour_rows(model: _Model, cycles: list[list[int]]) -> LinearConstraint:
     return LinearConstraint(a, -np.inf, 0.0)
 
 
-def _split(model: _Model, x: NDArray[np.float64], start: int, goal: int) -> tuple[list[int], list[list[int]]]:
+def _split(
+    model: _Model, x: NDArray[np.float64], start: int, goal: int
+) -> tuple[list[int], list[list[int]]]:
     """The start->goal path (inner nodes) and the detached cycles of a 0/1 arc vector."""
     chosen = model.arcs[x[: len(model.arcs)] > 0.5]
     succ = {int(i): int(j) for i, j in chosen}
@@ -330,7 +332,8 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
     t0 = time.perf_counter()
     ordered = order == "ordered"
     best = quick_route(
-        problem, ordered=ordered, rng=np.random.default_rng(0), budget_s=min(0.5, 0.2 * time_limit_s)
+        problem, ordered=ordered, rng=np.random.default_rng(0),
+        budget_s=min(0.5, 0.2 * time_limit_s),
     )
     core = _usable_arcs(problem, order, _binding_resource(problem, best))
     flowing = replace(core, flowed=core.flowed if ordered else ())

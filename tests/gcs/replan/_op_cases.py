@@ -34,7 +34,8 @@ def random_problem(
     rewards = np.zeros(n)
     rewards[2:] = rng.integers(1, 6, size=n - 2)
     return ReplanProblem(
-        node_ids=tuple(f"w{i}" for i in range(n)), positions_enu_m=np.column_stack([xy, np.zeros(n)]),
+        node_ids=tuple(f"w{i}" for i in range(n)),
+        positions_enu_m=np.column_stack([xy, np.zeros(n)]),
         rewards=rewards, distance_m=dist, time_s=time_s, energy_wh=energy, start=0, goal=1,
         limits=limits, candidates=cands, order=rng.permutation(n).astype(np.float64),
         originals=cands[:n_originals], max_originals=max_originals,

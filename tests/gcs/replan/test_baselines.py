@@ -2,24 +2,28 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from gcs.replan.baselines import solve_ortools, solve_pyvrp
-from gcs.replan.problem import Resources
+from gcs.replan.problem import ReplanProblem, Resources
 from tests.gcs.replan._op_cases import brute_force, random_problem
 
 pytest.importorskip("ortools")
 pytest.importorskip("pyvrp")
 
+Solver = Callable[[ReplanProblem, float], "list[int] | None"]
 SOLVERS = [solve_ortools, solve_pyvrp]
 
 
 @pytest.mark.parametrize("solve", SOLVERS, ids=lambda f: f.__name__)
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_route_is_feasible_and_reaches_the_optimum_on_small_problems(solve, seed: int) -> None:  # type: ignore[no-untyped-def]
+def test_route_is_feasible_and_reaches_the_optimum_on_small_problems(
+    solve: Solver, seed: int
+) -> None:
     """7 candidates, directed costs: the route passes check_route and is brute-force optimal."""
     problem = random_problem(np.random.default_rng(seed), n=9, slack=0.45, n_originals=3,
                              max_originals=2)
@@ -30,7 +34,7 @@ def test_route_is_feasible_and_reaches_the_optimum_on_small_problems(solve, seed
 
 
 @pytest.mark.parametrize("solve", SOLVERS, ids=lambda f: f.__name__)
-def test_most_originals_rule_holds(solve) -> None:  # type: ignore[no-untyped-def]
+def test_most_originals_rule_holds(solve: Solver) -> None:
     """Every candidate an original, at most one kept: the route keeps at most one."""
     problem = random_problem(np.random.default_rng(4), n=8, slack=1.5, n_originals=6,
                              max_originals=1)
@@ -40,7 +44,7 @@ def test_most_originals_rule_holds(solve) -> None:  # type: ignore[no-untyped-de
 
 
 @pytest.mark.parametrize("solve", SOLVERS, ids=lambda f: f.__name__)
-def test_no_route_when_even_the_direct_flight_is_over_the_limits(solve) -> None:  # type: ignore[no-untyped-def]
+def test_no_route_when_even_the_direct_flight_is_over_the_limits(solve: Solver) -> None:
     """Limits below every route: None, never an infeasible plan."""
     problem = random_problem(np.random.default_rng(1), n=6)
     tight = replace(problem, limits=Resources(distance_m=1e-3, time_s=1e-3, energy_wh=1e-3))
