@@ -66,6 +66,7 @@ class MavlinkVehicleLink:
         self._mission_inbox: asyncio.Queue[Any] | None = None
         self._mission_lock = asyncio.Lock()
         self._pending: tuple[int, Any] | None = None  # (request id, REPLAN_REQUEST message)
+        self._pending_sent_s = 0.0
         self._ready = asyncio.Event()
         self._current_waiters: list[tuple[int, asyncio.Future[None]]] = []
         self._last_total = -1
@@ -150,6 +151,7 @@ class MavlinkVehicleLink:
         msg = self._request_msg(request)
         self._pending = (request.request_id, msg)
         self._send_gcs(msg)
+        self._pending_sent_s = asyncio.get_running_loop().time()
         log.info("event=replan_request_sent request=%d fault=%s", request.request_id,
                  request.fault_type.name)
 
@@ -289,7 +291,10 @@ class MavlinkVehicleLink:
             await asyncio.sleep(max(next_at - loop.time(), 0.0))
 
     async def _resend_requests(self) -> None:
+        loop = asyncio.get_running_loop()
         while True:
-            await asyncio.sleep(REQUEST_RESEND_S)
-            if self._pending is not None:
-                self._send_gcs(self._pending[1])
+            await asyncio.sleep(0.05)
+            pending = self._pending
+            if pending is not None and loop.time() - self._pending_sent_s >= REQUEST_RESEND_S:
+                self._send_gcs(pending[1])
+                self._pending_sent_s = loop.time()

@@ -157,3 +157,32 @@ def test_leg_budgets_are_acknowledged_to_their_sender() -> None:
         assert (ack.target_system, ack.target_component) == (255, 190)
         assert (ack.mission_crc32, ack.next_leg_index) == (0xABC, 3)
     _with_link(body)
+
+
+def test_with_a_gcs_link_replan_messages_go_there() -> None:
+    """--gcs URL: REPLAN_REQUEST goes out on the direct link, not through the vehicle."""
+    from tests.onboard.integration.wire import gcs_client
+
+    async def main() -> None:
+        port, gcs_port = free_udp_port(), free_udp_port()
+        gcs = gcs_client(gcs_port)
+        link = MavlinkVehicleLink(LinkConfig(connect=f"udpin:127.0.0.1:{port}",
+                                             gcs=f"udpout:127.0.0.1:{gcs_port}"), series_cells=4)
+        vehicle = FakeVehicle(port)
+        try:
+            async with asyncio.TaskGroup() as tg:
+                tasks = [tg.create_task(link.run()), tg.create_task(vehicle.run())]
+                await link.wait_ready(5.0)
+                link.request_replan(_request(9))
+                await asyncio.sleep(0.3)
+                for t in tasks:
+                    t.cancel()
+            got = []
+            while (msg := gcs.recv_msg()) is not None:
+                got.append(msg.get_type())
+            assert "REPLAN_REQUEST" in got and "HEARTBEAT" in got
+            assert not vehicle.of_type("REPLAN_REQUEST")
+        finally:
+            vehicle.close()
+            gcs.close()
+    asyncio.run(main())
