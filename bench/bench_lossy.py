@@ -267,7 +267,17 @@ class Integrity:
     def check(self, rows: Sequence[ItemRow], when: str) -> None:
         self.checks += 1
         if not any(same_rows(rows, ok) for ok in self.allowed):
-            self.violations.append(f"{when}: vehicle holds {len(rows)} rows, neither mission")
+            self.violations.append(f"{when}: {len(rows)} rows, neither mission; row by row "
+                                   f"(p = previous, n = new): {self._origins(rows)}")
+
+    def _origins(self, rows: Sequence[ItemRow]) -> str:
+        def origin(i: int, row: ItemRow) -> str:
+            for tag, ok in zip("pn", self.allowed[-2:]):
+                if i < len(ok) and row.same_content(ok[i]):
+                    return tag
+            return "?"
+
+        return "".join(origin(i, r) for i, r in enumerate(rows))
 
     def on_commit(self, event: MissionReplaced) -> None:
         self.check(event.rows, "commit")
@@ -286,6 +296,7 @@ class LevelResult:
     attempts_max: int
     integrity_checks: int
     violations: int
+    violation_examples: list[str]
     counters: dict[str, dict[str, int]]
     signing: dict[str, dict[str, int]]
     wall_s: float
@@ -300,7 +311,8 @@ def _percentile(values: Sequence[float], q: float) -> float:
 
 async def run_level(*, loss: float, n: int, seed: int, n_items: int, extra: Impairment,
                     timeouts: ProtocolTimeouts, slack_s: float, deadline_s: float,
-                    key: SigningKey | None) -> LevelResult:
+                    key: SigningKey | None, settle_s: float = 0.0) -> LevelResult:
+    """One loss level; ``settle_s`` is waited after a failed trial (0: start the next at once)."""
     loop = asyncio.get_running_loop()
     t_start = loop.time()
     missions = (mission_rows(n_items, variant=0), mission_rows(n_items, variant=1))
@@ -331,6 +343,10 @@ async def run_level(*, loss: float, n: int, seed: int, n_items: int, extra: Impa
                         client, new, budget_s=deadline_s + slack_s, timeouts=timeouts,
                         after_attempt=lambda _r: integrity.check(server.stored(0), "attempt"))
                     attempts.append(outcome.attempts)
+                    if not outcome.ok and settle_s > 0.0:
+                        # The vehicle may still be re-requesting items of the abandoned upload;
+                        # a new client would answer them with the other mission's items.
+                        await asyncio.sleep(settle_s)
                     if outcome.ok:
                         latencies.append(outcome.latency_s)
                         ok_total += 1
@@ -349,6 +365,7 @@ async def run_level(*, loss: float, n: int, seed: int, n_items: int, extra: Impa
         latency_max_s=max(latencies) if latencies else math.nan,
         attempts_mean=statistics.fmean(attempts), attempts_max=max(attempts),
         integrity_checks=integrity.checks, violations=len(integrity.violations),
+        violation_examples=integrity.violations[:5],
         counters={"to_target": c.to_target.as_dict(), "to_client": c.to_client.as_dict()},
         signing=signing, wall_s=loop.time() - t_start,
     )
@@ -372,6 +389,11 @@ def _table(results: Sequence[LevelResult], slack_s: float, deadline_s: float) ->
     return "\n".join(lines)
 
 
+def abandon_s(timeouts: ProtocolTimeouts) -> float:
+    """How long MissionServer keeps re-requesting an item before it abandons the upload."""
+    return timeouts.item_timeout_s * (timeouts.max_retries + 1) + 0.1
+
+
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--n", type=int, default=50, help="uploads per loss level")
@@ -382,6 +404,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p.add_argument("--slack-s", type=float, default=10.0)
     p.add_argument("--timeouts", choices=sorted(TIMEOUTS), default="tuned")
     p.add_argument("--signed", action="store_true", help="sign both ends (one test key)")
+    p.add_argument("--settle", action="store_true",
+                   help="after a failed trial, wait until the vehicle abandons that upload")
     for flag in ("duplicate", "reorder", "corrupt", "delay-ms", "jitter-ms"):
         p.add_argument(f"--{flag}", type=float, default=0.0)
     p.add_argument("--out", type=Path, default=Path("out"))
@@ -399,7 +423,7 @@ async def run(args: argparse.Namespace) -> list[LevelResult]:
         results.append(await run_level(
             loss=level, n=args.n, seed=args.seed, n_items=args.items, extra=extra,
             timeouts=TIMEOUTS[args.timeouts], slack_s=args.slack_s, deadline_s=args.deadline_s,
-            key=key))
+            key=key, settle_s=abandon_s(TIMEOUTS[args.timeouts]) if args.settle else 0.0))
         r = results[-1]
         print(f"  loss {level:.0%}: {r.ok_within_slack}/{r.n} within {args.slack_s:g} s, "
               f"p95 {r.latency_p95_s:.3f} s, {r.wall_s:.1f} s wall", flush=True)

@@ -13,10 +13,11 @@ from typing import Any
 
 import pytest
 
-from bench.bench_lossy import TUNED, run_level
+from bench.bench_lossy import TUNED, run_level, same_rows
 from mavlink_sim.impair import Impairer, Impairment, ImpairmentProxy
 from mavlink_sim.impair_cli import main as cli_main
 from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.mission_server import MissionServer, ServerConfig
 
 
 def fates(seed: int, imp: Impairment, n: int = 300) -> list[list[tuple[float, bytes]]]:
@@ -270,3 +271,44 @@ def test_held_datagram_goes_after_the_one_that_overtook_it_despite_jitter() -> N
             assert d_held > d_next
             releases += 1
     assert releases > 50
+
+
+# --- found through the proxy (bench_lossy, default timeouts, 30% loss) ----------------------
+@pytest.mark.xfail(reason="UploadClient answers a stale MISSION_REQUEST_INT of an abandoned "
+                          "upload before its own COUNT is acknowledged (docs/hardening.md §3)",
+                   strict=False)
+def test_a_new_upload_whose_count_is_lost_never_blends_into_an_abandoned_one() -> None:
+    """Upload B stops after two items; upload A's COUNT is lost, so the vehicle's re-request of
+    B's item 2 reaches A's client. The vehicle must end with the old mission or A, never
+    B0 B1 A2 ... A5."""
+    from missions.mavlink.mission_client import UploadClient
+    from tests.missions.mavlink.conftest import make_rows
+    from tests.missions.mavlink.wire import Bus
+
+    old, a, b = (make_rows(n, lat0_deg=lat) for n, lat in ((4, 40.0), (6, 47.0), (6, 48.0)))
+    server = MissionServer(ServerConfig())
+    server.load(0, old)
+    items_sent = [0]
+
+    def lose_b_after_two_items(src: str, msg: Any) -> bool:
+        if src == "gcs" and msg.get_type() == "MISSION_ITEM_INT":
+            items_sent[0] += 1
+            return items_sent[0] > 2
+        return False
+
+    bus = Bus(drop=lose_b_after_two_items)
+    bus.add("vehicle", server, system=1, component=1)
+
+    def client(rows: list[Any]) -> UploadClient:
+        return UploadClient(rows, target_system=1, target_component=1, source_system=255,
+                            source_component=190)
+
+    upload_b = client(b)
+    bus.add("gcs", upload_b, system=255, component=190)
+    bus.send("gcs", upload_b.start(0.0))
+    upload_a = client(a)
+    bus.attach("gcs", upload_a)
+    bus.drop = lambda src, msg: src == "gcs" and msg.get_type() == "MISSION_COUNT"
+    bus.send("gcs", upload_a.start(bus.now_s))
+    bus.run(until_s=bus.now_s + 10.0, stop=lambda: upload_a.done)
+    assert same_rows(server.stored(0), old) or same_rows(server.stored(0), a)
