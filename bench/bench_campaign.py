@@ -1,9 +1,10 @@
 """Campaign benchmark: N paired draws (replan and rtl, optionally none) on K local workers.
 
-    .venv/bin/python bench/bench_campaign.py --scenarios 1000 --workers 2 --out out/bench_campaign
+    PYTHONPATH=. .venv/bin/python bench/bench_campaign.py --scenarios 1000 --workers 2 --out out/bench_campaign
 
 Reports the wall time, flights per second and where each flight's time goes (physics,
-estimation, planning: wall seconds summed over flights), then the campaign's summary tables.
+estimation, planning: CPU seconds summed over flights; on a shared machine CPU / K is
+what the wall time would be with K idle cores), then the campaign's summary tables.
 """
 
 from __future__ import annotations
@@ -44,6 +45,8 @@ def main(argv: list[str] | None = None) -> int:
         "scenarios": args.scenarios, "policies": args.policy, "workers": args.workers,
         "flights": len(results), "wall_s": round(wall, 1),
         "flights_per_s": round(len(results) / wall, 3),
+        "cpu_s_total": round(sum(split.values()), 1),
+        "idle_wall_s_estimate": round(sum(split.values()) / args.workers, 1),
         "cpu_s_by_part": {k: round(v, 1) for k, v in split.items()},
         "cpu_s_by_policy": {k: {p: round(v, 1) for p, v in d.items()}
                             for k, d in by_policy.items()},

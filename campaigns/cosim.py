@@ -3,7 +3,8 @@ and the GCS planner, with no sockets and no wall clock in anything that decides.
 
 Vehicle time drives everything: telemetry at 1 Hz, the agent's 10 s cadence, and a replan that
 answers ``PlannerSettings.hover_s`` after the request (the vehicle hovers meanwhile). The wall
-time spent in physics, estimation and planning is measured for the benchmark only.
+CPU time spent in physics, estimation and planning is measured for the benchmark only (CPU,
+not wall, so other load on a shared machine does not inflate it).
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ class DecisionRecord:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Timing:
-    """Wall seconds per part of the flight (not part of the result's identity)."""
+    """CPU seconds per part of the flight (not part of the result's identity)."""
 
     physics_s: float = 0.0
     estimation_s: float = 0.0
@@ -145,17 +146,17 @@ class _Flight:
         return self._result()
 
     def _step(self, dt_s: float) -> None:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         self.vehicle.step(dt_s)
         self.vehicle.drain_events()
-        self.clock["physics"] += time.perf_counter() - t0
+        self.clock["physics"] += time.process_time() - t0
 
     def _timed(self, part: str, fn: Callable[P, T], *args: P.args, **kwargs: P.kwargs) -> T:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             return fn(*args, **kwargs)
         finally:
-            self.clock[part] += time.perf_counter() - t0
+            self.clock[part] += time.process_time() - t0
 
     def _act(self, action: Action) -> None:
         if action.kind is ActionKind.CONTINUE:
