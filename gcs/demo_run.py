@@ -176,7 +176,7 @@ def with_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: f
     wait_for_line(sim, r"ready", 20.0)
     agent = group.start("onboard_agent", [_bin("onboard"), "run", "--connect",
                                           f"udpin:127.0.0.1:{agent_port}", "--scenario", scenario])
-    wait_for_line(agent, r"event=agent_started|event=link_up|event=vehicle_seen", 20.0)
+    wait_for_line(agent, r"event=agent_ready", 20.0)
     state_dir = out / "gcs"
     run_checked([_bin("gcs"), "upload", "--scenario", scenario, "--connect",
                  f"udpin:127.0.0.1:{gcs_port}", "--json", "--state-dir", str(state_dir)],
@@ -184,7 +184,8 @@ def with_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: f
     serve = group.start("gcs_serve", [_bin("gcs"), "serve", "--connect",
                                       f"udpin:127.0.0.1:{gcs_port}", "--plain",
                                       "--scenario", scenario, "--state-dir", str(state_dir)])
-    wait_for_line(serve, r"event=(serving|daemon_ready|vehicle_seen)", 30.0)
+    # The daemon must know the vehicle (its heartbeat) before any request can arrive.
+    wait_for_line(serve, r"event=vehicle_seen", 30.0)
     run_checked([_bin("gcs"), "start", "--connect", f"udpin:127.0.0.1:{operator_port}",
                  "--json"], name="gcs_start", log_dir=log_dir, timeout_s=30.0)
     return sim, files

@@ -200,6 +200,11 @@ class OnboardAgent:
             sample = await self._samples.get()
             now_s = sample.time_s
             monitor = self.monitor
+            if not self.link.state().armed:
+                # On the ground nothing flies the plan: no estimate, no fault, no decision
+                # (a disarmed vehicle in a hold mode is not hovering on its battery).
+                next_assess_s = math.nan
+                continue
             if monitor is not None:
                 try:
                     new = monitor.update(sample, now_s)

@@ -22,6 +22,9 @@ from missions.resources import Resources
 from missions.scenario import Scenario
 
 
+LOW_TIME_SIGMAS = 1.645  # one-sided 5%: the agent compares flight time at its 5th percentile
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlanSettings:
     solver: str = "ga"
@@ -69,10 +72,16 @@ def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
     hover_s = settings.deadline_s + settings.round_trip_s
     hover_wh = hover_power_w(params, condition) * hover_s / 3600.0
     keep = 1.0 - margin
+    # Plan on the low end of the agent's estimate, the same end its triggers compare (energy
+    # minus one sigma; flight time at the 5th percentile): planning on the mean while the agent
+    # judges by the low end would hand back a plan the agent itself calls short.
+    energy_wh = req.remaining_energy_wh - max(req.remaining_energy_std_wh, 0.0)
+    time_s = req.remaining_time_s - LOW_TIME_SIGMAS * max(req.remaining_time_std_s, 0.0)
+    distance_m = req.remaining_distance_m - max(req.remaining_distance_std_m, 0.0)
     return Resources(
-        distance_m=req.remaining_distance_m * keep,
-        time_s=max(req.remaining_time_s - hover_s, 0.0) * keep,
-        energy_wh=max(req.remaining_energy_wh - hover_wh, 0.0) * keep,
+        distance_m=max(distance_m, 0.0) * keep,
+        time_s=max(time_s - hover_s, 0.0) * keep,
+        energy_wh=max(energy_wh - hover_wh, 0.0) * keep,
     )
 
 

@@ -152,8 +152,12 @@ class MavlinkVehicleLink:
         self._pending = (request.request_id, msg)
         self._send_gcs(msg)
         self._pending_sent_s = asyncio.get_running_loop().time()
-        log.info("event=replan_request_sent request=%d fault=%s", request.request_id,
-                 request.fault_type.name)
+        log.info("event=replan_request_sent request=%d fault=%s next_seq=%d time_s=%.0f "
+                 "time_std_s=%.0f energy_wh=%.2f energy_std_wh=%.2f parasitic_w=%.1f "
+                 "speed_factor=%.2f", request.request_id, request.fault_type.name,
+                 request.next_seq, request.remaining_flight_time_s,
+                 request.remaining_flight_time_std_s, request.remaining_energy_wh,
+                 request.remaining_energy_std_wh, request.parasitic_power_w, request.speed_factor)
 
     def cancel_request(self) -> None:
         self._pending = None
