@@ -5,7 +5,7 @@ STAMP := $(VENV)/.installed
 export MPLBACKEND := Agg
 export MAVLINK20 := 1
 
-.PHONY: demo test bench clean venv
+.PHONY: demo test test-all bench clean venv
 
 venv: $(STAMP)
 
@@ -19,6 +19,9 @@ demo: $(STAMP)
 	$(VENV)/bin/gcs demo --out out/demo
 
 test: $(STAMP)
+	$(VENV)/bin/python -m pytest -m "not slow"
+
+test-all: $(STAMP)
 	$(VENV)/bin/python -m pytest
 
 clean:

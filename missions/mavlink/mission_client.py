@@ -183,6 +183,12 @@ class UploadClient(_Transfer):
             detail = f"vehicle requested seq {seq} of {len(self.rows)}"
             self._fail(FailureReason.PROTOCOL_ERROR, detail)
             return [self._cancel_ack()]
+        if self._highest_sent < 0 and seq != 0:
+            # A request left over from an abandoned upload: the vehicle has not seen our COUNT
+            # yet. Answering it would splice our items onto the old upload's first ones.
+            self._last_sent = self._out(codec.count, len(self.rows), self.mission_type)
+            self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
+            return [self._last_sent]
         # Any valid request is progress, even a repeat: the vehicle drives the retries here.
         self._highest_sent = max(self._highest_sent, seq)
         self._stage = Stage.ACK if self._highest_sent == len(self.rows) - 1 else Stage.ITEMS

@@ -274,9 +274,6 @@ def test_held_datagram_goes_after_the_one_that_overtook_it_despite_jitter() -> N
 
 
 # --- found through the proxy (bench_lossy, default timeouts, 30% loss) ----------------------
-@pytest.mark.xfail(reason="UploadClient answers a stale MISSION_REQUEST_INT of an abandoned "
-                          "upload before its own COUNT is acknowledged (docs/hardening.md §3)",
-                   strict=False)
 def test_a_new_upload_whose_count_is_lost_never_blends_into_an_abandoned_one() -> None:
     """Upload B stops after two items; upload A's COUNT is lost, so the vehicle's re-request of
     B's item 2 reaches A's client. The vehicle must end with the old mission or A, never

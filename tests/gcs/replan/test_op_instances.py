@@ -80,13 +80,30 @@ def _instances() -> list[Path]:
     return instance_paths() if data_dir().is_dir() else []
 
 
+# Every fourth instance, across all three sets, runs in `make test`; all 49 run in
+# `make test-all` (about 4 minutes on the 2-core machine) and in `gcs bench op`.
+_SAMPLE = {p.stem for p in _instances()[::4]}
+
+
 @needs_data
-@pytest.mark.slow
-@pytest.mark.parametrize("path", _instances(), ids=lambda p: p.stem)
-def test_exact_matches_bks(path: Path) -> None:
-    """Free order: the MILP proves the best known solution optimal, with a feasible route."""
+@pytest.mark.parametrize("path", [p for p in _instances() if p.stem in _SAMPLE],
+                         ids=lambda p: p.stem)
+def test_exact_matches_bks_on_a_sample(path: Path) -> None:
+    """Free order, a sample of the sets: the MILP proves the best known solution optimal."""
+    _check_bks(path)
+
+
+def _check_bks(path: Path) -> None:
     problem = read_instance(path)
     result = solve_exact(problem, order="free", time_limit_s=90)
     assert result.optimal
     assert result.reward == pytest.approx(load_bks()[path.stem].reward)
     assert result.route is not None and problem.check_route(result.route, ordered=False) == []
+
+
+@needs_data
+@pytest.mark.slow
+@pytest.mark.parametrize("path", _instances(), ids=lambda p: p.stem)
+def test_exact_matches_bks(path: Path) -> None:
+    """Free order, all 49: the MILP proves the best known solution optimal, with a route."""
+    _check_bks(path)

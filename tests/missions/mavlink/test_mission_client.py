@@ -46,9 +46,9 @@ def test_legacy_mission_request_is_answered_with_item_int() -> None:
     rows = make_rows(3)
     client = uploader(rows)
     bus, probe = rig(client)
-    bus.send("vehicle", [codec.mavlink.MAVLink_mission_request_message(*GCS, 1, 0)])
+    bus.send("vehicle", [codec.mavlink.MAVLink_mission_request_message(*GCS, 0, 0)])
     (item,) = probe.of("MISSION_ITEM_INT")
-    assert codec.item_int_to_row(item).same_content(rows[1])
+    assert codec.item_int_to_row(item).same_content(rows[0])
 
 
 def test_requests_from_another_system_are_ignored() -> None:
@@ -203,3 +203,12 @@ def test_timeouts_must_be_positive(field: str) -> None:
     with pytest.raises(ValueError, match=field):
         kwargs: dict[str, Any] = {field: 0.0}
         ProtocolTimeouts(**kwargs)
+
+
+def test_a_stale_request_before_the_first_item_is_answered_with_the_count() -> None:
+    """A request for seq 2 before any item was sent belongs to an abandoned upload: resend COUNT."""
+    client = uploader(make_rows(3))
+    bus, probe = rig(client)
+    bus.send("vehicle", [codec.mavlink.MAVLink_mission_request_int_message(*GCS, 2, 0)])
+    assert probe.of("MISSION_ITEM_INT") == []
+    assert len(probe.of("MISSION_COUNT")) >= 1
