@@ -12,9 +12,12 @@ from gcs.replan.problem import ReplanProblem
 
 def export_problem(problem: ReplanProblem, path: Path, *, mods: str, cutoff_m: float) -> Path:
     """Write the problem (after modification A's cutoff when ``mods`` has A), atomically."""
-    exported = problem.within_cutoff(cutoff_m) if "A" in mods.upper() else problem
+    from gcs.replan.ga import Mods
+
+    with_cutoff = "A" in str(Mods.parse(mods))
+    exported = problem.within_cutoff(cutoff_m) if with_cutoff else problem
     doc = exported.to_json()
-    doc["cutoff_m"] = cutoff_m if "A" in mods.upper() else None
+    doc["cutoff_m"] = cutoff_m if with_cutoff else None
     doc["units"] = {"distance_m": "m", "time_s": "s", "energy_wh": "Wh"}
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -38,7 +38,18 @@ def _pyvrp(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
     return solve_pyvrp(problem, time_limit_s)
 
 
-SOLVERS: dict[str, Solver] = {"exact": _exact, "ortools": _ortools, "pyvrp": _pyvrp}
+def _ga(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
+    """The paper's GA (B, C, D; no cutoff: classic instances have no trajectory) in free order."""
+    import numpy as np
+
+    from gcs.replan.ga import Mods, solve_ga
+
+    res = solve_ga(problem, mods=Mods.parse("BCD"), rng=np.random.default_rng(0),
+                   deadline_s=time_limit_s, order="free")
+    return res.route if res.feasible else None
+
+
+SOLVERS: dict[str, Solver] = {"ga": _ga, "exact": _exact, "ortools": _ortools, "pyvrp": _pyvrp}
 
 
 def run_op_bench(
