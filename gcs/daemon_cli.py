@@ -32,6 +32,7 @@ from gcs.services.vehicles import VehicleRegistry
 from gcs.services.watchdog import Watchdog
 from missions.items import Flavour
 from missions.loader import load_scenario
+from missions.mavlink.signing import SigningKey, load_signing_key
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 
@@ -52,6 +53,26 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="mission numbering; default: from the vehicle's heartbeat")
     p.add_argument("--state-dir", default=None, metavar="DIR",
                    help="where the uploaded missions are recorded (default out/gcs)")
+    add_signing_flag(p)
+
+
+def add_signing_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--signing-key-file", default=None, metavar="FILE",
+                   help="MAVLink 2 signing key (raw, hex or passphrase; default: "
+                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+
+
+def signing_key(args: argparse.Namespace) -> SigningKey | None:
+    """The configured key (flag, else environment), or None; exit 2 on a bad key file."""
+    try:
+        key = load_signing_key(args.signing_key_file)
+    except (OSError, ValueError) as exc:
+        from gcs.cli import ArgumentError
+
+        raise ArgumentError(f"signing key: {exc}") from exc
+    if key is None:
+        log.info("no signing key configured: links run unsigned")
+    return key
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -100,10 +121,11 @@ def _setup_logging(handler: logging.Handler | None = None) -> None:
     root.setLevel(logging.INFO)
 
 
-def _router(config: GcsConfig) -> Router:
+def _router(config: GcsConfig, key: SigningKey | None = None) -> Router:
     dispatcher = Dispatcher()
     links = [MavLink(url, dispatcher=dispatcher, source_system=config.system_id,
-                     source_component=config.component_id) for url in config.connect]
+                     source_component=config.component_id, signing_key=key, link_id=1 + k)
+             for k, url in enumerate(config.connect)]
     return Router(links, dispatcher)
 
 
@@ -158,8 +180,9 @@ def serve(args: argparse.Namespace) -> int:
         views.append(view)
     else:
         _setup_logging()
+    key = signing_key(args)
     executor = make_executor(config)
-    router = _router(config)
+    router = _router(config, key)
     try:
         daemon = GcsDaemon(
             router=router, scenario=scenario, plan_settings=settings, executor=executor,
@@ -218,7 +241,7 @@ def upload(args: argparse.Namespace) -> int:
     config = _config(args)
     scenario = load_scenario(config.scenario)
     _setup_logging()
-    router = _router(config)
+    router = _router(config, signing_key(args))
     try:
         result, flavour = asyncio.run(_upload(config, args, scenario, router))
     except (VehicleNotFound, UploadError, ExceptionGroup) as exc:

@@ -14,10 +14,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--wait", type=float, default=10.0, metavar="S",
                    help="how long to wait for the vehicle's heartbeat")
     p.add_argument("--json", action="store_true")
+    from gcs.daemon_cli import add_signing_flag
+
+    add_signing_flag(p)
     p.set_defaults(handler=_start)
 
 
 def _start(args: argparse.Namespace) -> int:
+    from gcs.daemon_cli import signing_key
     from gcs.link.connection import check_url
     from gcs.link.operator import OperatorError, arm_and_start
 
@@ -28,7 +32,8 @@ def _start(args: argparse.Namespace) -> int:
 
         raise ArgumentError(str(exc)) from exc
     try:
-        res = arm_and_start(url, system_id=args.vehicle, wait_s=args.wait)
+        res = arm_and_start(url, system_id=args.vehicle, wait_s=args.wait,
+                            signing_key=signing_key(args))
     except OperatorError as exc:
         print(f"error: {exc}")
         return 4

@@ -18,6 +18,7 @@ from pathlib import Path
 from missions.errors import MissionsError
 from missions.items import Flavour
 from missions.loader import load_scenario
+from missions.mavlink.signing import load_signing_key
 from mavlink_sim.config import COMPANION_PORT, GCS_PORT, SimConfig
 from mavlink_sim.server import build, serve
 from mavlink_sim.vehicle_records import Outcome
@@ -42,7 +43,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--gcs-port", type=int, default=GCS_PORT)
     run.add_argument("--companion-port", type=int, default=COMPANION_PORT)
     run.add_argument("--link", action="append", default=[], metavar="URL",
-                     help="udpout:HOST:PORT or udpin:HOST:PORT; replaces the default links")
+                     help="udpout:HOST:PORT or udpin:HOST:PORT, optionally ,policy="
+                          "require_signed|accept_unsigned (with a signing key); replaces the "
+                          "default links")
+    run.add_argument("--signing-key-file", default=None, metavar="FILE",
+                     help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
+                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
     run.add_argument("--log", type=Path, default=None, help="truth log (JSON lines)")
     run.add_argument("--outcome", type=Path, default=None, help="outcome record (JSON)")
     run.add_argument("--until", type=float, default=None, metavar="S",
@@ -62,6 +68,7 @@ def config_from(args: argparse.Namespace) -> SimConfig:
         gcs_port=args.gcs_port, companion_port=args.companion_port, links=tuple(args.link),
         log_path=args.log, outcome_path=args.outcome, until_s=args.until,
         exit_on_end=args.exit_on_end, gust_sigma_m_s=args.gust_sigma,
+        signing_key=load_signing_key(args.signing_key_file),
     )
 
 
@@ -88,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         format="%(name)s: %(message)s", stream=sys.stderr)
     try:
         config = config_from(args)
-    except (MissionsError, ValueError) as exc:
+    except (MissionsError, ValueError, OSError) as exc:
         print(f"mavlink-sim: {exc}", file=sys.stderr)
         return 2
     outcomes = asyncio.run(_run(config))

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from missions.items import Flavour
 from missions.scenario import Scenario
+from missions.mavlink.signing import SigningKey
 from mavlink_sim.endpoint_links import LinkSpec
 
 GCS_PORT = 14550
@@ -33,6 +34,8 @@ class SimConfig:
     physics_dt_s: float = 0.1
     tick_s: float = 0.01
     gust_sigma_m_s: float = 0.3
+    # MAVLink 2 signing: None runs unsigned (as before); each link's spec carries its policy.
+    signing_key: SigningKey | None = field(default=None, repr=False, compare=False)
     extra: dict[str, object] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:

@@ -17,6 +17,7 @@ from typing import Any
 from missions.items import Flavour, ItemRow
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.mission_server import MissionReplaced, MissionServer, ServerConfig
+from missions.mavlink.signing import SigningKey, secure_link
 from mavlink_sim.endpoint_commands import Commands
 from mavlink_sim.endpoint_links import UdpLink, new_parser, parse_datagram
 from mavlink_sim.endpoint_telemetry import Message, Telemetry
@@ -40,8 +41,8 @@ class _Capture:
 
 class VehicleEndpoint:
     def __init__(self, vehicle: SimVehicle, *, system_id: int, flavour: Flavour,
-                 links: list[UdpLink], unix_start_us: int, truth_log: TruthLog | None = None
-                 ) -> None:
+                 links: list[UdpLink], unix_start_us: int, truth_log: TruthLog | None = None,
+                 signing_key: SigningKey | None = None) -> None:
         self.vehicle = vehicle
         self.system_id = system_id
         self.flavour = flavour
@@ -58,6 +59,12 @@ class VehicleEndpoint:
                                      component_id=AUTOPILOT_COMPONENT),
             on_replaced=self._replaced)
         self._parsers = {id(link): new_parser() for link in links}
+        if signing_key is not None:
+            # Each link checks what it receives by its own policy; one state signs what we send.
+            for index, link in enumerate(links):
+                secure_link(self._parsers[id(link)], signing_key, policy=link.spec.policy,
+                            link_id=10 + index, sign_outgoing=False)
+            secure_link(self.mav, signing_key, policy="require_signed", link_id=10)
         self.routes: dict[tuple[int, int], set[int]] = {}
         self.sent: Counter[str] = Counter()
         self.received: Counter[str] = Counter()

@@ -17,6 +17,7 @@ from typing import Any
 os.environ.setdefault("MAVLINK20", "1")
 
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
+from missions.mavlink.signing import LinkPolicy  # noqa: E402
 
 log = logging.getLogger(__name__)
 INBOX_LIMIT = 20000
@@ -29,10 +30,27 @@ class LinkSpec:
     mode: str  # "udpout" or "udpin"
     host: str
     port: int
+    # What this link accepts once a signing key is configured (missions.mavlink.signing):
+    # require_signed (the default, GCS and companion links), require_signed:NAME,..., or
+    # accept_unsigned (a link marked for MAVSDK, which cannot sign).
+    policy: str = "require_signed"
 
     @classmethod
     def parse(cls, url: str, *, name: str) -> LinkSpec:
-        """``udpout:127.0.0.1:14550``, ``udpin:0.0.0.0:14560`` (``udpout://...`` too)."""
+        """``udpout:127.0.0.1:14550``, ``udpin:0.0.0.0:14560`` (``udpout://...`` too), with an
+        optional ``,policy=require_signed|accept_unsigned`` suffix."""
+        policy = "require_signed"
+        if "," in url:
+            url, _, option = url.partition(",")
+            key, _, value = option.partition("=")
+            if key.strip() != "policy" or not value.strip():
+                raise ValueError(f"link option {option!r}: expected policy=require_signed or "
+                                 "policy=accept_unsigned")
+            policy = value.strip()
+            try:
+                LinkPolicy.parse(policy)
+            except ValueError as exc:
+                raise ValueError(f"link {url!r}: {exc}") from None
         text = url.replace("://", ":")
         parts = text.split(":")
         if len(parts) != 3 or parts[0] not in ("udpout", "udpin"):
@@ -44,7 +62,7 @@ class LinkSpec:
             raise ValueError(f"link {url!r}: port {port_text!r} is not a number") from None
         if not 0 <= port <= 65535 or (mode == "udpout" and port == 0):
             raise ValueError(f"link {url!r}: port out of range")
-        return cls(name=name, mode=mode, host=host or "127.0.0.1", port=port)
+        return cls(name=name, mode=mode, host=host or "127.0.0.1", port=port, policy=policy)
 
     @property
     def url(self) -> str:

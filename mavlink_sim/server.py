@@ -61,7 +61,8 @@ async def build(config: SimConfig) -> list[VehicleEndpoint]:
         truth = _log_for(config, system_id)
         links = [await UdpLink(spec).open() for spec in config.link_specs(system_id)]
         ep = VehicleEndpoint(vehicle, system_id=system_id, flavour=config.flavour, links=links,
-                             unix_start_us=unix_start_us, truth_log=truth)
+                             unix_start_us=unix_start_us, truth_log=truth,
+                             signing_key=config.signing_key)
         if config.autostart or config.start_at_s is not None:
             ep.load_mission(original_rows(config.scenario, config.flavour))
             autostart(vehicle, config.scenario, config.flavour)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from missions.errors import MissionsError
 from missions.loader import load_scenario
+from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
 from missions.performance import PLANNER_ESTIMATE, PerformanceParams
 from onboard.agent import OnboardAgent
 from onboard.config import AgentConfig, ConfigError, load_config
@@ -47,6 +48,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--scenario", metavar="NAME", help="scenario name or file (pack, margins)")
     run.add_argument("--wait", type=float, default=15.0, metavar="S",
                      help="how long to wait for the vehicle (wall s)")
+    run.add_argument("--signing-key-file", metavar="FILE",
+                     help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
+                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
     run.add_argument("-v", "--verbose", action="store_true")
     return p
@@ -145,8 +149,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
-        config, params = build_config(args, dict(os.environ))
-    except (ConfigError, MissionsError, ValueError) as exc:
+        # The signing variables belong to missions.mavlink.signing, not to AgentConfig.
+        env = {k: v for k, v in os.environ.items() if k not in (ENV_KEY, ENV_KEY_FILE)}
+        config, params = build_config(args, env)
+        key = load_signing_key(args.signing_key_file)
+    except (ConfigError, MissionsError, ValueError, OSError) as exc:
         print(f"onboard: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     live = sys.stderr.isatty() and not args.plain
@@ -157,13 +164,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         console = Console(stderr=True)
     _logging(args.verbose, console)
     try:
-        link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells)
+        link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells,
+                                  signing_key=key)
     except OSError as exc:
         print(f"onboard: link.connect {config.link.connect!r}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     agent = OnboardAgent(link, config, params=params, ready_timeout_s=args.wait)
-    log.info("event=starting connect=%s gcs=%s sysid=%d compid=%d", config.link.connect,
-             config.link.gcs or "-", config.link.system_id, config.link.component_id)
+    log.info("event=starting connect=%s gcs=%s sysid=%d compid=%d signing=%s",
+             config.link.connect, config.link.gcs or "-", config.link.system_id,
+             config.link.component_id, "on" if key is not None else "off")
     try:
         return asyncio.run(serve(agent, live=live, console=console))
     except ExceptionGroup as group:

@@ -18,6 +18,7 @@ from pymavlink import mavutil  # noqa: E402
 
 from gcs.link.dispatch import Dispatcher  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -40,7 +41,8 @@ class MavLink:
     """One pymavlink connection: ``send`` from the loop, ``run`` feeds a Dispatcher."""
 
     def __init__(self, url: str, *, dispatcher: Dispatcher, source_system: int,
-                 source_component: int) -> None:
+                 source_component: int, signing_key: SigningKey | None = None,
+                 link_id: int = 1, signing_policy: str = "require_signed") -> None:
         self.url = check_url(url)
         self.name = url
         self._dispatcher = dispatcher
@@ -50,6 +52,9 @@ class MavLink:
         )
         self.mav = mavlink_for(self.conn, source_system=source_system,
                                source_component=source_component)
+        # After mavlink_for (it replaces conn.mav); refused frames arrive as BAD_DATA.
+        self.signed = signing_key is not None and secure_link(
+            self.conn, signing_key, policy=signing_policy, link_id=link_id)
         self.received = 0
         self.sent = 0
 

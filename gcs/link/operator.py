@@ -16,6 +16,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 
 MAV_CMD_COMPONENT_ARM_DISARM = 400
 MAV_CMD_MISSION_START = 300
@@ -50,13 +51,16 @@ def _command(conn: object, mav: object, *, target: int, command: int, params: li
 
 
 def arm_and_start(url: str, *, system_id: int = 1, wait_s: float = 10.0,
-                  source_system: int = 255, source_component: int = 190) -> StartResult:
+                  source_system: int = 255, source_component: int = 190,
+                  signing_key: SigningKey | None = None) -> StartResult:
     """Arm vehicle ``system_id`` and start its mission; raises OperatorError on refusal."""
     t0 = time.monotonic()
     conn = mavutil.mavlink_connection(url, source_system=source_system,
                                       source_component=source_component)
     try:
         mav = mavlink_for(conn, source_system=source_system, source_component=source_component)
+        if signing_key is not None:
+            secure_link(conn, signing_key, policy="require_signed", link_id=1)
         deadline = t0 + wait_s
         while True:
             left = deadline - time.monotonic()

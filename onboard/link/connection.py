@@ -18,6 +18,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +47,8 @@ class Connection:
     """``send`` from the loop; ``run`` hands every message to ``handler`` until cancelled."""
 
     def __init__(self, url: str, *, handler: Handler, source_system: int,
-                 source_component: int) -> None:
+                 source_component: int, signing_key: SigningKey | None = None,
+                 link_id: int = 20) -> None:
         self.url = check_url(url)
         self._handler = handler
         self.conn: Any = mavutil.mavlink_connection(
@@ -54,6 +56,9 @@ class Connection:
             autoreconnect=url.startswith("tcp:"))
         self.mav = mavlink_for(self.conn, source_system=source_system,
                                source_component=source_component)
+        # After mavlink_for (it replaces conn.mav); refused frames arrive as BAD_DATA.
+        self.signed = signing_key is not None and secure_link(
+            self.conn, signing_key, policy="require_signed", link_id=link_id)
         self.received = 0
         self.sent = 0
 

@@ -16,6 +16,7 @@ from typing import Any
 
 from missions.items import ItemRow
 from missions.mavlink.mission_client import DownloadClient
+from missions.mavlink.signing import SigningKey
 from missions.mavlink.transfer import ProtocolTimeouts, Succeeded
 from onboard.config import LinkConfig
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
@@ -46,14 +47,17 @@ _IDLE_WAKE_S = 0.05
 class MavlinkVehicleLink:
     def __init__(self, config: LinkConfig, *, series_cells: int,
                  mission_timeouts: ProtocolTimeouts = ProtocolTimeouts(),
-                 command_timeouts: CommandTimeouts = CommandTimeouts()) -> None:
+                 command_timeouts: CommandTimeouts = CommandTimeouts(),
+                 signing_key: SigningKey | None = None) -> None:
         self.config = config
         self._sysid, self._compid = config.system_id, config.component_id
         self._gcs_ids = (config.gcs_system_id, config.gcs_component_id)
         self.vehicle = Connection(config.connect, handler=self._on_message,
-                                  source_system=self._sysid, source_component=self._compid)
+                                  source_system=self._sysid, source_component=self._compid,
+                                  signing_key=signing_key, link_id=20)
         self.gcs = Connection(config.gcs, handler=self._on_message, source_system=self._sysid,
-                              source_component=self._compid) if config.gcs else None
+                              source_component=self._compid, signing_key=signing_key,
+                              link_id=21) if config.gcs else None
         self._telemetry = TelemetryAssembler(system_id=self._sysid, series_cells=series_cells)
         self._budgets = BudgetsAssembler()
         self._commands = CommandSender(mav=lambda: self.vehicle.mav, send=self.vehicle.send,

@@ -1,0 +1,1 @@
+"""Issue 9: signing wired into every part, crashes and restarts."""

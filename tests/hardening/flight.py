@@ -1,0 +1,111 @@
+"""A flight of the real simulator (a process, signed with the test key) from shortly before the
+default scenario's cell loss, the agent in process with the same key, and a pymavlink GCS played
+by the test. The vehicle clock drops to real time while it holds, so a 3 s plan timeout is 3 s."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from missions.loader import load_scenario
+from missions.mavlink.signing import SigningKey
+from onboard.agent import AgentEvent, OnboardAgent
+from onboard.config import AgentConfig
+from onboard.link.modes import Autopilot, Mode, decode_mode
+from onboard.link.vehicle import MavlinkVehicleLink
+from tests.hardening.procs import Procs
+from tests.hardening.signed import KEY, client, key_file
+from tests.mavlink_sim.live import free_udp_port
+
+PLAN_TIMEOUT_S = 3.0
+
+
+@dataclass
+class Flight:
+    companion_port: int = 0
+    events: list[AgentEvent] = field(default_factory=list)
+    gcs: list[tuple[float, Any]] = field(default_factory=list)
+    agent: OnboardAgent | None = None
+
+    def first(self, kind: str, action: Any = None) -> AgentEvent:
+        return next(e for e in self.events if e.kind == kind
+                    and (action is None or e.action is action))
+
+    def has(self, kind: str, detail: str | None = None) -> bool:
+        return any(e.kind == kind and (detail is None or e.detail == detail)
+                   for e in self.events)
+
+    def modes_seen(self) -> list[Mode]:
+        return [decode_mode(m.custom_mode, Autopilot.PX4) for _, m in self.gcs
+                if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1]
+
+
+GcsPlay = Callable[[Any, Any, Flight], None]  # (GCS connection, REPLAN_REQUEST, flight)
+
+
+def signed_sim(procs: Procs, tmp: Path, *, gcs_port: int, companion_port: int,
+               start_at_s: float = 195.0, speedup: float = 10.0) -> Any:
+    return procs.start("sim", [
+        "mavlink_sim", "run", "--scenario", "default", "--autostart", "--start-at",
+        str(start_at_s), "--speedup", str(speedup), "--link", f"udpout:127.0.0.1:{gcs_port}",
+        "--link", f"udpout:127.0.0.1:{companion_port}", "--signing-key-file",
+        str(key_file(tmp))])
+
+
+def fly(procs: Procs, tmp: Path, *, done: Callable[[Flight], bool],
+        answer: GcsPlay | None = None, key: SigningKey | None = KEY,
+        wall_limit_s: float = 30.0) -> Flight:
+    gcs_port, companion_port = free_udp_port(), free_udp_port()
+    sim = signed_sim(procs, tmp, gcs_port=gcs_port, companion_port=companion_port)
+    gcs = client(f"udpin:127.0.0.1:{gcs_port}", key=KEY)
+    spec = load_scenario("default")
+    base = AgentConfig.from_scenario(spec)
+    config = dataclasses.replace(
+        base, link=dataclasses.replace(base.link, connect=f"udpin:127.0.0.1:{companion_port}"),
+        policy=dataclasses.replace(base.policy, plan_timeout_s=PLAN_TIMEOUT_S))
+    flight = Flight(companion_port=companion_port)
+
+    async def play_gcs() -> None:
+        loop = asyncio.get_running_loop()
+        next_beat = 0.0
+        while True:
+            now = loop.time()
+            if now >= next_beat:
+                gcs.mav.heartbeat_send(6, 8, 0, 0, 4)
+                next_beat = now + 1.0
+            while (msg := gcs.recv_msg()) is not None:
+                if msg.get_type() == "BAD_DATA":
+                    continue
+                flight.gcs.append((loop.time(), msg))
+                if msg.get_type() == "REPLAN_REQUEST" and answer is not None:
+                    if sum(m.get_type() == "REPLAN_REQUEST" for _, m in flight.gcs) == 1:
+                        await asyncio.to_thread(answer, gcs, msg, flight)
+            await asyncio.sleep(0.002)
+
+    async def main() -> None:
+        link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells,
+                                  signing_key=key)
+        agent = OnboardAgent(link, config, params=spec.vehicle.planner_params,
+                             observer=flight.events.append, ready_timeout_s=15.0)
+        flight.agent = agent
+        loop = asyncio.get_running_loop()
+        async with asyncio.TaskGroup() as tg:
+            tasks = [tg.create_task(agent.run()), tg.create_task(play_gcs())]
+            deadline = loop.time() + wall_limit_s
+            while not done(flight) and loop.time() < deadline:
+                await asyncio.sleep(0.05)
+            for t in tasks:
+                t.cancel()
+
+    try:
+        asyncio.run(main())
+    finally:
+        gcs.close()
+        sim.stop()
+    assert done(flight), f"flight did not get there; events: {flight.events}\n" \
+                         f"sim: {sim.text()[-1500:]}"
+    return flight

@@ -1,0 +1,102 @@
+"""The parts as real processes (``mavlink-sim``, ``onboard``, ``gcs``), logs in files, torn down
+by pid (SIGTERM, then SIGKILL) whatever the test does."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@dataclass
+class Proc:
+    name: str
+    popen: subprocess.Popen[bytes]
+    log_path: Path
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def text(self) -> str:
+        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
+
+    def wait_line(self, pattern: str, timeout_s: float, *, after: int = 0) -> str:
+        """The first log line (from character ``after`` on) that matches ``pattern``."""
+        rx = re.compile(pattern)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            for line in self.text()[after:].splitlines():
+                if rx.search(line):
+                    return line
+            if not self.alive():
+                raise AssertionError(f"{self.name} exited ({self.popen.returncode}) before "
+                                     f"{pattern!r}:\n{self.text()[-3000:]}")
+            time.sleep(0.05)
+        raise AssertionError(f"{self.name} did not log {pattern!r} in {timeout_s} s:\n"
+                             f"{self.text()[-3000:]}")
+
+    def kill(self) -> None:
+        """SIGKILL: a crash, no clean-up in the process."""
+        if self.alive():
+            os.kill(self.popen.pid, signal.SIGKILL)
+            self.popen.wait(5)
+
+    def stop(self, grace_s: float = 5.0) -> None:
+        if self.alive():
+            self.popen.send_signal(signal.SIGTERM)
+            try:
+                self.popen.wait(grace_s)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait(5)
+
+
+class Procs:
+    def __init__(self, log_dir: Path) -> None:
+        self.log_dir = log_dir
+        self.procs: list[Proc] = []
+
+    def start(self, name: str, argv: list[str], *, env: dict[str, str] | None = None) -> Proc:
+        log_path = self.log_dir / f"{name}.{len(self.procs)}.log"
+        full_env = {**os.environ, "MAVLINK20": "1", "PYTHONUNBUFFERED": "1",
+                    "PYTHONPATH": str(ROOT), **(env or {})}
+        for var in ("UAV_REPLAN_SIGNING_KEY", "UAV_REPLAN_SIGNING_KEY_FILE"):
+            if env is None or var not in env:
+                full_env.pop(var, None)
+        with open(log_path, "wb") as fh:
+            popen = subprocess.Popen([sys.executable, "-m", *argv], cwd=ROOT, env=full_env,
+                                     stdout=fh, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL)
+        proc = Proc(name=name, popen=popen, log_path=log_path)
+        self.procs.append(proc)
+        return proc
+
+    def run(self, name: str, argv: list[str], *, env: dict[str, str] | None = None,
+            timeout_s: float = 60.0) -> Proc:
+        """Start and wait for exit; AssertionError with the log on a non-zero code."""
+        proc = self.start(name, argv, env=env)
+        proc.popen.wait(timeout_s)
+        assert proc.popen.returncode == 0, f"{name} exited {proc.popen.returncode}:\n{proc.text()}"
+        return proc
+
+    def stop_all(self) -> None:
+        for proc in reversed(self.procs):
+            proc.stop()
+
+
+@contextmanager
+def processes(log_dir: Path) -> Iterator[Procs]:
+    group = Procs(log_dir)
+    try:
+        yield group
+    finally:
+        group.stop_all()
