@@ -36,7 +36,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--out", type=Path, default=Path("out"))
     w.set_defaults(handler=_sweep)
     o = kinds.add_parser("op", help="classic OP instances and our exports: GA, exact, OR-Tools, PyVRP")
-    o.add_argument("rest", nargs=argparse.REMAINDER)
+    o.add_argument("--solvers", default=None, help="comma-separated: ga, exact, ortools, pyvrp")
+    o.add_argument("--time-limits", default="1,5", help="seconds, comma-separated")
+    o.add_argument("--instances", default="*", help="glob on instance names")
+    o.add_argument("--out", type=Path, default=Path("out"))
     o.set_defaults(handler=_op)
 
 
@@ -186,4 +189,8 @@ def _plot_sweep(results: list[dict[str, object]], path: Path) -> None:
 def _op(args: argparse.Namespace) -> int:
     from gcs.bench.op import main as op_main
 
-    return int(op_main(args.rest))
+    argv = ["--time-limits", args.time_limits, "--instances", args.instances,
+            "--out", str(args.out)]
+    if args.solvers:
+        argv += ["--solvers", args.solvers]
+    return int(op_main(argv))
