@@ -15,6 +15,7 @@ gives the true end of discharge that the prediction made at fault + 60 s is scor
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import statistics
@@ -29,12 +30,14 @@ from mavlink_sim.battery import (
     AgingParams, PackSpec, PackState, ParallelCellLoss, ParasiticLoad, SeriesCellLoss,
     apply_fault, new_pack, step,
 )
+from mavlink_sim.battery.cell import CellParams
+from mavlink_sim.vehicle_world import pack_spec_for
 from missions.loader import load_scenario
 from missions.performance import (
     GRAVITY_M_S2, PLANNER_ESTIMATE, TRUTH, FlightCondition, level_power_w, segment_resources,
     wind_speed_from_force,
 )
-from missions.scenario import FaultType, Scenario
+from missions.scenario import BatterySpec, FaultType, Scenario
 from missions.trajectory import environment_nodes, original_route_ids
 from onboard.bench import FlightOutcome, summarise
 from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
@@ -76,10 +79,11 @@ class FlightSpec:
     wind_force_n: float = 2.5
     wind_from_deg: float = 250.0
     fault: InjectedFault | None = None
+    # The shipped scenarios' pack: 4S4P of 2.2 Ah cells to a 2.5 V cut-off.
     series_cells: int = 4
-    # 4S5P is the smallest layout of this cell that flies the default mission at 80 flights in a
-    # 3.5 N wind from any direction (4S4P: 900-1600 s to cut-off; the scenarios' 4S3P far less).
-    parallel_cells: int = 5
+    parallel_cells: int = 4
+    cell_capacity_ah: float = 2.2
+    cell_cutoff_v: float = 2.5
     noise: Noise = field(default_factory=Noise)
     dt_s: float = 1.0
 
@@ -181,13 +185,17 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
     mission = mission or default_mission()
     rng = np.random.default_rng(spec.seed)
     noise_rng = np.random.default_rng(spec.seed + 10_000)
-    pack = new_pack(PackSpec(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
-                             aging=AgingParams()), past_flights=spec.past_flights, rng=rng)
+    battery = BatterySpec(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
+                          cell_capacity_ah=spec.cell_capacity_ah, cell_cutoff_v=spec.cell_cutoff_v)
+    pack = new_pack(pack_spec_for(battery), past_flights=spec.past_flights, rng=rng)
+    # The agent knows the datasheet (capacity, cut-off), never the truth pack's aged parameters.
+    cell = dataclasses.replace(NEW_CELL, capacity_ah=spec.cell_capacity_ah,
+                               cutoff_v=spec.cell_cutoff_v)
     speed = wind_speed_from_force(spec.wind_force_n, TRUTH)
     toward = math.radians(spec.wind_from_deg + 180.0)
     wind = np.array([speed * math.sin(toward), speed * math.cos(toward)])
     monitor = HealthMonitor(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
-                            cell=NEW_CELL, items=mission.items, launch_enu_m=mission.launch_enu_m,
+                            cell=cell, items=mission.items, launch_enu_m=mission.launch_enu_m,
                             params=PLANNER_ESTIMATE, budgets=mission.budgets,
                             rng=np.random.default_rng(spec.seed + 20_000))
     policy, policy_config = PolicyState(), PolicyConfig()
@@ -368,53 +376,121 @@ def _log(o: FlightOutcome, spec: FlightSpec) -> None:
           file=sys.stderr)
 
 
-def fit_cell() -> None:
-    """Re-derive the agent's new-cell model from a characterisation of a new simulated cell."""
-    from scipy.optimize import least_squares
+BENCH_FLOOR_V = 2.5  # the datasheet's discharge floor: the characterisation goes down to it
+FIT_RATES_C = (0.5, 1.0, 1.5, 2.0, 2.5)  # constant-current discharges to the floor
+LOW_SOC_WEIGHT = 3.0
+# C/10 for the OCV: slower lets the cell's self-discharge (uncounted) skew soc near empty.
+OCV_RATE_DIV = 10.0
 
-    from onboard.estimators.cell_model import ocv_v
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CellFit:
+    """A new cell's characterisation: the OCV table and the ECM fitted to the discharges."""
+
+    soc_grid: tuple[float, ...]
+    ocv_grid_v: tuple[float, ...]
+    capacity_ah: float  # charge the OCV discharge delivered to the floor
+    r0_ohm: float
+    r1_ohm: float
+    tau1_s: float
+    low_soc_gain: float
+    low_soc_rate: float
+    rms_mv: float
+    low_rms_mv: float  # over the samples below soc 0.1, where a loaded cell meets the floor
+
+
+def _bench_discharge(currents: list[float], dt_s: float, *, floor_v: float) -> np.ndarray:
+    """(current A, terminal V, charge drawn Ah) per step of a NEW simulated cell, to the floor."""
     flat = AgingParams(capacity_spread_new=0.0, capacity_spread_per_flight=0.0,
                        resistance_spread_new=0.0, resistance_spread_per_flight=0.0)
-    spec = PackSpec(series_cells=1, parallel_cells=1, aging=flat)
+    cell = dataclasses.replace(CellParams(), cutoff_v=floor_v)
+    pack = new_pack(PackSpec(series_cells=1, parallel_cells=1, cell=cell, aging=flat),
+                    past_flights=0, rng=np.random.default_rng(0))
+    rows = []
+    for i in currents:
+        pack = step(pack, power_w=max(i * pack.voltage_v, 0.0), dt_s=dt_s)
+        if pack.at_cutoff:
+            break
+        rows.append((pack.current_a, pack.voltage_v, pack.charge_drawn_ah))
+    return np.array(rows)
 
-    def discharge(currents: list[float], dt: float) -> np.ndarray:
-        pack = new_pack(spec, past_flights=0, rng=np.random.default_rng(0))
-        rows = []
-        for i in currents:
-            pack = step(pack, power_w=max(i * pack.voltage_v, 0.0), dt_s=dt)
-            rows.append((pack.current_a, pack.voltage_v, pack.charge_drawn_ah))
-            if pack.at_cutoff:
-                break
-        return np.array(rows)
 
-    cap = NEW_CELL.capacity_ah
-    slow = discharge([cap / 50.0] * 20000, 10.0)
-    grid = np.linspace(0.0, 1.0, 41)
-    soc = 1.0 - slow[:, 2] / cap
-    table = np.interp(grid, soc[::-1], (slow[:, 1] + slow[:, 0] * 0.124)[::-1])
-    print("ocv table (soc 0..1 step 0.025):", np.round(table, 4).tolist())
-    rng = np.random.default_rng(1)
-    currents: list[float] = []
-    while len(currents) < 4000:
-        currents += [float(rng.uniform(0.5, 6.0))] * int(rng.integers(10, 80))
-    dyn = discharge(currents, 1.0)
-    i, v, s = dyn[:, 0], dyn[:, 1], 1.0 - dyn[:, 2] / cap
+def _ecm_voltage(theta: np.ndarray, runs: list[tuple[np.ndarray, np.ndarray]],
+                 soc_grid: np.ndarray, ocv_grid: np.ndarray, dt_s: float) -> np.ndarray:
+    """The agent's ECM (cell_model's equations) over each run (current, soc), concatenated."""
+    from scipy.signal import lfilter
 
-    def model(theta: np.ndarray) -> np.ndarray:
-        r0, r1, tau, gain, rate = theta
-        keep = math.exp(-1.0 / tau)
-        v1 = 0.0
-        out = np.empty_like(i)
-        for k in range(len(i)):
-            v1 = v1 * keep + i[k] * r1 * (1.0 - keep)
-            out[k] = ocv_v(s[k]) - i[k] * r0 * (1.0 + gain * math.exp(-rate * s[k])) - v1
-        return out
+    from onboard.estimators.cell_model import ocv_from_table
 
-    fit = least_squares(lambda th: model(th) - v, [0.07, 0.05, 12.0, 3.0, 37.0],
-                        bounds=([0, 0, 1, 0, 1], [1, 1, 100, 50, 200]))
-    print("r0, r1, tau1, low_soc_gain, low_soc_rate:", np.round(fit.x, 4).tolist(),
-          f"rms {1000 * float(np.sqrt(np.mean(fit.fun**2))):.1f} mV")
+    r0, r1, tau, gain, rate = theta
+    keep = math.exp(-dt_s / tau)
+    out = []
+    for i, s in runs:
+        v1 = lfilter([r1 * (1.0 - keep)], [1.0, -keep], i)
+        growth = 1.0 + gain * np.exp(-rate * np.maximum(s, -0.05))
+        out.append(ocv_from_table(s, soc_grid, ocv_grid) - i * r0 * growth - v1)
+    return np.concatenate(out)
+
+
+def characterise_cell(*, floor_v: float = BENCH_FLOOR_V, seed: int = 1) -> CellFit:
+    """Fit the agent's ECM to a new simulated cell discharged to ``floor_v``.
+
+    The OCV table comes from a C/10 discharge (its small I R drop added back with the fitted
+    resistance, two passes), the dynamics from a pulsed 0.2-2.8 C discharge and constant-current
+    discharges at ``FIT_RATES_C``, each to the floor: the constant-current ones are what pins
+    the resistance's rise near empty, where a loaded cell meets the floor.
+    """
+    from scipy.optimize import least_squares
+
+    cap = CellParams().capacity_ah
+    rested_v = float(_bench_discharge([0.0], 1.0, floor_v=floor_v)[0, 1])
+    slow = _bench_discharge([cap / OCV_RATE_DIV] * 40000, 5.0, floor_v=floor_v)
+    slow_soc = 1.0 - slow[:, 2] / cap
+    near_empty = np.array([0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04])
+    grid = np.unique(np.round(np.concatenate(
+        [[slow_soc[-1]], near_empty[near_empty > slow_soc[-1] + 1e-4],
+         np.linspace(0.05, 1.0, 39)]), 6))
+    rng = np.random.default_rng(seed)
+    pulses: list[float] = []
+    while len(pulses) < 5000:
+        pulses += [float(rng.uniform(0.2, 2.8) * cap)] * int(rng.integers(10, 80))
+    discharges = [_bench_discharge(pulses, 1.0, floor_v=floor_v)]
+    discharges += [_bench_discharge([rate * cap] * 8000, 1.0, floor_v=floor_v)
+                   for rate in FIT_RATES_C]
+    runs = [(d[:, 0], 1.0 - d[:, 2] / cap) for d in discharges]
+    measured = np.concatenate([d[:, 1] for d in discharges])
+    # The last tenth of the charge is where a loaded cell meets the floor: weigh it up.
+    weight = np.where(np.concatenate([s for _, s in runs]) < 0.15, LOW_SOC_WEIGHT, 1.0)
+    theta = np.array([0.055, 0.068, 10.0, 3.0, 37.0])
+    for _ in range(3):  # OCV with the current fit's resistance added back, then refit
+        r0, r1, _, gain, rate = theta
+        drop = slow[:, 0] * (r0 * (1.0 + gain * np.exp(-rate * np.maximum(slow_soc, -0.05))) + r1)
+        table = np.interp(grid, slow_soc[::-1], (slow[:, 1] + drop)[::-1])
+        table[-1] = rested_v  # full: the voltage at rest before the discharge
+        fit = least_squares(
+            lambda th: weight * (_ecm_voltage(th, runs, grid, table, 1.0) - measured), theta,
+            bounds=([1e-4, 1e-4, 1.0, 0.0, 1.0], [1.0, 1.0, 100.0, 200.0, 300.0]))
+        theta = fit.x
+    resid = fit.fun / weight
+    low = np.concatenate([s for _, s in runs]) < 0.1
+    return CellFit(
+        soc_grid=tuple(float(v) for v in grid), ocv_grid_v=tuple(float(v) for v in table),
+        capacity_ah=float(slow[-1, 2]), r0_ohm=float(theta[0]), r1_ohm=float(theta[1]),
+        tau1_s=float(theta[2]), low_soc_gain=float(theta[3]), low_soc_rate=float(theta[4]),
+        rms_mv=1000.0 * float(np.sqrt(np.mean(resid**2))),
+        low_rms_mv=1000.0 * float(np.sqrt(np.mean(resid[low] ** 2))),
+    )
+
+
+def fit_cell(*, floor_v: float = BENCH_FLOOR_V) -> None:
+    """Print the agent's new-cell model as re-derived from a new simulated cell."""
+    fit = characterise_cell(floor_v=floor_v)
+    print(f"floor {floor_v} V; C/{OCV_RATE_DIV:.0f} capacity to the floor {fit.capacity_ah:.4f} Ah")
+    print("_SOC_GRID =", [round(v, 6) for v in fit.soc_grid])
+    print("_OCV_GRID_V =", [round(v, 4) for v in fit.ocv_grid_v])
+    print(f"r0_ohm={fit.r0_ohm:.4f} r1_ohm={fit.r1_ohm:.4f} tau1_s={fit.tau1_s:.2f} "
+          f"low_soc_gain={fit.low_soc_gain:.3f} low_soc_rate={fit.low_soc_rate:.2f}")
+    print(f"rms {fit.rms_mv:.1f} mV, below soc 0.1 {fit.low_rms_mv:.1f} mV")
 
 
 def main(argv: list[str] | None = None) -> int:

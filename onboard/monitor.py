@@ -25,6 +25,14 @@ from onboard.faults import DetectedFault, DetectorParams, FaultDetector
 from onboard.policy import FaultReport, Health
 from onboard.telemetry import TelemetrySample
 
+# The battery filter's band is mostly its prior (a new pack's capacity +- 12 %) until it has seen
+# a few minutes of load: a shortfall is not called on it before then (faults still are).
+BATTERY_SETTLE_S = 180.0
+# The end-of-discharge band's draws: the same standard normals at every assessment (common random
+# numbers), so the band moves with the estimate, not with the sampling; the 5th percentile of a
+# few dozen fresh draws jumped by +-5 % between assessments and called shortfalls on that alone.
+EOD_DRAWS = 64
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Assessment:
@@ -40,6 +48,7 @@ class Assessment:
     power_scale: float
     position_enu_m: tuple[float, float, float]
     cruise_speed_m_s: float
+    battery_age_s: float = math.inf  # how long the battery filter has been running
 
     def health(self) -> Health:
         """The policy's view of this assessment."""
@@ -54,6 +63,7 @@ class Assessment:
             ground_speed_m_s=self.cruise_speed_m_s * self.speed_factor,
             wind_east_m_s=self.wind.east_m_s, wind_north_m_s=self.wind.north_m_s,
             speed_factor=self.speed_factor, parasitic_power_w=self.parasitic_power_w,
+            battery_settled=self.battery_age_s >= BATTERY_SETTLE_S,
             faults=tuple(FaultReport(type=f.type, magnitude=f.magnitude, key=fault_key(f))
                          for f in self.faults),
         )
@@ -73,6 +83,7 @@ class HealthMonitor:
                  detector_params: DetectorParams | None = None) -> None:
         self._params = params
         self._rng = rng
+        self._eod_seed = int(rng.integers(1 << 31))
         self.battery = BatteryEstimator(series_cells=series_cells, parallel_cells=parallel_cells,
                                         cell=cell, params=filter_params)
         self.wind = WindEstimator()
@@ -109,13 +120,15 @@ class HealthMonitor:
                                     speed_factor=self._speed_factor, extra_power_w=extra_w)
         scale = self.detector.power_bias
         mission = self.mission.update(self._sample, now_s, condition=condition, power_scale=scale)
-        eod = predict_eod(self.battery.estimate, mission.profile, rng=self._rng)
+        eod = predict_eod(self.battery.estimate, mission.profile,
+                          rng=np.random.default_rng(self._eod_seed), draws=EOD_DRAWS)
         amps = self._parasitic_a if self._sensed else self.battery.estimate.extra_current_a
         return Assessment(time_s=now_s, battery=eod, mission=mission, wind=wind,
                           faults=self.detector.faults, speed_factor=self._speed_factor,
                           parasitic_power_w=amps * volts, power_scale=scale,
                           position_enu_m=self._sample.position_enu_m,
-                          cruise_speed_m_s=self._params.cruise_speed_m_s)
+                          cruise_speed_m_s=self._params.cruise_speed_m_s,
+                          battery_age_s=self.battery.estimate.age_s)
 
     def _reconfigure(self, fault: DetectedFault) -> None:
         if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":

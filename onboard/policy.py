@@ -5,7 +5,8 @@ state and one action; the agent calls it every 10 s of vehicle time and whenever
 REPLAN_STATUS or a mission download arrives. DESIGN.md's steps 2 and 4:
 
 - trigger on a newly isolated fault, or when the battery's end of discharge (its low band) falls
-  short of the rest of the mission plus ``margin_frac``; one replan per fault; after a trigger the
+  short of the rest of the mission plus ``margin_frac`` (only once the battery estimate has
+  settled: for its first minutes the band is the filter's prior, not a measurement); one replan per fault; after a trigger the
   shortfall trigger re-arms only once the estimate clears need plus margin plus hysteresis, and
   never sooner than ``min_replan_interval_s`` after a resume; at most ``max_replans`` per flight;
 - resume only on an UPLOADED status for the request in flight whose count and CRC32 match the
@@ -118,6 +119,8 @@ class Health:
     speed_factor: float = 1.0
     parasitic_power_w: float = 0.0
     faults: tuple[FaultReport, ...] = ()
+    # False while the battery band is still mostly the filter's prior: no shortfall call on it.
+    battery_settled: bool = True
 
     def short_of(self, need_time_s: float, need_energy_wh: float, margin: float) -> bool:
         energy_low = self.battery_energy_wh - self.battery_energy_std_wh
@@ -221,7 +224,8 @@ def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
         health.need_time_s, health.need_energy_wh, config.margin_frac + config.hysteresis_frac)
     state = replace(state, shortfall_armed=armed)
     fresh = [f for f in health.faults if f.key not in state.handled_faults]
-    short = (armed and now_s - state.last_resume_s >= config.min_replan_interval_s
+    short = (armed and health.battery_settled
+             and now_s - state.last_resume_s >= config.min_replan_interval_s
              and health.short_of(health.need_time_s, health.need_energy_wh, config.margin_frac))
     if not fresh and not short:
         return Decision(state=state, action=CONTINUE)

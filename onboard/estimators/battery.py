@@ -17,6 +17,7 @@ lower soc, a higher resistance) does not linger in the estimates.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from collections.abc import Callable
@@ -25,7 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from onboard.estimators.cell_model import NEW_CELL, CellModel, ocv_v, series_resistance_factor
+from onboard.estimators.cell_model import (
+    NEW_CELL, CellModel, ocv_slope_v, ocv_v, series_resistance_factor,
+)
 from onboard.estimators.ukf import SigmaWeights, ukf_step
 from onboard.telemetry import TelemetrySample
 
@@ -35,6 +38,10 @@ N_STATES = 5
 _SECONDS_PER_HOUR = 3600.0
 # A group below this reads as shorted (a series cell loss), not as an empty cell.
 SHORTED_GROUP_V = 1.5
+# soc from one voltage reading: at rest, its noise and the model error over the OCV's slope;
+# under load, plus the uncertainty of the I R drop added back, up to the loaded maximum.
+INIT_SOC_STD = 0.03
+LOADED_INIT_SOC_STD = 0.08
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -72,6 +79,12 @@ class BatteryEstimate:
     innovation_v: Array  # measured minus predicted group voltage, before the update
     innovation_std_v: Array
     current_a: float  # the measured current this sample used
+    started_s: float = math.nan  # when the filter took its first sample (vehicle time)
+
+    @property
+    def age_s(self) -> float:
+        """How long the filter has been running: its band is its prior's for the first minutes."""
+        return self.time_s - self.started_s if math.isfinite(self.started_s) else 0.0
 
     @property
     def soc(self) -> Array:
@@ -130,6 +143,7 @@ class BatteryEstimator:
         self._mean: Array | None = None
         self._cov: Array | None = None
         self._last_s: float | None = None
+        self._started_s = math.nan
         self._estimate: BatteryEstimate | None = None
         # (time, volts, current, mean after, cov after) of recent samples, for rewinds.
         self._history: deque[tuple[float, Array, float, Array, Array]] = deque(maxlen=120)
@@ -166,6 +180,7 @@ class BatteryEstimator:
         before = [h for h in self._history if onset_s is not None and h[0] < onset_s]
         if not before:
             change()
+            self._republish()
             return
         replay = [h for h in self._history if h[0] >= onset_s]  # type: ignore[operator]
         t0, _, _, mean, cov = before[-1]
@@ -175,6 +190,17 @@ class BatteryEstimator:
         change()
         for t, volts, current, _, _ in replay:
             self._advance(volts, current, t)
+        self._republish()
+
+    def _republish(self) -> None:
+        """The estimate again from the corrected state: what ``assess`` reads next must be it."""
+        if self._estimate is None or self._mean is None or self._cov is None:
+            return
+        self._estimate = dataclasses.replace(
+            self._estimate, active=tuple(bool(a) for a in self._active),
+            parallel_live=tuple(int(p) for p in self._live),
+            mean=_frozen(self._mean), cov=_frozen(self._cov),
+            innovation_v=_frozen(np.where(self._active, self._estimate.innovation_v, 0.0)))
 
     def update(self, sample: TelemetrySample, now_s: float) -> BatteryEstimate:
         volts = np.asarray(sample.cell_voltages_v, dtype=np.float64)
@@ -189,13 +215,14 @@ class BatteryEstimator:
             parallel_live=tuple(int(p) for p in self._live), cell=self._cell,
             mean=_frozen(self._mean), cov=_frozen(self._cov),
             innovation_v=_frozen(innovation), innovation_std_v=_frozen(np.sqrt(s)),
-            current_a=float(sample.current_a),
+            current_a=float(sample.current_a), started_s=self._started_s,
         )
         return self._estimate
 
     def _advance(self, volts: Array, current: float, now_s: float) -> tuple[Array, Array]:
         if self._mean is None or self._cov is None or self._last_s is None:
             self._initialise(volts, current)
+            self._started_s = now_s
             innovation = np.zeros_like(volts)
             s = np.full_like(volts, self._params.voltage_noise_v**2)
         else:
@@ -207,20 +234,29 @@ class BatteryEstimator:
         return innovation, s
 
     def _initialise(self, volts: Array, current: float) -> None:
+        """Soc from the voltage with the new cell's I R drop added back (never above full)."""
         p, cell = self._params, self._cell
         r_total = (cell.r0_ohm + cell.r1_ohm) / self._live
-        rest_v = volts + current * r_total
+        # The R-C pair is anywhere between empty (the load has just come on: a take-off) and
+        # charged (a steady load): start half way, that wide.
+        v1 = 0.5 * current * cell.r1_ohm / self._live
+        rest_v = volts + current * cell.r0_ohm / self._live + v1
         grid = np.linspace(-0.05, 1.0, 421)
         soc = np.interp(rest_v, ocv_v(grid), grid)
+        # The I R drop added back is as uncertain as the aged resistance (res_scale_std).
+        slope = ocv_slope_v(soc)
+        drop_std = abs(current) * r_total * p.res_scale_std / np.maximum(slope, 0.2)
+        soc_std = np.minimum(np.hypot(INIT_SOC_STD, drop_std), LOADED_INIT_SOC_STD)
         g = volts.size
         self._mean = np.zeros((g, N_STATES))
         self._mean[:, SOC] = soc
-        self._mean[:, V1] = current * cell.r1_ohm / self._live
+        self._mean[:, V1] = v1
         self._mean[:, CAP] = 1.0
         self._mean[:, RES] = 1.0
-        soc_std = 0.03 if abs(current) < 1.0 else 0.08
-        diag = [soc_std**2, 0.02**2, p.cap_scale_std**2, p.res_scale_std**2, 1e-8]
+        diag = [0.0, 0.02**2, p.cap_scale_std**2, p.res_scale_std**2, 1e-8]
         self._cov = np.tile(np.diag(diag), (g, 1, 1))
+        self._cov[:, SOC, SOC] = soc_std**2
+        self._cov[:, V1, V1] = 0.02**2 + v1**2
 
     def _step(self, volts: Array, current: float, dt: float) -> tuple[Array, Array, Array, Array]:
         assert self._mean is not None and self._cov is not None

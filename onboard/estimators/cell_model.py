@@ -2,9 +2,13 @@
 
     v = ocv(soc) - i r0 (1 + a exp(-b soc)) - v1,    dv1/dt = (i r1 - v1) / tau1
 
-This is a new cell's characterisation, the way a bench test would measure it: the OCV table from
-a C/50 discharge and (r0, r1, tau1, a, b) from a least-squares fit to a pulsed 0.2-2.8 C discharge
-to cut-off (``bench/bench_onboard.py fit-cell`` re-derives them; the RMS voltage error was 6.7 mV).
+This is a new cell's characterisation, the way a bench test would measure it, down to the
+datasheet's 2.5 V floor: the OCV table from a C/10 discharge (its I R drop added back), and
+(r0, r1, tau1, a, b) from a least-squares fit to a pulsed 0.2-2.8 C discharge and to 0.5-2.5 C
+constant-current discharges, each to the floor (``bench/bench_onboard.py fit-cell`` re-derives
+them; RMS voltage error 5.0 mV overall, 12.7 mV below soc 0.1, where a loaded cell meets the
+floor). The earlier fit stopped at 3.0 V and extrapolated below it, which misplaced the end of
+discharge at a 2.5 V cut-off.
 Aging is not in here: the filter estimates a capacity scale and a resistance scale per series
 group. ``soc`` is 1 minus the charge drawn over the nominal capacity; it may go slightly negative.
 """
@@ -17,13 +21,20 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-# Below the last measured point the curve falls off a cliff; a steep line keeps it monotone.
-_SOC_GRID = np.concatenate([[-0.05], np.linspace(0.0, 1.0, 41)])
+# ``bench/bench_onboard.py fit-cell``: C/10 to the 2.5 V floor, finer where the cell empties.
+# Below the first point the first segment's slope continues (steep: the curve falls off a cliff).
+_SOC_GRID = np.array([
+    -0.002119, 0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05, 0.075, 0.1, 0.125,
+    0.15, 0.175, 0.2, 0.225, 0.25, 0.275, 0.3, 0.325, 0.35, 0.375, 0.4, 0.425, 0.45, 0.475, 0.5,
+    0.525, 0.55, 0.575, 0.6, 0.625, 0.65, 0.675, 0.7, 0.725, 0.75, 0.775, 0.8, 0.825, 0.85,
+    0.875, 0.9, 0.925, 0.95, 0.975, 1.0,
+])
 _OCV_GRID_V = np.array([
-    2.5, 2.93, 3.3776, 3.5454, 3.6082, 3.6417, 3.6632, 3.6788, 3.6913, 3.702, 3.7116, 3.7208,
-    3.7296, 3.7384, 3.7473, 3.7564, 3.7657, 3.7754, 3.7855, 3.796, 3.8069, 3.8184, 3.8303,
-    3.8428, 3.8559, 3.8695, 3.8837, 3.8985, 3.914, 3.9302, 3.947, 3.9645, 3.9827, 4.0017,
-    4.0214, 4.042, 4.0633, 4.0855, 4.1085, 4.1324, 4.1572, 4.184,
+    2.5722, 2.9624, 3.0815, 3.169, 3.2361, 3.3323, 3.3979, 3.4817, 3.5329, 3.5674, 3.619, 3.648,
+    3.6674, 3.6819, 3.6937, 3.704, 3.7135, 3.7225, 3.7312, 3.74, 3.7488, 3.7579, 3.7672, 3.7769,
+    3.787, 3.7975, 3.8084, 3.8199, 3.8318, 3.8443, 3.8573, 3.8709, 3.8851, 3.8999, 3.9153,
+    3.9314, 3.9482, 3.9656, 3.9838, 4.0027, 4.0223, 4.0427, 4.0639, 4.0859, 4.1088, 4.1326,
+    4.1572, 4.183,
 ])
 
 
@@ -32,12 +43,12 @@ class CellModel:
     """A new cell's equivalent-circuit parameters (one cell; a group of P scales them)."""
 
     capacity_ah: float = 2.16
-    r0_ohm: float = 0.0548
-    r1_ohm: float = 0.0682
-    tau1_s: float = 9.80
-    low_soc_gain: float = 50.0
-    low_soc_rate: float = 66.9
-    cutoff_v: float = 3.0
+    r0_ohm: float = 0.0485
+    r1_ohm: float = 0.0744
+    tau1_s: float = 9.01
+    low_soc_gain: float = 3.453
+    low_soc_rate: float = 32.91
+    cutoff_v: float = 2.5
 
     def __post_init__(self) -> None:
         for name in ("capacity_ah", "r0_ohm", "r1_ohm", "tau1_s", "cutoff_v"):
@@ -50,10 +61,31 @@ NEW_CELL = CellModel()
 
 
 def ocv_v(soc: ArrayLike) -> NDArray[np.float64]:
-    """Open-circuit voltage of one cell at ``soc`` (vectorised; clamps above full)."""
+    """Open-circuit voltage of one cell at ``soc`` (vectorised)."""
+    return ocv_from_table(soc, _SOC_GRID, _OCV_GRID_V)
+
+
+def ocv_from_table(soc: ArrayLike, soc_grid: NDArray[np.float64],
+                   ocv_grid_v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Interpolate an OCV table; past either end, the end segment's slope continues.
+
+    Above full the line is no cell's voltage; it is there so that a filter's sigma points past
+    soc 1 still see the voltage move (a clamped table would tell them nothing and let a group's
+    estimate drift off near full).
+    """
     s = np.asarray(soc, dtype=np.float64)
-    low = _OCV_GRID_V[0] + (s - _SOC_GRID[0]) * (_OCV_GRID_V[1] - _OCV_GRID_V[0]) / 0.05
-    return np.where(s < _SOC_GRID[0], low, np.interp(s, _SOC_GRID, _OCV_GRID_V))
+    low_slope = (ocv_grid_v[1] - ocv_grid_v[0]) / (soc_grid[1] - soc_grid[0])
+    high_slope = (ocv_grid_v[-1] - ocv_grid_v[-2]) / (soc_grid[-1] - soc_grid[-2])
+    low = ocv_grid_v[0] + (s - soc_grid[0]) * low_slope
+    high = ocv_grid_v[-1] + (s - soc_grid[-1]) * high_slope
+    inside = np.interp(s, soc_grid, ocv_grid_v)
+    return np.where(s < soc_grid[0], low, np.where(s > soc_grid[-1], high, inside))
+
+
+def ocv_slope_v(soc: ArrayLike) -> NDArray[np.float64]:
+    """d ocv / d soc at ``soc`` (V per unit soc; a centred difference over +-0.01)."""
+    s = np.asarray(soc, dtype=np.float64)
+    return (ocv_v(s + 0.01) - ocv_v(s - 0.01)) / 0.02
 
 
 def series_resistance_factor(soc: ArrayLike, cell: CellModel) -> NDArray[np.float64]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from bench.bench_onboard import FlightRecord
+from onboard.policy import ActionKind, Health, PolicyConfig, PolicyState, decide
 from tests.onboard.conftest import FAULTS
 
 
@@ -36,3 +37,26 @@ def test_fault_triggers_one_hold_and_request(faulty_flights: dict[str, FlightRec
     kinds = [kind for _, kind, _ in faulty_flights["series_cell_loss"].triggers]
     assert kinds[:2] == ["hold_and_request_replan", "rtl"]
     assert kinds.count("hold_and_request_replan") == 1
+
+
+def _short_health(*, settled: bool) -> Health:
+    return Health(time_s=100.0, position_enu_m=(0.0, 0.0, 30.0), next_seq=3,
+                  battery_time_s=900.0, battery_time_std_s=50.0, battery_time_low_s=800.0,
+                  battery_energy_wh=50.0, battery_energy_std_wh=3.0, need_time_s=1000.0,
+                  need_energy_wh=60.0, home_time_s=60.0, home_energy_wh=3.0,
+                  ground_speed_m_s=6.0, battery_settled=settled)
+
+
+def test_no_shortfall_call_before_the_battery_settles() -> None:
+    """A band that is still the filter's prior does not trigger a shortfall replan."""
+    d = decide(PolicyState(), now_s=100.0, config=PolicyConfig(),
+               health=_short_health(settled=False))
+    assert d.action.kind is ActionKind.CONTINUE
+
+
+def test_shortfall_called_once_the_battery_settles() -> None:
+    """The same numbers from a settled filter do trigger it."""
+    d = decide(PolicyState(), now_s=100.0, config=PolicyConfig(),
+               health=_short_health(settled=True))
+    assert d.action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
+

@@ -20,7 +20,9 @@ def _power(k: int) -> float:
 @pytest.fixture(scope="module")
 def flown() -> tuple[BatteryEstimator, object]:
     rng = np.random.default_rng(3)
-    pack = new_pack(PackSpec(series_cells=4, parallel_cells=4), past_flights=80, rng=rng)
+    # The shipped scenarios' 2.5 V cut-off, which the agent's new-cell model defaults to.
+    pack = new_pack(PackSpec(series_cells=4, parallel_cells=4, cell=CellParams(cutoff_v=2.5)),
+                    past_flights=80, rng=rng)
     est = BatteryEstimator(series_cells=4, parallel_cells=4)
     for k in range(900):
         pack = step(pack, power_w=_power(k), dt_s=1.0)
@@ -80,3 +82,33 @@ def test_power_profile_energy() -> None:
     """Energy over a horizon sums the pieces and the tail."""
     profile = PowerProfile(durations_s=(3600.0,), power_w=(100.0,), tail_power_w=50.0)
     assert profile.energy_wh(7200.0) == pytest.approx(150.0)
+
+
+def _rested(time_s: float) -> TelemetrySample:
+    return TelemetrySample(time_s=time_s, voltage_v=16.0, cell_voltages_v=(4.0,) * 4,
+                           current_a=0.0, position_enu_m=(0.0, 0.0, 0.0),
+                           velocity_enu_m_s=(0.0, 0.0, 0.0))
+
+
+def test_series_loss_shows_in_the_estimate_at_once() -> None:
+    """The estimate read right after apply_series_loss (before any new sample) leaves it out."""
+    est = BatteryEstimator(series_cells=4, parallel_cells=3)
+    for k in range(5):
+        est.update(_rested(float(k)), float(k))
+    est.apply_series_loss(2, onset_s=2.5)
+    assert est.estimate is not None
+    assert est.estimate.active == (True, True, False, True)
+
+
+def test_estimate_age_counts_from_the_first_sample() -> None:
+    """age_s is the vehicle time since the filter's first sample."""
+    est = BatteryEstimator(series_cells=4, parallel_cells=3)
+    est.update(_rested(100.0), 100.0)
+    assert est.update(_rested(130.0), 130.0).age_s == pytest.approx(30.0)
+
+
+def test_ocv_table_reaches_the_floor() -> None:
+    """Fitted down to the 2.5 V floor: rising over the whole table, near 2.5 V at its bottom."""
+    soc = np.linspace(-0.002, 1.0, 2001)
+    assert np.all(np.diff(ocv_v(soc)) > 0.0)
+    assert 2.5 <= float(ocv_v(-0.002)) < 2.7
