@@ -9,13 +9,7 @@ from onboard.policy import ActionKind, Health, PolicyConfig, PolicyState, decide
 from tests.onboard.conftest import FAULTS
 
 
-KNIFE_EDGE = pytest.mark.xfail(
-    reason="the true pack reaches cut-off at 1212 s on the landing leg by a few mV; the "
-           "prediction clears that peak and hovers on to 1533 s (see the report)", strict=False)
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=KNIFE_EDGE) if n == "series_cell_loss"
-                                  else n for n in FAULTS])
+@pytest.mark.parametrize("name", FAULTS)
 def test_eod_within_10_percent_or_60_s(name: str, faulty_flights: dict[str, FlightRecord]) -> None:
     """|predicted - true| <= max(10 % of the true time left, 60 s)."""
     record = faulty_flights[name]
