@@ -94,15 +94,15 @@ def plot_risk(points: Sequence[RiskPoint], path: Path) -> Path:
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     m = [100 * p.margin_frac for p in tried]
     a.errorbar(m, [p.safe_rate for p in tried], capsize=3, marker="o", label="replan",
-               yerr=[[p.safe_rate - p.safe_low for p in tried],
-                     [p.safe_high - p.safe_rate for p in tried]])
+               yerr=[[max(p.safe_rate - p.safe_low, 0.0) for p in tried],
+                     [max(p.safe_high - p.safe_rate, 0.0) for p in tried]])
     a.axhspan(rtl.safe_low, rtl.safe_high, color="grey", alpha=0.3, label="rtl (95 %)")
     a.set_xlabel("planner safety margin (%)")
     a.set_ylabel("safe-return rate")
     a.legend()
     b.errorbar(m, [p.reward_mean for p in tried], capsize=3, marker="o",
-               yerr=[[p.reward_mean - p.reward_low for p in tried],
-                     [p.reward_high - p.reward_mean for p in tried]])
+               yerr=[[max(p.reward_mean - p.reward_low, 0.0) for p in tried],
+                     [max(p.reward_high - p.reward_mean, 0.0) for p in tried]])
     b.axhline(rtl.reward_mean, color="grey", label="rtl")
     b.set_xlabel("planner safety margin (%)")
     b.set_ylabel("reward of waypoints reached")
