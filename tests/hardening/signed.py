@@ -7,7 +7,6 @@ import dataclasses
 import logging
 import os
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -133,5 +132,6 @@ REASONS = {"unsigned": "unsigned", "wrong_key": "bad signature",
            "replayed": "replayed or stale timestamp"}
 
 
-def lines_with(text: str, *needles: str) -> Iterator[str]:
-    return (line for line in text.splitlines() if all(n in line for n in needles))
+def leaks_key(text: str) -> bool:
+    """True if ``text`` shows the test key: the passphrase or the key's hex (either case)."""
+    return PASSPHRASE in text or KEY.secret.hex() in text.lower()

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from tests.hardening.procs import processes
-from tests.hardening.signed import PASSPHRASE, key_file
+from tests.hardening.signed import PASSPHRASE, key_file, leaks_key
 from tests.mavlink_sim.live import free_udp_port
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(150)]
@@ -48,4 +48,4 @@ def test_a_signed_replan_completes_end_to_end(tmp_path: Path) -> None:
         logs = {p.name: p.text() for p in (sim, agent, serve)}
     for name, text in logs.items():
         assert "bad signature" not in text, f"{name} refused a genuine frame:\n{text[-2000:]}"
-        assert PASSPHRASE not in text, f"{name} logged the key"
+        assert not leaks_key(text), f"{name} logged the key"

@@ -17,10 +17,10 @@ from missions.items import ItemRow, rows_crc32
 from missions.mavlink.mission_client import DownloadClient
 from onboard.link.modes import Mode
 from onboard.policy import ActionKind, StatusState
-from tests.hardening.flight import PLAN_TIMEOUT_S, Flight, GcsPlay, fly
+from tests.hardening.flight import Flight, GcsPlay, fly
 from tests.hardening.procs import processes
-from tests.hardening.signed import (FORGERIES, KEY, REASONS, WRONG_KEY, client, packed,
-                                    refusals, upload)
+from tests.hardening.signed import (FORGERIES, REASONS, WRONG_KEY, client, packed, refusals,
+                                    upload)
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(90)]
 

@@ -14,7 +14,8 @@ from typing import Any
 import pytest
 
 from tests.hardening.procs import Proc, processes
-from tests.hardening.signed import FORGERIES, KEY, REASONS, WRONG_KEY, client, key_file, packed
+from tests.hardening.signed import (FORGERIES, KEY, REASONS, WRONG_KEY, client, key_file,
+                                    leaks_key, packed)
 from tests.mavlink_sim.live import free_udp_port
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(90)]
@@ -102,13 +103,7 @@ def test_a_forged_replan_request_is_refused_and_logged(daemon: tuple[Proc, int],
         proc.wait_line(rf"event=replan_status .*request={genuine_id}\b", 10.0, after=mark)
     finally:
         genuine.close()
-    assert PASSPHRASE_NOT_IN(proc.text())
-
-
-def PASSPHRASE_NOT_IN(text: str) -> bool:  # noqa: N802 - reads as a sentence in the assert
-    from tests.hardening.signed import PASSPHRASE
-
-    return PASSPHRASE not in text and KEY.secret.hex() not in text.lower()
+    assert not leaks_key(proc.text())
 
 
 def test_a_bad_key_file_is_refused_with_exit_2(tmp_path: Path) -> None:
