@@ -45,9 +45,9 @@ class Proc:
                              f"{self.text()[-3000:]}")
 
     def kill(self) -> None:
-        """SIGKILL: a crash, no clean-up in the process."""
+        """SIGKILL to the process and its children (the daemon's planner workers): a crash."""
         if self.alive():
-            os.kill(self.popen.pid, signal.SIGKILL)
+            os.killpg(self.popen.pid, signal.SIGKILL)
             self.popen.wait(5)
 
     def stop(self, grace_s: float = 5.0) -> None:
@@ -56,7 +56,7 @@ class Proc:
             try:
                 self.popen.wait(grace_s)
             except subprocess.TimeoutExpired:
-                self.popen.kill()
+                os.killpg(self.popen.pid, signal.SIGKILL)
                 self.popen.wait(5)
 
 
@@ -75,7 +75,7 @@ class Procs:
         with open(log_path, "wb") as fh:
             popen = subprocess.Popen([sys.executable, "-m", *argv], cwd=ROOT, env=full_env,
                                      stdout=fh, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL)
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
         proc = Proc(name=name, popen=popen, log_path=log_path)
         self.procs.append(proc)
         return proc

@@ -80,9 +80,9 @@ def _instances() -> list[Path]:
     return instance_paths() if data_dir().is_dir() else []
 
 
-# Every fourth instance, across all three sets, runs in `make test`; all 49 run in
+# Every eighth instance, across all three sets, runs in `make test`; all 49 run in
 # `make test-all` (about 4 minutes on the 2-core machine) and in `gcs bench op`.
-_SAMPLE = {p.stem for p in _instances()[::4]}
+_SAMPLE = {p.stem for p in _instances()[::8]}
 
 
 @needs_data
