@@ -25,19 +25,21 @@ class Flight:
     east_m: np.ndarray
     north_m: np.ndarray
     t_s: np.ndarray
+    flight_s: np.ndarray  # since take-off: the clock fault onsets count on
     modes: tuple[str, ...]
     outcome: dict[str, object]
     events: tuple[dict[str, object], ...]
 
-    def first_time_in(self, mode: str) -> int | None:
+    def first_airborne_in(self, mode: str, after_flight_s: float = 0.0) -> int | None:
+        """The first record in ``mode`` while flying, after ``after_flight_s`` of flight."""
         for k, m in enumerate(self.modes):
-            if m == mode:
+            if m.lower() == mode.lower() and self.flight_s[k] > after_flight_s:
                 return k
         return None
 
 
 def read_flight(path: Path) -> Flight:
-    east, north, t, modes, events = [], [], [], [], []
+    east, north, t, flight, modes, events = [], [], [], [], [], []
     outcome: dict[str, object] = {}
     for line in Path(path).read_text(encoding="utf-8").splitlines():
         if not line.strip():
@@ -51,12 +53,14 @@ def read_flight(path: Path) -> Flight:
         east.append(rec["east_m"])
         north.append(rec["north_m"])
         t.append(rec["t_s"])
+        flight.append(rec.get("flight_s") or 0.0)
         modes.append(rec["mode"])
         for e in rec.get("events", []):
             events.append({**e, "t_s": rec["t_s"], "east_m": rec["east_m"],
                            "north_m": rec["north_m"]})
     return Flight(east_m=np.array(east), north_m=np.array(north), t_s=np.array(t),
-                  modes=tuple(modes), outcome=outcome, events=tuple(events))
+                  flight_s=np.array(flight), modes=tuple(modes), outcome=outcome,
+                  events=tuple(events))
 
 
 def _mark_end(ax: plt.Axes, flight: Flight) -> None:
@@ -72,10 +76,9 @@ def _mark_end(ax: plt.Axes, flight: Flight) -> None:
 
 
 def _mark_fault(ax: plt.Axes, flight: Flight, onset_s: float | None) -> None:
-    if onset_s is None or len(flight.t_s) == 0:
+    if onset_s is None or len(flight.flight_s) == 0:
         return
-    k = int(np.searchsorted(flight.t_s, onset_s))
-    k = min(k, len(flight.t_s) - 1)
+    k = int(np.argmax(flight.flight_s >= onset_s)) if np.any(flight.flight_s >= onset_s) else -1
     ax.plot(flight.east_m[k], flight.north_m[k], "kx", ms=11, mew=2.2,
             label=f"fault at {onset_s:.0f} s", zorder=6)
 
@@ -93,7 +96,7 @@ def figure4(scenario: Scenario, *, without: Flight, with_replan: Flight,
     _mark_end(left, without)
     left.set_title("without replanning", fontsize=10)
 
-    hold = with_replan.first_time_in("HOLD")
+    hold = with_replan.first_airborne_in("hold", after_flight_s=onset or 0.0)
     if hold is not None and plan_waypoints is not None:
         hover = np.array([with_replan.east_m[hold], with_replan.north_m[hold],
                           env.cruise_alt_m])

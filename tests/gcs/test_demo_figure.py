@@ -1,0 +1,43 @@
+"""Reading the simulator's truth log back for the demo's figure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from gcs.demo import _planned_waypoints, _run_record
+from gcs.demo_figure import read_flight
+from missions.scenario import Scenario
+
+
+def _log(path: Path) -> Path:
+    recs = [{"t_s": 0.0, "flight_s": 0.0, "east_m": 16.0, "north_m": 186.0, "mode": "hold"},
+            {"t_s": 50.0, "flight_s": 10.0, "east_m": 20.0, "north_m": 150.0, "mode": "mission"},
+            {"t_s": 260.0, "flight_s": 210.0, "east_m": 73.0, "north_m": 42.0, "mode": "hold"},
+            {"outcome": {"result": "landed_at_base", "flight_left_s": 300.0,
+                         "waypoints": ["W53", "W05"], "east_m": 16.0, "north_m": 186.0}}]
+    path.write_text("\n".join(json.dumps(r) for r in recs) + "\n")
+    return path
+
+
+def test_the_replan_hold_is_the_first_airborne_hold_after_the_fault(tmp_path: Path) -> None:
+    """The disarmed vehicle 'holds' on the ground at boot; the replan hold is the airborne one."""
+    flight = read_flight(_log(tmp_path / "t.jsonl"))
+    assert flight.first_airborne_in("HOLD", after_flight_s=207.0) == 2
+    assert flight.outcome["result"] == "landed_at_base"
+
+
+def test_run_record_counts_reward_of_waypoints_reached(default_scenario: Scenario) -> None:
+    """Originals earn 5, alternates 1; a failed flight has no margin."""
+    original = default_scenario.waypoint_ids[0]
+    rec = _run_record(default_scenario, {"result": "failed", "flight_left_s": 99.0,
+                                         "waypoints": [original, "W05"]},
+                      replanning=True, latency=[0.3])
+    assert rec["reward"] == 6.0 and rec["margin_s"] == 0.0 and rec["replan_latency_s"] == 0.3
+
+
+def test_planned_waypoints_come_from_the_replan_record(tmp_path: Path) -> None:
+    """The daemon's record of the replanned mission gives the plan's waypoints in order."""
+    (tmp_path / "vehicle-1.json").write_text(json.dumps(
+        {"kind": "replan", "waypoint_of_row": ["W09", None, "W05", "W05", None]}))
+    assert _planned_waypoints(tmp_path) == ["W09", "W05"]
