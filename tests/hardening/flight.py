@@ -1,6 +1,7 @@
-"""A flight of the real simulator (a process, signed with the test key) from shortly before the
-default scenario's cell loss, the agent in process with the same key, and a pymavlink GCS played
-by the test. The vehicle clock drops to real time while it holds, so a 3 s plan timeout is 3 s."""
+"""A flight of the real simulator (a process) from shortly before a scenario's fault, the agent
+in process, and a pymavlink GCS played by the test. With ``key`` (default: the test key) all
+three sign; with ``key=None`` nothing is signed (tests/onboard/integration/test_loopback.py).
+The vehicle clock drops to real time while it holds, so a 3 s plan timeout is 3 s."""
 
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ from onboard.agent import AgentEvent, OnboardAgent
 from onboard.config import AgentConfig
 from onboard.link.modes import Autopilot, Mode, decode_mode
 from onboard.link.vehicle import MavlinkVehicleLink
-from tests.hardening.procs import Procs
+from onboard.policy import ActionKind
+from tests.hardening.procs import Proc, Procs
 from tests.hardening.signed import KEY, client, key_file
 from tests.mavlink_sim.live import free_udp_port
 
@@ -28,16 +30,16 @@ PLAN_TIMEOUT_S = 3.0
 class Flight:
     companion_port: int = 0
     events: list[AgentEvent] = field(default_factory=list)
-    gcs: list[tuple[float, Any]] = field(default_factory=list)
+    gcs: list[tuple[float, Any]] = field(default_factory=list)  # (wall s, message) at the GCS
     agent: OnboardAgent | None = None
 
-    def first(self, kind: str, action: Any = None) -> AgentEvent:
+    def first(self, kind: str, action: ActionKind | None = None) -> AgentEvent:
         return next(e for e in self.events if e.kind == kind
                     and (action is None or e.action is action))
 
-    def has(self, kind: str, detail: str | None = None) -> bool:
-        return any(e.kind == kind and (detail is None or e.detail == detail)
-                   for e in self.events)
+    def has(self, kind: str, action: ActionKind | None = None, detail: str | None = None) -> bool:
+        return any(e.kind == kind and (action is None or e.action is action)
+                   and (detail is None or e.detail == detail) for e in self.events)
 
     def modes_seen(self) -> list[Mode]:
         return [decode_mode(m.custom_mode, Autopilot.PX4) for _, m in self.gcs
@@ -47,22 +49,38 @@ class Flight:
 GcsPlay = Callable[[Any, Any, Flight], None]  # (GCS connection, REPLAN_REQUEST, flight)
 
 
-def signed_sim(procs: Procs, tmp: Path, *, gcs_port: int, companion_port: int,
-               start_at_s: float = 195.0, speedup: float = 10.0) -> Any:
+def sim_process(procs: Procs, tmp: Path, *, gcs_port: int, companion_port: int,
+                key: SigningKey | None = KEY, scenario: str = "default",
+                start_at_s: float = 195.0, speedup: float = 10.0) -> Proc:
+    """``mavlink-sim run`` sending to the two ports; signed with the test key unless None."""
+    signing = ["--signing-key-file", str(key_file(tmp))] if key is not None else []
     return procs.start("sim", [
-        "mavlink_sim", "run", "--scenario", "default", "--autostart", "--start-at",
+        "mavlink_sim", "run", "--scenario", scenario, "--autostart", "--start-at",
         str(start_at_s), "--speedup", str(speedup), "--link", f"udpout:127.0.0.1:{gcs_port}",
-        "--link", f"udpout:127.0.0.1:{companion_port}", "--signing-key-file",
-        str(key_file(tmp))])
+        "--link", f"udpout:127.0.0.1:{companion_port}", *signing])
+
+
+def signed_sim(procs: Procs, tmp: Path, *, gcs_port: int, companion_port: int,
+               start_at_s: float = 195.0, speedup: float = 10.0) -> Proc:
+    return sim_process(procs, tmp, gcs_port=gcs_port, companion_port=companion_port,
+                       start_at_s=start_at_s, speedup=speedup)
 
 
 def fly(procs: Procs, tmp: Path, *, done: Callable[[Flight], bool],
         answer: GcsPlay | None = None, key: SigningKey | None = KEY,
+        scenario: str = "default", start_at_s: float = 195.0, speedup: float = 10.0,
         wall_limit_s: float = 30.0) -> Flight:
+    """Fly until ``done(flight)`` or ``wall_limit_s``; ``answer`` plays the GCS on the first
+    REPLAN_REQUEST (in a thread, with the GCS connection)."""
+    if key is not None and key != KEY:
+        raise ValueError(f"key {key!r}: the simulator only has the test key's file")
     gcs_port, companion_port = free_udp_port(), free_udp_port()
-    sim = signed_sim(procs, tmp, gcs_port=gcs_port, companion_port=companion_port)
-    gcs = client(f"udpin:127.0.0.1:{gcs_port}", key=KEY)
-    spec = load_scenario("default")
+    # Bound before the simulator starts, and not waited on: the agent must be up before the
+    # fault (at speed-up 20, a second of waiting is 20 s of flight).
+    gcs = client(f"udpin:127.0.0.1:{gcs_port}", key=key, wait_for_peer=False)
+    sim = sim_process(procs, tmp, gcs_port=gcs_port, companion_port=companion_port, key=key,
+                      scenario=scenario, start_at_s=start_at_s, speedup=speedup)
+    spec = load_scenario(scenario)
     base = AgentConfig.from_scenario(spec)
     config = dataclasses.replace(
         base, link=dataclasses.replace(base.link, connect=f"udpin:127.0.0.1:{companion_port}"),

@@ -38,13 +38,16 @@ def key_file(tmp: Path) -> Path:
 
 
 def client(url: str, *, key: SigningKey | None, link_id: int = 1, system: int = 255,
-           component: int = 190) -> Any:
-    """A pymavlink connection on our dialect, signed with ``key`` (None: unsigned)."""
+           component: int = 190, wait_for_peer: bool = True) -> Any:
+    """A pymavlink connection on our dialect, signed with ``key`` (None: unsigned).
+
+    A udpin one waits (up to 5 s) for its peer's first datagram unless ``wait_for_peer`` is
+    False (until then it cannot send; receiving works)."""
     conn = mavutil.mavlink_connection(url, source_system=system, source_component=component)
     mavlink_for(conn, source_system=system, source_component=component)
     if key is not None:
         secure_link(conn, key, policy="require_signed", link_id=link_id)
-    if url.startswith("udpin:"):
+    if url.startswith("udpin:") and wait_for_peer:
         # udpin can only answer: wait for the vehicle's first datagram (even one we refuse).
         deadline = time.monotonic() + 5.0
         while getattr(conn, "last_address", None) is None and time.monotonic() < deadline:

@@ -2,15 +2,15 @@
 
 Each flight starts shortly before its fault (``--start-at``) at ``--speedup`` 10-20; the
 vehicle clock drops to real time while it holds, so the plan timeout is set to 3 s of vehicle
-time. The test plays the GCS with pymavlink on the simulator's GCS port.
+time. The test plays the GCS with pymavlink on the simulator's GCS port; the driver is the
+hardening one (tests/hardening/flight.py) with ``key=None``.
 """
 
 from __future__ import annotations
 
-import asyncio
 import dataclasses
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -20,92 +20,25 @@ from missions.loader import load_scenario
 from missions.mavlink.mission_client import UploadClient
 from missions.mavlink.transfer import Succeeded
 from missions.scenario import FaultType
-from onboard.agent import AgentEvent, OnboardAgent
-from onboard.config import AgentConfig
 from onboard.link.modes import Autopilot, Mode, decode_mode
-from onboard.link.vehicle import MavlinkVehicleLink
 from onboard.policy import ActionKind, StatusState
-from tests.onboard.integration.wire import DATA, free_udp_port, gcs_client, simulator, stop
+from tests.hardening.flight import PLAN_TIMEOUT_S, Flight, GcsPlay
+from tests.hardening.flight import fly as hardening_fly
+from tests.hardening.procs import processes
+from tests.onboard.integration.wire import DATA
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 
-PLAN_TIMEOUT_S = 3.0
 MISSION_MESSAGES = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
 
 
-@dataclass
-class Flight:
-    events: list[AgentEvent] = field(default_factory=list)
-    gcs: list[tuple[float, Any]] = field(default_factory=list)  # (wall s, message) at the GCS
-    agent: OnboardAgent | None = None
-
-    def first(self, kind: str, action: ActionKind | None = None) -> AgentEvent:
-        return next(e for e in self.events if e.kind == kind
-                    and (action is None or e.action is action))
-
-    def has(self, kind: str, action: ActionKind | None = None, detail: str | None = None) -> bool:
-        return any(e.kind == kind and (action is None or e.action is action)
-                   and (detail is None or e.detail == detail) for e in self.events)
-
-    def modes_seen(self) -> list[Mode]:
-        return [decode_mode(m.custom_mode, Autopilot.PX4) for _, m in self.gcs
-                if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1]
-
-
-GcsPlay = Callable[[Any, Any, Flight], None]  # (GCS connection, REPLAN_REQUEST, flight)
-
-
-def fly(scenario: str, *, start_at_s: float, speedup: float, done: Callable[[Flight], bool],
-        answer: GcsPlay | None = None, wall_limit_s: float = 25.0) -> Flight:
-    gcs_port, companion_port = free_udp_port(), free_udp_port()
-    gcs = gcs_client(gcs_port)
-    proc = simulator(scenario=scenario, start_at_s=start_at_s, speedup=speedup,
-                     gcs_port=gcs_port, companion_port=companion_port)
-    spec = load_scenario(scenario)
-    base = AgentConfig.from_scenario(spec)
-    config = dataclasses.replace(
-        base, link=dataclasses.replace(base.link, connect=f"udpin:127.0.0.1:{companion_port}"),
-        policy=dataclasses.replace(base.policy, plan_timeout_s=PLAN_TIMEOUT_S))
-    flight = Flight()
-
-    async def play_gcs() -> None:
-        loop = asyncio.get_running_loop()
-        next_beat = 0.0
-        while True:
-            now = loop.time()
-            if now >= next_beat:
-                gcs.mav.heartbeat_send(6, 8, 0, 0, 4)
-                next_beat = now + 1.0
-            while (msg := gcs.recv_msg()) is not None:
-                if msg.get_type() == "BAD_DATA":
-                    continue
-                flight.gcs.append((loop.time(), msg))
-                if msg.get_type() == "REPLAN_REQUEST" and answer is not None:
-                    if sum(m.get_type() == "REPLAN_REQUEST" for _, m in flight.gcs) == 1:
-                        await asyncio.to_thread(answer, gcs, msg, flight)
-            await asyncio.sleep(0.002)
-
-    async def main() -> None:
-        link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells)
-        agent = OnboardAgent(link, config, params=spec.vehicle.planner_params,
-                             observer=flight.events.append, ready_timeout_s=15.0)
-        flight.agent = agent
-        loop = asyncio.get_running_loop()
-        async with asyncio.TaskGroup() as tg:
-            tasks = [tg.create_task(agent.run()), tg.create_task(play_gcs())]
-            deadline = loop.time() + wall_limit_s
-            while not done(flight) and loop.time() < deadline:
-                await asyncio.sleep(0.05)
-            for t in tasks:
-                t.cancel()
-
-    try:
-        asyncio.run(main())
-    finally:
-        err = stop(proc)
-        gcs.close()
-    assert done(flight), f"flight did not get there; events: {flight.events}\nsim: {err[-800:]}"
-    return flight
+def fly(tmp: Path, scenario: str, *, start_at_s: float, speedup: float,
+        done: Callable[[Flight], bool], answer: GcsPlay | None = None,
+        wall_limit_s: float = 25.0) -> Flight:
+    """The hardening driver (tests/hardening/flight.py), unsigned."""
+    with processes(tmp) as procs:
+        return hardening_fly(procs, tmp, done=done, answer=answer, key=None, scenario=scenario,
+                             start_at_s=start_at_s, speedup=speedup, wall_limit_s=wall_limit_s)
 
 
 def _returned(flight: Flight) -> bool:
@@ -120,12 +53,13 @@ FAULTS = {
 
 
 @pytest.mark.parametrize("kind", list(FAULTS), ids=[k.value for k in FAULTS])
-def test_fault_is_detected_held_requested_and_without_a_gcs_returned(kind: FaultType) -> None:
+def test_fault_is_detected_held_requested_and_without_a_gcs_returned(kind: FaultType,
+                                                                     tmp_path: Path) -> None:
     """Detected within 30 s of vehicle time; HOLD accepted and REPLAN_REQUEST at the GCS within
     1 s (wall) of the decision; nobody answers, so RTL follows the plan timeout."""
     scenario, start_at_s, speedup = FAULTS[kind]
     onset_s = load_scenario(scenario).fault.onset_s  # type: ignore[union-attr]
-    flight = fly(scenario, start_at_s=start_at_s, speedup=speedup, done=_returned)
+    flight = fly(tmp_path, scenario, start_at_s=start_at_s, speedup=speedup, done=_returned)
     fault = flight.first("fault")
     assert fault.detail.startswith(kind.value)
     assert 0.0 <= fault.vehicle_s - onset_s <= 30.0
@@ -182,10 +116,12 @@ def _gcs_answer(*, crc_xor: int = 0, id_offset: int = 0) -> GcsPlay:
 
 @pytest.mark.parametrize("answer", [_gcs_answer(crc_xor=0x5A5A), _gcs_answer(id_offset=1)],
                          ids=["crc_mismatch", "other_request_id"])
-def test_a_status_that_does_not_match_is_refused_and_rtl_follows(answer: GcsPlay) -> None:
+def test_a_status_that_does_not_match_is_refused_and_rtl_follows(answer: GcsPlay,
+                                                                  tmp_path: Path) -> None:
     """UPLOADED whose CRC32 differs from the mission on the vehicle, or that answers another
     request id: the agent does not resume it; it commands RTL at once (before the timeout)."""
-    flight = fly("default", start_at_s=195.0, speedup=10.0, done=_returned, answer=answer)
+    flight = fly(tmp_path, "default", start_at_s=195.0, speedup=10.0, done=_returned,
+                 answer=answer)
     assert flight.has("status")
     assert not flight.has("verified") and not flight.has("mode_set", detail="MISSION")
     rtl = flight.first("decision", ActionKind.RTL)
@@ -194,7 +130,7 @@ def test_a_status_that_does_not_match_is_refused_and_rtl_follows(answer: GcsPlay
     assert rtl.vehicle_s - decision.vehicle_s < PLAN_TIMEOUT_S
 
 
-def test_a_verified_upload_is_resumed() -> None:
+def test_a_verified_upload_is_resumed(tmp_path: Path) -> None:
     """The matching UPLOADED: downloaded, checked, seq 0, MISSION mode on the vehicle."""
     def resumed(flight: Flight) -> bool:
         if not flight.has("mode_set", detail="MISSION"):
@@ -203,7 +139,8 @@ def test_a_verified_upload_is_resumed() -> None:
         return any(t > at and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1
                    and decode_mode(m.custom_mode, Autopilot.PX4) is Mode.MISSION
                    for t, m in flight.gcs)
-    flight = fly("default", start_at_s=195.0, speedup=10.0, done=resumed, answer=_gcs_answer())
+    flight = fly(tmp_path, "default", start_at_s=195.0, speedup=10.0, done=resumed,
+                 answer=_gcs_answer())
     assert flight.has("verified") and not flight.has("decision", ActionKind.RTL)
     assert flight.agent is not None and flight.agent.mission is not None
     currents = [m for _, m in flight.gcs if m.get_type() == "MISSION_CURRENT"]
