@@ -1,18 +1,31 @@
 """One campaign flight in process: the simulator's physics and battery truth, the onboard agent,
 and the GCS planner, with no sockets and no wall clock in anything that decides.
 
-Vehicle time drives everything: telemetry at 1 Hz, the agent's 10 s cadence, and a replan that
+Vehicle time drives everything: telemetry at 1 Hz, the agent's 10 s cadence (and, as onboard,
+an assessment at once when a fault is newly isolated), and a replan that
 answers ``PlannerSettings.hover_s`` after the request (the vehicle hovers meanwhile). The wall
 CPU time spent in physics, estimation and planning is measured for the benchmark only (CPU,
 not wall, so other load on a shared machine does not inflate it).
+
+The flights of one draw under the agent's policies (rtl, replan at any planner setting) are the
+same flight until the agent's first action: same draw, same random streams, and nothing that
+differs between them has been consulted yet. ``fly_all`` flies that stretch once and copies the
+flight at the first action, so each result equals what ``fly`` gives alone.
+
+The replan request carries the point where the vehicle will hover, its HOLD setpoint (what a
+PX4 autopilot publishes as its position target), not where it was when it decided: HOLD brakes
+to a stop several metres further along the track, and a plan costed from the decision point
+sends the vehicle from the stop point on a line the planner never checked for obstacles.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import ParamSpec, TypeVar
 
 import numpy as np
@@ -21,11 +34,12 @@ from campaigns.agent import Agent
 from campaigns.draws import Draw, base_scenario, scenario_for
 from campaigns.planner import PlannedMission, PlannerSettings, replan
 from campaigns.policies import CampaignPolicy, Response, respond, uses_agent
-from missions.items import rows_crc32
+from missions.items import ItemRow, rows_crc32
 from missions.scenario import Scenario
 from mavlink_sim import FlightMode, Result, SimVehicle, world_for
 from mavlink_sim.plan import original_rows
 from mavlink_sim.vehicle_items import Step
+from onboard.faults import DetectedFault
 from onboard.policy import (
     Action, ActionKind, Decision, DownloadedMission, Phase, ReplanStatus, StatusState, decide,
 )
@@ -69,6 +83,11 @@ class Timing:
     physics_s: float = 0.0
     estimation_s: float = 0.0
     planning_s: float = 0.0
+    total_s: float = 0.0  # the whole flight: the parts plus setup, bookkeeping and the outcome
+
+    @property
+    def other_s(self) -> float:
+        return max(self.total_s - self.physics_s - self.estimation_s - self.planning_s, 0.0)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -103,14 +122,16 @@ class _Pending:
 
 
 class _Flight:
-    """The loop state of one flight; ``run()`` once."""
+    """The loop state of one flight: ``start()``, then ``advance()`` (possibly in stretches)."""
 
     def __init__(self, d: Draw, policy: CampaignPolicy, settings: CosimSettings) -> None:
+        self.cpu_start_s = time.process_time()
         self.draw, self.policy, self.settings = d, policy, settings
         self.scenario: Scenario = scenario_for(d, base_scenario(settings.base_scenario))
         self.vehicle = SimVehicle(world_for(self.scenario), rng=np.random.default_rng([d.seed, 1]),
                                   max_dt_s=settings.dt_s)
-        self.vehicle.replace_mission(original_rows(self.scenario))
+        self.vehicle.replace_mission(_original_rows(settings.base_scenario,
+                                                    self.scenario.waypoint_ids))
         self.agent = Agent(self.scenario, self.vehicle, seed=d.seed) if uses_agent(policy) \
             else None
         self.route: tuple[str, ...] = self.scenario.waypoint_ids
@@ -118,8 +139,15 @@ class _Flight:
         self.decisions: list[DecisionRecord] = []
         self.plans: list[PlannedMission] = []
         self.clock = {"physics": 0.0, "estimation": 0.0, "planning": 0.0}
+        self.next_sample_s = self.next_assess_s = math.inf
 
     def run(self) -> FlightResult:
+        self.start()
+        self.advance()
+        return self.result()
+
+    def start(self) -> None:
+        """The agent's ground rest, arming and the mission start."""
         s, v = self.settings, self.vehicle
         if self.agent is not None:
             while v.time_s < GROUND_REST_S - 1e-9:
@@ -127,8 +155,13 @@ class _Flight:
                 self._timed("estimation", self.agent.observe, v)
         v.arm()
         v.start_mission()
-        next_sample = v.time_s + s.sample_period_s
-        next_assess = v.time_s + s.assess_period_s
+        self.next_sample_s = v.time_s + s.sample_period_s
+        self.next_assess_s = v.time_s + s.assess_period_s
+
+    def advance(self, *, until_action: bool = False) -> Action | None:
+        """Fly on to the end; with ``until_action``, stop at the agent's first action instead and
+        return it, not yet acted on (None: the flight ended without one)."""
+        s, v = self.settings, self.vehicle
         while not v.ended and v.flight_time_s < s.max_flight_s:
             self._step(s.landing_dt_s if _landing(v) else s.dt_s)
             if self.agent is None:
@@ -136,14 +169,21 @@ class _Flight:
             if self.pending is not None and v.time_s >= self.pending.ready_at_s - 1e-9:
                 self._deliver(self.pending)
                 self.pending = None
-            if v.time_s >= next_sample - 1e-9:
-                next_sample += s.sample_period_s
-                self._timed("estimation", self.agent.observe, v)
-            if v.time_s >= next_assess - 1e-9:
-                next_assess += s.assess_period_s
+            new: tuple[DetectedFault, ...] = ()
+            if v.time_s >= self.next_sample_s - 1e-9:
+                self.next_sample_s += s.sample_period_s
+                new = self._timed("estimation", self.agent.observe, v)
+            due = v.time_s >= self.next_assess_s - 1e-9
+            if due:
+                self.next_assess_s += s.assess_period_s
+            # Like onboard/agent.py: a newly isolated fault is assessed and decided on at once;
+            # otherwise on the 10 s cadence (which a detection does not shift).
+            if due or new:
                 decision = self._timed("estimation", self.agent.decide, v.time_s)
-                self._act(decision.action)
-        return self._result()
+                if until_action and decision.action.kind is not ActionKind.CONTINUE:
+                    return decision.action
+                self.act(decision.action)
+        return None
 
     def _step(self, dt_s: float) -> None:
         t0 = time.process_time()
@@ -158,7 +198,7 @@ class _Flight:
         finally:
             self.clock[part] += time.process_time() - t0
 
-    def _act(self, action: Action) -> None:
+    def act(self, action: Action) -> None:
         if action.kind is ActionKind.CONTINUE:
             return
         self.decisions.append(DecisionRecord(time_s=self.vehicle.time_s,
@@ -179,12 +219,13 @@ class _Flight:
         v, req = self.vehicle, action.request
         assert req is not None
         v.set_mode(FlightMode.HOLD)
-        reached = v.outcome().waypoints
+        hover = hold_point_enu_m(v)
+        reached = tuple(v._visited)  # noqa: SLF001 (outcome() would also cost the endurance)
         originals = set(self.scenario.waypoint_ids)
         ahead = tuple(dict.fromkeys(w for w in self.route if w in originals and w not in reached))
         planner = self.settings.planner
         mission = self._timed(
-            "planning", replan, self.scenario, req, position_enu_m=v.position_enu_m,
+            "planning", replan, self.scenario, req, position_enu_m=hover,
             reached=reached, ahead=ahead, settings=planner,
             seed=int(np.random.SeedSequence([self.draw.seed, req.request_id]).generate_state(1)[0]))
         self.plans.append(mission)
@@ -222,9 +263,9 @@ class _Flight:
             agent.new_mission(v)
             self.route = self.plans[-1].waypoints
         elif action.kind is not ActionKind.FETCH_MISSION:
-            self._act(action)
+            self.act(action)
 
-    def _result(self) -> FlightResult:
+    def result(self) -> FlightResult:
         v, sc = self.vehicle, self.scenario
         out = v.outcome()
         r = sc.replanning
@@ -247,7 +288,20 @@ class _Flight:
             plan_reward=math.nan if last is None else last.reward,
             plan_waypoints=() if last is None else last.waypoints,
             timing=Timing(physics_s=self.clock["physics"], estimation_s=self.clock["estimation"],
-                          planning_s=self.clock["planning"]))
+                          planning_s=self.clock["planning"],
+                          total_s=time.process_time() - self.cpu_start_s))
+
+
+def hold_point_enu_m(v: SimVehicle) -> tuple[float, float, float]:
+    """Where a vehicle just put in HOLD will hover: its braking stop, not where it is now."""
+    e, n, u = v._hold_point  # noqa: SLF001 (the simulator's HOLD setpoint; no public accessor)
+    return (float(e), float(n), float(u))
+
+
+@lru_cache(maxsize=16)
+def _original_rows(base: str, waypoint_ids: tuple[str, ...]) -> tuple[ItemRow, ...]:
+    """The original mission's rows depend only on the environment, the loop and the dwell."""
+    return original_rows(replace(base_scenario(base), waypoint_ids=waypoint_ids))
 
 
 def _landing(v: SimVehicle) -> bool:
@@ -262,3 +316,38 @@ def fly(d: Draw, policy: CampaignPolicy | str, settings: CosimSettings | None = 
         ) -> FlightResult:
     """Fly draw ``d`` under ``policy``: the same draw and settings always give the same result."""
     return _Flight(d, CampaignPolicy(policy), settings or CosimSettings()).run()
+
+
+def fly_all(d: Draw, runs: Sequence[tuple[CampaignPolicy | str, CosimSettings]]
+            ) -> list[FlightResult]:
+    """Fly ``d`` once per (policy, settings) in ``runs``, results in that order, each equal to
+    ``fly(d, policy, settings)``. Runs with the agent whose settings differ only in the planner
+    share the flight up to the agent's first action; its CPU time is charged to the first.
+    """
+    todo = [(CampaignPolicy(p), s) for p, s in runs]
+    out: list[FlightResult | None] = [None] * len(todo)
+    groups: dict[CosimSettings, list[int]] = {}
+    for k, (policy, s) in enumerate(todo):
+        if uses_agent(policy):
+            groups.setdefault(replace(s, planner=PlannerSettings()), []).append(k)
+        else:
+            out[k] = fly(d, policy, s)
+    for members in groups.values():
+        first, s0 = todo[members[0]]
+        trunk = _Flight(d, first, s0)
+        trunk.start()
+        action = trunk.advance(until_action=True)
+        # Everything the flight holds but the scenario, world and settings changes as it flies.
+        shared = {id(trunk.scenario): trunk.scenario, id(trunk.vehicle.world): trunk.vehicle.world,
+                  id(s0): s0}
+        flights = [trunk, *(copy.deepcopy(trunk, dict(shared)) for _ in members[1:])]
+        for k, f in zip(members, flights, strict=True):
+            f.policy, f.settings = todo[k]
+            if f is not trunk:
+                f.clock = dict.fromkeys(f.clock, 0.0)
+                f.cpu_start_s = time.process_time()
+            if action is not None:
+                f.act(action)
+                f.advance()
+            out[k] = f.result()
+    return [r for r in out if r is not None]

@@ -3,6 +3,10 @@
 Dask distributed (not Ray): pip-only and light, a test can start a LocalCluster on 127.0.0.1
 itself, and ``Client(address)`` is all it takes to use a real cluster. Every task carries its
 own seed and settings, so where it runs never changes what it returns.
+
+Tasks go to the workers one draw at a time: the flights of a draw under the agent's policies
+share their flight up to the agent's first action (``cosim.fly_all``), and one job per draw
+also pickles one draw's results, not one flight's.
 """
 
 from __future__ import annotations
@@ -12,7 +16,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
-from campaigns.cosim import CosimSettings, FlightResult, fly
+from campaigns.cosim import CosimSettings, FlightResult, fly, fly_all
 from campaigns.draws import draw
 from campaigns.policies import CampaignPolicy
 
@@ -31,6 +35,22 @@ def run_task(task: Task) -> FlightResult:
     return fly(draw(task.seed), task.policy, task.settings)
 
 
+def run_job(tasks: Sequence[Task]) -> list[FlightResult]:
+    """The tasks of one draw (one seed), flown together; results in the order given."""
+    seeds = {t.seed for t in tasks}
+    if len(seeds) != 1:
+        raise ValueError(f"a job flies one draw, got seeds {sorted(seeds)}")
+    return fly_all(draw(tasks[0].seed), [(t.policy, t.settings) for t in tasks])
+
+
+def jobs_of(tasks: Sequence[Task]) -> list[list[int]]:
+    """Indices of ``tasks`` grouped by seed, in the order each seed first appears."""
+    by_seed: dict[int, list[int]] = {}
+    for k, t in enumerate(tasks):
+        by_seed.setdefault(t.seed, []).append(k)
+    return list(by_seed.values())
+
+
 def paired_tasks(seeds: Sequence[int], policies: Sequence[CampaignPolicy | str],
                  settings: CosimSettings | None = None) -> list[Task]:
     """Every draw under every policy: the pairs share the draw and every random stream."""
@@ -45,20 +65,26 @@ def run_tasks(tasks: Sequence[Task], *, workers: int | None = None, cluster: str
     if cluster is not None:
         return _run_dask(tasks, cluster, workers, progress)
     workers = workers or os.cpu_count() or 1
-    if workers == 1:
-        out = []
-        for k, t in enumerate(tasks):
-            out.append(run_task(t))
-            if progress:
-                progress(k + 1, len(tasks))
-        return out
+    jobs = jobs_of(tasks)
     results: list[FlightResult | None] = [None] * len(tasks)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(run_task, t): k for k, t in enumerate(tasks)}
-        for done, fut in enumerate(as_completed(futures), start=1):
-            results[futures[fut]] = fut.result()
-            if progress:
-                progress(done, len(tasks))
+    done = 0
+
+    def collect(job: list[int], out: list[FlightResult]) -> None:
+        nonlocal done
+        for k, r in zip(job, out, strict=True):
+            results[k] = r
+        done += len(job)
+        if progress:
+            progress(done, len(tasks))
+
+    if workers == 1:
+        for job in jobs:
+            collect(job, run_job([tasks[k] for k in job]))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(run_job, [tasks[k] for k in job]): job for job in jobs}
+            for fut in as_completed(futures):
+                collect(futures[fut], fut.result())
     return [r for r in results if r is not None]
 
 
@@ -75,11 +101,16 @@ def _run_dask(tasks: Sequence[Task], address: str, workers: int | None,
     else:
         client = Client(address)
     try:
-        futures = client.map(run_task, list(tasks), pure=False)
-        index = {f.key: k for k, f in enumerate(futures)}
+        jobs = jobs_of(tasks)
+        futures = client.map(run_job, [[tasks[k] for k in job] for job in jobs], pure=False)
+        index = {f.key: job for f, job in zip(futures, jobs, strict=True)}
         results: list[FlightResult | None] = [None] * len(tasks)
-        for done, fut in enumerate(dask_completed(futures), start=1):
-            results[index[fut.key]] = fut.result()
+        done = 0
+        for fut in dask_completed(futures):
+            job = index[fut.key]
+            for k, r in zip(job, fut.result(), strict=True):
+                results[k] = r
+            done += len(job)
             if progress:
                 progress(done, len(tasks))
         return [r for r in results if r is not None]

@@ -24,6 +24,8 @@ from missions.resources import Resources
 from missions.scenario import Scenario
 from onboard.policy import ReplanRequestFields
 
+LOW_TIME_SIGMAS = 1.645  # gcs/services/situation.py's: the agent compares its 5th percentile
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlannerSettings:
@@ -77,12 +79,19 @@ def condition_of(req: ReplanRequestFields) -> FlightCondition:
 
 def planning_limits(req: ReplanRequestFields, *, params: PerformanceParams,
                     condition: FlightCondition, hover_s: float, margin: float) -> Resources:
+    """As ``gcs serve`` does: the low end of the agent's estimate (energy minus one sigma,
+    flight time at the 5th percentile, distance minus one sigma), minus the planning hover,
+    shrunk by the margin."""
     hover_wh = hover_power_w(params, condition) * hover_s / 3600.0
     keep = 1.0 - margin
+    energy_wh = req.remaining_energy_wh - max(req.remaining_energy_std_wh, 0.0)
+    time_s = req.remaining_flight_time_s - LOW_TIME_SIGMAS * max(
+        req.remaining_flight_time_std_s, 0.0)
+    distance_m = req.remaining_distance_m - max(req.remaining_distance_std_m, 0.0)
     return Resources(
-        distance_m=req.remaining_distance_m * keep,
-        time_s=max(req.remaining_flight_time_s - hover_s, 0.0) * keep,
-        energy_wh=max(req.remaining_energy_wh - hover_wh, 0.0) * keep,
+        distance_m=max(distance_m, 0.0) * keep,
+        time_s=max(time_s - hover_s, 0.0) * keep,
+        energy_wh=max(energy_wh - hover_wh, 0.0) * keep,
     )
 
 

@@ -36,7 +36,7 @@ def flight_row(r: FlightResult) -> dict[str, object]:
         "reward": r.reward, "original_reward": r.original_reward,
         "waypoints": " ".join(r.waypoints),
         "physics_s": round(r.timing.physics_s, 4), "estimation_s": round(r.timing.estimation_s, 4),
-        "planning_s": round(r.timing.planning_s, 4),
+        "planning_s": round(r.timing.planning_s, 4), "other_s": round(r.timing.other_s, 4),
     }
 
 

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
-from campaigns.cosim import fly
+from campaigns.cosim import CosimSettings, _Flight, fly, fly_all, hold_point_enu_m
 from campaigns.draws import draw
+from campaigns.policies import CampaignPolicy
+from mavlink_sim import FlightMode
+from onboard.policy import ActionKind
 
 
 def test_same_draw_same_flight() -> None:
@@ -41,3 +45,46 @@ def test_replan_resumes_a_verified_mission_and_gets_home() -> None:
     assert kinds[:2] == ["hold_and_request_replan", "resume"]
     assert r.decisions[1].time_s - r.decisions[0].time_s == 3.5
     assert r.safe and r.replans >= 1 and r.reward > fly(draw(1), "rtl").reward
+
+
+def test_fly_all_equals_flying_each_alone() -> None:
+    """Flights sharing their stretch before the first action (rtl, replan at two margins)
+    give exactly what each gives flown alone."""
+    d, s = draw(2), CosimSettings()
+    tight = dataclasses.replace(s, planner=dataclasses.replace(
+        s.planner, gcs_margin_frac=0.0, floor_at_agent_margin=False))
+    runs = [("replan", s), ("rtl", s), ("replan", tight), ("none", s)]
+    assert fly_all(d, runs) == [fly(d, p, x) for p, x in runs]
+
+
+def test_a_new_detection_is_decided_on_at_once() -> None:
+    """Draw 2: the parasitic load is isolated at 139 s, between the 135 s and 145 s
+    assessments; as onboard, the agent acts on it then, not at the next cadence."""
+    f = _Flight(draw(2), CampaignPolicy.RTL, CosimSettings())
+    f.start()
+    action = f.advance(until_action=True)
+    assert action is not None and action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
+    assert f.agent is not None and f.vehicle.time_s == f.agent.detections[0].detected_s == 139.0
+
+
+def test_hold_point_is_the_braking_stop_ahead() -> None:
+    """A vehicle put in HOLD at cruise hovers where it stops, metres ahead of where it was."""
+    f = _Flight(draw(2), CampaignPolicy.NONE, CosimSettings())
+    f.start()
+    v = f.vehicle
+    while v.flight_time_s < 60.0 or math.hypot(*v.kin.velocity_enu_m_s[:2]) < 5.0:
+        v.step(0.5)
+    before = v.position_enu_m
+    v.set_mode(FlightMode.HOLD)
+    hover = hold_point_enu_m(v)
+    assert math.dist(before[:2], hover[:2]) > 3.0
+    for _ in range(40):
+        v.step(0.5)
+    assert math.dist(v.position_enu_m[:2], hover[:2]) < 0.5
+
+
+def test_replan_plans_from_the_hold_point() -> None:
+    """Draw 93 collided with obstacle B09 when its plan started at the decision point, 7 m
+    short of where HOLD stopped the vehicle; planned from the hold point it gets home."""
+    r = fly(draw(93), "replan")
+    assert r.replans >= 1 and r.safe

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from campaigns.cosim import FlightResult
-from campaigns.engine import paired_tasks, run_tasks
+from campaigns.engine import jobs_of, paired_tasks, run_tasks
 from campaigns.results import flight_row
 
-WALL_CLOCK = ("physics_s", "estimation_s", "planning_s")
+WALL_CLOCK = ("physics_s", "estimation_s", "planning_s", "other_s")
 
 
 def _rows(results: list[FlightResult]) -> list[dict[str, object]]:
@@ -21,3 +21,9 @@ def test_pool_and_local_dask_cluster_agree() -> None:
     dask = run_tasks(tasks, workers=2, cluster="local")
     assert [(r.draw.seed, r.policy) for r in pool] == [(t.seed, t.policy) for t in tasks]
     assert _rows(pool) == _rows(dask)
+
+
+def test_jobs_group_the_tasks_of_one_draw() -> None:
+    """One job per seed, in first-appearance order, holding that seed's task indices."""
+    tasks = paired_tasks([5, 7], ["replan", "rtl"]) + paired_tasks([5], ["none"])
+    assert jobs_of(tasks) == [[0, 1, 4], [2, 3]]

@@ -10,12 +10,13 @@ from missions.performance import FlightCondition, PLANNER_ESTIMATE, hover_power_
 from onboard.policy import ReplanRequestFields, WireFaultType
 
 
-def _request() -> ReplanRequestFields:
+def _request(*, distance_std_m: float = 0.0, time_std_s: float = 0.0,
+             energy_std_wh: float = 0.0) -> ReplanRequestFields:
     return ReplanRequestFields(
         request_id=1, time_boot_ms=0, position_enu_m=(0.0, 0.0, 30.0), next_seq=3,
-        remaining_distance_m=2000.0, remaining_distance_std_m=0.0,
-        remaining_flight_time_s=800.0, remaining_flight_time_std_s=0.0,
-        remaining_energy_wh=40.0, remaining_energy_std_wh=0.0,
+        remaining_distance_m=2000.0, remaining_distance_std_m=distance_std_m,
+        remaining_flight_time_s=800.0, remaining_flight_time_std_s=time_std_s,
+        remaining_energy_wh=40.0, remaining_energy_std_wh=energy_std_wh,
         fault_type=WireFaultType.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=0.0,
         wind_east_m_s=0.0, speed_factor=1.0, parasitic_power_w=0.0)
 
@@ -29,6 +30,18 @@ def test_limits_subtract_the_hover_then_apply_the_margin() -> None:
     hover_wh = hover_power_w(PLANNER_ESTIMATE, cond) * 3.5 / 3600.0
     assert math.isclose(got.energy_wh, (40.0 - hover_wh) * 0.9)
     assert math.isclose(got.distance_m, 1800.0)
+
+
+def test_limits_take_the_low_end_of_the_estimate_like_gcs_serve() -> None:
+    """As gcs/services/situation.py: energy and distance minus one sigma, flight time at the
+    5th percentile (1.645 sigma), before the hover and the margin."""
+    cond = FlightCondition()
+    got = planning_limits(_request(distance_std_m=100.0, time_std_s=20.0, energy_std_wh=2.0),
+                          params=PLANNER_ESTIMATE, condition=cond, hover_s=3.5, margin=0.1)
+    hover_wh = hover_power_w(PLANNER_ESTIMATE, cond) * 3.5 / 3600.0
+    assert math.isclose(got.time_s, (800.0 - 1.645 * 20.0 - 3.5) * 0.9)
+    assert math.isclose(got.energy_wh, (40.0 - 2.0 - hover_wh) * 0.9)
+    assert math.isclose(got.distance_m, 1900.0 * 0.9)
 
 
 def test_margin_is_floored_at_the_agents_unless_the_risk_study_lifts_it() -> None:
