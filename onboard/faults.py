@@ -15,6 +15,10 @@ because none of these faults heals in flight:
   model's steady bias is learnt: a sensed parasitic draw (magnitude: amperes);
 - ground speed along the track below the commanded cruise speed while cruising: a speed loss
   (magnitude: the fraction lost). Wind does not explain it: a multirotor holds its ground speed.
+  Only steady samples count (the ground speed changed by no more than an acceleration bound over
+  the last second): a leg too short to reach cruise speed, the acceleration out of a dwell or a
+  hover and the braking into a bend are not slow flight, and on the short legs of a replanned
+  plan those transients used to add up, leg after leg, to a false speed loss.
 
 The CUSUM's last zero is the onset estimate. Isolation order follows how much each signature
 explains: a shorted group explains every voltage and current change at that instant.
@@ -23,6 +27,7 @@ explains: a shorted group explains every voltage and current change at that inst
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -61,13 +66,17 @@ class DetectorParams:
     current_h_a: float = 5.0
     speed_k: float = 0.04
     speed_h: float = 0.25
+    # A speed-loss sample counts only if the ground speed held this steady over the window.
+    speed_steady_window_s: float = 1.0
+    speed_steady_accel_m_s2: float = 0.5
     min_samples: int = 3
     warmup_s: float = 30.0
     power_bias_tau_s: float = 60.0
     settle_s: float = 15.0  # after a battery fault, how long its transient may last
 
     def __post_init__(self) -> None:
-        for name in ("differential_h_sigma", "common_h_sigma", "current_h_a", "speed_h"):
+        for name in ("differential_h_sigma", "common_h_sigma", "current_h_a", "speed_h",
+                     "speed_steady_window_s", "speed_steady_accel_m_s2"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"DetectorParams.{name} must be positive")
 
@@ -105,7 +114,6 @@ class _Latches:
     series: set[int] = field(default_factory=set)
     parallel: set[int] = field(default_factory=set)
     parasitic: bool = False
-    speed: bool = False
 
 
 class FaultDetector:
@@ -121,7 +129,7 @@ class FaultDetector:
                       for _ in range(series_cells)]
         self._common = Cusum(k=self._p.common_k_sigma, h=self._p.common_h_sigma)
         self._current = Cusum(k=self._p.current_k_a, h=self._p.current_h_a)
-        self._speed = Cusum(k=self._p.speed_k, h=self._p.speed_h)
+        self._speed = SpeedLossDetector(self._p)
         self._bias = 1.0
         self._airborne_s: float | None = None
         self._settle_until_s = -math.inf
@@ -155,8 +163,12 @@ class FaultDetector:
             if found:
                 self._settle_until_s = now_s + self._p.settle_s
             new += found
-        if cruise_speed_m_s is not None and sample.mode in ("", "MISSION"):
-            new += self._speed_loss(sample, now_s, cruise_speed_m_s, track_en)
+        in_mission = sample.mode in ("", "MISSION")
+        speed_fault = self._speed.update(
+            now_s, sample.velocity_enu_m_s,
+            cruise_speed_m_s=cruise_speed_m_s if in_mission else None, track_en=track_en)
+        if speed_fault is not None:
+            new.append(speed_fault)
         self._faults += new
         return tuple(new)
 
@@ -259,16 +271,54 @@ class FaultDetector:
         p = self._perf
         return float(level_power_w(air, p)) + p.mass_kg * GRAVITY_M_S2 * climb / p.climb_efficiency
 
-    def _speed_loss(self, sample: TelemetrySample, now_s: float, cruise_m_s: float,
-                    track_en: tuple[float, float]) -> list[DetectedFault]:
-        if self._latched.speed:
-            return []
-        ve, vn, _ = sample.velocity_enu_m_s
+
+class SpeedLossDetector:
+    """Ground speed along the track against the commanded cruise speed, on steady samples only.
+
+    ``update`` takes every sample (the steadiness test needs the speed history); a sample is
+    pushed into the CUSUM only while cruising (``cruise_speed_m_s`` given) and steady: a sample
+    between ``window`` and ``3 * window`` old exists, and the horizontal ground speed differs from
+    it by at most ``speed_steady_accel_m_s2`` times their separation. A real speed loss is steady
+    at its lower speed a second after it sets in; accelerating and braking are not.
+    """
+
+    def __init__(self, params: DetectorParams) -> None:
+        self._p = params
+        self._cusum = Cusum(k=params.speed_k, h=params.speed_h)
+        self._history: deque[tuple[float, float]] = deque()
+        self._latched = False
+
+    @property
+    def value(self) -> float:
+        """The CUSUM's current level (0 when nothing builds up)."""
+        return self._cusum.value
+
+    def steady(self, now_s: float, speed_m_s: float) -> bool:
+        """Whether ``speed_m_s`` now has held within the acceleration bound (history as kept)."""
+        window = self._p.speed_steady_window_s
+        ref = next((h for h in reversed(self._history) if h[0] <= now_s - window), None)
+        if ref is None or now_s - ref[0] > 3.0 * window:
+            return False
+        return abs(speed_m_s - ref[1]) <= self._p.speed_steady_accel_m_s2 * (now_s - ref[0])
+
+    def update(self, now_s: float, velocity_enu_m_s: tuple[float, float, float], *,
+               cruise_speed_m_s: float | None,
+               track_en: tuple[float, float]) -> DetectedFault | None:
+        """The speed loss, on the sample that isolates it (once per flight); None otherwise."""
+        ve, vn = float(velocity_enu_m_s[0]), float(velocity_enu_m_s[1])
+        speed = math.hypot(ve, vn)
+        steady = self.steady(now_s, speed)
+        window = self._p.speed_steady_window_s
+        self._history.append((now_s, speed))
+        while self._history and self._history[0][0] < now_s - 3.0 * window:
+            self._history.popleft()
+        if self._latched or cruise_speed_m_s is None or cruise_speed_m_s <= 0 or not steady:
+            return None
         along = ve * track_en[0] + vn * track_en[1]
-        self._speed.push(1.0 - along / cruise_m_s, now_s)
-        if not self._speed.fired(self._p.min_samples):
-            return []
-        self._latched.speed = True
-        lost = self._speed.acc / self._speed.count
-        return [DetectedFault(type=FaultType.SPEED_LOSS, onset_s=self._speed.started_s - 0.5,
-                              detected_s=now_s, magnitude=min(max(lost, 0.0), 0.95))]
+        self._cusum.push(1.0 - along / cruise_speed_m_s, now_s)
+        if not self._cusum.fired(self._p.min_samples):
+            return None
+        self._latched = True
+        lost = self._cusum.acc / self._cusum.count
+        return DetectedFault(type=FaultType.SPEED_LOSS, onset_s=self._cusum.started_s - 0.5,
+                             detected_s=now_s, magnitude=min(max(lost, 0.0), 0.95))

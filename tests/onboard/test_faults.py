@@ -1,12 +1,25 @@
-"""Fault detection and isolation on flights of the default mission (bench driver, sim battery)."""
+"""Fault detection and isolation on flights of the default mission (bench driver, sim battery),
+and the speed-loss detector on legs flown with the simulator's kinematics."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
+import numpy as np
 import pytest
 
 from bench.bench_onboard import FlightRecord
+from mavlink_sim.physics import Kinematics, Limits, move_toward, turn_speed_m_s
+from missions.performance import PLANNER_ESTIMATE
 from missions.scenario import FaultType
+from onboard.estimators.auxiliary import AuxiliaryEstimator, MissionItemPlan
+from onboard.faults import DetectedFault, DetectorParams, SpeedLossDetector
+from onboard.telemetry import TelemetrySample
 from tests.onboard.conftest import FAULTS
+
+Point = tuple[float, float, float]
+CRUISE_M_S = PLANNER_ESTIMATE.cruise_speed_m_s
 
 
 @pytest.mark.parametrize("name", list(FAULTS))
@@ -59,3 +72,152 @@ def test_no_false_alarm_on_fault_free_flights(fault_free_flights: list[FlightRec
         assert record.detections == []
         assert record.triggers == []
         assert record.mission_end_s > 1000.0
+
+
+# --- speed loss on legs flown with the simulator's kinematics ---------------------------------
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LegsFlight:
+    """What the speed-loss detector made of one flight over ``points``."""
+
+    faults: tuple[DetectedFault, ...]
+    cruising_samples: int  # samples the cruise gate let through (0 would make a test vacuous)
+    end_s: float
+
+
+def _fly_legs(points: list[Point], *, dwell_s: float, seed: int, loss: float = 0.0,
+              loss_at_s: float = math.inf, sample_period_s: float = 1.0,
+              velocity_noise_m_s: float = 0.10) -> LegsFlight:
+    """Fly from points[0] through the rest as mavlink_sim does (accelerate, brake into bends
+    and dwells), sampling velocity with noise, gated by the auxiliary model's cruise state."""
+    rng = np.random.default_rng(seed)
+    start, targets = points[0], points[1:]
+    items = tuple(MissionItemPlan(position_enu_m=p, dwell_s=dwell_s) for p in targets)
+    aux = AuxiliaryEstimator(items=items, launch_enu_m=start, params=PLANNER_ESTIMATE)
+    detector = SpeedLossDetector(DetectorParams())
+    kin = Kinematics(position_enu_m=start)
+    dt, t, next_sample, seq, dwell_until = 0.1, 0.0, 0.0, 0, -1.0
+    found: list[DetectedFault] = []
+    gated = 0
+    while seq < len(targets):
+        factor = 1.0 - loss if t >= loss_at_s else 1.0
+        limits = Limits(speed_m_s=CRUISE_M_S * factor, climb_m_s=2.0, descent_m_s=1.5)
+        if dwell_until >= 0.0:
+            kin = Kinematics(position_enu_m=kin.position_enu_m)
+            if t >= dwell_until:
+                seq, dwell_until = seq + 1, -1.0
+        else:
+            after = targets[seq + 1] if seq + 1 < len(targets) else None
+            exit_v = 0.0 if dwell_s > 0 or after is None else turn_speed_m_s(
+                limits.speed_m_s, kin.position_enu_m, targets[seq], after)
+            kin, arrived = move_toward(kin, targets[seq], limits, exit_speed_m_s=exit_v, dt_s=dt)
+            if arrived:
+                if dwell_s > 0:
+                    dwell_until = t + dwell_s
+                else:
+                    seq += 1
+        t = round(t + dt, 6)
+        if t >= next_sample and seq < len(targets):
+            next_sample += sample_period_s
+            vel = tuple(np.asarray(kin.velocity_enu_m_s) + rng.normal(0.0, velocity_noise_m_s, 3))
+            sample = TelemetrySample(time_s=t, voltage_v=15.0, cell_voltages_v=(3.75,) * 4,
+                                     current_a=15.0, position_enu_m=kin.position_enu_m,
+                                     velocity_enu_m_s=vel, mode="MISSION", mission_seq=seq)
+            cruising, track = aux.cruise_state(sample, t)
+            gated += cruising
+            fault = detector.update(t, sample.velocity_enu_m_s,
+                                    cruise_speed_m_s=CRUISE_M_S if cruising else None,
+                                    track_en=track)
+            if fault is not None:
+                found.append(fault)
+    return LegsFlight(faults=tuple(found), cruising_samples=gated, end_s=t)
+
+
+def _zigzag(lengths_m: list[float], *, turn_deg: float, up_m: float = 30.0) -> list[Point]:
+    """A start point and one point per leg, each leg turning ``turn_deg`` from the last."""
+    pts, heading, here = [(0.0, 0.0, up_m)], 0.0, np.zeros(2)
+    for k, length in enumerate(lengths_m):
+        heading += math.radians(turn_deg) * (1 if k % 2 else -1)
+        here = here + length * np.array([math.cos(heading), math.sin(heading)])
+        pts.append((float(here[0]), float(here[1]), up_m))
+    return pts
+
+
+SHORT_LEGS_M = [11.0, 14.0, 17.0, 12.0, 22.0, 13.0, 16.0, 25.0, 12.0, 19.0, 15.0, 21.0] * 3
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_short_legs_with_dwells_raise_no_speed_loss(seed: int) -> None:
+    """Legs of 11-25 m from a standstill (a dwell at every waypoint, as after a replan): the
+    accelerating and braking samples the gate lets through are not counted as lost speed."""
+    flight = _fly_legs(_zigzag(SHORT_LEGS_M, turn_deg=70.0), dwell_s=5.0, seed=seed)
+    assert flight.cruising_samples >= 20, "the gate let nothing through: the test is vacuous"
+    assert flight.faults == ()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_short_legs_through_bends_raise_no_speed_loss(seed: int) -> None:
+    """Bend points of an obstacle-free path (no dwell): braking into each bend and speeding up
+    out of it is not slow flight."""
+    flight = _fly_legs(_zigzag(SHORT_LEGS_M, turn_deg=80.0), dwell_s=0.0, seed=seed)
+    assert flight.cruising_samples >= 20, "the gate let nothing through: the test is vacuous"
+    assert flight.faults == ()
+
+
+@pytest.mark.parametrize("loss", [0.10, 0.25, 0.40])
+def test_a_real_speed_loss_is_detected_within_30_s(loss: float) -> None:
+    """DESIGN.md's range (10-40 %), setting in mid-leg: isolated within 30 s of vehicle time."""
+    onset_s = 40.0
+    flight = _fly_legs(_zigzag([300.0, 300.0, 300.0], turn_deg=60.0), dwell_s=5.0, seed=7,
+                       loss=loss, loss_at_s=onset_s)
+    assert len(flight.faults) == 1
+    fault = flight.faults[0]
+    assert fault.type is FaultType.SPEED_LOSS
+    assert onset_s <= fault.detected_s <= onset_s + 30.0
+
+
+@pytest.mark.parametrize("loss", [0.10, 0.25, 0.40])
+def test_a_real_speed_loss_magnitude_is_the_fraction_lost(loss: float) -> None:
+    """The steady samples measure the fraction lost to within 0.03."""
+    flight = _fly_legs(_zigzag([300.0, 300.0], turn_deg=60.0), dwell_s=5.0, seed=11,
+                       loss=loss, loss_at_s=30.0)
+    assert len(flight.faults) == 1
+    assert abs(flight.faults[0].magnitude - loss) <= 0.03
+
+
+def test_a_speed_loss_on_60_m_legs_with_dwells_is_detected_within_30_s() -> None:
+    """Legs long enough to reach cruise between dwells still show a 10 % loss in time."""
+    onset_s = 30.0
+    flight = _fly_legs(_zigzag([60.0] * 12, turn_deg=70.0), dwell_s=5.0, seed=5, loss=0.10,
+                       loss_at_s=onset_s)
+    assert len(flight.faults) == 1
+    assert onset_s <= flight.faults[0].detected_s <= onset_s + 30.0
+
+
+def test_an_accelerating_sample_is_not_steady() -> None:
+    """2.5 m/s per second (the simulator's acceleration) fails the steadiness test."""
+    detector = SpeedLossDetector(DetectorParams())
+    for k, speed in enumerate([0.0, 2.5]):
+        detector.update(float(k), (speed, 0.0, 0.0), cruise_speed_m_s=None, track_en=(1.0, 0.0))
+    assert not detector.steady(2.0, 5.0)
+
+
+def test_a_held_speed_is_steady() -> None:
+    """The same speed a second apart passes the steadiness test."""
+    detector = SpeedLossDetector(DetectorParams())
+    for k in range(2):
+        detector.update(float(k), (4.0, 0.0, 0.0), cruise_speed_m_s=None, track_en=(1.0, 0.0))
+    assert detector.steady(2.0, 4.05)
+
+
+def test_a_sample_after_a_telemetry_gap_is_not_steady() -> None:
+    """With nothing in the last three windows, steadiness is unknown: the sample is skipped."""
+    detector = SpeedLossDetector(DetectorParams())
+    detector.update(0.0, (6.0, 0.0, 0.0), cruise_speed_m_s=None, track_en=(1.0, 0.0))
+    assert not detector.steady(10.0, 6.0)
+
+
+@pytest.mark.parametrize("name", ["speed_steady_window_s", "speed_steady_accel_m_s2"])
+def test_steadiness_parameters_must_be_positive(name: str) -> None:
+    """A zero window or bound would silently switch the speed-loss detector off."""
+    with pytest.raises(ValueError, match=name):
+        DetectorParams(**{name: 0.0})
