@@ -68,7 +68,11 @@ class AuxiliaryEstimator:
     """``update(sample, now_s, ...)``; keeps when the vehicle arrived at the item it dwells at."""
 
     def __init__(self, *, items: tuple[MissionItemPlan, ...], launch_enu_m: tuple[float, float, float],
-                 params: PerformanceParams, budgets: tuple[LegBudget, ...] | None = None) -> None:
+                 params: PerformanceParams, budgets: tuple[LegBudget, ...] | None = None,
+                 resume_seq: int = 0,
+                 resume_from_enu_m: tuple[float, float, float] | None = None) -> None:
+        """``launch_enu_m`` is home; leg ``resume_seq`` starts at ``resume_from_enu_m`` when given
+        (a replanned mission is flown from the hover point, not from home)."""
         if not items:
             raise ValueError("the auxiliary model needs at least one mission item")
         if budgets is not None and len(budgets) != len(items):
@@ -78,6 +82,8 @@ class AuxiliaryEstimator:
         self._dwell = np.array([i.dwell_s for i in items], dtype=np.float64)
         self._launch = np.asarray(launch_enu_m, dtype=np.float64)
         self._starts = np.vstack([self._launch[None, :], self._positions[:-1]])
+        if resume_from_enu_m is not None and 0 <= resume_seq < len(items):
+            self._starts[resume_seq] = np.asarray(resume_from_enu_m, dtype=np.float64)
         self._params = params
         self._budgets = budgets
         self._arrived_at: dict[int, float] = {}
