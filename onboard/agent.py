@@ -161,9 +161,15 @@ class OnboardAgent:
         home = self.link.home
         assert home is not None, "wait_ready guarantees home"
         budgets = self._budgets.legs if self._budgets is not None else None
-        mission = vehicle_mission(rows, home, self.params, gcs_budgets=budgets)
+        # The leg being flown starts where the vehicle is (at home before take-off; mid-leg on a
+        # restart), not necessarily at the item before it (a replanned mission's first leg).
+        here = self._sample.position_enu_m if self._sample is not None else None
+        seq = max(self.link.state().mission_seq, 0)
+        mission = vehicle_mission(rows, home, self.params, gcs_budgets=budgets,
+                                  resume_seq=seq, resume_from_enu_m=here)
         if self._budgets is not None and self._budgets.mission_crc32 != mission.crc32:
-            mission = vehicle_mission(rows, home, self.params)
+            mission = vehicle_mission(rows, home, self.params, resume_seq=seq,
+                                      resume_from_enu_m=here)
         self._install(mission)
         return mission
 
@@ -181,12 +187,12 @@ class OnboardAgent:
                 series_cells=b.series_cells, parallel_cells=b.parallel_cells, cell=self.cell,
                 items=mission.items, launch_enu_m=mission.launch_enu_m, params=self.params,
                 rng=self._rng, budgets=mission.budgets, filter_params=self._filter)
-        else:
-            # The battery filter and the fault latches outlive a mission change; only the
-            # remaining-mission model is about the items.
-            self.monitor.mission = AuxiliaryEstimator(
-                items=mission.items, launch_enu_m=mission.launch_enu_m, params=self.params,
-                budgets=mission.budgets)
+        # The battery filter and the fault latches outlive a mission change; only the
+        # remaining-mission model is about the items (and where the leg resumed on starts).
+        self.monitor.mission = AuxiliaryEstimator(
+            items=mission.items, launch_enu_m=mission.launch_enu_m, params=self.params,
+            budgets=mission.budgets, resume_seq=mission.resume_seq,
+            resume_from_enu_m=mission.resume_from_enu_m)
 
     # --- tasks -------------------------------------------------------------------------------
     async def _ingest(self) -> None:
@@ -305,12 +311,18 @@ class OnboardAgent:
 
     async def _resume(self, action: Action) -> None:
         assert self._fetched is not None, "RESUME follows a verified download"
-        self._install(self._fetched)
-        self._emit("verified", f"items={action.item_count} crc32={action.mission_crc32:08x}",
-                   request_id=action.request_id)
         seq = action.resume_seq
         if self.link.state().autopilot is Autopilot.ARDUPILOT and seq == 0:
             seq = 1  # ArduPilot keeps home at seq 0
+        home = self.link.home
+        assert home is not None
+        # The new mission is flown from the hover point: its first leg is costed (model leg
+        # budgets, the speed-loss cruise gate's track) from there, not from home.
+        here = self._sample.position_enu_m if self._sample is not None else None
+        self._install(vehicle_mission(self._fetched.rows, home, self.params, resume_seq=seq,
+                                      resume_from_enu_m=here))
+        self._emit("verified", f"items={action.item_count} crc32={action.mission_crc32:08x}",
+                   request_id=action.request_id)
         try:
             await self.link.set_current(seq)
         except LinkError as exc:
@@ -337,7 +349,9 @@ class OnboardAgent:
             home = self.link.home
             assert home is not None
             self._install(vehicle_mission(self.mission.rows, home, self.params,
-                                          gcs_budgets=budgets.legs))
+                                          gcs_budgets=budgets.legs,
+                                          resume_seq=self.mission.resume_seq,
+                                          resume_from_enu_m=self.mission.resume_from_enu_m))
             return
         await self._reload("leg budgets for another mission")
 

@@ -4,7 +4,9 @@ Pure. Items are numbered as the vehicle numbers them (so MISSION_CURRENT indexes
 with ArduPilot, seq 0 is home and stays in as a zero-length item. An item without a position of
 its own (DO_*, a take-off or landing with no coordinates) sits where the one before it ends; RTL
 ends at home on the ground. Leg budgets come from LEG_BUDGETS when the GCS sent them for this
-very mission (same CRC32), else from the performance model in calm air.
+very mission (same CRC32), else from the performance model in calm air. Leg k runs from item
+k-1 (home for k = 0), except the leg the vehicle resumes on: a replanned mission is flown from
+where the vehicle hovered, so that leg starts there (``resume_from_enu_m``), not at home.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ class VehicleMission:
     launch_enu_m: tuple[float, float, float]
     budgets: tuple[LegBudget, ...]
     budgets_from_gcs: bool
+    resume_seq: int = 0  # the leg that starts at resume_from_enu_m (when that is given)
+    resume_from_enu_m: tuple[float, float, float] | None = None
 
     @property
     def count(self) -> int:
@@ -67,11 +71,16 @@ def item_plans(rows: Sequence[ItemRow], home: Home) -> tuple[MissionItemPlan, ..
 
 
 def model_budgets(items: Sequence[MissionItemPlan], launch_enu_m: tuple[float, float, float],
-                  params: PerformanceParams) -> tuple[LegBudget, ...]:
-    """Leg k: from item k-1 (the launch point for k = 0) to item k, plus the dwell there."""
+                  params: PerformanceParams, *, resume_seq: int = 0,
+                  resume_from_enu_m: tuple[float, float, float] | None = None
+                  ) -> tuple[LegBudget, ...]:
+    """Leg k: from item k-1 (the launch point for k = 0) to item k, plus the dwell there; leg
+    ``resume_seq`` from ``resume_from_enu_m`` instead, when given."""
     calm = FlightCondition()
     ends = np.array([i.position_enu_m for i in items], dtype=np.float64)
     starts = np.vstack([np.asarray(launch_enu_m, dtype=np.float64)[None, :], ends[:-1]])
+    if resume_from_enu_m is not None and 0 <= resume_seq < len(items):
+        starts[resume_seq] = np.asarray(resume_from_enu_m, dtype=np.float64)
     _, time_s, energy_wh = segment_resources(starts, ends, params, calm)
     hover_w = hover_power_w(params, calm)
     return tuple(LegBudget(time_s=float(t + i.dwell_s),
@@ -80,12 +89,18 @@ def model_budgets(items: Sequence[MissionItemPlan], launch_enu_m: tuple[float, f
 
 
 def vehicle_mission(rows: Sequence[ItemRow], home: Home, params: PerformanceParams, *,
-                    gcs_budgets: tuple[LegBudget, ...] | None = None) -> VehicleMission:
+                    gcs_budgets: tuple[LegBudget, ...] | None = None, resume_seq: int = 0,
+                    resume_from_enu_m: tuple[float, float, float] | None = None
+                    ) -> VehicleMission:
+    """The mission as downloaded; ``resume_from_enu_m``: where leg ``resume_seq`` starts (the
+    hover point of a replan, the vehicle's position on a restart), home when None."""
     rows = tuple(sorted(rows, key=lambda r: r.seq))
     items = item_plans(rows, home)
     launch = (0.0, 0.0, 0.0)
     use_gcs = gcs_budgets is not None and len(gcs_budgets) == len(items)
     budgets = gcs_budgets if use_gcs and gcs_budgets is not None else (
-        model_budgets(items, launch, params) if items else ())
+        model_budgets(items, launch, params, resume_seq=resume_seq,
+                      resume_from_enu_m=resume_from_enu_m) if items else ())
     return VehicleMission(rows=rows, crc32=rows_crc32(list(rows)), items=items,
-                          launch_enu_m=launch, budgets=budgets, budgets_from_gcs=use_gcs)
+                          launch_enu_m=launch, budgets=budgets, budgets_from_gcs=use_gcs,
+                          resume_seq=resume_seq, resume_from_enu_m=resume_from_enu_m)

@@ -54,6 +54,7 @@ class FakeLink:
         self.mode = mode
         self.time_s = start_s
         self.seq = 1
+        self.position_enu_m = (0.0, 0.0, 30.0)
         self.download_error = False
         self.commands: list[tuple[Mode, float]] = []
         self.currents: list[int] = []
@@ -105,7 +106,7 @@ class FakeLink:
         cells = (0.02 if shorted else 3.9, 3.9, 3.9, 3.9)
         self.sample_q.put_nowait(TelemetrySample(
             time_s=time_s, voltage_v=sum(cells), cell_voltages_v=cells, current_a=15.0,
-            position_enu_m=(0.0, 0.0, 30.0), velocity_enu_m_s=(0.0, 0.0, 0.0),
+            position_enu_m=self.position_enu_m, velocity_enu_m_s=(0.0, 0.0, 0.0),
             airspeed_m_s=0.0, mode=str(self.mode), mission_seq=self.seq))
 
 
@@ -205,6 +206,54 @@ def test_a_verified_upload_resumes_the_new_mission() -> None:
         assert r.link.currents == [0] and r.link.commands[-1][0] is Mode.MISSION
         assert r.agent.mission is not None and r.agent.mission.count == len(REPLANNED)
         assert r.agent.policy.phase is Phase.FLYING and r.kinds("verified")
+    _run(body)
+
+
+HOVER_ENU_M = (150.0, -60.0, 30.0)
+
+
+async def _hold_at_hover_point_then_resume(r: Run) -> None:
+    r.link.position_enu_m = HOVER_ENU_M
+    request = await r.fault_and_hold()
+    r.link.rows = REPLANNED
+    r.link.event_q.put_nowait(ReplanStatus(
+        request_id=request.request_id, state=StatusState.UPLOADED,
+        item_count=len(REPLANNED), mission_crc32=rows_crc32(list(REPLANNED))))
+    await r.settle()
+    assert r.kinds("verified"), "the replanned mission was not resumed"
+
+
+def test_a_resumed_mission_budgets_its_first_leg_from_the_hover_point() -> None:
+    """The model leg budget of the leg resumed on runs from where the vehicle hovered."""
+    async def body(r: Run) -> None:
+        await _hold_at_hover_point_then_resume(r)
+        m = r.agent.mission
+        assert m is not None and m.resume_from_enu_m == HOVER_ENU_M
+        first = m.items[0]
+        leg_m = math.dist(HOVER_ENU_M[:2], first.position_enu_m[:2])
+        want_s = leg_m / PLANNER_ESTIMATE.cruise_speed_m_s + first.dwell_s
+        assert m.budgets[0].time_s == pytest.approx(want_s, rel=0.02, abs=1.0)
+    _run(body)
+
+
+def test_a_resumed_mission_gates_cruise_on_the_track_from_the_hover_point() -> None:
+    """Halfway from the hover point to the first item, flying straight at it, counts as
+    cruising on that track (the speed-loss detector's along-track speed is measured on it)."""
+    async def body(r: Run) -> None:
+        await _hold_at_hover_point_then_resume(r)
+        assert r.agent.monitor is not None and r.agent.mission is not None
+        target = r.agent.mission.items[0].position_enu_m
+        track = (target[0] - HOVER_ENU_M[0], target[1] - HOVER_ENU_M[1])
+        norm = math.hypot(*track)
+        unit = (track[0] / norm, track[1] / norm)
+        halfway = (HOVER_ENU_M[0] + track[0] / 2, HOVER_ENU_M[1] + track[1] / 2, target[2])
+        sample = TelemetrySample(
+            time_s=200.0, voltage_v=15.6, cell_voltages_v=(3.9,) * 4, current_a=15.0,
+            position_enu_m=halfway, velocity_enu_m_s=(6.0 * unit[0], 6.0 * unit[1], 0.0),
+            mode="MISSION", mission_seq=0)
+        cruising, got = r.agent.monitor.mission.cruise_state(sample, 200.0)
+        assert cruising
+        assert got == pytest.approx(unit, abs=1e-6)
     _run(body)
 
 

@@ -13,7 +13,7 @@ from missions.plan_items import home_of
 from missions.scenario import Scenario
 from onboard.estimators.auxiliary import LegBudget
 from onboard.link.assembler import Home
-from onboard.link.mission import item_plans, vehicle_mission
+from onboard.link.mission import item_plans, model_budgets, vehicle_mission
 
 
 def _original(scenario: Scenario) -> tuple[list, Home]:  # type: ignore[type-arg]
@@ -71,3 +71,27 @@ def test_rows_without_a_position_stay_where_the_last_one_ended() -> None:
     assert a.position_enu_m == b.position_enu_m and a.position_enu_m[1] == pytest.approx(111.2,
                                                                                           abs=0.5)
     assert c.position_enu_m == (0.0, 0.0, 0.0)
+
+
+def test_the_leg_resumed_on_is_budgeted_from_where_the_vehicle_is(
+        default_scenario: Scenario) -> None:
+    """A replanned mission is flown from the hover point: leg ``resume_seq`` starts there, not at
+    home (or the item before it); every other leg is unchanged."""
+    rows, home = _original(default_scenario)
+    items = item_plans(rows, home)
+    seq = 3
+    here = (items[seq].position_enu_m[0] + 240.0, items[seq].position_enu_m[1],
+            items[seq].position_enu_m[2])
+    mine = vehicle_mission(rows, home, PLANNER_ESTIMATE, resume_seq=seq, resume_from_enu_m=here)
+    plain = vehicle_mission(rows, home, PLANNER_ESTIMATE)
+    want_s = 240.0 / PLANNER_ESTIMATE.cruise_speed_m_s + items[seq].dwell_s
+    assert mine.budgets[seq].time_s == pytest.approx(want_s, rel=0.01)
+    assert mine.budgets[:seq] + mine.budgets[seq + 1:] == plain.budgets[:seq] + plain.budgets[seq + 1:]
+
+
+def test_without_a_resume_point_the_first_leg_starts_at_home(default_scenario: Scenario) -> None:
+    """The original mission (no resume point) keeps its first leg from the launch point."""
+    rows, home = _original(default_scenario)
+    items = item_plans(rows, home)
+    assert vehicle_mission(rows, home, PLANNER_ESTIMATE).budgets == model_budgets(
+        items, (0.0, 0.0, 0.0), PLANNER_ESTIMATE)
