@@ -2,7 +2,7 @@
 
     gcs campaign --scenarios 200 --policy replan rtl none --workers 2 --out out/campaign
     gcs campaign --scenarios 200 --cluster tcp://10.0.0.5:8786 --out out/campaign
-    gcs campaign risk --scenarios 300 --margins 0 0.02 0.05 0.08 0.12 0.16 --out out/risk
+    gcs campaign risk --scenarios 300 --margins 0.16 0.20 0.24 0.30 --workers 2 --out out/risk
 
 Draw seeds are ``--seed``, ``--seed + 1``, ...; the same seed is the same flight anywhere.
 """
@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
@@ -20,6 +21,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedCo
 from campaigns.cosim import CosimSettings
 from campaigns.planner import PlannerSettings
 from campaigns.policies import CampaignPolicy
+
+if TYPE_CHECKING:
+    from campaigns.engine import Task
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -71,7 +75,9 @@ def _run(args: argparse.Namespace, seeds: range, settings: CosimSettings,
          progress: object) -> int:
     from campaigns.engine import paired_tasks, run_tasks
     from campaigns.plots import plot_campaign
-    from campaigns.results import flight_row, paired_rows, summary_rows, write_csv
+    from campaigns.results import (
+        failure_rows, fault_table, flight_row, paired_rows, summary_rows, write_csv,
+    )
 
     tasks = paired_tasks(seeds, args.policy, settings)
     results = run_tasks(tasks, workers=args.workers, cluster=args.cluster,
@@ -83,17 +89,24 @@ def _run(args: argparse.Namespace, seeds: range, settings: CosimSettings,
     pairs = [row for a, b in (("replan", "rtl"), ("replan", "none"), ("rtl", "none"))
              if a in args.policy and b in args.policy for row in paired_rows(results, a, b)]
     write_csv(out / "paired.csv", pairs)
+    failures = failure_rows(results)
     plot_campaign(results, out)
-    (out / "summary.json").write_text(json.dumps({"summary": summary, "paired": pairs},
-                                                 indent=1) + "\n", encoding="utf-8")
+    (out / "summary.json").write_text(json.dumps(
+        {"summary": summary, "paired": pairs, "failures": failures}, indent=1) + "\n",
+        encoding="utf-8")
+    table = fault_table(summary, pairs)
+    (out / "summary.md").write_text(table + "\n", encoding="utf-8")
     _print_table(Console(), summary, pairs)
+    print(table)
+    for row in failures:
+        print(json.dumps(row))
     return 0
 
 
 def _risk(args: argparse.Namespace, seeds: range, settings: CosimSettings,
           progress: object) -> int:
-    from campaigns.risk import DEFAULT_MARGINS, choose_margin, plot_risk, run_risk
-    from campaigns.results import flight_row, write_csv
+    from campaigns.results import failure_rows, flight_row, write_csv
+    from campaigns.risk import DEFAULT_MARGINS, choose_margin, plot_risk, risk_table, run_risk
 
     margins = tuple(args.margins) if args.margins else DEFAULT_MARGINS
     tasks, results, points = run_risk(seeds, margins, settings=settings, workers=args.workers,
@@ -108,10 +121,20 @@ def _risk(args: argparse.Namespace, seeds: range, settings: CosimSettings,
     plot_risk(points, out / "risk.png")
     (out / "risk.json").write_text(json.dumps({"points": table, "chosen_margin_frac": chosen},
                                               indent=1) + "\n", encoding="utf-8")
-    for p in table:
-        print(json.dumps(p))
+    md = risk_table(points)
+    (out / "risk.md").write_text(md + "\n", encoding="utf-8")
+    print(md)
+    # failure causes per margin (rtl first): cut-offs short of base, collisions, elsewhere
+    for t_margin in dict.fromkeys(_margin_of(t) for t in tasks):
+        group = [r for t, r in zip(tasks, results, strict=True) if _margin_of(t) == t_margin]
+        print(json.dumps({"margin_frac": t_margin, **failure_rows(group)[0]}))
     print(json.dumps({"chosen_margin_frac": chosen}))
     return 0
+
+
+def _margin_of(task: Task) -> float | str:
+    return "rtl" if task.policy is CampaignPolicy.RTL else float(
+        task.settings.planner.gcs_margin_frac or 0.0)
 
 
 def _print_table(console: Console, summary: list[dict[str, object]],

@@ -118,5 +118,71 @@ def paired_rows(results: Sequence[FlightResult], a: str, b: str) -> list[dict[st
             "reward_diff": round(dr.value, 3), "reward_diff_low": round(dr.low, 3),
             "reward_diff_high": round(dr.high, 3), "safe_diff": round(ds.value, 4),
             "safe_diff_low": round(ds.low, 4), "safe_diff_high": round(ds.high, 4),
+            # the discordant pairs: only the first (a) or only the second (b) got home
+            "a_only_safe": sum(by[(s, a)].safe and not by[(s, b)].safe for s in chosen),
+            "b_only_safe": sum(by[(s, b)].safe and not by[(s, a)].safe for s in chosen),
         })
     return rows
+
+
+def failure_kind(r: FlightResult) -> str:
+    """A failed or unsafe flight's cause in a word: cutoff, collision, elsewhere, unfinished."""
+    if r.safe:
+        return ""
+    if "collision" in r.reason:
+        return "collision"
+    if "cut-off" in r.reason:
+        return "cutoff"
+    return "elsewhere" if r.result == "landed_elsewhere" else r.result
+
+
+def failure_rows(results: Sequence[FlightResult]) -> list[dict[str, object]]:
+    """Per policy: how many flights did not get home safely, by cause."""
+    rows = []
+    for policy in dict.fromkeys(r.policy.value for r in results):
+        kinds = [failure_kind(r) for r in results if r.policy.value == policy]
+        causes = sorted({k for k in kinds if k})
+        rows.append({"policy": policy, "flights": len(kinds),
+                     "unsafe": sum(1 for k in kinds if k),
+                     **{c: kinds.count(c) for c in causes}})
+    return rows
+
+
+def _f(row: dict[str, object], key: str) -> float:
+    value = row[key]
+    assert isinstance(value, (int, float)), (key, value)
+    return float(value)
+
+
+def _ci(row: dict[str, object], key: str, digits: int, sign: str = "") -> str:
+    """``row[key]`` with its ``_low``/``_high`` bounds (summary and paired rows alike)."""
+    stem = key.removesuffix("_rate").removesuffix("_mean")
+    v, lo, hi = _f(row, key), _f(row, f"{stem}_low"), _f(row, f"{stem}_high")
+    return f"{v:{sign}.{digits}f} [{lo:{sign}.{digits}f}, {hi:{sign}.{digits}f}]"
+
+
+def fault_table(summary: Sequence[dict[str, object]], pairs: Sequence[dict[str, object]],
+                a: str = "replan", b: str = "rtl") -> str:
+    """Markdown, one row per fault kind: each policy's safe-return rate (95 % Wilson) and mean
+    reward (95 % t), and ``a`` minus ``b`` on the same draws (95 % t of the pairs)."""
+    policies = list(dict.fromkeys(str(r["policy"]) for r in summary))
+    kinds = list(dict.fromkeys(str(r["fault_kind"]) for r in summary))
+    cell = {(str(r["policy"]), str(r["fault_kind"])): r for r in summary}
+    pair = {str(r["fault_kind"]): r for r in pairs if r["compare"] == f"{a}-{b}"}
+    head = ["fault", "n", *(f"{p} safe" for p in policies), *(f"{p} reward" for p in policies)]
+    if pair:
+        head += [f"{a} - {b} reward", f"{a} - {b} safe", f"only {a} / only {b} safe"]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for kind in kinds:
+        got = [cell.get((p, kind)) for p in policies]
+        n = max(int(_f(g, "flights")) for g in got if g is not None)
+        row = [kind.replace("_", " "), str(n)]
+        row += [_ci(g, "safe_rate", 3) if g else "" for g in got]
+        row += [_ci(g, "reward_mean", 1) if g else "" for g in got]
+        if pair:
+            d = pair.get(kind)
+            row += ["", "", ""] if d is None else [
+                _ci(d, "reward_diff", 1, "+"), _ci(d, "safe_diff", 3, "+"),
+                f"{d['a_only_safe']} / {d['b_only_safe']}"]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)

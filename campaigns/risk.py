@@ -5,6 +5,10 @@ the estimates were optimistic, and only a margin buys that back. Each margin her
 given (not floored at the agent's), so margins below the agent's own can be seen too. The
 default chosen is the smallest margin whose safe-return rate is no worse than RTL's on the same
 draws, the baseline a replanner must not fall below.
+
+Every margin flies the same draws, and the engine flies each draw's rtl and replan flights as
+one job: they share the flight up to the agent's first action, so a margin costs only what
+follows it.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from campaigns.engine import Progress, Task, run_tasks
 from campaigns.policies import CampaignPolicy
 from campaigns.results import t_mean, wilson
 
-DEFAULT_MARGINS = (0.0, 0.02, 0.05, 0.08, 0.12, 0.16)
+DEFAULT_MARGINS = (0.08, 0.16, 0.20, 0.24, 0.30)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -71,6 +75,20 @@ def choose_margin(points: Sequence[RiskPoint]) -> float:
         if p.safe_rate >= rtl.safe_rate:
             return p.margin_frac
     return tried[-1].margin_frac
+
+
+def risk_table(points: Sequence[RiskPoint]) -> str:
+    """Markdown: rtl first, then the margins in increasing order."""
+    ordered = sorted(points, key=lambda p: -1.0 if p.margin_frac != p.margin_frac
+                     else p.margin_frac)
+    lines = ["| planner margin | safe returns | safe rate (95 % Wilson) | reward (95 % t) |",
+             "|---|---|---|---|"]
+    for p in ordered:
+        name = "rtl (reference)" if p.margin_frac != p.margin_frac else f"{p.margin_frac:.2f}"
+        lines.append(f"| {name} | {p.safe}/{p.flights} | {p.safe_rate:.3f} "
+                     f"[{p.safe_low:.3f}, {p.safe_high:.3f}] | {p.reward_mean:.1f} "
+                     f"[{p.reward_low:.1f}, {p.reward_high:.1f}] |")
+    return "\n".join(lines)
 
 
 def run_risk(seeds: Sequence[int], margins: Sequence[float] = DEFAULT_MARGINS, *,

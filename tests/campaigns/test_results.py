@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import math
 
-from campaigns.results import t_mean, wilson
+from campaigns.cosim import FlightResult
+from campaigns.draws import draw
+from campaigns.policies import CampaignPolicy
+from campaigns.results import (
+    failure_rows, fault_table, paired_rows, summary_rows, t_mean, wilson,
+)
 
 
 def test_wilson_matches_the_textbook_value() -> None:
@@ -25,3 +30,43 @@ def test_t_interval_covers_the_mean() -> None:
     t = t_mean([1.0, 2.0, 3.0])
     assert t.value == 2.0
     assert math.isclose(t.high - t.value, 4.302652729 / math.sqrt(3), rel_tol=1e-6)
+
+
+def _flight(seed: int, policy: str, *, result: str, reason: str, reward: float) -> FlightResult:
+    return FlightResult(
+        draw=draw(seed), policy=CampaignPolicy(policy), result=result, reason=reason,
+        flight_time_s=600.0, margin_s=60.0, waypoints=(), reward=reward, original_reward=60.0,
+        detected_s=math.nan, detected="", decisions=(), replans=0, plan_reward=math.nan,
+        plan_waypoints=())
+
+
+SAFE, CUT = ("landed_at_base", "landed 1.0 m from base"), \
+    ("failed", "battery cut-off: a cell fell below 2.50 V")
+
+
+def test_fault_table_has_a_row_per_fault_with_each_policys_interval() -> None:
+    """Four draws, replan and rtl: the 'all' row counts 4 and shows 3/4 safe for replan."""
+    results = []
+    for seed in range(4):
+        res, why = CUT if seed == 0 else SAFE
+        results += [_flight(seed, "replan", result=res, reason=why, reward=50.0),
+                    _flight(seed, "rtl", result=SAFE[0], reason=SAFE[1], reward=10.0)]
+    table = fault_table(summary_rows(results), paired_rows(results, "replan", "rtl"))
+    lines = table.splitlines()
+    kinds = {r.draw.fault_kind for r in results}
+    assert len(lines) == 2 + 1 + len(kinds)
+    assert lines[2].startswith("| all | 4 | 0.750 [") and "+40.0" in lines[2]
+    assert lines[2].endswith("| 0 / 1 |")
+
+
+def test_failures_are_counted_by_cause() -> None:
+    """A cut-off and a collision under replan; rtl all home."""
+    results = [
+        _flight(0, "replan", result=CUT[0], reason=CUT[1], reward=0.0),
+        _flight(1, "replan", result="failed", reason="collision: entered inflated obstacle B09",
+                reward=0.0),
+        _flight(0, "rtl", result=SAFE[0], reason=SAFE[1], reward=5.0),
+    ]
+    assert failure_rows(results) == [
+        {"policy": "replan", "flights": 2, "unsafe": 2, "collision": 1, "cutoff": 1},
+        {"policy": "rtl", "flights": 1, "unsafe": 0}]
