@@ -110,5 +110,5 @@ class RequestListener:
         while True:
             next_at += self.keepalive_s
             await asyncio.sleep(max(next_at - loop.time(), 0.0))
-            for status in self.replies.book.active():
+            for status in self.replies.book.to_repeat(loop.time()):
                 self.replies.resend(status)

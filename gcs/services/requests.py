@@ -1,7 +1,11 @@
 """The requests in progress and answered, per vehicle, and the one way statuses are sent.
 
 The agent repeats a request (same id) until it hears a REPLAN_STATUS for it, so a repeat is
-answered with the latest status rather than planned again.
+answered with the latest status rather than planned again. It stops repeating at the first status
+(RECEIVED), so a lost final status (UPLOADED, NO_PLAN, REFUSED) would never be asked for again:
+the keep-alive repeats a final status for ``final_repeat_s`` after it was booked (every
+keep-alive period), as it repeats the statuses of requests in progress. Repeats are idempotent
+at the agent (a second UPLOADED for the request it is verifying or has resumed changes nothing).
 """
 
 from __future__ import annotations
@@ -50,9 +54,16 @@ def _older(a: int, b: int) -> bool:
     return a != b and ((b - a) & 0xFFFF) < 0x8000
 
 
+FINAL_REPEAT_S = 3.0
+
+
 class RequestBook:
-    def __init__(self) -> None:
+    def __init__(self, *, final_repeat_s: float = FINAL_REPEAT_S) -> None:
+        if not (math.isfinite(final_repeat_s) and final_repeat_s >= 0):
+            raise ValueError(f"final_repeat_s must be >= 0, got {final_repeat_s!r}")
+        self.final_repeat_s = final_repeat_s
         self._latest: dict[int, Status] = {}  # per vehicle: the newest request's status
+        self._final_at: dict[int, float] = {}  # per vehicle: when its final status was booked
 
     def classify(self, req: ReplanRequest) -> tuple[Verdict, Status | None]:
         last = self._latest.get(req.system_id)
@@ -66,14 +77,24 @@ class RequestBook:
             return Verdict.BUSY, last
         return Verdict.NEW, last
 
-    def set(self, status: Status) -> None:
+    def set(self, status: Status, *, now_s: float = -math.inf) -> None:
         self._latest[status.system_id] = status
+        if status.final:
+            self._final_at[status.system_id] = now_s
+        else:
+            self._final_at.pop(status.system_id, None)
 
     def get(self, system_id: int) -> Status | None:
         return self._latest.get(system_id)
 
     def active(self) -> list[Status]:
         return [s for s in self._latest.values() if not s.final]
+
+    def to_repeat(self, now_s: float) -> list[Status]:
+        """What the keep-alive sends again: requests in progress, and final statuses booked
+        less than ``final_repeat_s`` ago."""
+        return [s for s in self._latest.values() if not s.final
+                or now_s - self._final_at.get(s.system_id, -math.inf) < self.final_repeat_s]
 
 
 class Replies:
@@ -86,7 +107,7 @@ class Replies:
 
     def send(self, status: Status, *, now_s: float, remember: bool = True) -> None:
         if remember:
-            self.book.set(status)
+            self.book.set(status, now_s=now_s)
         self.resend(status)
         latency = now_s - status.received_at_s if status.final else None
         self._note(status, latency)

@@ -49,3 +49,24 @@ def test_older_id_is_stale_across_the_uint16_wrap() -> None:
         dataclasses.replace(REQ, request_id=65535))[0] is Verdict.STALE
     assert _book(10, ReplanState.UPLOADED).classify(
         dataclasses.replace(REQ, request_id=9))[0] is Verdict.STALE
+
+
+def test_a_final_status_is_repeated_for_a_while_then_no_more() -> None:
+    """A lost UPLOADED is never asked for again (the agent stopped repeating at RECEIVED), so
+    the keep-alive sends it again for final_repeat_s after it was booked, then stops."""
+    book = RequestBook(final_repeat_s=3.0)
+    book.set(Status(system_id=1, component_id=191, request_id=10, state=ReplanState.UPLOADED),
+             now_s=100.0)
+    assert [s.request_id for s in book.to_repeat(102.9)] == [10]
+    assert book.to_repeat(103.0) == []
+
+
+def test_a_request_in_progress_is_repeated_until_it_ends() -> None:
+    """RECEIVED/PLANNING are kept alive however long planning takes; the next request's
+    status replaces the previous final one at once."""
+    book = RequestBook(final_repeat_s=3.0)
+    book.set(Status(system_id=1, component_id=191, request_id=10, state=ReplanState.UPLOADED),
+             now_s=100.0)
+    book.set(Status(system_id=1, component_id=191, request_id=11, state=ReplanState.PLANNING),
+             now_s=100.5)
+    assert [s.request_id for s in book.to_repeat(1000.0)] == [11]
