@@ -164,8 +164,9 @@ class FlightRecord:
     prediction: EodPrediction | None = None
     true_eod_s: float = math.nan
     mission_end_s: float = math.nan
-    cycle_s: list[float] = field(default_factory=list)
-    assess_s: list[float] = field(default_factory=list)
+    cycle_s: list[float] = field(default_factory=list)  # per sample (update), CPU s
+    assess_s: list[float] = field(default_factory=list)  # the 10 s assessment, CPU s
+    assess_wall_s: list[float] = field(default_factory=list)
 
 
 def _apply(pack: PackState, fault: InjectedFault) -> tuple[PackState, float]:
@@ -231,9 +232,10 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
         _observe(monitor, sample, record)
         at_eod_point = fault is not None and record.prediction is None and now >= fault.onset_s + EOD_AFTER_S
         if now >= next_assess or at_eod_point:
-            c0 = time.perf_counter()
+            c0, w0 = time.thread_time(), time.perf_counter()
             assessment = monitor.assess(now)
-            record.assess_s.append(time.perf_counter() - c0)
+            record.assess_s.append(time.thread_time() - c0)
+            record.assess_wall_s.append(time.perf_counter() - w0)
             if at_eod_point:
                 record.prediction = assessment.battery
             if now >= next_assess:
@@ -247,9 +249,9 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
 
 
 def _observe(monitor: HealthMonitor, sample: TelemetrySample, record: FlightRecord) -> None:
-    c0 = time.perf_counter()
+    c0 = time.thread_time()
     new = monitor.update(sample, sample.time_s)
-    record.cycle_s.append(time.perf_counter() - c0)
+    record.cycle_s.append(time.thread_time() - c0)
     record.detections += new
 
 
@@ -327,6 +329,7 @@ def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, obj
     outcomes: list[FlightOutcome] = []
     cycles: list[float] = []
     assess: list[float] = []
+    assess_wall: list[float] = []
     for kind in FaultType:
         for seed in range(seeds):
             rng = np.random.default_rng(1000 * (list(FaultType).index(kind) + 1) + seed)
@@ -340,6 +343,7 @@ def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, obj
             outcomes.append(outcome(record))
             cycles += record.cycle_s
             assess += record.assess_s
+            assess_wall += record.assess_wall_s
             if log:
                 _log(outcomes[-1], spec)
     for seed in range(fault_free):
@@ -349,11 +353,17 @@ def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, obj
         record = fly(spec, mission=mission, to_cutoff=False)
         outcomes.append(outcome(record))
         cycles += record.cycle_s
+        assess += record.assess_s
+        assess_wall += record.assess_wall_s
         if log:
             _log(outcomes[-1], spec)
-    summary = summarise(outcomes, cycle_ms=[1000.0 * c for c in cycles])
+    # The estimator cycle is the 10 s assessment (RUL + auxiliary), in CPU time: on a shared
+    # machine the wall clock also counts the other processes' turns.
+    summary = summarise(outcomes, cycle_ms=[1000.0 * c for c in assess])
     if log:
-        print(f"assess (RUL + auxiliary) median {1000 * statistics.median(assess):.1f} ms",
+        print(f"assessment median {1000 * statistics.median(assess):.2f} ms CPU "
+              f"({1000 * statistics.median(assess_wall):.2f} ms wall, {len(assess)} assessments); "
+              f"per-sample update median {1000 * statistics.median(cycles):.3f} ms CPU",
               file=sys.stderr)
     return summary
 

@@ -60,9 +60,26 @@ class CellModel:
 NEW_CELL = CellModel()
 
 
+def _extended(soc_grid: NDArray[np.float64], ocv_grid_v: NDArray[np.float64],
+              reach: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The table with one more point at each end, ``reach`` away, on the end segments' lines."""
+    low_slope = (ocv_grid_v[1] - ocv_grid_v[0]) / (soc_grid[1] - soc_grid[0])
+    high_slope = (ocv_grid_v[-1] - ocv_grid_v[-2]) / (soc_grid[-1] - soc_grid[-2])
+    soc = np.concatenate([[soc_grid[0] - reach], soc_grid, [soc_grid[-1] + reach]])
+    ocv = np.concatenate([[ocv_grid_v[0] - reach * low_slope], ocv_grid_v,
+                          [ocv_grid_v[-1] + reach * high_slope]])
+    return soc, ocv
+
+
+# One np.interp instead of three passes: the end slopes continue to soc -1000 and 1001 (no
+# filter or prediction state gets near either; beyond them the voltage would stay flat).
+_SOC_EXT, _OCV_EXT_V = _extended(_SOC_GRID, _OCV_GRID_V, 1000.0)
+
+
 def ocv_v(soc: ArrayLike) -> NDArray[np.float64]:
-    """Open-circuit voltage of one cell at ``soc`` (vectorised)."""
-    return ocv_from_table(soc, _SOC_GRID, _OCV_GRID_V)
+    """Open-circuit voltage of one cell at ``soc`` (vectorised; ``ocv_from_table`` of the
+    agent's table)."""
+    return np.interp(soc, _SOC_EXT, _OCV_EXT_V)
 
 
 def ocv_from_table(soc: ArrayLike, soc_grid: NDArray[np.float64],

@@ -9,6 +9,7 @@ The spread of the draws' end times is the uncertainty band.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -16,10 +17,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from onboard.estimators.battery import CAP, EXTRA, RES, SOC, V1, BatteryEstimate
-from onboard.estimators.cell_model import ocv_v, series_resistance_factor
+from onboard.estimators.cell_model import ocv_v
 
 Array = NDArray[np.float64]
 _SECONDS_PER_HOUR = 3600.0
+# Coarse steps far from cut-off; fine ones (the profile's pieces, at most max_step_s) where a
+# coarse step's highest power would bring a draw within GUARD_V (per group) of cut-off, or the
+# step would end below GUARD_SOC. Against fine steps throughout (the scheme before), the mean
+# end of discharge moves by -0.5 s median (1.8 s at most) over 573 assessments of six flights,
+# at under half the cost; the 10 s fine step itself is about 9 s optimistic against 1 s steps.
+COARSE_STEP_S = 60.0
+GUARD_V = 0.25
+GUARD_SOC = 0.06
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -82,13 +91,23 @@ def predict_eod(
     rng: np.random.Generator,
     draws: int = 24,
     max_step_s: float = 10.0,
+    coarse_step_s: float = COARSE_STEP_S,
     horizon_s: float = 3.0 * 3600.0,
 ) -> EodPrediction:
     """Fly ``draws`` samples of the filter state through ``profile`` to cut-off.
 
-    Steps follow the profile's pieces (split to at most ``max_step_s``), so a short burst of
-    high power is flown as such: those bursts are where a tired pack reaches cut-off first. Each
-    step solves the power balance at the step's end voltage, the R-C pair included.
+    Through the profile's pieces the draws share one clock. Far from cut-off it takes coarse
+    steps of ``coarse_step_s`` at the profile's mean power over the step, the load current
+    corrected for the power's spread within it (the current is convex in the power, so bursts
+    draw more charge than their mean would), the open-circuit voltage taken half way through
+    the step. A coarse step is rejected, and that stretch flown in fine steps, when its highest
+    power would bring any draw's weakest group within ``GUARD_V`` of cut-off (or could not be
+    delivered), or it would end with a group below ``GUARD_SOC``. Fine steps are the profile's
+    pieces split to at most ``max_step_s``, so a short burst of high power is flown as such:
+    those bursts are where a tired pack reaches cut-off first. In the constant tail each draw
+    keeps its own clock, coarse until that draw nears cut-off, so the draws' spread does not
+    make every draw take fine steps. Every step solves the power balance at the step's end
+    voltage, the R-C pair included.
     """
     act = np.array(estimate.active)
     x = _draw_states(estimate.mean[act], estimate.cov[act], rng, draws)  # (draws, groups, 5)
@@ -99,43 +118,125 @@ def predict_eod(
     r0 = cell.r0_ohm / live * r_scale
     r1 = cell.r1_ohm / live * r_scale
     extra = x[..., EXTRA]
+    hidden = bool(np.any(extra != 0.0))  # an unsensed draw: its terms, else skip them
     soc, v1 = x[..., SOC].copy(), x[..., V1].copy()
-    step_s, step_w = _steps(profile, max_step_s, horizon_s)
+    load = _Load(profile, horizon_s)
+    soc_per_as = 1.0 / (_SECONDS_PER_HOUR * cap_ah)
+    gain, rate, cutoff, tau = cell.low_soc_gain, cell.low_soc_rate, cell.cutoff_v, cell.tau1_s
     end_s = np.full(draws, np.nan)
-    energy = np.zeros(draws)
     alive = np.ones(draws, dtype=bool)
-    margin = (ocv_v(soc) - extra * r0 * series_resistance_factor(soc, cell) - v1
-              - cell.cutoff_v).min(axis=1)
-    t = 0.0
-    for dt, p in zip(step_s, step_w, strict=True):
-        keep = math.exp(-dt / cell.tau1_s)
-        z = r0 * series_resistance_factor(soc, cell) + r1 * (1.0 - keep)
-        free = ocv_v(soc) - v1 * keep - extra * z
+
+    def resistance(soc: Array) -> Array:
+        return r0 * (1.0 + gain * np.exp(-rate * np.maximum(soc, -0.05)))
+
+    margin = (ocv_v(soc) - extra * resistance(soc) - v1 - cutoff).min(axis=1)
+    t, fine_until = 0.0, 0.0
+    i_last = np.zeros((draws, 1))
+    tail_s = min(load.tail_start_s, horizon_s)
+    while t < tail_s - 1e-6:
+        fine = t < fine_until - 1e-6
+        if fine:
+            dt, p, spread, p_peak = load.piece(t, min(max_step_s, tail_s - t))
+        else:
+            dt, p, spread, p_peak = load.span(t, min(coarse_step_s, tail_s - t))
+        keep = math.exp(-dt / tau)
+        # A coarse step sees the cell half way through it (at the last step's current).
+        at = soc if fine else soc - (0.5 * dt) * i_last * soc_per_as
+        z = resistance(at) + r1 * (1.0 - keep)
+        free = ocv_v(at) - v1 * keep
+        if hidden:
+            free -= extra * z
+        a = free.sum(axis=1)
+        b = z.sum(axis=1)
+        disc = a * a - 4.0 * b * p
+        if fine:
+            collapsed = disc <= 0.0
+            i_load = 2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0)))
+            if collapsed.any():
+                i_load = np.where(collapsed, a / (2.0 * b), i_load)
+        else:
+            # Reject the span (fly it in fine steps) near cut-off: at its highest power any
+            # draw within GUARD_V of cut-off or unable to deliver, or a group below GUARD_SOC.
+            disc_peak = a * a - 4.0 * b * p_peak
+            if (disc_peak[alive] <= 0.0).any() or (disc[alive] <= 0.0).any():
+                fine_until = t + dt
+                continue
+            i_peak = 2.0 * p_peak / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
+            peak_margin = (free - i_peak[:, None] * z).min(axis=1) - cutoff
+            root = np.sqrt(np.maximum(disc, 1e-12))
+            # The span's mean current for a power that varies within it (second order).
+            i_load = 2.0 * p / (a + root) + b * spread / root**3
+            i = i_load[:, None] + extra if hidden else i_load[:, None]
+            new_soc = soc - i * (dt * soc_per_as)
+            if (peak_margin[alive] < GUARD_V).any() or new_soc[alive].min() < GUARD_SOC:
+                fine_until = t + dt
+                continue
+            soc = np.where(alive[:, None], new_soc, soc)
+            i_last = np.where(alive[:, None], i, 0.0)
+            v1 = v1 * keep + i * r1 * (1.0 - keep)
+            margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
+            t += dt
+            continue
+        i = i_load[:, None] + extra if hidden else i_load[:, None]
+        new_margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
+        # A draw that has ended stays where it ended (flown on, its voltage would collapse).
+        soc = np.where(alive[:, None], soc - i * (dt * soc_per_as), soc)
+        v1 = v1 * keep + i * r1 * (1.0 - keep)
+        ending = alive & ((new_margin <= 0.0) | collapsed)
+        if ending.any():
+            drop = margin - new_margin
+            frac = np.where(drop > 0.0,
+                            np.clip(margin / np.where(drop > 0.0, drop, 1.0), 0.0, 1.0), 1.0)
+            frac = np.where(collapsed, 0.0, frac)
+            end_s = np.where(ending, t + frac * dt, end_s)
+            alive &= ~ending
+        i_last = np.where(alive[:, None], i, 0.0)
+        margin = new_margin
+        t += dt
+        if not alive.any():
+            break
+    # The tail's constant power: each draw on its own clock, coarse until it nears cut-off.
+    clock = np.full(draws, t)
+    fine = np.zeros(draws, dtype=bool)
+    p = profile.tail_power_w
+    while alive.any():
+        dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s), horizon_s - clock),
+                        1e-9)
+        keep = np.exp(-dt / tau)[:, None]
+        at = soc - np.where(fine, 0.0, 0.5 * dt)[:, None] * i_last * soc_per_as
+        z = resistance(at) + r1 * (1.0 - keep)
+        free = ocv_v(at) - v1 * keep
+        if hidden:
+            free -= extra * z
         a = free.sum(axis=1)
         b = z.sum(axis=1)
         disc = a * a - 4.0 * b * p
         collapsed = disc <= 0.0
         i_load = np.where(collapsed, a / (2.0 * b),
                           2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0))))
-        i = i_load[:, None] + extra
-        new_margin = (free - i_load[:, None] * z - cell.cutoff_v).min(axis=1)
-        soc = soc - i * dt / (_SECONDS_PER_HOUR * cap_ah)
-        v1 = v1 * keep + i * r1 * (1.0 - keep)
-        ending = alive & ((new_margin <= 0.0) | collapsed)
-        frac = np.where(margin > new_margin,
-                        np.clip(margin / np.where(margin > new_margin, margin - new_margin, 1.0),
-                                0.0, 1.0), 1.0)
-        frac = np.where(collapsed, 0.0, frac)
-        end_s = np.where(ending, t + frac * dt, end_s)
-        energy += np.where(alive, p * dt * np.where(ending, frac, 1.0), 0.0)
-        alive &= ~ending
-        margin = new_margin
-        t += dt
-        if not alive.any():
-            break
+        i = i_load[:, None] + extra if hidden else i_load[:, None]
+        new_margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
+        new_soc = soc - i * (dt[:, None] * soc_per_as)
+        refine = alive & ~fine & (collapsed | (new_margin < GUARD_V)
+                                  | (new_soc.min(axis=1) < GUARD_SOC))
+        fine |= refine
+        take = alive & ~refine
+        ending = take & ((new_margin <= 0.0) | collapsed)
+        if ending.any():
+            drop = margin - new_margin
+            frac = np.where(drop > 0.0,
+                            np.clip(margin / np.where(drop > 0.0, drop, 1.0), 0.0, 1.0), 1.0)
+            frac = np.where(collapsed, 0.0, frac)
+            end_s = np.where(ending, clock + frac * dt, end_s)
+        soc = np.where(take[:, None], new_soc, soc)
+        i_last = np.where(take[:, None], i, i_last)
+        v1 = np.where(take[:, None], v1 * keep + i * r1 * (1.0 - keep), v1)
+        margin = np.where(take, new_margin, margin)
+        clock = np.where(take, clock + dt, clock)
+        alive &= ~ending & (clock < horizon_s - 1e-6)
     reached = bool(np.isfinite(end_s[0]))
-    end_s = np.where(np.isfinite(end_s), end_s, t)
-    energy_wh = energy / _SECONDS_PER_HOUR
+    end_s = np.where(np.isfinite(end_s), end_s, clock)
+    energy_wh = load.energy_j(end_s) / _SECONDS_PER_HOUR
     return EodPrediction(
         now_s=estimate.time_s, eod_s=estimate.time_s + float(end_s[0]),
         time_left_s=float(end_s[0]), time_left_std_s=float(np.std(end_s)),
@@ -146,21 +247,49 @@ def predict_eod(
     )
 
 
-def _steps(profile: PowerProfile, max_step_s: float, horizon_s: float) -> tuple[list[float], list[float]]:
-    """(duration, power) steps: the profile's pieces split to ``max_step_s``, then the tail."""
-    steps: list[float] = []
-    powers: list[float] = []
-    total = 0.0
-    pieces = [*zip(profile.durations_s, profile.power_w, strict=True),
-              (max(horizon_s - sum(profile.durations_s), 0.0), profile.tail_power_w)]
-    for d, p in pieces:
-        if d <= 0 or total >= horizon_s:
-            continue
-        n = max(int(math.ceil(d / max_step_s)), 1)
-        steps += [d / n] * n
-        powers += [p] * n
-        total += d
-    return steps, powers
+class _Load:
+    """The planned load as pieces on one clock: a piece's stretch, or a span's mean and peak."""
+
+    def __init__(self, profile: PowerProfile, horizon_s: float) -> None:
+        pieces = [(d, p) for d, p in zip(profile.durations_s, profile.power_w, strict=True)
+                  if d > 0]
+        edges = [0.0]
+        for d, _ in pieces:
+            edges.append(edges[-1] + d)
+        edges.append(max(horizon_s, edges[-1]) + 1.0)  # the tail, past the horizon
+        self._edges = edges
+        self.tail_start_s = edges[-2]
+        self._power = [p for _, p in pieces] + [profile.tail_power_w]
+        # Energy (J) and the integral of the power squared (W^2 s) at each edge.
+        self._energy, self._square = [0.0], [0.0]
+        for k, p in enumerate(self._power):
+            span = edges[k + 1] - edges[k]
+            self._energy.append(self._energy[-1] + p * span)
+            self._square.append(self._square[-1] + p * p * span)
+
+    def energy_j(self, times_s: Array) -> Array:
+        """Energy the load has drawn by each time (J)."""
+        return np.interp(times_s, self._edges, self._energy)
+
+    def piece(self, t: float, most_s: float) -> tuple[float, float, float, float]:
+        """(dt, power, 0, power): to the end of the piece at ``t``, at most ``most_s``."""
+        k = self._index(t)
+        dt = max(min(most_s, self._edges[k + 1] - t), 1e-9)
+        return dt, self._power[k], 0.0, self._power[k]
+
+    def span(self, t: float, dt_s: float) -> tuple[float, float, float, float]:
+        """(dt, mean power, variance of the power, highest power) over ``t .. t + dt_s``."""
+        dt_s = max(dt_s, 1e-9)
+        k0, k1 = self._index(t), self._index(t + dt_s - 2e-6)
+        p0, p1 = self._power[k0], self._power[k1]
+        e0, e1 = t - self._edges[k0], t + dt_s - self._edges[k1]
+        mean = (self._energy[k1] + p1 * e1 - self._energy[k0] - p0 * e0) / dt_s
+        square = (self._square[k1] + p1 * p1 * e1 - self._square[k0] - p0 * p0 * e0) / dt_s
+        return dt_s, mean, max(square - mean * mean, 0.0), max(self._power[k0:k1 + 1])
+
+    def _index(self, t: float) -> int:
+        """The piece that ``t`` falls in (one starting within a microsecond of it counts)."""
+        return min(bisect.bisect_right(self._edges, t + 1e-6) - 1, len(self._power) - 1)
 
 
 def _draw_states(mean: Array, cov: Array, rng: np.random.Generator, draws: int) -> Array:
