@@ -21,6 +21,35 @@ from onboard.telemetry import TelemetrySample
 UINT16_MAX = 65535
 AUTOPILOT_COMPONENT = 1
 _TIMED = frozenset({"SYSTEM_TIME", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE"})
+# A vehicle clock that jumps (a reboot, or one corrupt frame) is believed only when the next
+# timed message agrees with the jump; a single frame must not move the clock for good.
+CLOCK_JUMP_S = 30.0
+CLOCK_CONFIRM_S = 5.0
+
+
+def _valid_lat_lon(lat_deg: float, lon_deg: float) -> bool:
+    return -90.0 <= lat_deg <= 90.0 and -180.0 <= lon_deg <= 180.0
+
+
+class VehicleClock:
+    """The latest time_boot_ms in seconds, ignoring a lone jump of more than CLOCK_JUMP_S."""
+
+    def __init__(self) -> None:
+        self.time_s = math.nan
+        self._pending_s = math.nan
+        self.rejected = 0
+
+    def observe(self, time_s: float) -> bool:
+        """True when the clock moved; a jump waits for a second message that agrees."""
+        if not math.isfinite(self.time_s) or abs(time_s - self.time_s) <= CLOCK_JUMP_S:
+            self.time_s, self._pending_s = time_s, math.nan
+            return True
+        if math.isfinite(self._pending_s) and abs(time_s - self._pending_s) <= CLOCK_CONFIRM_S:
+            self.time_s, self._pending_s = time_s, math.nan
+            return True
+        self._pending_s = time_s
+        self.rejected += 1
+        return False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -66,7 +95,8 @@ class TelemetryAssembler:
         self.home: Home | None = None
         self.mode = Mode.MANUAL
         self.armed = False
-        self.time_s = math.nan
+        self._clock = VehicleClock()
+        self.refused = 0  # frames whose fields are out of range (counted, never applied)
         self.mission_seq = -1
         self.mission_total = -1
         self._lat_lon_up: tuple[float, float, float] | None = None
@@ -74,6 +104,10 @@ class TelemetryAssembler:
         self._airspeed = math.nan
         self._sys_current_a = math.nan
         self._last_sample_s = -math.inf
+
+    @property
+    def time_s(self) -> float:
+        return self._clock.time_s
 
     @property
     def ready(self) -> bool:
@@ -90,11 +124,21 @@ class TelemetryAssembler:
                 self.armed = bool(int(msg.base_mode) & 128)
             return None
         if kind in _TIMED:
-            self.time_s = int(msg.time_boot_ms) / 1000.0
+            previous_s = self._clock.time_s
+            if not self._clock.observe(int(msg.time_boot_ms) / 1000.0):
+                return None  # a lone clock jump: the rest of this frame is not trusted either
+            if self._clock.time_s < previous_s - CLOCK_JUMP_S:
+                self._last_sample_s = -math.inf  # the vehicle rebooted: its clock restarts
         if kind == "GLOBAL_POSITION_INT":
+            if not _valid_lat_lon(msg.lat / 1e7, msg.lon / 1e7):
+                self.refused += 1
+                return None
             self._lat_lon_up = (msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000.0)
             self._velocity_enu = (msg.vy / 100.0, msg.vx / 100.0, -msg.vz / 100.0)
         elif kind == "HOME_POSITION":
+            if not _valid_lat_lon(msg.latitude / 1e7, msg.longitude / 1e7):
+                self.refused += 1
+                return None
             self.home = Home(lat_deg=msg.latitude / 1e7, lon_deg=msg.longitude / 1e7,
                              alt_amsl_m=msg.altitude / 1000.0)
         elif kind == "VFR_HUD":

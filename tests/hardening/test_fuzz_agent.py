@@ -3,9 +3,9 @@ type it consumes (telemetry, HEARTBEAT, MISSION_*, COMMAND_ACK, REPLAN_STATUS, L
 process through its link's receive path (the bulk) and over UDP with signing on. Afterwards it
 still runs, follows the vehicle clock, holds the vehicle's mission and answers LEG_BUDGETS.
 
-Two findings (onboard/link/assembler.py, not this suite's to fix) are pinned as strict xfails:
-an out-of-range HOME_POSITION makes every later BATTERY_STATUS raise in the handler, and one
-frame with a far-future time_boot_ms stops all later telemetry samples."""
+Two findings of this suite, fixed in onboard/link/assembler.py and kept as regression tests: an
+out-of-range HOME_POSITION made every later BATTERY_STATUS raise in the handler, and one frame
+with a far-future time_boot_ms stopped all later telemetry samples."""
 
 from __future__ import annotations
 
@@ -22,10 +22,6 @@ from tests.onboard.integration.wire import PX4_MISSION_MODE, wire
 pytestmark = [pytest.mark.timeout(60)]
 
 HOME = (473977420, 85455940, 488000)
-FINDINGS = ("onboard/link/assembler.py: an out-of-range HOME_POSITION is stored and every later "
-            "BATTERY_STATUS raises ValueError in the handler; one far-future time_boot_ms stops "
-            "later samples (sample time never goes back)")
-
 
 @pytest.mark.integration
 def test_fuzzed_in_process_the_agent_stays_up_and_keeps_its_mission() -> None:
@@ -45,7 +41,6 @@ def test_fuzzed_over_udp_and_signed_the_agent_stays_up_and_keeps_its_mission() -
 
 
 @pytest.mark.integration
-@pytest.mark.xfail(strict=True, reason=FINDINGS)
 def test_fuzzed_the_agent_logs_no_traceback_and_its_telemetry_stays_fresh() -> None:
     """The issue's bar: only clean refusals in the log, and samples still follow the clock."""
     report = asyncio.run(fuzz_agent(inputs=3000, seed=7))
@@ -67,7 +62,6 @@ def _ready(a: TelemetryAssembler, ms: int) -> None:
         a.on_message(wire(build))
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError, reason=FINDINGS)
 def test_an_out_of_range_home_position_does_not_break_later_samples() -> None:
     """HOME_POSITION latitude 132 deg (a fuzzed frame): the next BATTERY_STATUS still gives a
     sample about the last good home, and nothing raises."""
@@ -79,7 +73,6 @@ def test_an_out_of_range_home_position_does_not_break_later_samples() -> None:
     assert a.on_message(wire(_battery)) is not None
 
 
-@pytest.mark.xfail(strict=True, reason=FINDINGS)
 def test_one_far_future_vehicle_time_does_not_stop_later_samples() -> None:
     """One SYSTEM_TIME at 2^32-1 ms (a fuzzed frame) then the vehicle's real clock again: the
     next BATTERY_STATUS at the real clock still gives a sample."""

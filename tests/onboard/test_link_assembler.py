@@ -90,3 +90,27 @@ def test_pack_only_voltage_is_split_over_the_series_groups() -> None:
     [s] = _feed(a, lambda m: _battery(m, [15600] + [65535] * 3))
     assert s.cell_voltages_v == pytest.approx((3.9,) * 4)
     assert not math.isnan(s.voltage_v)
+
+
+def test_a_vehicle_reboot_restarts_the_clock_once_two_frames_agree() -> None:
+    """time_boot_ms going back to 5 s on two frames is a reboot: samples follow the new clock."""
+    a = TelemetryAssembler(system_id=1, series_cells=4)
+    _ready(a, ms=600_000)
+    assert _feed(a, _battery)
+    _feed(a, lambda m: m.system_time_encode(0, 5_000))
+    assert a.time_s == pytest.approx(600.0)  # one frame alone is not believed
+    _feed(a, lambda m: m.system_time_encode(0, 5_200))
+    [s] = _feed(a, _battery)
+    assert s.time_s == pytest.approx(5.2)
+
+
+def test_an_out_of_range_position_is_refused_and_counted() -> None:
+    """GLOBAL_POSITION_INT at latitude 132 deg keeps the last good position."""
+    a = TelemetryAssembler(system_id=1, series_cells=4)
+    _ready(a)
+    [before] = _feed(a, _battery)
+    _feed(a, lambda m: m.global_position_int_encode(123_500, 1_320_000_000, HOME[1], 518000,
+                                                    30000, 0, 0, 0, 0))
+    [after] = _feed(a, _battery)
+    assert a.refused == 1
+    assert after.position_enu_m == before.position_enu_m
