@@ -20,6 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     a.add_argument("--scenario", action="append", default=None,
                    help="scenario name (repeatable; default figure5)")
     a.add_argument("--runs", type=int, default=30)
+    a.add_argument("--trials", default=None, help="comma-separated mods (default: trials 1-10)")
+    a.add_argument("--budget", action="append", default=None, metavar="POPxGEN",
+                   help="population x generations (repeatable, same run; default 1000x100)")
     a.add_argument("--out", type=Path, default=Path("out"))
     a.set_defaults(handler=_ablation)
     t = kinds.add_parser("anytime", help="Figure 3: reward against runtime, all cores vs one")
@@ -44,13 +47,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _ablation(args: argparse.Namespace) -> int:
-    from gcs.bench.ablation import TRIALS, markdown, run_ablation, write
+    from gcs.bench.ablation import TABLE_1, TRIALS, markdown, parse_budget, run_ablation, write
 
     console = Console()
+    trials = TRIALS if not args.trials else tuple(t for t in args.trials.split(",") if t)
+    try:
+        budgets = tuple(parse_budget(b) for b in args.budget) if args.budget else (TABLE_1,)
+    except ValueError as exc:
+        console.print(f"[red]{exc}[/red]")
+        return 2
     for name in args.scenario or ["figure5"]:
         with Progress(console=console, transient=True) as progress:
-            task = progress.add_task(f"ablation {name}", total=len(TRIALS) * args.runs)
-            result = run_ablation(name, runs=args.runs,
+            task = progress.add_task(f"ablation {name}",
+                                     total=len(trials) * len(budgets) * args.runs)
+            result = run_ablation(name, runs=args.runs, trials=trials, budgets=budgets,
                                   progress=lambda mods, seed: progress.advance(task))
         j, m = write(result, args.out, f"ablation_{name}")
         console.print(markdown(result))

@@ -16,6 +16,9 @@ from gcs.replan.problem import ReplanProblem
 
 Masks = NDArray[np.bool_]
 
+# Largest m for which the (m + 1) x m x (m + 1) insertion table is kept (about 24 MB at 100).
+INSERTION_TABLE_MAX_M = 100
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Space:
@@ -34,6 +37,9 @@ class Space:
     limits: NDArray[np.float64]
     limit_scale: NDArray[np.float64]
     dist_to_t_m: NDArray[np.float64] | None
+    # Insertion table (None above INSERTION_TABLE_MAX_M columns): row ((a * m) + j) * (m + 1) + b
+    # is the change of a route's resources when column j goes between row a and column b.
+    insertion: NDArray[np.float64] | None = None
 
     @property
     def m(self) -> int:
@@ -66,13 +72,20 @@ def make_space(problem: ReplanProblem) -> Space:
     legs = np.concatenate([arcs, np.broadcast_to(heads_reward, (m + 1, m + 1))[..., None],
                            np.broadcast_to(heads_orig, (m + 1, m + 1))[..., None]], axis=-1)
     legs = np.ascontiguousarray(legs.reshape(-1, 5))
-    for a in (arcs, legs, is_original, limits, scale):
-        a.setflags(write=False)
+    insertion = None
+    if m <= INSERTION_TABLE_MAX_M:
+        # prev (row a) -> j -> next (column b), minus prev -> next.
+        insertion = (arcs[:, :m, None, :] + arcs[1:, :, :][None, :, :, :]
+                     - arcs[:, None, :, :])
+        insertion = np.ascontiguousarray(insertion.reshape(-1, 3))
+    for a in (arcs, legs, is_original, limits, scale, insertion):
+        if a is not None:
+            a.setflags(write=False)
     return Space(
         problem=problem, nodes=nodes, arcs=arcs, legs=legs,
         rewards=problem.rewards[nodes].copy(), is_original=is_original,
         max_originals=min(max_orig, m), limits=limits, limit_scale=scale,
-        dist_to_t_m=dist,
+        dist_to_t_m=dist, insertion=insertion,
     )
 
 

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from gcs.replan.ga.diversity import similarity
 from gcs.replan.ga.evaluate import Evaluation, Masks, Space, evaluate
@@ -52,12 +53,31 @@ def better_candidate(best: Best | None, population: Masks, ev: Evaluation) -> Be
     return None
 
 
+def distinct_elites(population: Masks, fitness: NDArray[np.float64],
+                    n_elite: int) -> NDArray[np.int64]:
+    """Line 18: the top ``n_elite`` candidates by fitness, each distinct mask at most once.
+
+    Duplicates (elites already copied, children rejected back to a parent) would otherwise fill
+    the elite share with copies of one plan; fewer distinct elites leave more room for offspring.
+    """
+    by_fitness = np.argsort(-fitness, kind="stable")
+    packed = np.packbits(population[by_fitness], axis=1)
+    if packed.shape[1] <= 8:
+        # Up to 64 columns: one uint64 per mask, so the unique is a plain integer sort.
+        words = np.zeros((len(packed), 8), dtype=np.uint8)
+        words[:, : packed.shape[1]] = packed
+        _, first = np.unique(words.view(np.uint64).ravel(), return_index=True)
+    else:
+        _, first = np.unique(packed, axis=0, return_index=True)
+    return by_fitness[np.sort(first)[:n_elite]]
+
+
 def _next_generation(space: Space, population: Masks, ev: Evaluation, rates: Rates,
                      rng: np.random.Generator) -> tuple[Masks, Evaluation]:
     """Lines 18-25: elites, fitness-weighted parents, crossover, mutation."""
     size = len(population)
     n_elite = min(size, max(1, int(rates.elitism * size)))
-    elite = np.argsort(-ev.fitness, kind="stable")[:n_elite]
+    elite = distinct_elites(population, ev.fitness, n_elite)
     pairs = select_parents(ev.fitness, size - n_elite, rng)
     children, child_ev = crossover(space, population[pairs[:, 0]], population[pairs[:, 1]],
                                    rates.crossover, rng, eval_a=ev.take(pairs[:, 0]))

@@ -61,15 +61,61 @@ def _random_column(where: Masks, rng: np.random.Generator) -> NDArray[np.int64]:
     return np.argmax(np.where(where, rng.random(where.shape), -1.0), axis=1)
 
 
+def _neighbours(masks: Masks, cols: NDArray[np.int64]) -> tuple[NDArray[np.int64],
+                                                               NDArray[np.int64]]:
+    """Per row, the selected columns just before and after ``cols[row]`` (-1 / m at the ends)."""
+    m = masks.shape[1]
+    idx = np.arange(m)
+    prev = np.where(masks & (idx < cols[:, None]), idx, -1).max(axis=1)
+    nxt = np.where(masks & (idx > cols[:, None]), idx, m).min(axis=1)
+    return prev, nxt
+
+
+def _removal(space: Space, masks: Masks, cols: NDArray[np.int64]) -> NDArray[np.float64]:
+    """(rows, 3): what dropping the selected column ``cols[row]`` saves."""
+    prev, nxt = _neighbours(masks, cols)
+    a = space.arcs
+    return a[prev + 1, cols] + a[cols + 1, nxt] - a[prev + 1, nxt]
+
+
+def insertion_fits(space: Space, masks: Masks, used: NDArray[np.float64],
+                   kept: NDArray[np.int64]) -> Masks:
+    """(rows, m): column j is unselected and inserting it at its ordered place keeps the row
+    within the limits and the originals cap. ``used`` and ``kept`` are the rows' current totals.
+
+    The change of the route is exact: prev -> j + j -> next - prev -> next, with prev and next
+    the row's selected neighbours of j (start and goal at the ends).
+    """
+    r, m = masks.shape
+    idx = np.arange(m)
+    prev_incl = np.maximum.accumulate(np.where(masks, idx, -1), axis=1)
+    prev = np.concatenate([np.full((r, 1), -1), prev_incl[:, :-1]], axis=1)
+    next_incl = np.minimum.accumulate(np.where(masks, idx, m)[:, ::-1], axis=1)[:, ::-1]
+    nxt = np.concatenate([next_incl[:, 1:], np.full((r, 1), m)], axis=1)
+    if space.insertion is not None:
+        flat = ((prev + 1) * m + idx) * (m + 1) + nxt
+        delta = space.insertion[flat]
+    else:
+        a = space.arcs
+        delta = a[prev + 1, idx] + a[idx + 1, nxt] - a[prev + 1, nxt]
+    slack = space.limits - used
+    within = np.all(delta <= slack[:, None, :], axis=2)
+    cap = kept[:, None] + space.is_original[None, :] <= space.max_originals
+    return ~masks & within & cap
+
+
 def mutate(space: Space, masks: Masks, rate: float, rng: np.random.Generator,
            ops: NDArray[np.int64] | None = None, *,
            ev: Evaluation | None = None) -> tuple[Masks, Evaluation]:
     """Algorithm 3 for every row: with probability ``rate`` add, subtract or replace one waypoint.
 
-    The new candidate is kept only if it is feasible (limits and the originals cap); otherwise, or
-    when the operation does not apply (add to a full, subtract from an empty candidate), the
-    candidate is returned unchanged. ``ops`` forces the operation per row (tests). Returns the
-    candidates and their evaluation (``ev``, the input's, is reused for unchanged rows).
+    Add and replace draw the new waypoint uniformly among the unselected ones whose insertion
+    keeps the route within the limits and the originals cap: Algorithm 3's single draw repeated
+    until line 12 accepts it (docs/ga-choices.md, choice 9). Replace first drops a uniformly random
+    selected waypoint. When the operation does not apply (nothing fits, subtract from an empty
+    candidate) or the result fails the full check, the candidate is returned unchanged. ``ops``
+    forces the operation per row (tests). Returns the candidates and their evaluation (``ev``, the
+    input's, is reused for unchanged rows).
     """
     p, m = masks.shape
     out = masks.copy()
@@ -79,17 +125,34 @@ def mutate(space: Space, masks: Masks, rate: float, rng: np.random.Generator,
         return out, ev
     op = rng.integers(0, 3, size=len(rows)) if ops is None else np.asarray(ops)[rows]
     sub = masks[rows]
-    has_in, has_out = sub.any(axis=1), (~sub).any(axis=1)
+    has_in = sub.any(axis=1)
     col_in = _random_column(sub, rng)
-    col_out = _random_column(~sub, rng)
-    add = (op == MutationOp.ADD) & has_out
-    drop = (op == MutationOp.SUBTRACT) & has_in
-    swap = (op == MutationOp.REPLACE) & has_in & has_out
-    new = sub.copy()
     r = np.arange(len(rows))
-    new[r[add | swap], col_out[add | swap]] = True
-    new[r[drop | swap], col_in[drop | swap]] = False
-    applied = np.flatnonzero(add | drop | swap)
+    drop = ((op == MutationOp.SUBTRACT) | (op == MutationOp.REPLACE)) & has_in
+    base = sub.copy()
+    base[r[drop], col_in[drop]] = False
+    grow = (op == MutationOp.ADD) | ((op == MutationOp.REPLACE) & has_in)
+    fits = np.zeros_like(sub)
+    if grow.any():
+        g = np.flatnonzero(grow)
+        used = ev.resources[rows[g]].copy()
+        swap_g = drop[g]
+        if swap_g.any():
+            # Replace: the route without its dropped waypoint, from the same insertion table.
+            used[swap_g] -= _removal(space, sub[g[swap_g]], col_in[g[swap_g]])
+        kept = (base[g] & space.is_original).sum(axis=1)
+        fit = insertion_fits(space, base[g], used, kept)
+        # w not in C: replace never puts back the waypoint it dropped.
+        swap = op[g] == MutationOp.REPLACE
+        fit[np.flatnonzero(swap), col_in[g[swap]]] = False
+        fits[g] = fit
+    can_grow = fits.any(axis=1)
+    col_out = _random_column(fits, rng)
+    new = base
+    new[r[grow & can_grow], col_out[grow & can_grow]] = True
+    applied = np.flatnonzero(((op == MutationOp.SUBTRACT) & has_in)
+                             | ((op == MutationOp.ADD) & can_grow)
+                             | ((op == MutationOp.REPLACE) & has_in & can_grow))
     if len(applied) == 0:
         return out, ev
     new_ev = evaluate(space, new[applied])

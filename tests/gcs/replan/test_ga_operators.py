@@ -2,8 +2,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from gcs.replan.ga.evaluate import Space, evaluate, make_space
-from gcs.replan.ga.operators import MutationOp, crossover, mutate, select_parents
+from gcs.replan.ga.evaluate import Space, evaluate, make_space, route_totals
+from gcs.replan.ga.operators import (
+    MutationOp,
+    crossover,
+    insertion_fits,
+    mutate,
+    select_parents,
+)
 from gcs.replan.problem import ReplanProblem
 from tests.gcs.replan.conftest import make_problem
 
@@ -104,3 +110,31 @@ def test_offspring_evaluation_matches_a_fresh_one(synthetic_problem: ReplanProbl
     fresh = evaluate(space, children)
     for name in ("resources", "reward", "feasible", "fitness", "utilisation"):
         np.testing.assert_array_equal(getattr(ev, name), getattr(fresh, name))
+
+
+def test_mutation_add_draws_only_among_waypoints_that_fit(rng: np.random.Generator) -> None:
+    """Add picks uniformly among the unselected waypoints whose insertion fits, so it never
+    wastes the mutation on one that line 12 would reject while another one fits."""
+    # Columns: (5, 0) on the line and three off-line ones at (5, 30): only (5, 0) fits 20 m.
+    p = make_problem([(0, 0), (10, 0), (5, 30), (5, 0), (5, 31), (5, 32)], [0, 0, 1, 1, 1, 1],
+                     limit=20.0)
+    space = make_space(p)
+    masks = np.zeros((40, space.m), dtype=bool)
+    out, _ = mutate(space, masks, 1.0, rng, ops=_forced(MutationOp.ADD, 40))
+    on_line = int(np.flatnonzero(space.nodes == 3)[0])
+    assert (out.sum(axis=1) == 1).all() and out[:, on_line].all()
+
+
+def test_insertion_fits_agrees_with_a_full_evaluation(synthetic_problem: ReplanProblem,
+                                                      rng: np.random.Generator) -> None:
+    """The insertion table's verdict for every (row, column) equals evaluating the grown route."""
+    space = make_space(synthetic_problem)
+    masks = rng.random((25, space.m)) < 0.15
+    masks = masks[evaluate(space, masks).feasible]
+    totals = route_totals(space, masks)
+    fits = insertion_fits(space, masks, totals.resources, totals.kept_originals)
+    for j in range(space.m):
+        grown = masks.copy()
+        grown[:, j] = True
+        expected = ~masks[:, j] & evaluate(space, grown).feasible
+        np.testing.assert_array_equal(fits[:, j], expected)

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from gcs.replan.ga import GAParams, GenerationStats, Mods, solve_ga
 from gcs.replan.ga.evaluate import Evaluation
-from gcs.replan.ga.evolve import Best, better_candidate
+from gcs.replan.ga.evolve import Best, better_candidate, distinct_elites
 from gcs.replan.problem import ReplanProblem, Resources
 from tests.gcs.replan.conftest import build_synthetic_problem, make_problem
 
@@ -136,3 +136,12 @@ def test_every_returned_route_passes_check_route(seed: int, share: float, mods: 
     assert result.feasible or problem.check_route([], ordered=True)
     assert result.resources == problem.route_resources(result.route)
     assert isinstance(result.resources, Resources)
+
+
+def test_elites_are_the_fittest_distinct_candidates() -> None:
+    """Line 18 with duplicates: each distinct plan enters the elite share once, fittest first."""
+    a, b, c = [True, False, False], [False, True, False], [False, False, True]
+    population = np.array([a, a, b, a, c, b])
+    fitness = np.array([5.0, 5.0, 3.0, 5.0, 1.0, 3.0])
+    elite = distinct_elites(population, fitness, 3)
+    assert [tuple(population[k]) for k in elite] == [tuple(a), tuple(b), tuple(c)]

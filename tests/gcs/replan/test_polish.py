@@ -36,8 +36,12 @@ def test_polish_never_loses_reward_and_stays_feasible(harder) -> None:  # type: 
 
 
 def test_polished_ga_reaches_the_optimum_where_the_ga_stalls(harder) -> None:  # type: ignore[no-untyped-def]
-    """On harder, ABCD stalls at 44 for this seed; polishing its plan reaches the optimum 45."""
+    """On harder, a small GA (100 x 25) stalls short of the optimum 45; polishing its plan reaches it.
+
+    (At Table 1's 1000 x 100 the GA itself now reaches 45, so the stall is shown on a small budget.)
+    """
     best = solve_exact(harder, order="ordered", time_limit_s=30).reward
-    ga = solve_ga(harder, params=GAParams(), mods=Mods.parse("BCD"), rng=np.random.default_rng(0))
+    ga = solve_ga(harder, params=GAParams(population_size=100, generations=25),
+                  mods=Mods.parse("BCD"), rng=np.random.default_rng(0))
     assert ga.reward < best
     assert harder.route_reward(polish_route(harder, ga.route)) == best
