@@ -4,6 +4,9 @@ Run: .venv/bin/python bench/bench_lossy.py [--n 50] [--levels 0,10,20,30,40,50] 
      [--duplicate P] [--reorder P] [--corrupt P] [--delay-ms D] [--jitter-ms J]
      [--timeouts tuned|default] [--out out/]
 
+This bench measures the upload only; ``--whole`` runs bench/bench_lossy_replan.py instead (the
+whole replan path: request, plan, upload, status, the agent's verify, resume).
+
 A pymavlink client (UploadClient, whole-upload retries) uploads a 40-item mission to a vehicle
 endpoint (MissionServer on a pymavlink ``udpin`` socket on 127.0.0.1) through the proxy, with
 the same loss in each direction. Consecutive trials alternate between two missions, so a
@@ -29,6 +32,7 @@ import json  # noqa: E402
 import math  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
+import sys  # noqa: E402
 from collections.abc import Callable, Sequence  # noqa: E402
 from dataclasses import asdict, dataclass, field  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -431,6 +435,13 @@ async def run(args: argparse.Namespace) -> list[LevelResult]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--whole" in argv:
+        # The whole replan path (request, plan, upload, status, verify, resume): its own bench.
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+        from bench.bench_lossy_replan import main as whole
+
+        return whole([a for a in argv if a != "--whole"])
     args = parse_args(argv)
     results = asyncio.run(run(args))
     print(_table(results, args.slack_s, args.deadline_s))

@@ -1,0 +1,386 @@
+"""The whole replan path through the impairment proxy: success rate and latency against loss.
+
+Run: .venv/bin/python bench/bench_lossy_replan.py [--n 50] [--levels 0,10,20,30,40,50]
+     [--seed 1] [--gap-s 3.5] [--out out/]
+     (also: bench/bench_lossy.py --whole ...)
+
+Per loss level, one asyncio loop in one process runs:
+- the simulator (mavlink_sim.server.serve, in process so the bench can read its truth): the
+  default scenario without its scripted fault, flown from 40 s at speed-up 1, with its GCS and
+  companion links each sent through its own ImpairmentProxy (the same loss each way);
+- the GCS daemon (GcsDaemon, planner workers in a process pool) on the proxied GCS link, its
+  store holding the original mission (which the simulator flies from the start);
+- the onboard agent (OnboardAgent on MavlinkVehicleLink) on the proxied companion link.
+REPLAN_REQUEST and REPLAN_STATUS go through the simulator's router, so each crosses two lossy
+links (about 51% loss end to end at 30% per link).
+
+A trial: the bench hands the agent a Health with a new fault (its latest estimate, re-stamped at
+the vehicle clock and position); from there everything is the agent's and the GCS's own code:
+HOLD, REPLAN_REQUEST (re-sent every second until a status), plan, upload (whole-upload retries,
+read back), REPLAN_STATUS (kept alive; a final one repeated for 3 s), the agent's download and
+count/CRC32 check, MISSION_SET_CURRENT, MISSION mode. Latency: from the trigger to the agent's
+MISSION mode command being acknowledged. Success: within the planner deadline + 10 s, and the
+simulator then flies (truth) the mission whose CRC32 the GCS uploaded. Throughout, a monitor reads
+the simulator every 10 ms: whenever it is in MISSION mode its mission must be the original or a
+complete planned one (CRC32 as uploaded by the GCS); anything else counts as a violation.
+
+Timeouts ("tuned", as bench_lossy's tuned rows): mission protocol ack 0.1 s / item 0.05 s /
+20 retries on the GCS and in the agent, commands 0.15 s x 20 attempts in the agent; the
+simulator's own defaults. The agent's plan timeout is 60 s so a slow trial is measured, not cut.
+Between trials the bench waits --gap-s (> the 3 s final-status repeat, see the README).
+Prints a table, writes out/bench_lossy_replan.json.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MAVLINK20", "1")
+
+import argparse  # noqa: E402
+import asyncio  # noqa: E402
+import contextlib  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import logging  # noqa: E402
+import math  # noqa: E402
+import multiprocessing  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gcs.daemon import DaemonSettings, GcsDaemon  # noqa: E402
+from gcs.link import Dispatcher, MavLink, Router  # noqa: E402
+from gcs.link.messages import ReplanState  # noqa: E402
+from gcs.services.original import original_mission, prepare  # noqa: E402
+from gcs.services.planjob import warm_up  # noqa: E402
+from gcs.services.situation import PlanSettings  # noqa: E402
+from gcs.services.store import MissionRecord, MissionStore  # noqa: E402
+from mavlink_sim.config import SimConfig  # noqa: E402
+from mavlink_sim.impair import Impairment, ImpairmentProxy  # noqa: E402
+from mavlink_sim.vehicle_records import FlightMode  # noqa: E402
+from mavlink_sim.server import build, serve  # noqa: E402
+from missions.items import Flavour, rows_crc32  # noqa: E402
+from missions.loader import load_scenario  # noqa: E402
+from missions.mavlink.transfer import ProtocolTimeouts  # noqa: E402
+from missions.scenario import FaultType  # noqa: E402
+from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
+from onboard.config import AgentConfig  # noqa: E402
+from onboard.link.commands import CommandTimeouts  # noqa: E402
+from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
+from onboard.policy import FaultReport, Phase, PolicyState  # noqa: E402
+from tests.gcs.fakes import free_udp_port  # noqa: E402
+
+TUNED = ProtocolTimeouts(ack_timeout_s=0.1, item_timeout_s=0.05, max_retries=20)
+COMMANDS = CommandTimeouts(ack_timeout_s=0.15, attempts=20)
+START_AT_S = 40.0
+
+
+@dataclass
+class Trial:
+    index: int
+    request_id: int = 0
+    ok: bool = False
+    latency_s: float = math.nan
+    outcome: str = ""
+    truth_crc_ok: bool = False
+    phases_s: dict[str, float] = field(default_factory=dict)  # agent events, from the trigger
+
+
+@dataclass
+class Level:
+    loss: float
+    n: int
+    deadline_s: float
+    trials: list[Trial] = field(default_factory=list)
+    violations: int = 0
+    checks: int = 0
+    violation_samples: list[str] = field(default_factory=list)
+    proxy: dict[str, Any] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+    def summary(self) -> dict[str, Any]:
+        lat = sorted(t.latency_s for t in self.trials if t.ok)
+        done = [t for t in self.trials if t.ok]
+        return {
+            "loss": self.loss, "n": len(self.trials), "ok": len(done),
+            "success_rate": len(done) / len(self.trials) if self.trials else math.nan,
+            "p50_s": _pct(lat, 0.5), "p95_s": _pct(lat, 0.95), "max_s": lat[-1] if lat else None,
+            "limit_s": self.deadline_s + 10.0, "violations": self.violations,
+            "checks": self.checks, "wall_s": round(self.wall_s, 1),
+            "outcomes": _count(t.outcome for t in self.trials)}
+
+
+def _pct(values: list[float], q: float) -> float | None:
+    if not values:
+        return None
+    k = max(0, min(len(values) - 1, math.ceil(q * len(values)) - 1))
+    return round(values[k], 3)
+
+
+def _count(items: Any) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for x in items:
+        out[x] = out.get(x, 0) + 1
+    return out
+
+
+async def _wait(pred: Any, timeout_s: float, poll_s: float = 0.02) -> bool:
+    loop = asyncio.get_running_loop()
+    end = loop.time() + timeout_s
+    while loop.time() < end:
+        if pred():
+            return True
+        await asyncio.sleep(poll_s)
+    return bool(pred())
+
+
+async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
+                    pool: ProcessPoolExecutor, state_dir: Path) -> Level:
+    loop = asyncio.get_running_loop()
+    started = loop.time()
+    base = load_scenario("default")
+    scenario = dataclasses.replace(base, fault=None)
+    plan_settings = PlanSettings()
+    level = Level(loss=loss, n=n, deadline_s=plan_settings.deadline_s)
+    imp = Impairment(drop_p=loss)
+    gcs_port, agent_port = free_udp_port(), free_udp_port()
+    pg = await ImpairmentProxy(target=("127.0.0.1", gcs_port), to_target=imp, to_client=imp,
+                               seed=seed).start()
+    pc = await ImpairmentProxy(target=("127.0.0.1", agent_port), to_target=imp, to_client=imp,
+                               seed=seed + 1).start()
+    sim_config = SimConfig(scenario=scenario, seed=seed, speedup=1.0, start_at_s=START_AT_S,
+                           links=(f"udpout:127.0.0.1:{pg.port}", f"udpout:127.0.0.1:{pc.port}"))
+    # GCS: the original mission is on the vehicle from the start (the simulator loads it).
+    dispatcher = Dispatcher()
+    gcs_link = MavLink(f"udpin:127.0.0.1:{gcs_port}", dispatcher=dispatcher, source_system=255,
+                       source_component=190)
+    router = Router([gcs_link], dispatcher)
+    store = MissionStore(state_dir)
+    prepared = prepare(original_mission(scenario), scenario, Flavour.PX4)
+    store.put(MissionRecord(system_id=1, flavour=Flavour.PX4, scenario=scenario.name,
+                            crc32=rows_crc32(list(prepared.rows)),
+                            waypoint_of_row=prepared.waypoint_of_row, reached_before=(),
+                            kind="original", uploaded_unix_s=time.time()))
+    daemon = GcsDaemon(router=router, scenario=scenario, plan_settings=plan_settings,
+                       executor=pool, store=store,
+                       settings=DaemonSettings(timeouts=TUNED, vehicle_timeout_s=10.0))
+    # Agent.
+    acfg = AgentConfig.from_scenario(scenario)
+    acfg = dataclasses.replace(
+        acfg, link=dataclasses.replace(acfg.link, connect=f"udpin:127.0.0.1:{agent_port}"),
+        policy=dataclasses.replace(acfg.policy, plan_timeout_s=60.0, max_replans=100_000))
+    link = MavlinkVehicleLink(acfg.link, series_cells=acfg.battery.series_cells,
+                              mission_timeouts=TUNED, command_timeouts=COMMANDS)
+    events: list[AgentEvent] = []
+    agent = OnboardAgent(link, acfg, params=scenario.vehicle.planner_params,
+                         observer=events.append, ready_timeout_s=20.0)
+    endpoints = await build(sim_config)
+    vehicle = endpoints[0].vehicle
+    allowed = {rows_crc32(list(prepared.rows))}
+    stop = asyncio.Event()
+    tasks = [asyncio.create_task(serve(sim_config, stop=stop, endpoints=endpoints)),
+             asyncio.create_task(daemon.run()), asyncio.create_task(agent.run())]
+
+    async def monitor() -> None:
+        last_rows: Any = None
+        crc = 0
+        while True:
+            booked = daemon.book.get(1)
+            if booked is not None and booked.state is ReplanState.UPLOADED:
+                allowed.add(booked.crc32)
+            if vehicle.rows is not last_rows:
+                last_rows = vehicle.rows
+                crc = rows_crc32(list(last_rows))
+            if vehicle.mode is FlightMode.MISSION:
+                level.checks += 1
+                if crc not in allowed:
+                    level.violations += 1
+                    if len(level.violation_samples) < 5:
+                        level.violation_samples.append(
+                            f"t={vehicle.time_s:.1f} MISSION with crc {crc:08x}, "
+                            f"{len(last_rows)} rows, not a planned mission")
+            await asyncio.sleep(0.01)
+
+    tasks.append(asyncio.create_task(monitor()))
+    try:
+        if not await _wait(lambda: agent._health is not None and agent._sample is not None
+                           and agent.mission is not None, 60.0):
+            raise RuntimeError(f"loss {loss}: the agent never had an estimate: {events[-5:]}")
+        for k in range(n):
+            level.trials.append(await _trial(k, agent, link, daemon, vehicle, events,
+                                             deadline_s=plan_settings.deadline_s, gap_s=gap_s))
+            t = level.trials[-1]
+            print(f"  loss {loss:.0%} trial {k}: {'ok' if t.ok else 'FAIL'} "
+                  f"{t.latency_s:.2f} s {t.outcome} {t.phases_s}", flush=True)
+            if vehicle.ended:
+                print(f"  loss {loss:.0%}: the flight ended after {k + 1} trials", flush=True)
+                break
+    finally:
+        level.proxy = {"gcs_link": dataclasses.asdict(pg.counters()),
+                       "companion_link": dataclasses.asdict(pc.counters())}
+        stop.set()
+        for t in tasks[1:]:
+            t.cancel()
+        await asyncio.wait(tasks, timeout=10.0)
+        router.close()
+        await pg.close()
+        await pc.close()
+        level.wall_s = loop.time() - started
+    return level
+
+
+async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: GcsDaemon,
+                 vehicle: Any, events: list[AgentEvent], *, deadline_s: float,
+                 gap_s: float) -> Trial:
+    loop = asyncio.get_running_loop()
+    trial = Trial(index=k)
+    await asyncio.sleep(gap_s)
+    if agent.policy.phase is not Phase.FLYING or vehicle.mode is not FlightMode.MISSION:
+        await _recover(agent, link, vehicle)
+    health, sample = agent._health, agent._sample  # the bench's trigger point (see docstring)
+    assert health is not None and sample is not None
+    state = link.state()
+    trigger = dataclasses.replace(
+        health, time_s=state.time_s, position_enu_m=sample.position_enu_m,
+        next_seq=max(state.mission_seq, 0),
+        faults=(FaultReport(type=FaultType.PARASITIC_LOAD, magnitude=2.0, key=f"bench-{k}"),))
+    mark = len(events)
+    t0 = loop.time()
+    agent._inbox.put_nowait(trigger)
+    limit = deadline_s + 10.0
+
+    def resumed() -> AgentEvent | None:
+        seen_verified = False
+        for e in events[mark:]:
+            if e.kind == "verified":
+                seen_verified = True
+            elif seen_verified and e.kind == "mode_set" and e.detail == "MISSION":
+                return e
+        return None
+
+    def gave_up() -> AgentEvent | None:
+        return next((e for e in events[mark:] if e.kind == "decision"
+                     and e.action is not None and e.action.value in ("rtl", "land")), None)
+
+    await _wait(lambda: resumed() is not None or gave_up() is not None, limit + 20.0)
+    decision = next((e for e in events[mark:] if e.kind == "decision"), None)
+    trial.request_id = decision.request_id if decision is not None else 0
+    done, failed = resumed(), gave_up()
+    for e in events[mark:]:
+        name = {"request_sent": "request_sent", "verified": "verified"}.get(e.kind)
+        if e.kind == "status":
+            name = "status_" + e.detail.split()[0].split("=")[1]
+        elif e.kind == "mode_set":
+            name = f"mode_{e.detail}"
+        if name is not None and name not in trial.phases_s:
+            trial.phases_s[name] = round(e.wall_s - t0, 3)
+    if done is not None:
+        trial.latency_s = done.wall_s - t0
+        booked = daemon.book.get(1)
+        want = booked.crc32 if booked is not None and booked.request_id == trial.request_id \
+            else None
+        await asyncio.sleep(0.05)
+        trial.truth_crc_ok = (want is not None and vehicle.mode is FlightMode.MISSION
+                              and rows_crc32(list(vehicle.rows)) == want)
+        trial.ok = trial.latency_s <= limit and trial.truth_crc_ok
+        trial.outcome = "resumed" if trial.ok else (
+            "late" if trial.latency_s > limit else "truth mismatch")
+    elif failed is not None:
+        trial.latency_s = failed.wall_s - t0
+        trial.outcome = f"{failed.action.value if failed.action else '?'}: {failed.detail}"
+    else:
+        trial.outcome = "no outcome in time"
+        trial.latency_s = loop.time() - t0
+    return trial
+
+
+async def _recover(agent: OnboardAgent, link: MavlinkVehicleLink, vehicle: Any) -> None:
+    """After a failed trial (RTL): back to flying the vehicle's mission (bench only)."""
+    await _wait(lambda: agent.policy.phase not in (Phase.WAITING, Phase.FETCHING), 5.0)
+    agent.policy = dataclasses.replace(agent.policy, phase=Phase.FLYING,
+                                       waiting_since_s=math.nan)
+    with contextlib.suppress(Exception):
+        await link.set_mode(agent_mode_mission())
+    await _wait(lambda: vehicle.mode is FlightMode.MISSION, 5.0)
+
+
+def agent_mode_mission() -> Any:
+    from onboard.link.modes import Mode
+
+    return Mode.MISSION
+
+
+def _table(levels: list[Level]) -> str:
+    lines = ["| loss each link, each way | replans | ok <= deadline+10 s | success | p50 s | "
+             "p95 s | max s | mission-mode checks | violations | outcomes |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for lv in levels:
+        s = lv.summary()
+        fmt = (lambda v: "-" if v is None else f"{v:.2f}")
+        lines.append(f"| {lv.loss:.0%} | {s['n']} | {s['ok']} | {s['success_rate']:.0%} | "
+                     f"{fmt(s['p50_s'])} | {fmt(s['p95_s'])} | {fmt(s['max_s'])} | "
+                     f"{s['checks']} | {s['violations']} | "
+                     f"{', '.join(f'{k}: {v}' for k, v in s['outcomes'].items())} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=50)
+    ap.add_argument("--levels", default="0,10,20,30,40,50", help="loss percent per link")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--gap-s", type=float, default=3.5)
+    ap.add_argument("--out", type=Path, default=Path("out"))
+    ap.add_argument("--tag", default="", help="suffix of the JSON file name")
+    args = ap.parse_args(argv)
+    try:
+        levels = [float(x) / 100.0 for x in args.levels.split(",") if x]
+    except ValueError:
+        print(f"bench_lossy_replan: --levels {args.levels!r}: expected percents like 0,30",
+              file=sys.stderr)
+        return 2
+    if args.n < 1 or not all(0.0 <= x < 1.0 for x in levels) or args.gap_s < 0:
+        print(f"bench_lossy_replan: bad arguments: n {args.n}, levels {args.levels!r}, "
+              f"gap {args.gap_s}", file=sys.stderr)
+        return 2
+    quiet = logging.StreamHandler()
+    quiet.setLevel(logging.CRITICAL)
+    logging.getLogger().addHandler(quiet)
+    pool = ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"))
+    for f in [pool.submit(warm_up) for _ in range(2)]:
+        f.result(timeout=120)
+    results: list[Level] = []
+    try:
+        for loss in levels:
+            with tempfile.TemporaryDirectory() as tmp:
+                lv = asyncio.run(run_level(loss=loss, n=args.n, seed=args.seed,
+                                           gap_s=args.gap_s, pool=pool, state_dir=Path(tmp)))
+            results.append(lv)
+            print(_table([lv]).splitlines()[-1], flush=True)
+    finally:
+        pool.shutdown(cancel_futures=True)
+    print()
+    print(_table(results))
+    args.out.mkdir(parents=True, exist_ok=True)
+    out = args.out / f"bench_lossy_replan{args.tag}.json"
+    out.write_text(json.dumps({
+        "seed": args.seed, "gap_s": args.gap_s, "timeouts": dataclasses.asdict(TUNED),
+        "commands": dataclasses.asdict(COMMANDS), "python": platform.python_version(),
+        "levels": [lv.summary() | {"trials": [dataclasses.asdict(t) for t in lv.trials],
+                                   "violation_samples": lv.violation_samples,
+                                   "proxy": lv.proxy} for lv in results]}, indent=1))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
