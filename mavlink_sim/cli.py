@@ -35,6 +35,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="vehicle clock / wall clock (real time while holding)")
     run.add_argument("--start-at", type=float, default=None, metavar="S",
                      help="fly the scenario's mission headless to S s of flight, then go live")
+    run.add_argument("--stagger", type=float, default=0.0, metavar="S",
+                     help="with --vehicles and --start-at: vehicle N starts (N-1)*S s earlier "
+                          "in its flight, so a scripted fault reaches them S s apart")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--flavour", choices=[f.value for f in Flavour], default="px4")
     run.add_argument("--autostart", action="store_true",
@@ -64,6 +67,7 @@ def config_from(args: argparse.Namespace) -> SimConfig:
     scenario = load_scenario(args.scenario)
     return SimConfig(
         scenario=scenario, seed=args.seed, speedup=args.speedup, start_at_s=args.start_at,
+        stagger_s=args.stagger,
         flavour=Flavour(args.flavour), autostart=args.autostart, vehicles=args.vehicles,
         gcs_port=args.gcs_port, companion_port=args.companion_port, links=tuple(args.link),
         log_path=args.log, outcome_path=args.outcome, until_s=args.until,

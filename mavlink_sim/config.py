@@ -21,6 +21,9 @@ class SimConfig:
     seed: int = 0
     speedup: float = 1.0
     start_at_s: float | None = None  # fly headless to this flight time, then go live
+    # Several vehicles: vehicle N starts (N - 1) * stagger_s earlier in its flight than
+    # start_at_s, so the same scripted fault reaches the vehicles stagger_s apart in wall time.
+    stagger_s: float = 0.0
     flavour: Flavour = Flavour.PX4
     autostart: bool = False
     vehicles: int = 1
@@ -48,6 +51,10 @@ class SimConfig:
         if self.start_at_s is not None and not (math.isfinite(self.start_at_s)
                                                 and 0 <= self.start_at_s <= 4 * 3600):
             raise ValueError(f"start_at must be in 0..14400 s, got {self.start_at_s!r}")
+        if not (math.isfinite(self.stagger_s) and self.stagger_s >= 0):
+            raise ValueError(f"stagger must be >= 0 s, got {self.stagger_s!r}")
+        if self.stagger_s and self.start_at_s is None:
+            raise ValueError("stagger needs start_at (it staggers the starting points)")
         for name in ("gcs_port", "companion_port"):
             if not 1 <= getattr(self, name) <= 65535 - 50:
                 raise ValueError(f"{name} out of range: {getattr(self, name)!r}")
@@ -58,6 +65,12 @@ class SimConfig:
 
     def system_ids(self) -> list[int]:
         return list(range(1, self.vehicles + 1))
+
+    def start_at_for(self, system_id: int) -> float | None:
+        """Where vehicle ``system_id`` goes live: start_at_s, staggered, never before take-off."""
+        if self.start_at_s is None:
+            return None
+        return max(self.start_at_s - (system_id - 1) * self.stagger_s, 0.0)
 
     def link_specs(self, system_id: int) -> list[LinkSpec]:
         """DESIGN.md: GCS on 14550, companion on 14540 (14540 + sysid with several vehicles)."""

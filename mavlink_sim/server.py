@@ -66,8 +66,9 @@ async def build(config: SimConfig) -> list[VehicleEndpoint]:
         if config.autostart or config.start_at_s is not None:
             ep.load_mission(original_rows(config.scenario, config.flavour))
             autostart(vehicle, config.scenario, config.flavour)
-            if config.start_at_s:
-                fly(vehicle, until_s=config.start_at_s, dt_s=config.physics_dt_s, log=truth)
+            start_at_s = config.start_at_for(system_id)
+            if start_at_s:
+                fly(vehicle, until_s=start_at_s, dt_s=config.physics_dt_s, log=truth)
             vehicle.drain_events()
         endpoints.append(ep)
     return endpoints
@@ -82,7 +83,10 @@ async def _stepper(ep: VehicleEndpoint, config: SimConfig, outbox: asyncio.Queue
     last = next_at = loop.time()
     carry = 0.0
     while True:
-        next_at += config.tick_s
+        # Wake when the next physics step is due (at least every tick_s): at speed-up 1 that is
+        # 10 Hz, not 100, which matters with twenty vehicles in one process.
+        rate = clock.vehicle_dt_s(1.0, holding=vehicle.holding)
+        next_at += max(config.tick_s, (dt - carry) / rate if rate > 0 else config.tick_s)
         await asyncio.sleep(max(0.0, next_at - loop.time()))
         now = loop.time()
         carry += clock.vehicle_dt_s(now - last, holding=vehicle.holding)
