@@ -20,12 +20,21 @@ because none of these faults heals in flight:
   hover and the braking into a bend are not slow flight, and on the short legs of a replanned
   plan those transients used to add up, leg after leg, to a false speed loss.
 
+A damaged propulsion unit (the simulator's speed loss) is slower *and* draws more current: a
+sensed-current alarm within ``speed_power_window_s`` of an isolated speed loss is that loss's
+draw, so the power model's bias is re-based on it instead of a parasitic load being called (a
+second replan for the same fault). Holding a current alarm until the speed can be checked
+(``parasitic_hold_s``) is off by default: the vehicle is mostly dwelling when it fires, the
+check came 20 s later, and a 40-flight campaign showed parasitic loads called 17 s later for
+0.075 fewer replans per flight.
+
 The CUSUM's last zero is the onset estimate. Isolation order follows how much each signature
 explains: a shorted group explains every voltage and current change at that instant.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -69,6 +78,13 @@ class DetectorParams:
     # A speed-loss sample counts only if the ground speed held this steady over the window.
     speed_steady_window_s: float = 1.0
     speed_steady_accel_m_s2: float = 0.5
+    speed_min_samples: int = 2  # steady samples are few on short legs, and transients are out
+    # A damaged propulsion unit (a speed loss) also draws more current: a sensed-current alarm
+    # waits this long for the speed to be checked on a steady cruising sample; a speed loss
+    # isolated meanwhile (or within ``speed_power_window_s`` before it) takes the blame, and the
+    # power model's bias is re-based on the new draw instead of a parasitic load being called.
+    parasitic_hold_s: float = 0.0
+    speed_power_window_s: float = 60.0
     min_samples: int = 3
     warmup_s: float = 30.0
     power_bias_tau_s: float = 60.0
@@ -79,6 +95,11 @@ class DetectorParams:
                      "speed_steady_window_s", "speed_steady_accel_m_s2"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"DetectorParams.{name} must be positive")
+        for name in ("parasitic_hold_s", "speed_power_window_s"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"DetectorParams.{name} must be >= 0")
+        if self.speed_min_samples < 1:
+            raise ValueError("DetectorParams.speed_min_samples must be >= 1")
 
 
 @dataclass(slots=True)
@@ -131,6 +152,9 @@ class FaultDetector:
         self._current = Cusum(k=self._p.current_k_a, h=self._p.current_h_a)
         self._speed = SpeedLossDetector(self._p)
         self._bias = 1.0
+        self._ratio_sum = 0.0  # measured over modelled power since the current CUSUM started
+        self._ratio_n = 0
+        self._pending: DetectedFault | None = None  # a sensed-current alarm awaiting the speed
         self._airborne_s: float | None = None
         self._settle_until_s = -math.inf
         self._start_s: float | None = None
@@ -169,8 +193,30 @@ class FaultDetector:
             cruise_speed_m_s=cruise_speed_m_s if in_mission else None, track_en=track_en)
         if speed_fault is not None:
             new.append(speed_fault)
+        new += self._resolve_parasitic(now_s, speed_fault)
         self._faults += new
         return tuple(new)
+
+    def _resolve_parasitic(self, now_s: float,
+                           speed_fault: DetectedFault | None) -> list[DetectedFault]:
+        """A pending sensed-current alarm: a speed loss's extra draw, or a parasitic load."""
+        pending = self._pending
+        if pending is None:
+            return []
+        speed = next((f for f in self._faults if f.type is FaultType.SPEED_LOSS), speed_fault)
+        if speed is not None and pending.onset_s - speed.detected_s <= self._p.speed_power_window_s:
+            # The propulsion damage explains the current: re-base the model on the new draw.
+            if self._ratio_n:
+                self._bias = min(max(self._ratio_sum / self._ratio_n, 0.8), 1.25)
+            self._current = Cusum(k=self._current.k, h=self._current.h)
+            self._ratio_sum, self._ratio_n = 0.0, 0
+            self._latched.parasitic = False
+            self._pending = None
+            return []
+        if self._speed.verified_normal or now_s - pending.detected_s >= self._p.parasitic_hold_s:
+            self._pending = None
+            return [dataclasses.replace(pending, detected_s=now_s)]
+        return []
 
     def _reset_voltage_cusums(self) -> None:
         self._common = Cusum(k=self._common.k, h=self._common.h)
@@ -250,12 +296,18 @@ class FaultDetector:
             # Learn the model's steady bias only while nothing is building up.
             alpha = 1.0 / self._p.power_bias_tau_s
             self._bias = min(max(self._bias + alpha * (ratio - self._bias), 0.8), 1.25)
+            self._ratio_sum, self._ratio_n = 0.0, 0
+        elif not self._latched.parasitic:
+            self._ratio_sum += ratio
+            self._ratio_n += 1
         if self._latched.parasitic or not self._current.fired(self._p.min_samples):
             return []
         self._latched.parasitic = True
         amps = self._current.acc / self._current.count
-        return [DetectedFault(type=FaultType.PARASITIC_LOAD, onset_s=self._current.started_s - 0.5,
-                              detected_s=now_s, magnitude=amps, sensed=True)]
+        self._pending = DetectedFault(
+            type=FaultType.PARASITIC_LOAD, onset_s=self._current.started_s - 0.5,
+            detected_s=now_s, magnitude=amps, sensed=True)
+        return []
 
     @property
     def power_bias(self) -> float:
@@ -287,6 +339,7 @@ class SpeedLossDetector:
         self._cusum = Cusum(k=params.speed_k, h=params.speed_h)
         self._history: deque[tuple[float, float]] = deque()
         self._latched = False
+        self.verified_normal = False  # this sample: steady, cruising, at the commanded speed
 
     @property
     def value(self) -> float:
@@ -312,11 +365,14 @@ class SpeedLossDetector:
         self._history.append((now_s, speed))
         while self._history and self._history[0][0] < now_s - 3.0 * window:
             self._history.popleft()
+        self.verified_normal = False
         if self._latched or cruise_speed_m_s is None or cruise_speed_m_s <= 0 or not steady:
             return None
         along = ve * track_en[0] + vn * track_en[1]
-        self._cusum.push(1.0 - along / cruise_speed_m_s, now_s)
-        if not self._cusum.fired(self._p.min_samples):
+        residual = 1.0 - along / cruise_speed_m_s
+        self.verified_normal = residual < self._p.speed_k
+        self._cusum.push(residual, now_s)
+        if not self._cusum.fired(self._p.speed_min_samples):
             return None
         self._latched = True
         lost = self._cusum.acc / self._cusum.count

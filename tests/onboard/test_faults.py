@@ -11,10 +11,12 @@ import pytest
 
 from bench.bench_onboard import FlightRecord
 from mavlink_sim.physics import Kinematics, Limits, move_toward, turn_speed_m_s
-from missions.performance import PLANNER_ESTIMATE
+from missions.performance import PLANNER_ESTIMATE, level_power_w
 from missions.scenario import FaultType
 from onboard.estimators.auxiliary import AuxiliaryEstimator, MissionItemPlan
-from onboard.faults import DetectedFault, DetectorParams, SpeedLossDetector
+from onboard.estimators.battery import BatteryEstimate
+from onboard.estimators.cell_model import NEW_CELL
+from onboard.faults import DetectedFault, DetectorParams, FaultDetector, SpeedLossDetector
 from onboard.telemetry import TelemetrySample
 from tests.onboard.conftest import FAULTS
 
@@ -221,3 +223,72 @@ def test_steadiness_parameters_must_be_positive(name: str) -> None:
     """A zero window or bound would silently switch the speed-loss detector off."""
     with pytest.raises(ValueError, match=name):
         DetectorParams(**{name: 0.0})
+
+
+@pytest.mark.parametrize("name", ["parasitic_hold_s", "speed_power_window_s"])
+def test_attribution_windows_may_not_be_negative(name: str) -> None:
+    """A negative window has no meaning."""
+    with pytest.raises(ValueError, match=name):
+        DetectorParams(**{name: -1.0})
+
+
+# --- a speed loss's extra draw against a parasitic load (straight cruise, no wind) -------------
+PACK_V = 15.6
+
+
+def _quiet_battery(time_s: float, current_a: float) -> BatteryEstimate:
+    """A filter that explains every voltage (no innovation): only the current and speed speak."""
+    groups = 4
+    return BatteryEstimate(
+        time_s=time_s, active=(True,) * groups, parallel_live=(4,) * groups, cell=NEW_CELL,
+        mean=np.ones((groups, 5)), cov=np.zeros((groups, 5, 5)),
+        innovation_v=np.zeros(groups), innovation_std_v=np.full(groups, 0.01),
+        current_a=current_a)
+
+
+def _cruise_with_fault(*, loss: float, extra_a: float, onset_s: float = 100.0,
+                       end_s: float = 160.0, seed: int = 1) -> tuple[FaultDetector, list[float]]:
+    """Straight cruise east at the commanded speed; from ``onset_s`` the speed drops by ``loss``
+    and the sensed current rises by ``extra_a``. Returns the detector and the measured/modelled
+    power ratio after the onset."""
+    rng = np.random.default_rng(seed)
+    detector = FaultDetector(series_cells=4, params=PLANNER_ESTIMATE)
+    ratios = []
+    for k in range(int(end_s) + 1):
+        t = float(k)
+        faulty = t >= onset_s
+        speed = CRUISE_M_S * (1.0 - loss) if faulty else CRUISE_M_S
+        model_a = float(level_power_w(speed, PLANNER_ESTIMATE)) / PACK_V
+        current = model_a + (extra_a if faulty else 0.0) + float(rng.normal(0.0, 0.2))
+        if faulty:
+            ratios.append(current / model_a)
+        sample = TelemetrySample(
+            time_s=t, voltage_v=PACK_V, cell_voltages_v=(PACK_V / 4,) * 4, current_a=current,
+            position_enu_m=(speed * t, 0.0, 30.0),
+            velocity_enu_m_s=(speed + float(rng.normal(0.0, 0.1)), float(rng.normal(0.0, 0.1)),
+                              0.0),
+            airspeed_m_s=speed, mode="MISSION", mission_seq=1)
+        detector.update(sample, t, battery=_quiet_battery(t, current),
+                        cruise_speed_m_s=CRUISE_M_S, track_en=(1.0, 0.0))
+    return detector, ratios
+
+
+def test_a_speed_loss_that_draws_more_current_is_one_speed_loss() -> None:
+    """Damaged propulsion: slower and a 2 A heavier draw. The draw is the speed loss's, not a
+    parasitic load: one fault, one replan."""
+    detector, _ = _cruise_with_fault(loss=0.20, extra_a=2.0)
+    assert [f.type for f in detector.faults] == [FaultType.SPEED_LOSS]
+
+
+def test_a_speed_loss_rebases_the_power_model_on_its_draw() -> None:
+    """After the draw is put down to the speed loss, the model's bias is the new ratio."""
+    detector, ratios = _cruise_with_fault(loss=0.20, extra_a=2.0)
+    assert detector.power_bias == pytest.approx(float(np.mean(ratios)), abs=0.03)
+
+
+def test_a_parasitic_load_at_full_speed_is_called_at_once() -> None:
+    """The same 2 A with the speed held: a sensed parasitic load, within a few samples."""
+    detector, _ = _cruise_with_fault(loss=0.0, extra_a=2.0)
+    [fault] = detector.faults
+    assert fault.type is FaultType.PARASITIC_LOAD and fault.sensed
+    assert 100.0 <= fault.detected_s <= 110.0
