@@ -19,7 +19,7 @@ from gcs.link.heartbeat import send_heartbeats
 from gcs.link.router import Router
 from gcs.services.events import ReplanHistory, log_event
 from gcs.services.listener import RequestListener
-from gcs.services.planjob import JobResult
+from gcs.services.planjob import CostModel, JobResult
 from gcs.services.replanner import Replanner
 from gcs.services.requests import Replies, RequestBook
 from gcs.services.situation import PlanJob, PlanSettings
@@ -43,6 +43,10 @@ class DaemonSettings:
     heartbeat_period_s: float = 1.0
     vehicle_timeout_s: float = 3.0
     timeouts: ProtocolTimeouts = ProtocolTimeouts()
+    # The replanner's first guesses at build, overhead and upload times (then learned).
+    planner_cost: CostModel = CostModel()
+    # The longest search any one replan gets, however early its deadline (None: the deadline).
+    max_search_s: float | None = 0.6
 
 
 class GcsDaemon:
@@ -66,7 +70,9 @@ class GcsDaemon:
             store=store, scenario=scenario, settings=plan_settings, jobs=jobs,
             flavour=settings.flavour, **own)
         self.replanner = Replanner(jobs=jobs, results=plans, executor=executor,
-                                   workers=settings.workers, replies=self.replies)
+                                   workers=settings.workers, replies=self.replies,
+                                   cost=settings.planner_cost,
+                                   max_search_s=settings.max_search_s)
         self.uploader = Uploader(results=plans, router=router, registry=self.registry,
                                  store=store, replies=self.replies, scenario_name=scenario.name,
                                  timeouts=settings.timeouts, **own)
