@@ -18,7 +18,8 @@ from missions.geo import GeodeticOrigin
 from missions.performance import PLANNER_ESTIMATE, TRUTH, PerformanceParams
 from missions.resources import Resources
 from missions.scenario import (
-    BatterySpec, Fault, FaultType, ReplanPoint, ReplanSettings, Scenario, VehicleSpec, Wind,
+    DEFAULT_CELL_CUTOFF_V, BatterySpec, Fault, FaultType, ReplanPoint, ReplanSettings, Scenario,
+    VehicleSpec, Wind,
 )
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
@@ -210,7 +211,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                           parallel_cells=b.integer("parallel_cells", min_value=1, max_value=10),
                           cell_capacity_ah=b.number("cell_capacity_ah", min_value=0.1,
                                                     max_value=50.0),
-                          cell_cutoff_v=b.number("cell_cutoff_v", 3.0, min_value=2.0,
+                          cell_cutoff_v=b.number("cell_cutoff_v", DEFAULT_CELL_CUTOFF_V, min_value=2.0,
                                                  max_value=4.0))
     b.reject_unknown()
     planner = _performance(v, "planner", PLANNER_ESTIMATE)

@@ -50,12 +50,22 @@ class Wind:
         return FlightCondition(wind_east_m_s=east, wind_north_m_s=north)
 
 
+# The cells' datasheet discharge floor: the shipped scenarios fly to it and the onboard agent's
+# cell model is characterised down to it.
+DEFAULT_CELL_CUTOFF_V = 2.5
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BatterySpec:
     series_cells: int
     parallel_cells: int
     cell_capacity_ah: float
-    cell_cutoff_v: float = 3.0
+    cell_cutoff_v: float = DEFAULT_CELL_CUTOFF_V
+
+
+# The shipped scenarios' pack, 4S4P of 2.2 Ah cells: the onboard agent's default when it is
+# given no scenario (a scenario's own pack always wins).
+DEFAULT_BATTERY = BatterySpec(series_cells=4, parallel_cells=4, cell_capacity_ah=2.2)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -141,3 +141,9 @@ def test_unknown_scenario_name_lists_the_shipped_ones() -> None:
     """An unknown scenario name says which names exist."""
     with pytest.raises(ScenarioError, match="default"):
         load_scenario("no_such_scenario")
+
+
+def test_a_pack_without_a_cutoff_gets_the_cells_floor(tmp_path: Path) -> None:
+    """Leaving cell_cutoff_v out gives 2.5 V, the floor the shipped scenarios state."""
+    path = _write_scenario(tmp_path, {"vehicle.battery.cell_cutoff_v": ...})
+    assert load_scenario(str(path)).vehicle.battery.cell_cutoff_v == 2.5
