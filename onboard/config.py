@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-from missions.scenario import Scenario
+from missions.scenario import DEFAULT_BATTERY, Scenario
 from onboard.policy import PolicyConfig
 
 ENV_PREFIX = "UAV_"
@@ -38,10 +38,12 @@ class LinkConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BatteryConfig:
-    series_cells: int = 4
-    parallel_cells: int = 4
-    cell_capacity_ah: float = 2.16
-    cell_cutoff_v: float = 3.0
+    """The pack; without a scenario, the shipped scenarios' (what the simulator and GCS fly)."""
+
+    series_cells: int = DEFAULT_BATTERY.series_cells
+    parallel_cells: int = DEFAULT_BATTERY.parallel_cells
+    cell_capacity_ah: float = DEFAULT_BATTERY.cell_capacity_ah
+    cell_cutoff_v: float = DEFAULT_BATTERY.cell_cutoff_v
     voltage_noise_v: float = 0.010
     current_noise_a: float = 0.20
 

@@ -40,3 +40,13 @@ def test_from_scenario_takes_margin_and_pack() -> None:
     config = AgentConfig.from_scenario(scenario)
     assert config.policy.margin_frac == scenario.replanning.agent_margin_frac
     assert config.battery.parallel_cells == scenario.vehicle.battery.parallel_cells
+
+
+@pytest.mark.parametrize("name", ["default", "figure5", "harder"])
+def test_default_pack_is_the_scenarios_pack(name: str) -> None:
+    """Without a scenario the agent assumes the pack (and its 2.5 V cut-off) the sim flies."""
+    spec = load_scenario(name).vehicle.battery
+    battery = AgentConfig().battery
+    assert (battery.series_cells, battery.parallel_cells, battery.cell_capacity_ah,
+            battery.cell_cutoff_v) == (spec.series_cells, spec.parallel_cells,
+                                       spec.cell_capacity_ah, spec.cell_cutoff_v)
