@@ -5,6 +5,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import pytest
+
+from campaigns import cosim
+
 from campaigns.cosim import CosimSettings, _Flight, fly, fly_all, hold_point_enu_m
 from campaigns.draws import draw
 from campaigns.policies import CampaignPolicy
@@ -83,8 +87,24 @@ def test_hold_point_is_the_braking_stop_ahead() -> None:
     assert math.dist(v.position_enu_m[:2], hover[:2]) < 0.5
 
 
-def test_replan_plans_from_the_hold_point() -> None:
-    """Draw 93 collided with obstacle B09 when its plan started at the decision point, 7 m
-    short of where HOLD stopped the vehicle; planned from the hold point it gets home."""
-    r = fly(draw(93), "replan")
-    assert r.replans >= 1 and r.safe
+def test_replan_plans_from_where_the_vehicle_hovers(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Draw 126 decides at 6 m/s: the plan is costed from the point where HOLD has stopped the
+    vehicle when the plan arrives, not from the decision point metres short of it (such plans
+    led into obstacle B09 in 5 of 1,000 flights)."""
+    starts: list[tuple[float, ...]] = []
+    hovering: list[tuple[float, ...]] = []
+    real_replan, real_deliver = cosim.replan, cosim._Flight._deliver
+
+    def replan(*args: object, **kwargs: object) -> object:
+        starts.append(kwargs["position_enu_m"])  # type: ignore[arg-type]
+        return real_replan(*args, **kwargs)  # type: ignore[arg-type]
+
+    def deliver(self: cosim._Flight, pending: object) -> None:
+        hovering.append(self.vehicle.position_enu_m)
+        real_deliver(self, pending)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(cosim, "replan", replan)
+    monkeypatch.setattr(cosim._Flight, "_deliver", deliver)
+    fly(draw(126), "replan")
+    assert starts and len(starts) == len(hovering)
+    assert all(math.dist(a[:2], b[:2]) < 0.1 for a, b in zip(starts, hovering, strict=True))
