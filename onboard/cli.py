@@ -1,4 +1,6 @@
-"""``onboard run``: the agent's composition root (arguments -> AgentConfig -> link -> agent).
+"""``onboard run``: the agent's composition root (arguments -> AgentConfig -> link -> agent);
+``onboard bench``: the benchmark of issue 6, whose flight driver lives in ``campaigns`` (it flies
+the simulator, which ``onboard`` may not import) and is loaded from that package by name.
 
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
 then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs``.
@@ -11,6 +13,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import dataclasses
+import importlib
 import logging
 import os
 import signal
@@ -29,6 +32,7 @@ from onboard.link.vehicle import MavlinkVehicleLink
 
 log = logging.getLogger("onboard")
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_VEHICLE = 0, 2, 4
+BENCH_MODULE = "campaigns.onboard_bench"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,7 +57,26 @@ def _parser() -> argparse.ArgumentParser:
                           "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
     run.add_argument("-v", "--verbose", action="store_true")
+    bench = sub.add_parser("bench", help="fly the simulator in process through each fault and "
+                                         "fault-free; print the JSON summary of issue 6")
+    bench.add_argument("--seeds", type=int, default=4, metavar="N", help="flights per fault type")
+    bench.add_argument("--fault-free", type=int, default=20, metavar="N",
+                       help="fault-free flights (80 past flights, 3.5 N wind)")
+    bench.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
     return p
+
+
+def _bench(args: argparse.Namespace) -> int:
+    """``onboard bench``: the driver from the campaigns package, or a clear error without it."""
+    try:
+        module = importlib.import_module(BENCH_MODULE)
+    except ModuleNotFoundError as exc:
+        if exc.name is None or not BENCH_MODULE.startswith(exc.name):
+            raise
+        print(f"onboard: bench needs the {BENCH_MODULE} module (the in-process composition "
+              f"root, installed with uav-replan); it is not importable: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return int(module.run(args))
 
 
 def _overlay_scenario(config: AgentConfig, scenario_config: AgentConfig) -> AgentConfig:
@@ -148,6 +171,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = _parser().parse_args(argv)
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    if args.command == "bench":
+        return _bench(args)
     try:
         # The signing variables belong to missions.mavlink.signing, not to AgentConfig.
         env = {k: v for k, v in os.environ.items() if k not in (ENV_KEY, ENV_KEY_FILE)}

@@ -1,10 +1,10 @@
-"""Flights shared by the onboard tests: the default mission flown by bench/bench_onboard.py."""
+"""Flights shared by the onboard tests: the default mission flown by campaigns/onboard_bench.py."""
 
 from __future__ import annotations
 
 import pytest
 
-from bench.bench_onboard import FlightRecord, FlightSpec, InjectedFault, default_mission, fly
+from campaigns.onboard_bench import FlightRecord, FlightSpec, InjectedFault, default_mission, fly
 from missions.scenario import FaultType
 
 FAULTS = {

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from bench.bench_onboard import FlightRecord
+from campaigns.onboard_bench import FlightRecord
 from onboard.policy import ActionKind, Health, PolicyConfig, PolicyState, decide
 from tests.onboard.conftest import FAULTS
 

@@ -1,0 +1,541 @@
+"""The onboard benchmark's flight driver (issue 6): ``onboard bench`` loads it by name.
+
+    onboard bench                                   # summary JSON on stdout, flights on stderr
+    onboard bench --json out/bench_onboard.json --seeds 6
+    .venv/bin/python bench/bench_onboard.py fit-cell   # re-derive the agent's cell model
+
+It lives in ``campaigns`` (the in-process composition root) because it flies the simulator's
+battery, which ``onboard`` may not import; the scoring is ``onboard.bench``.
+The vehicle is a simple kinematic loop (straight legs at the cruise ground speed times the speed
+factor, climbs at the climb rate, dwells hovering) whose electrical load is the performance
+model's TRUTH parameters in the flight's wind; the pack is ``mavlink_sim.battery`` (the truth).
+The agent (``onboard.monitor`` + ``onboard.policy``) sees only noisy telemetry and plans with
+PLANNER_ESTIMATE. The policy is observed, never obeyed, so one flight carries on to cut-off and
+gives the true end of discharge that the prediction made at fault + 60 s is scored against.
+The estimator cycle (``cycle_ms_median``) is the 10 s assessment's CPU time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mavlink_sim.battery import (
+    AgingParams, PackSpec, PackState, ParallelCellLoss, ParasiticLoad, SeriesCellLoss,
+    apply_fault, new_pack, step,
+)
+from mavlink_sim.battery.cell import CellParams
+from mavlink_sim.vehicle_world import pack_spec_for
+from missions.loader import load_scenario
+from missions.performance import (
+    GRAVITY_M_S2, PLANNER_ESTIMATE, TRUTH, FlightCondition, level_power_w, segment_resources,
+    wind_speed_from_force,
+)
+from missions.scenario import BatterySpec, FaultType, Scenario
+from missions.trajectory import environment_nodes, original_route_ids
+from onboard.bench import FlightOutcome, summarise
+from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
+from onboard.estimators.cell_model import NEW_CELL
+from onboard.estimators.rul import EodPrediction
+from onboard.faults import DetectedFault
+from onboard.monitor import HealthMonitor
+from onboard.policy import ActionKind, PolicyConfig, PolicyState, decide
+from onboard.telemetry import TelemetrySample
+
+PERIOD_S = 10.0
+EOD_AFTER_S = 60.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Noise:
+    cell_v: float = 0.010
+    current_a: float = 0.20
+    velocity_m_s: float = 0.10
+    airspeed_m_s: float = 0.20
+    position_m: float = 0.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InjectedFault:
+    type: FaultType
+    onset_s: float
+    magnitude: float
+    arrangement: str = "series"
+    sensed: bool = True
+    group: int = 0
+    cell: int = 0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FlightSpec:
+    seed: int
+    past_flights: int = 60
+    wind_force_n: float = 2.5
+    wind_from_deg: float = 250.0
+    fault: InjectedFault | None = None
+    # The shipped scenarios' pack: 4S4P of 2.2 Ah cells to a 2.5 V cut-off.
+    series_cells: int = 4
+    parallel_cells: int = 4
+    cell_capacity_ah: float = 2.2
+    cell_cutoff_v: float = 2.5
+    noise: Noise = field(default_factory=Noise)
+    dt_s: float = 1.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Mission:
+    items: tuple[MissionItemPlan, ...]
+    launch_enu_m: tuple[float, float, float]
+    budgets: tuple[LegBudget, ...]
+
+
+def default_mission(scenario: Scenario | None = None) -> Mission:
+    """The scenario's original loop as mission items: bends, waypoints with dwell, land at base."""
+    scenario = scenario or load_scenario("default")
+    env = scenario.environment
+    nodes = environment_nodes(env)
+    route = original_route_ids(scenario)
+    items: list[MissionItemPlan] = []
+    for k, (a, b) in enumerate(zip(route, route[1:])):
+        path = nodes.paths.path(nodes.index(a), nodes.index(b))
+        items += [MissionItemPlan(position_enu_m=tuple(map(float, p))) for p in path[1:-1]]
+        last = k == len(route) - 2
+        end = path[-1].copy()
+        if last:
+            end[2] = 0.0
+        items.append(MissionItemPlan(position_enu_m=tuple(map(float, end)),
+                                     dwell_s=0.0 if last else env.dwell_s(b, scenario.replanning.dwell_s)))
+    launch = tuple(float(v) for v in env.base.enu_m)
+    condition = scenario.wind.condition(PLANNER_ESTIMATE)
+    starts = np.array([launch] + [i.position_enu_m for i in items[:-1]])
+    ends = np.array([i.position_enu_m for i in items])
+    _, t, e = segment_resources(starts, ends, PLANNER_ESTIMATE, condition)
+    hold_w = float(level_power_w(condition.wind_speed_m_s, PLANNER_ESTIMATE))
+    budgets = tuple(LegBudget(time_s=float(tk + i.dwell_s),
+                              energy_wh=float(ek + hold_w * i.dwell_s / 3600.0))
+                    for tk, ek, i in zip(t, e, items))
+    return Mission(items=tuple(items), launch_enu_m=launch, budgets=budgets)  # type: ignore[arg-type]
+
+
+@dataclass(slots=True)
+class Vehicle:
+    """The kinematic truth: position, the item flown to, the dwell left there."""
+
+    pos: np.ndarray
+    seq: int = 0
+    dwell_left_s: float = math.nan
+
+    def advance(self, items: tuple[MissionItemPlan, ...], dt: float, speed_m_s: float) -> np.ndarray:
+        """Move for ``dt``; returns the ground velocity over the step."""
+        start = self.pos.copy()
+        if self.seq >= len(items):
+            return np.zeros(3)
+        if math.isfinite(self.dwell_left_s):
+            self.dwell_left_s -= dt
+            if self.dwell_left_s <= 0:
+                self.seq, self.dwell_left_s = self.seq + 1, math.nan
+            return np.zeros(3)
+        target = np.array(items[self.seq].position_enu_m)
+        delta = target - self.pos
+        h = float(np.hypot(delta[0], delta[1]))
+        if h > 0:
+            self.pos[:2] += delta[:2] / h * min(h, speed_m_s * dt)
+        rate = PLANNER_ESTIMATE.climb_speed_m_s if delta[2] > 0 else PLANNER_ESTIMATE.descent_speed_m_s
+        self.pos[2] += math.copysign(min(abs(delta[2]), rate * dt), delta[2])
+        if np.linalg.norm(target - self.pos) < 1e-6:
+            if items[self.seq].dwell_s > 0:
+                self.dwell_left_s = items[self.seq].dwell_s
+            else:
+                self.seq += 1
+        return (self.pos - start) / dt
+
+
+@dataclass(slots=True)
+class FlightRecord:
+    spec: FlightSpec
+    detections: list[DetectedFault] = field(default_factory=list)
+    triggers: list[tuple[float, str, str]] = field(default_factory=list)
+    prediction: EodPrediction | None = None
+    true_eod_s: float = math.nan
+    mission_end_s: float = math.nan
+    cycle_s: list[float] = field(default_factory=list)  # per sample (update), CPU s
+    assess_s: list[float] = field(default_factory=list)  # the 10 s assessment, CPU s
+    assess_wall_s: list[float] = field(default_factory=list)
+
+
+def _apply(pack: PackState, fault: InjectedFault) -> tuple[PackState, float]:
+    """The pack with the fault in effect, and the speed factor it leaves."""
+    if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
+        return apply_fault(pack, SeriesCellLoss(group=fault.group)), 1.0
+    if fault.type is FaultType.CELL_LOSS:
+        return apply_fault(pack, ParallelCellLoss(group=fault.group, cell=fault.cell)), 1.0
+    if fault.type is FaultType.PARASITIC_LOAD:
+        return apply_fault(pack, ParasiticLoad(current_a=fault.magnitude, sensed=fault.sensed)), 1.0
+    return pack, 1.0 - fault.magnitude
+
+
+def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: float | None = None,
+        to_cutoff: bool = True, max_s: float = 4 * 3600.0) -> FlightRecord:
+    """One flight; the agent watches until ``agent_until_s`` (default: fault + 60 s or the end)."""
+    mission = mission or default_mission()
+    rng = np.random.default_rng(spec.seed)
+    noise_rng = np.random.default_rng(spec.seed + 10_000)
+    battery = BatterySpec(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
+                          cell_capacity_ah=spec.cell_capacity_ah, cell_cutoff_v=spec.cell_cutoff_v)
+    pack = new_pack(pack_spec_for(battery), past_flights=spec.past_flights, rng=rng)
+    # The agent knows the datasheet (capacity, cut-off), never the truth pack's aged parameters.
+    cell = dataclasses.replace(NEW_CELL, capacity_ah=spec.cell_capacity_ah,
+                               cutoff_v=spec.cell_cutoff_v)
+    speed = wind_speed_from_force(spec.wind_force_n, TRUTH)
+    toward = math.radians(spec.wind_from_deg + 180.0)
+    wind = np.array([speed * math.sin(toward), speed * math.cos(toward)])
+    monitor = HealthMonitor(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
+                            cell=cell, items=mission.items, launch_enu_m=mission.launch_enu_m,
+                            params=PLANNER_ESTIMATE, budgets=mission.budgets,
+                            rng=np.random.default_rng(spec.seed + 20_000))
+    policy, policy_config = PolicyState(), PolicyConfig()
+    vehicle = Vehicle(pos=np.array(mission.launch_enu_m, dtype=np.float64))
+    record = FlightRecord(spec=spec)
+    fault = spec.fault
+    until = agent_until_s if agent_until_s is not None else (
+        fault.onset_s + EOD_AFTER_S if fault is not None else math.inf)
+    applied, speed_factor, next_assess = False, 1.0, PERIOD_S
+    n = spec.noise
+    # A few seconds on the ground first: the agent starts from a rested pack.
+    for _ in range(5):
+        pack = step(pack, power_w=TRUTH.avionics_power_w, dt_s=spec.dt_s)
+        _observe(monitor, _sample(pack, vehicle, np.zeros(3), math.nan, "", n, noise_rng), record)
+    while not pack.at_cutoff and pack.time_s < max_s:
+        t = pack.time_s
+        if fault is not None and not applied and t >= fault.onset_s:
+            pack, speed_factor = _apply(pack, fault)
+            applied = True
+        vel = vehicle.advance(mission.items, spec.dt_s, TRUTH.cruise_speed_m_s * speed_factor)
+        if vehicle.seq >= len(mission.items) and not math.isfinite(record.mission_end_s):
+            record.mission_end_s = t
+            if not to_cutoff:
+                break
+        air = float(np.hypot(vel[0] - wind[0], vel[1] - wind[1]))
+        climb = max(vel[2], 0.0)
+        power = float(level_power_w(air, TRUTH)) + TRUTH.mass_kg * GRAVITY_M_S2 * climb / TRUTH.climb_efficiency
+        pack = step(pack, power_w=power, dt_s=spec.dt_s)
+        if t > until:
+            continue
+        sample = _sample(pack, vehicle, vel, air, "MISSION", n, noise_rng)
+        now = sample.time_s
+        _observe(monitor, sample, record)
+        at_eod_point = fault is not None and record.prediction is None and now >= fault.onset_s + EOD_AFTER_S
+        if now >= next_assess or at_eod_point:
+            c0, w0 = time.thread_time(), time.perf_counter()
+            assessment = monitor.assess(now)
+            record.assess_s.append(time.thread_time() - c0)
+            record.assess_wall_s.append(time.perf_counter() - w0)
+            if at_eod_point:
+                record.prediction = assessment.battery
+            if now >= next_assess:
+                next_assess += PERIOD_S
+                decision = decide(policy, now_s=now, config=policy_config, health=assessment.health())
+                policy = decision.state
+                if decision.action.kind is not ActionKind.CONTINUE:
+                    record.triggers.append((now, decision.action.kind.value, decision.action.reason))
+    record.true_eod_s = pack.time_s if pack.at_cutoff else math.nan
+    return record
+
+
+def _observe(monitor: HealthMonitor, sample: TelemetrySample, record: FlightRecord) -> None:
+    c0 = time.thread_time()
+    new = monitor.update(sample, sample.time_s)
+    record.cycle_s.append(time.thread_time() - c0)
+    record.detections += new
+
+
+def _sample(pack: PackState, vehicle: Vehicle, vel: np.ndarray, air: float, mode: str, n: Noise,
+            rng: np.random.Generator) -> TelemetrySample:
+    cells = np.array(pack.cell_voltages_v) + rng.normal(0.0, n.cell_v, len(pack.cell_voltages_v))
+    return TelemetrySample(
+        time_s=pack.time_s,
+        voltage_v=float(cells.sum()), cell_voltages_v=tuple(cells),
+        current_a=pack.measured_current_a + float(rng.normal(0.0, n.current_a)),
+        position_enu_m=tuple(vehicle.pos + rng.normal(0.0, n.position_m, 3)),
+        velocity_enu_m_s=tuple(vel + rng.normal(0.0, n.velocity_m_s, 3)),
+        airspeed_m_s=air + float(rng.normal(0.0, n.airspeed_m_s)) if math.isfinite(air) else math.nan,
+        mode=mode, mission_seq=min(vehicle.seq, 10_000),
+    )
+
+
+def _random_fault(kind: FaultType, rng: np.random.Generator, mission: Mission,
+                  spec_p: int) -> InjectedFault:
+    if kind is FaultType.SPEED_LOSS:
+        # A speed loss shows only while cruising, so it starts as a leg of >= 40 m begins.
+        starts = _long_leg_starts(mission)
+        return InjectedFault(type=kind, onset_s=float(rng.choice(starts)),
+                             magnitude=float(rng.uniform(0.1, 0.4)))
+    onset = float(rng.uniform(150.0, 500.0))
+    if kind is FaultType.CELL_LOSS:
+        arrangement = "series" if rng.random() < 0.5 else "parallel"
+        return InjectedFault(type=kind, onset_s=onset, magnitude=1.0, arrangement=arrangement,
+                             group=int(rng.integers(4)), cell=int(rng.integers(spec_p)))
+    return InjectedFault(type=kind, onset_s=onset, magnitude=float(rng.uniform(2.0, 10.0)),
+                         sensed=bool(rng.random() < 0.5))
+
+
+def _long_leg_starts(mission: Mission) -> list[float]:
+    """Vehicle times (s) at which a leg of at least 40 m horizontal starts, flown fault-free."""
+    vehicle = Vehicle(pos=np.array(mission.launch_enu_m, dtype=np.float64))
+    t, starts, prev_moving = 5.0, [], False
+    while vehicle.seq < len(mission.items):
+        seq = vehicle.seq
+        vel = vehicle.advance(mission.items, 1.0, TRUTH.cruise_speed_m_s)
+        t += 1.0
+        moving = bool(np.hypot(vel[0], vel[1]) > 0.5)
+        if moving and not prev_moving and seq < len(mission.items):
+            a = np.array(mission.launch_enu_m if seq == 0 else mission.items[seq - 1].position_enu_m)
+            b = np.array(mission.items[seq].position_enu_m)
+            if np.hypot(*(b - a)[:2]) >= 40.0 and t < 900:
+                starts.append(t - 1.0)
+        prev_moving = moving
+    return starts
+
+
+def outcome(record: FlightRecord) -> FlightOutcome:
+    """Score one flight: the first fault isolated at or after the onset, the EOD prediction."""
+    spec, fault = record.spec, record.spec.fault
+    if fault is None:
+        return FlightOutcome(fault_type=None, past_flights=spec.past_flights,
+                             false_alarm=bool(record.detections or record.triggers))
+    after = [d for d in record.detections if d.detected_s >= fault.onset_s]
+    first = after[0] if after else None
+    pred = record.prediction
+    return FlightOutcome(
+        fault_type=fault.type, past_flights=spec.past_flights, onset_s=fault.onset_s,
+        true_magnitude=fault.magnitude,
+        detected_type=first.type if first else None,
+        detected_s=first.detected_s if first else math.nan,
+        detected_magnitude=first.magnitude if first else math.nan,
+        predicted_eod_s=pred.eod_s if pred else math.nan,
+        predicted_at_s=pred.now_s if pred else math.nan,
+        true_eod_s=record.true_eod_s,
+    )
+
+
+def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, object]:
+    mission = default_mission()
+    outcomes: list[FlightOutcome] = []
+    cycles: list[float] = []
+    assess: list[float] = []
+    assess_wall: list[float] = []
+    for kind in FaultType:
+        for seed in range(seeds):
+            rng = np.random.default_rng(1000 * (list(FaultType).index(kind) + 1) + seed)
+            spec = FlightSpec(seed=int(rng.integers(1 << 30)),
+                              past_flights=int(rng.integers(40, 81)),
+                              wind_force_n=float(rng.uniform(1.5, 3.5)),
+                              wind_from_deg=float(rng.uniform(0.0, 360.0)))
+            spec = FlightSpec(**{**_fields(spec), "fault": _random_fault(kind, rng, mission,
+                                                                         spec.parallel_cells)})
+            record = fly(spec, mission=mission)
+            outcomes.append(outcome(record))
+            cycles += record.cycle_s
+            assess += record.assess_s
+            assess_wall += record.assess_wall_s
+            if log:
+                _log(outcomes[-1], spec)
+    for seed in range(fault_free):
+        rng = np.random.default_rng(90_000 + seed)
+        spec = FlightSpec(seed=int(rng.integers(1 << 30)), past_flights=80, wind_force_n=3.5,
+                          wind_from_deg=float(rng.uniform(0.0, 360.0)))
+        record = fly(spec, mission=mission, to_cutoff=False)
+        outcomes.append(outcome(record))
+        cycles += record.cycle_s
+        assess += record.assess_s
+        assess_wall += record.assess_wall_s
+        if log:
+            _log(outcomes[-1], spec)
+    # The estimator cycle is the 10 s assessment (RUL + auxiliary), in CPU time: on a shared
+    # machine the wall clock also counts the other processes' turns.
+    summary = summarise(outcomes, cycle_ms=[1000.0 * c for c in assess])
+    if log:
+        print(f"assessment median {1000 * statistics.median(assess):.2f} ms CPU "
+              f"({1000 * statistics.median(assess_wall):.2f} ms wall, {len(assess)} assessments); "
+              f"per-sample update median {1000 * statistics.median(cycles):.3f} ms CPU",
+              file=sys.stderr)
+    return summary
+
+
+def _fields(spec: FlightSpec) -> dict[str, object]:
+    return {name: getattr(spec, name) for name in spec.__dataclass_fields__}
+
+
+def _log(o: FlightOutcome, spec: FlightSpec) -> None:
+    f = spec.fault
+    what = "fault-free" if f is None else (
+        f"{f.type.value}/{f.arrangement if f.type is FaultType.CELL_LOSS else ''}"
+        f"{'sensed' if f.type is FaultType.PARASITIC_LOAD and f.sensed else ''}"
+        f"{'unsensed' if f.type is FaultType.PARASITIC_LOAD and not f.sensed else ''}"
+        f" mag {f.magnitude:.2f} at {f.onset_s:.0f}s")
+    print(f"{what:40s} age {spec.past_flights:2d} wind {spec.wind_force_n:.1f}N "
+          f"detected {o.detected_type and o.detected_type.value} "
+          f"+{o.detected_s - o.onset_s:.0f}s mag {o.detected_magnitude:.2f} "
+          f"eod {o.predicted_eod_s:.0f} true {o.true_eod_s:.0f} false_alarm {o.false_alarm}",
+          file=sys.stderr)
+
+
+BENCH_FLOOR_V = 2.5  # the datasheet's discharge floor: the characterisation goes down to it
+FIT_RATES_C = (0.5, 1.0, 1.5, 2.0, 2.5)  # constant-current discharges to the floor
+LOW_SOC_WEIGHT = 3.0
+# C/10 for the OCV: slower lets the cell's self-discharge (uncounted) skew soc near empty.
+OCV_RATE_DIV = 10.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CellFit:
+    """A new cell's characterisation: the OCV table and the ECM fitted to the discharges."""
+
+    soc_grid: tuple[float, ...]
+    ocv_grid_v: tuple[float, ...]
+    capacity_ah: float  # charge the OCV discharge delivered to the floor
+    r0_ohm: float
+    r1_ohm: float
+    tau1_s: float
+    low_soc_gain: float
+    low_soc_rate: float
+    rms_mv: float
+    low_rms_mv: float  # over the samples below soc 0.1, where a loaded cell meets the floor
+
+
+def _bench_discharge(currents: list[float], dt_s: float, *, floor_v: float) -> np.ndarray:
+    """(current A, terminal V, charge drawn Ah) per step of a NEW simulated cell, to the floor."""
+    flat = AgingParams(capacity_spread_new=0.0, capacity_spread_per_flight=0.0,
+                       resistance_spread_new=0.0, resistance_spread_per_flight=0.0)
+    cell = dataclasses.replace(CellParams(), cutoff_v=floor_v)
+    pack = new_pack(PackSpec(series_cells=1, parallel_cells=1, cell=cell, aging=flat),
+                    past_flights=0, rng=np.random.default_rng(0))
+    rows = []
+    for i in currents:
+        pack = step(pack, power_w=max(i * pack.voltage_v, 0.0), dt_s=dt_s)
+        if pack.at_cutoff:
+            break
+        rows.append((pack.current_a, pack.voltage_v, pack.charge_drawn_ah))
+    return np.array(rows)
+
+
+def _ecm_voltage(theta: np.ndarray, runs: list[tuple[np.ndarray, np.ndarray]],
+                 soc_grid: np.ndarray, ocv_grid: np.ndarray, dt_s: float) -> np.ndarray:
+    """The agent's ECM (cell_model's equations) over each run (current, soc), concatenated."""
+    from scipy.signal import lfilter
+
+    from onboard.estimators.cell_model import ocv_from_table
+
+    r0, r1, tau, gain, rate = theta
+    keep = math.exp(-dt_s / tau)
+    out = []
+    for i, s in runs:
+        v1 = lfilter([r1 * (1.0 - keep)], [1.0, -keep], i)
+        growth = 1.0 + gain * np.exp(-rate * np.maximum(s, -0.05))
+        out.append(ocv_from_table(s, soc_grid, ocv_grid) - i * r0 * growth - v1)
+    return np.concatenate(out)
+
+
+def characterise_cell(*, floor_v: float = BENCH_FLOOR_V, seed: int = 1) -> CellFit:
+    """Fit the agent's ECM to a new simulated cell discharged to ``floor_v``.
+
+    The OCV table comes from a C/10 discharge (its small I R drop added back with the fitted
+    resistance, two passes), the dynamics from a pulsed 0.2-2.8 C discharge and constant-current
+    discharges at ``FIT_RATES_C``, each to the floor: the constant-current ones are what pins
+    the resistance's rise near empty, where a loaded cell meets the floor.
+    """
+    from scipy.optimize import least_squares
+
+    cap = CellParams().capacity_ah
+    rested_v = float(_bench_discharge([0.0], 1.0, floor_v=floor_v)[0, 1])
+    slow = _bench_discharge([cap / OCV_RATE_DIV] * 40000, 5.0, floor_v=floor_v)
+    slow_soc = 1.0 - slow[:, 2] / cap
+    near_empty = np.array([0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04])
+    grid = np.unique(np.round(np.concatenate(
+        [[slow_soc[-1]], near_empty[near_empty > slow_soc[-1] + 1e-4],
+         np.linspace(0.05, 1.0, 39)]), 6))
+    rng = np.random.default_rng(seed)
+    pulses: list[float] = []
+    while len(pulses) < 5000:
+        pulses += [float(rng.uniform(0.2, 2.8) * cap)] * int(rng.integers(10, 80))
+    discharges = [_bench_discharge(pulses, 1.0, floor_v=floor_v)]
+    discharges += [_bench_discharge([rate * cap] * 8000, 1.0, floor_v=floor_v)
+                   for rate in FIT_RATES_C]
+    runs = [(d[:, 0], 1.0 - d[:, 2] / cap) for d in discharges]
+    measured = np.concatenate([d[:, 1] for d in discharges])
+    # The last tenth of the charge is where a loaded cell meets the floor: weigh it up.
+    weight = np.where(np.concatenate([s for _, s in runs]) < 0.15, LOW_SOC_WEIGHT, 1.0)
+    theta = np.array([0.055, 0.068, 10.0, 3.0, 37.0])
+    for _ in range(3):  # OCV with the current fit's resistance added back, then refit
+        r0, r1, _, gain, rate = theta
+        drop = slow[:, 0] * (r0 * (1.0 + gain * np.exp(-rate * np.maximum(slow_soc, -0.05))) + r1)
+        table = np.interp(grid, slow_soc[::-1], (slow[:, 1] + drop)[::-1])
+        table[-1] = rested_v  # full: the voltage at rest before the discharge
+        fit = least_squares(
+            lambda th: weight * (_ecm_voltage(th, runs, grid, table, 1.0) - measured), theta,
+            bounds=([1e-4, 1e-4, 1.0, 0.0, 1.0], [1.0, 1.0, 100.0, 200.0, 300.0]))
+        theta = fit.x
+    resid = fit.fun / weight
+    low = np.concatenate([s for _, s in runs]) < 0.1
+    return CellFit(
+        soc_grid=tuple(float(v) for v in grid), ocv_grid_v=tuple(float(v) for v in table),
+        capacity_ah=float(slow[-1, 2]), r0_ohm=float(theta[0]), r1_ohm=float(theta[1]),
+        tau1_s=float(theta[2]), low_soc_gain=float(theta[3]), low_soc_rate=float(theta[4]),
+        rms_mv=1000.0 * float(np.sqrt(np.mean(resid**2))),
+        low_rms_mv=1000.0 * float(np.sqrt(np.mean(resid[low] ** 2))),
+    )
+
+
+def fit_cell(*, floor_v: float = BENCH_FLOOR_V) -> None:
+    """Print the agent's new-cell model as re-derived from a new simulated cell."""
+    fit = characterise_cell(floor_v=floor_v)
+    print(f"floor {floor_v} V; C/{OCV_RATE_DIV:.0f} capacity to the floor {fit.capacity_ah:.4f} Ah")
+    print("_SOC_GRID =", [round(v, 6) for v in fit.soc_grid])
+    print("_OCV_GRID_V =", [round(v, 4) for v in fit.ocv_grid_v])
+    print(f"r0_ohm={fit.r0_ohm:.4f} r1_ohm={fit.r1_ohm:.4f} tau1_s={fit.tau1_s:.2f} "
+          f"low_soc_gain={fit.low_soc_gain:.3f} low_soc_rate={fit.low_soc_rate:.2f}")
+    print(f"rms {fit.rms_mv:.1f} mV, below soc 0.1 {fit.low_rms_mv:.1f} mV")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The benchmark's options (shared by ``onboard bench`` and the script)."""
+    parser.add_argument("--seeds", type=int, default=4, metavar="N", help="flights per fault type")
+    parser.add_argument("--fault-free", type=int, default=20, metavar="N",
+                        help="fault-free flights (80 past flights, 3.5 N wind)")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fly the benchmark and print its JSON (and write it to ``--json``); the exit code."""
+    if args.seeds < 1 or args.fault_free < 0:
+        print(f"onboard bench: --seeds must be >= 1 and --fault-free >= 0, got {args.seeds} and "
+              f"{args.fault_free}", file=sys.stderr)
+        return 2
+    summary = run_bench(seeds=args.seeds, fault_free=args.fault_free)
+    text = json.dumps(summary, indent=2)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(text + "\n", encoding="utf-8")
+    print(text)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="onboard benchmark; fit-cell re-derives the "
+                                                 "agent's cell model")
+    parser.add_argument("command", nargs="?", default="run", choices=("run", "fit-cell"))
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    if args.command == "fit-cell":
+        fit_cell()
+        return 0
+    return run(args)

@@ -1,0 +1,36 @@
+"""``onboard bench``: the driver loaded from campaigns by name, a clear error without it."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import types
+from pathlib import Path
+
+import pytest
+
+from onboard import cli
+
+
+def test_bench_runs_the_campaigns_driver_with_the_options(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """The options reach the driver's run(); its exit code is the command's."""
+    seen: list[argparse.Namespace] = []
+    fake = types.ModuleType(cli.BENCH_MODULE)
+    fake.run = lambda args: seen.append(args) or 0  # type: ignore[attr-defined]
+    monkeypatch.setattr(importlib, "import_module",
+                        lambda name: fake if name == cli.BENCH_MODULE else None)
+    out = tmp_path / "bench.json"
+    assert cli.main(["bench", "--seeds", "2", "--fault-free", "3", "--json", str(out)]) == 0
+    assert [(a.seeds, a.fault_free, a.json) for a in seen] == [(2, 3, out)]
+
+
+def test_bench_without_the_driver_exits_2_naming_it(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """An install without the campaigns package says which module is missing."""
+    def missing(name: str) -> types.ModuleType:
+        raise ModuleNotFoundError(f"No module named {name.split('.')[0]!r}",
+                                  name=name.split(".")[0])
+    monkeypatch.setattr(importlib, "import_module", missing)
+    assert cli.main(["bench"]) == 2
+    assert cli.BENCH_MODULE in capsys.readouterr().err
