@@ -42,6 +42,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     o.add_argument("--solvers", default=None, help="comma-separated: ga, exact, ortools, pyvrp")
     o.add_argument("--time-limits", default="1,5", help="seconds, comma-separated")
     o.add_argument("--instances", default="*", help="glob on instance names")
+    o.add_argument("--problem", action="append", type=Path, default=None, metavar="FILE.json",
+                   help="an exported problem (gcs plan --export-problem; repeatable): run on "
+                        "these instead of the classic instances")
+    o.add_argument("--reference-limit", type=float, default=120.0, metavar="S",
+                   help="exact solver's time limit for the reference on exported problems")
     o.add_argument("--out", type=Path, default=Path("out"))
     o.set_defaults(handler=_op)
 
@@ -203,4 +208,7 @@ def _op(args: argparse.Namespace) -> int:
             "--out", str(args.out)]
     if args.solvers:
         argv += ["--solvers", args.solvers]
+    for path in args.problem or []:
+        argv += ["--problem", str(path)]
+    argv += ["--reference-limit", str(args.reference_limit)]
     return int(op_main(argv))

@@ -52,9 +52,10 @@ def _scaled(
     return np.ceil(matrix * scale).astype(np.int64), int(math.floor(limit * scale))
 
 
-def _checked(problem: ReplanProblem, route: list[int] | None, solver: str) -> list[int] | None:
-    if route is None:
-        return None
+def _checked(problem: ReplanProblem, route: list[int] | None, solver: str,
+             check: bool = True) -> list[int] | None:
+    if route is None or not check:
+        return route
     problems = problem.check_route(route, ordered=False)
     if problems:
         log.warning("%s returned an infeasible route %s: %s", solver, route, problems)
@@ -78,8 +79,12 @@ def _distinct_resources(problem: ReplanProblem) -> list[tuple[NDArray[np.float64
     return out
 
 
-def solve_ortools(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
-    """OR-Tools routing with guided local search; None if it finds no feasible route."""
+def solve_ortools(problem: ReplanProblem, time_limit_s: float, *,
+                  check: bool = True) -> list[int] | None:
+    """OR-Tools routing with guided local search; None if it finds no feasible route.
+
+    ``check=False`` returns its route unchecked (the benchmark re-checks it and reports it).
+    """
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
     nodes = _nodes(problem)
@@ -118,11 +123,13 @@ def solve_ortools(problem: ReplanProblem, time_limit_s: float) -> list[int] | No
     while not routing.IsEnd(index):
         route.append(int(nodes[manager.IndexToNode(index)]))
         index = solution.Value(routing.NextVar(index))
-    return _checked(problem, route, "ortools")
+    return _checked(problem, route, "ortools", check)
 
 
-def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0) -> list[int] | None:
-    """PyVRP prize-collecting search; None if its best solution is infeasible."""
+def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0,
+                check: bool = True) -> list[int] | None:
+    """PyVRP prize-collecting search; None if its best solution is infeasible (in PyVRP's own
+    terms). ``check=False`` returns its route without our re-check."""
     from pyvrp import Model
     from pyvrp.stop import MaxRuntime
 
@@ -167,4 +174,4 @@ def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0) -
     visits = [a.idx for r in best.routes() for a in r.schedule() if a.is_client()]
     # A client activity's index counts clients only; client k is local node k + 1.
     route = [int(nodes[v + 1]) for v in visits]
-    return _checked(problem, route, "pyvrp")
+    return _checked(problem, route, "pyvrp", check)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.bench.op import run_op_bench, summarize
+from gcs.bench.op import run_export_bench, run_op_bench, summarize
 from gcs.bench.op import main as op_main
 from gcs.replan.op_instances import DATA_ENV
 from gcs.replan.problem import ReplanProblem
@@ -76,3 +76,36 @@ def test_main_rejects_unknown_solver(op_dir: Path) -> None:
     with pytest.raises(SystemExit) as exc:
         op_main(["--solvers", "nope"], solvers={"two": _take_two})
     assert exc.value.code == 2
+
+
+@pytest.fixture
+def export(tmp_path: Path) -> Path:
+    """A tiny export: n2 (reward 10) fits the 4 m limit, n3 (reward 5, 5 m off the line) does not."""
+    from tests.gcs.replan.conftest import make_problem
+
+    path = tmp_path / "tiny_export.json"
+    make_problem([(0, 0), (2, 0), (1, 0), (1, 5)], [0, 0, 10, 5], limit=4.0).save(path)
+    return path
+
+
+def test_exports_are_scored_against_the_exact_reference(export: Path) -> None:
+    """On an export the exact free-order result is the reference; an over-limit route is
+    reported as infeasible, a missing one as no solution."""
+    rows, refs = run_export_bench({"two": _take_two, "cheat": _cheat, "none": lambda p, t: None},
+                                  [export], (1.0,), reference_limit_s=5.0)
+    assert refs[0]["reference"] == 10.0 and refs[0]["proven_optimal"] is True
+    by = {r["solver"]: r for r in rows}
+    assert by["two"]["gap_pct"] == 0.0 and by["two"]["status"] == "ok"
+    assert by["cheat"]["status"] == "infeasible" and by["cheat"]["gap_pct"] == 100.0
+    assert by["none"]["status"] == "no_solution"
+
+
+def test_main_on_exports_writes_their_json(export: Path, tmp_path: Path) -> None:
+    """main() --problem FILE: rows, references and summary in OUT/bench_op_exports.json."""
+    out = tmp_path / "out"
+    code = op_main(["--solvers", "two", "--time-limits", "0.5", "--problem", str(export),
+                    "--reference-limit", "5", "--out", str(out)], solvers={"two": _take_two})
+    assert code == 0
+    doc = json.loads((out / "bench_op_exports.json").read_text())
+    assert doc["references"][0]["instance"] == "tiny_export"
+    assert doc["summary"][0]["optimal_hits"] == 1
