@@ -38,11 +38,13 @@ MIN_SEARCH_S = 0.02
 class CostModel:
     """What a job costs besides its search, in wall seconds, learned from the jobs done.
 
-    ``overhead_s``: dispatch to result back on the loop, less build and search (pickling, the
-    conversion to rows, the trip back); ``upload_s``: result on the loop to REPLAN_STATUS
+    ``overhead_s``: dispatch to result back on the loop, less the build and the search budget
+    (pickling, the search's overrun, the conversion to rows, the trip back); ``upload_s``: result on the loop to REPLAN_STATUS
     uploaded (upload and readback). Each estimate moves by ``alpha`` of the gap to a new
-    measurement, faster (``alpha_up``) when the measurement is larger: a loaded machine should be
-    believed at once, a quiet spell only slowly.
+    measurement, much faster (``alpha_up``) when the measurement is larger, so it sits near the
+    recent worst case rather than the mean: these times are heavy-tailed on a loaded machine
+    (uploads of 0.25-0.7 s side by side in bench_fleet), and a reserve at the mean misses the
+    deadline half the time.
     """
 
     # First guesses, on the high side of a quiet 2-core machine (build 0.09 s, upload with its
@@ -51,8 +53,8 @@ class CostModel:
     overhead_s: float = 0.04
     upload_s: float = 0.3
     min_search_s: float = MIN_SEARCH_S
-    alpha: float = 0.2
-    alpha_up: float = 0.5
+    alpha: float = 0.1
+    alpha_up: float = 0.7
 
     def __post_init__(self) -> None:
         for name in ("build_s", "overhead_s", "upload_s", "min_search_s"):

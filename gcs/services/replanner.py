@@ -1,10 +1,12 @@
 """Replanner: jobs run in the executor (off the event loop), as many at once as it has workers.
 
 The deadline counts from the request's receipt and covers queueing, planning and the upload.
-Jobs wait here, not inside the executor, earliest deadline first; when a worker frees up the
-next job is given a search time from ``search_budget`` (planjob.py): the longest with which the
-jobs queued behind it still make their deadlines, given what building, the overheads and the
-upload have been costing lately (the CostModel, learned from every job and upload). A job that
+Jobs wait here, not inside the executor, earliest deadline first (which also keeps the largest
+lateness smallest when there is more work than workers: everyone a little late rather than some
+very late). A worker that frees up gives the next job a search time from ``search_budget``
+(planjob.py): the longest with which the jobs queued behind it still make their deadlines, given
+what building, the overheads and the upload have been costing lately (the CostModel, learned
+from every job and upload), and never more than ``max_search_s``. A job that
 finds every worker busy is counted and logged (``event=replan_queued``).
 """
 
@@ -143,9 +145,12 @@ class Replanner:
             self._busy_until.pop(number, None)
             self._wake.set()
         back = self.clock()
+        # What the search ran past its budget (the GA checks between generations, and its first
+        # population comes whatever the budget) counts as overhead: it is as fixed as pickling.
         self.cost = self.cost.learn_job(
             build_s=result.build_s,
-            overhead_s=(back - dispatched) - result.build_s - result.search_s)
+            overhead_s=(back - dispatched) - result.build_s - min(result.search_s,
+                                                                  result.budget_s))
         self.last[job.system_id] = result
         log_event(log, "replan_planned", sysid=job.system_id, request=job.request_id,
                   feasible=result.feasible, reward=result.reward,

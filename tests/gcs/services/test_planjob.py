@@ -87,6 +87,7 @@ def test_search_budget_refuses_nonsense(kwargs: dict[str, object]) -> None:
 def test_cost_model_believes_a_slower_measurement_faster_than_a_quicker_one() -> None:
     """Up by alpha_up of the gap, down by alpha; NaN and negative measurements are ignored."""
     m = CostModel(build_s=0.1, overhead_s=0.0, upload_s=0.1, alpha=0.2, alpha_up=0.5)
+    assert CostModel().alpha_up > CostModel().alpha
     assert m.learn_job(build_s=0.3, overhead_s=0.0).build_s == pytest.approx(0.2)
     assert m.learn_job(build_s=0.0, overhead_s=0.0).build_s == pytest.approx(0.08)
     assert m.learn_upload(math.nan).upload_s == 0.1
