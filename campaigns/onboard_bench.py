@@ -394,6 +394,7 @@ FIT_RATES_C = (0.5, 1.0, 1.5, 2.0, 2.5)  # constant-current discharges to the fl
 LOW_SOC_WEIGHT = 3.0
 # C/10 for the OCV: slower lets the cell's self-discharge (uncounted) skew soc near empty.
 OCV_RATE_DIV = 10.0
+FAST_STEP_S = 0.25  # the fast-changing discharge's step
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -408,6 +409,7 @@ class CellFit:
     tau1_s: float
     low_soc_gain: float
     low_soc_rate: float
+    tau0_s: float  # the lag of r0's drop behind the current
     rms_mv: float
     low_rms_mv: float  # over the samples below soc 0.1, where a loaded cell meets the floor
 
@@ -428,20 +430,23 @@ def _bench_discharge(currents: list[float], dt_s: float, *, floor_v: float) -> n
     return np.array(rows)
 
 
-def _ecm_voltage(theta: np.ndarray, runs: list[tuple[np.ndarray, np.ndarray]],
-                 soc_grid: np.ndarray, ocv_grid: np.ndarray, dt_s: float) -> np.ndarray:
-    """The agent's ECM (cell_model's equations) over each run (current, soc), concatenated."""
+def _ecm_voltage(theta: np.ndarray, runs: list[tuple[np.ndarray, np.ndarray, float]],
+                 soc_grid: np.ndarray, ocv_grid: np.ndarray) -> np.ndarray:
+    """The agent's ECM (cell_model's equations) over each run (current, soc, step),
+    concatenated: r0 acts through a lag of tau0 on the current, r1 through the R-C pair."""
     from scipy.signal import lfilter
 
     from onboard.estimators.cell_model import ocv_from_table
 
-    r0, r1, tau, gain, rate = theta
-    keep = math.exp(-dt_s / tau)
+    r0, r1, tau, gain, rate, tau0 = theta
     out = []
-    for i, s in runs:
+    for i, s, dt_s in runs:
+        keep = math.exp(-dt_s / tau)
+        fast = math.exp(-dt_s / tau0)
         v1 = lfilter([r1 * (1.0 - keep)], [1.0, -keep], i)
+        i_fast = lfilter([1.0 - fast], [1.0, -fast], i)
         growth = 1.0 + gain * np.exp(-rate * np.maximum(s, -0.05))
-        out.append(ocv_from_table(s, soc_grid, ocv_grid) - i * r0 * growth - v1)
+        out.append(ocv_from_table(s, soc_grid, ocv_grid) - i_fast * r0 * growth - v1)
     return np.concatenate(out)
 
 
@@ -467,30 +472,37 @@ def characterise_cell(*, floor_v: float = BENCH_FLOOR_V, seed: int = 1) -> CellF
     pulses: list[float] = []
     while len(pulses) < 5000:
         pulses += [float(rng.uniform(0.2, 2.8) * cap)] * int(rng.integers(10, 80))
-    discharges = [_bench_discharge(pulses, 1.0, floor_v=floor_v)]
+    # Fast changes (0.25-3 s holds at 0.25 s steps), as gusts and manoeuvres make them: what
+    # pins the lag of the fast resistance (a drop that takes about a second to build).
+    flicker: list[float] = []
+    while len(flicker) < 6000:
+        flicker += [float(rng.uniform(0.2, 2.8) * cap)] * int(rng.integers(1, 13))
+    steps = [1.0, FAST_STEP_S] + [1.0] * len(FIT_RATES_C)
+    discharges = [_bench_discharge(pulses, 1.0, floor_v=floor_v),
+                  _bench_discharge(flicker, FAST_STEP_S, floor_v=floor_v)]
     discharges += [_bench_discharge([rate * cap] * 8000, 1.0, floor_v=floor_v)
                    for rate in FIT_RATES_C]
-    runs = [(d[:, 0], 1.0 - d[:, 2] / cap) for d in discharges]
+    runs = [(d[:, 0], 1.0 - d[:, 2] / cap, dt) for d, dt in zip(discharges, steps, strict=True)]
     measured = np.concatenate([d[:, 1] for d in discharges])
     # The last tenth of the charge is where a loaded cell meets the floor: weigh it up.
-    weight = np.where(np.concatenate([s for _, s in runs]) < 0.15, LOW_SOC_WEIGHT, 1.0)
-    theta = np.array([0.055, 0.068, 10.0, 3.0, 37.0])
+    weight = np.where(np.concatenate([s for _, s, _ in runs]) < 0.15, LOW_SOC_WEIGHT, 1.0)
+    theta = np.array([0.055, 0.068, 10.0, 3.0, 37.0, 0.5])
     for _ in range(3):  # OCV with the current fit's resistance added back, then refit
-        r0, r1, _, gain, rate = theta
+        r0, r1, _, gain, rate, _ = theta
         drop = slow[:, 0] * (r0 * (1.0 + gain * np.exp(-rate * np.maximum(slow_soc, -0.05))) + r1)
         table = np.interp(grid, slow_soc[::-1], (slow[:, 1] + drop)[::-1])
         table[-1] = rested_v  # full: the voltage at rest before the discharge
         fit = least_squares(
-            lambda th: weight * (_ecm_voltage(th, runs, grid, table, 1.0) - measured), theta,
-            bounds=([1e-4, 1e-4, 1.0, 0.0, 1.0], [1.0, 1.0, 100.0, 200.0, 300.0]))
+            lambda th: weight * (_ecm_voltage(th, runs, grid, table) - measured), theta,
+            bounds=([1e-4, 1e-4, 1.0, 0.0, 1.0, 0.01], [1.0, 1.0, 100.0, 200.0, 300.0, 10.0]))
         theta = fit.x
     resid = fit.fun / weight
-    low = np.concatenate([s for _, s in runs]) < 0.1
+    low = np.concatenate([s for _, s, _ in runs]) < 0.1
     return CellFit(
         soc_grid=tuple(float(v) for v in grid), ocv_grid_v=tuple(float(v) for v in table),
         capacity_ah=float(slow[-1, 2]), r0_ohm=float(theta[0]), r1_ohm=float(theta[1]),
         tau1_s=float(theta[2]), low_soc_gain=float(theta[3]), low_soc_rate=float(theta[4]),
-        rms_mv=1000.0 * float(np.sqrt(np.mean(resid**2))),
+        tau0_s=float(theta[5]), rms_mv=1000.0 * float(np.sqrt(np.mean(resid**2))),
         low_rms_mv=1000.0 * float(np.sqrt(np.mean(resid[low] ** 2))),
     )
 
@@ -502,7 +514,8 @@ def fit_cell(*, floor_v: float = BENCH_FLOOR_V) -> None:
     print("_SOC_GRID =", [round(v, 6) for v in fit.soc_grid])
     print("_OCV_GRID_V =", [round(v, 4) for v in fit.ocv_grid_v])
     print(f"r0_ohm={fit.r0_ohm:.4f} r1_ohm={fit.r1_ohm:.4f} tau1_s={fit.tau1_s:.2f} "
-          f"low_soc_gain={fit.low_soc_gain:.3f} low_soc_rate={fit.low_soc_rate:.2f}")
+          f"low_soc_gain={fit.low_soc_gain:.3f} low_soc_rate={fit.low_soc_rate:.2f} "
+          f"tau0_s={fit.tau0_s:.3f}")
     print(f"rms {fit.rms_mv:.1f} mV, below soc 0.1 {fit.low_rms_mv:.1f} mV")
 
 

@@ -6,7 +6,10 @@ tracks
 
     x = [soc, v1 (R-C voltage, V), cap_scale, r_scale, extra_a (unsensed current, A)]
 
-starting from a new pack (scales 1) and learning the aged ones as the pack is used. ``extra_a``
+starting from a new pack (scales 1) and learning the aged ones as the pack is used. The r0 drop
+follows the measured current through the cell model's lag (``tau0_s``, an input filter outside
+the state): read as instantaneous, the smaller drop of fast load changes taught the filter a low
+resistance, and through the mean drop it then left unexplained a low soc and capacity. ``extra_a``
 stays pinned at 0 until fault isolation says a draw is hiding upstream of the current sensor;
 isolation also removes a shorted group or the cells lost from a group (``apply_*``), because a
 filter that must discover a step change through a random walk takes minutes to do so. Given the
@@ -80,6 +83,7 @@ class BatteryEstimate:
     innovation_std_v: Array
     current_a: float  # the measured current this sample used
     started_s: float = math.nan  # when the filter took its first sample (vehicle time)
+    fast_share: float = 1.0  # how much of r0's drop a current change shows within one sample
 
     @property
     def age_s(self) -> float:
@@ -104,9 +108,9 @@ class BatteryEstimate:
 
     @property
     def fast_resistance_ohm(self) -> Array:
-        """The part of each group's resistance that acts within one sample (r0)."""
+        """The part of each group's resistance that acts within one sample (r0's, lagged)."""
         live = np.maximum(np.array(self.parallel_live, dtype=np.float64), 1.0)
-        return self.cell.r0_ohm / live * self.mean[:, RES]
+        return self.cell.r0_ohm * self.fast_share / live * self.mean[:, RES]
 
     @property
     def extra_current_a(self) -> float:
@@ -144,9 +148,12 @@ class BatteryEstimator:
         self._cov: Array | None = None
         self._last_s: float | None = None
         self._started_s = math.nan
+        self._i_fast = 0.0  # the current as r0's lagged drop sees it (cell_model's i_f)
+        self._fast_share = 1.0
         self._estimate: BatteryEstimate | None = None
-        # (time, volts, current, mean after, cov after) of recent samples, for rewinds.
-        self._history: deque[tuple[float, Array, float, Array, Array]] = deque(maxlen=120)
+        # (time, volts, current, mean after, cov after, lagged current after) of recent
+        # samples, for rewinds.
+        self._history: deque[tuple[float, Array, float, Array, Array, float]] = deque(maxlen=120)
 
     @property
     def estimate(self) -> BatteryEstimate | None:
@@ -183,12 +190,13 @@ class BatteryEstimator:
             self._republish()
             return
         replay = [h for h in self._history if h[0] >= onset_s]  # type: ignore[operator]
-        t0, _, _, mean, cov = before[-1]
+        t0, _, _, mean, cov, i_fast = before[-1]
         self._mean, self._cov, self._last_s = mean.copy(), cov.copy(), t0
+        self._i_fast = i_fast
         while self._history and self._history[-1][0] >= onset_s:  # type: ignore[operator]
             self._history.pop()
         change()
-        for t, volts, current, _, _ in replay:
+        for t, volts, current, _, _, _ in replay:
             self._advance(volts, current, t)
         self._republish()
 
@@ -216,21 +224,27 @@ class BatteryEstimator:
             mean=_frozen(self._mean), cov=_frozen(self._cov),
             innovation_v=_frozen(innovation), innovation_std_v=_frozen(np.sqrt(s)),
             current_a=float(sample.current_a), started_s=self._started_s,
+            fast_share=self._fast_share,
         )
         return self._estimate
 
     def _advance(self, volts: Array, current: float, now_s: float) -> tuple[Array, Array]:
         if self._mean is None or self._cov is None or self._last_s is None:
+            self._i_fast = current  # a steady load so far (or none)
             self._initialise(volts, current)
             self._started_s = now_s
             innovation = np.zeros_like(volts)
             s = np.full_like(volts, self._params.voltage_noise_v**2)
         else:
             dt = max(now_s - self._last_s, 1e-3)
+            # The current held since the last sample, through r0's lag.
+            self._fast_share = 1.0 - math.exp(-dt / self._cell.tau0_s)
+            self._i_fast += (current - self._i_fast) * self._fast_share
             self._mean, self._cov, innovation, s = self._step(volts, current, dt)
         self._last_s = now_s
         assert self._mean is not None and self._cov is not None
-        self._history.append((now_s, volts, current, self._mean.copy(), self._cov.copy()))
+        self._history.append((now_s, volts, current, self._mean.copy(), self._cov.copy(),
+                              self._i_fast))
         return innovation, s
 
     def _initialise(self, volts: Array, current: float) -> None:
@@ -273,8 +287,10 @@ class BatteryEstimator:
             out[..., V1] = x[..., V1] * decay + i * r1 * (1.0 - decay)
             return out
 
+        i_fast = self._i_fast
+
         def measure(x: Array) -> Array:
-            i = current + x[..., EXTRA]
+            i = i_fast + x[..., EXTRA]
             r0 = cell.r0_ohm / live * x[..., RES] * series_resistance_factor(x[..., SOC], cell)
             return ocv_v(x[..., SOC]) - i * r0 - x[..., V1]
 
@@ -288,7 +304,7 @@ class BatteryEstimator:
         q[:, CAP, CAP] = p.cap_walk_per_sqrt_s**2 * dt
         q[:, RES, RES] = res_walk**2 * dt
         q[:, EXTRA, EXTRA] = extra_walk
-        r0_group = cell.r0_ohm / self._live * self._mean[:, RES]
+        r0_group = cell.r0_ohm * self._fast_share / self._live * self._mean[:, RES]
         meas_var = p.voltage_noise_v**2 + p.model_error_v**2 + (r0_group * p.current_noise_a) ** 2
         mean, cov, innovation, s = ukf_step(
             self._mean, self._cov, weights=self._weights, transition=transition,

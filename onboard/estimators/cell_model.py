@@ -1,14 +1,19 @@
-"""The agent's own cell model: an OCV table, a series resistance that grows near empty, one R-C.
+"""The agent's own cell model: an OCV table, a lagged series resistance that grows near empty,
+one R-C pair.
 
-    v = ocv(soc) - i r0 (1 + a exp(-b soc)) - v1,    dv1/dt = (i r1 - v1) / tau1
+    v = ocv(soc) - i_f r0 (1 + a exp(-b soc)) - v1,    di_f/dt = (i - i_f) / tau0,
+                                                        dv1/dt = (i r1 - v1) / tau1
 
 This is a new cell's characterisation, the way a bench test would measure it, down to the
 datasheet's 2.5 V floor: the OCV table from a C/10 discharge (its I R drop added back), and
-(r0, r1, tau1, a, b) from a least-squares fit to a pulsed 0.2-2.8 C discharge and to 0.5-2.5 C
+(r0, tau0, r1, tau1, a, b) from a least-squares fit to a pulsed 0.2-2.8 C discharge (10-80 s
+holds at 1 s steps), a fast-changing one (0.25-3 s holds at 0.25 s steps) and 0.5-2.5 C
 constant-current discharges, each to the floor (``bench/bench_onboard.py fit-cell`` re-derives
-them; RMS voltage error 5.0 mV overall, 12.7 mV below soc 0.1, where a loaded cell meets the
-floor). The earlier fit stopped at 3.0 V and extrapolated below it, which misplaced the end of
-discharge at a 2.5 V cut-off.
+them; RMS voltage error 3.4 mV overall, 12.3 mV below soc 0.1, where a loaded cell meets the
+floor). The resistance ``r0`` is reached about a second after a current change (``tau0``), not
+at once: the model without that lag (r0 instantaneous, fitted on slow pulses only) read the
+smaller drop of fast load changes (gusts) as a lower resistance, under-explained the mean drop,
+and so pulled soc and the learned capacity low (by 4-10 % in the co-simulation).
 Aging is not in here: the filter estimates a capacity scale and a resistance scale per series
 group. ``soc`` is 1 minus the charge drawn over the nominal capacity; it may go slightly negative.
 """
@@ -30,11 +35,11 @@ _SOC_GRID = np.array([
     0.875, 0.9, 0.925, 0.95, 0.975, 1.0,
 ])
 _OCV_GRID_V = np.array([
-    2.5722, 2.9624, 3.0815, 3.169, 3.2361, 3.3323, 3.3979, 3.4817, 3.5329, 3.5674, 3.619, 3.648,
-    3.6674, 3.6819, 3.6937, 3.704, 3.7135, 3.7225, 3.7312, 3.74, 3.7488, 3.7579, 3.7672, 3.7769,
-    3.787, 3.7975, 3.8084, 3.8199, 3.8318, 3.8443, 3.8573, 3.8709, 3.8851, 3.8999, 3.9153,
-    3.9314, 3.9482, 3.9656, 3.9838, 4.0027, 4.0223, 4.0427, 4.0639, 4.0859, 4.1088, 4.1326,
-    4.1572, 4.183,
+    2.5723, 2.9624, 3.0815, 3.1691, 3.2361, 3.3323, 3.3979, 3.4817, 3.5329, 3.5674,
+    3.619, 3.6481, 3.6675, 3.682, 3.6938, 3.7041, 3.7135, 3.7225, 3.7313, 3.74, 3.7489,
+    3.758, 3.7673, 3.777, 3.7871, 3.7976, 3.8085, 3.8199, 3.8319, 3.8443, 3.8574, 3.871,
+    3.8851, 3.9, 3.9154, 3.9315, 3.9482, 3.9657, 3.9838, 4.0027, 4.0223, 4.0428, 4.064,
+    4.086, 4.1089, 4.1326, 4.1573, 4.183,
 ])
 
 
@@ -43,15 +48,16 @@ class CellModel:
     """A new cell's equivalent-circuit parameters (one cell; a group of P scales them)."""
 
     capacity_ah: float = 2.16
-    r0_ohm: float = 0.0485
-    r1_ohm: float = 0.0744
-    tau1_s: float = 9.01
-    low_soc_gain: float = 3.453
-    low_soc_rate: float = 32.91
+    r0_ohm: float = 0.0697
+    r1_ohm: float = 0.0534
+    tau1_s: float = 12.64
+    low_soc_gain: float = 2.400
+    low_soc_rate: float = 33.11
     cutoff_v: float = 2.5
+    tau0_s: float = 1.049  # r0's drop lags the current by this much
 
     def __post_init__(self) -> None:
-        for name in ("capacity_ah", "r0_ohm", "r1_ohm", "tau1_s", "cutoff_v"):
+        for name in ("capacity_ah", "r0_ohm", "r1_ohm", "tau1_s", "cutoff_v", "tau0_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"CellModel.{name} must be positive, got {value!r}")

@@ -112,3 +112,23 @@ def test_ocv_table_reaches_the_floor() -> None:
     soc = np.linspace(-0.002, 1.0, 2001)
     assert np.all(np.diff(ocv_v(soc)) > 0.0)
     assert 2.5 <= float(ocv_v(-0.002)) < 2.7
+
+
+def test_fast_load_changes_do_not_bias_the_learned_capacity() -> None:
+    """Power that changes every half second (gusts) leaves capacity and resistance within 3 %."""
+    rng = np.random.default_rng(5)
+    pack = new_pack(PackSpec(series_cells=4, parallel_cells=4, cell=CellParams(cutoff_v=2.5)),
+                    past_flights=60, rng=rng)
+    est = BatteryEstimator(series_cells=4, parallel_cells=4)
+    for k in range(1800):
+        power = 8.0 if k < 20 else _power(k // 2) * (1.0 + 0.1 * float(rng.standard_normal()))
+        pack = step(pack, power_w=power, dt_s=0.5)
+        volts = np.array(pack.cell_voltages_v) + rng.normal(0.0, 0.01, 4)
+        est.update(TelemetrySample(
+            time_s=pack.time_s, voltage_v=float(volts.sum()), cell_voltages_v=tuple(volts),
+            current_a=pack.measured_current_a + float(rng.normal(0.0, 0.2)),
+            position_enu_m=(0.0, 0.0, 0.0), velocity_enu_m_s=(0.0, 0.0, 0.0)), pack.time_s)
+    truth_cap = np.array(pack.bank.capacity_c).reshape(4, 4).mean(axis=1) / 7777.0
+    truth_res = np.array(pack.bank.resistance_factor).reshape(4, 4).mean(axis=1)
+    assert abs(float(np.mean(est.estimate.mean[:, CAP] / truth_cap)) - 1.0) < 0.03
+    assert abs(float(np.mean(est.estimate.mean[:, RES] / truth_res)) - 1.0) < 0.03
