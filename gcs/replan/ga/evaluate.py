@@ -37,8 +37,9 @@ class Space:
     limits: NDArray[np.float64]
     limit_scale: NDArray[np.float64]
     dist_to_t_m: NDArray[np.float64] | None
-    # Insertion table (None above INSERTION_TABLE_MAX_M columns): row ((a * m) + j) * (m + 1) + b
-    # is the change of a route's resources when column j goes between row a and column b.
+    # Insertion table (None above INSERTION_TABLE_MAX_M columns), one row per resource: entry
+    # ((a * m) + j) * (m + 1) + b is the change of a route's resource when column j goes between
+    # row a and column b.
     insertion: NDArray[np.float64] | None = None
 
     @property
@@ -77,7 +78,7 @@ def make_space(problem: ReplanProblem) -> Space:
         # prev (row a) -> j -> next (column b), minus prev -> next.
         insertion = (arcs[:, :m, None, :] + arcs[1:, :, :][None, :, :, :]
                      - arcs[:, None, :, :])
-        insertion = np.ascontiguousarray(insertion.reshape(-1, 3))
+        insertion = np.ascontiguousarray(insertion.reshape(-1, 3).T)
     for a in (arcs, legs, is_original, limits, scale, insertion):
         if a is not None:
             a.setflags(write=False)

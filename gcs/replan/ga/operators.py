@@ -92,16 +92,17 @@ def insertion_fits(space: Space, masks: Masks, used: NDArray[np.float64],
     prev = np.concatenate([np.full((r, 1), -1), prev_incl[:, :-1]], axis=1)
     next_incl = np.minimum.accumulate(np.where(masks, idx, m)[:, ::-1], axis=1)[:, ::-1]
     nxt = np.concatenate([next_incl[:, 1:], np.full((r, 1), m)], axis=1)
+    slack = space.limits - used
+    ok = ~masks & (kept[:, None] + space.is_original[None, :] <= space.max_originals)
     if space.insertion is not None:
         flat = ((prev + 1) * m + idx) * (m + 1) + nxt
-        delta = space.insertion[flat]
-    else:
-        a = space.arcs
-        delta = a[prev + 1, idx] + a[idx + 1, nxt] - a[prev + 1, nxt]
-    slack = space.limits - used
-    within = np.all(delta <= slack[:, None, :], axis=2)
-    cap = kept[:, None] + space.is_original[None, :] <= space.max_originals
-    return ~masks & within & cap
+        # One resource at a time from its own contiguous row: 1-D gathers are the cheap kind.
+        for k in range(3):
+            ok &= np.take(space.insertion[k], flat) <= slack[:, k : k + 1]
+        return ok
+    a = space.arcs
+    delta = a[prev + 1, idx] + a[idx + 1, nxt] - a[prev + 1, nxt]
+    return ok & np.all(delta <= slack[:, None, :], axis=2)
 
 
 def mutate(space: Space, masks: Masks, rate: float, rng: np.random.Generator,
