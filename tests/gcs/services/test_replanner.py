@@ -120,3 +120,36 @@ def test_the_earliest_deadline_goes_first(default_scenario: Scenario) -> None:
     worker = FakeWorker(cap_s=0.2)
     _serve(worker, jobs, workers=1, stagger=[0.0, 0.02, 0.02])
     assert [c[0] for c in worker.calls] == [1, 3, 2]
+
+
+def test_the_upload_estimate_is_learned_from_the_final_statuses(
+        default_scenario: Scenario) -> None:
+    """A result handed to the uploader whose UPLOADED status comes 0.4 s later teaches the cost
+    model that uploads take about that long (seen when the next job is scheduled)."""
+    from gcs.link.messages import ReplanState
+    from gcs.services.requests import Status
+
+    async def main() -> float:
+        loop = asyncio.get_running_loop()
+        q: asyncio.Queue[PlanJob] = asyncio.Queue()
+        out: asyncio.Queue[JobResult] = asyncio.Queue()
+        replies = Replies(_NoRouter(), RequestBook(), ReplanHistory())  # type: ignore[arg-type]
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            rp = Replanner(jobs=q, results=out, executor=pool, workers=1, replies=replies,
+                           worker_fn=FakeWorker(cap_s=0.01), cost=COST)
+            task = asyncio.create_task(rp.run())
+            for n in (1, 2):
+                now = loop.time()
+                replies.send(Status(system_id=n, component_id=191, request_id=1,
+                                    state=ReplanState.RECEIVED, received_at_s=now), now_s=now)
+                q.put_nowait(_job(default_scenario, n, now + 1.5))
+                await asyncio.wait_for(out.get(), 5.0)
+                handed = loop.time()
+                replies.advance(n, 1, now_s=handed + 0.4, state=ReplanState.UPLOADED)
+            task.cancel()
+            with pytest.raises(asyncio.CancelledError):
+                await task
+        return rp.cost.upload_s
+
+    learned = asyncio.run(main())
+    assert COST.upload_s < learned <= 0.4 + 0.05
