@@ -41,6 +41,10 @@ def plan_to_mission(
     """Items flying ``route_ids`` (first id = where the vehicle is, last id = base).
 
     ``takeoff`` starts with NAV_TAKEOFF at the first waypoint's altitude (pre-departure missions).
+    Without it (a replan) the first item is the start itself: HOLD brakes a few metres past the
+    point the vehicle reported, and the line from there to the plan's first bend was never
+    checked against the obstacles; flying back to the start first keeps the vehicle on what the
+    planner costed (and gives each hover point its own mission CRC).
     """
     if len(route_ids) < 2 or route_ids[-1] != env.base.id:
         raise ValueError(f"a plan must start somewhere and end at base, got {route_ids}")
@@ -62,6 +66,8 @@ def plan_to_mission(
         items.append(MissionItem(command=MavCmd.NAV_TAKEOFF, frame=MavFrame.GLOBAL_RELATIVE_ALT,
                                  param4=math.nan, x=home.lat_deg, y=home.lon_deg, z=first_alt))
         owners.append(None)
+    else:
+        add_position(nodes.positions_enu_m[nodes.index(route_ids[0])], 0.0, None)
     for k, (a, b) in enumerate(zip(route_ids, route_ids[1:])):
         path = nodes.paths.path(nodes.index(a), nodes.index(b))
         last_leg = k == len(route_ids) - 2

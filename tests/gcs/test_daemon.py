@@ -18,7 +18,7 @@ from gcs.services.original import original_mission, prepare
 from gcs.services.preflight import preflight, wait_for_vehicle
 from gcs.services.store import MissionStore
 from missions.geo import geodetic_to_enu
-from missions.items import Flavour, ItemRow, mission_to_rows
+from missions.items import Flavour, ItemRow, f32, mission_to_rows
 from missions.plan_items import plan_to_mission
 from missions.scenario import Scenario
 from missions.trajectory import environment_nodes
@@ -75,7 +75,9 @@ async def upload_original(daemon: GcsDaemon, scenario: Scenario, *, system_id: i
 def expected_rows(scenario: Scenario, req: ReplanRequest, route_ids: tuple[str, ...],
                   visited: int, flavour: Flavour) -> list[ItemRow]:
     env = scenario.environment
-    hover = geodetic_to_enu(env.origin, np.array([req.lat_deg, req.lon_deg, req.alt_amsl_m]))
+    # The daemon sees the request as the wire carries it (degE7, float32 altitude).
+    wire = [round(req.lat_deg * 1e7) / 1e7, round(req.lon_deg * 1e7) / 1e7, f32(req.alt_amsl_m)]
+    hover = geodetic_to_enu(env.origin, np.array(wire))
     nodes = environment_nodes(env, extra={"START": hover},
                               exclude=frozenset(scenario.waypoint_ids[:visited]))
     planned = plan_to_mission(env=env, nodes=nodes, route_ids=list(route_ids),

@@ -94,16 +94,30 @@ def test_plan_becomes_waypoints_bends_and_landing(urban_env: Environment) -> Non
 
 
 def test_plan_items_follow_the_costed_path(urban_env: Environment) -> None:
-    """The item positions, joined, are the obstacle-free path the planner costed."""
+    """The item positions, joined, are the obstacle-free path the planner costed, from its start."""
     nodes = environment_nodes(urban_env)
     route = ["BASE", "W41", "W13", "BASE"]
     planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=route, default_dwell_s=10.0)
     from missions.geo import geodetic_to_enu
     pts = np.array([[it.x, it.y, it.z + urban_env.origin.alt_amsl_m] for it in planned.mission.items])
     enu = geodetic_to_enu(urban_env.origin, pts)
-    expected = np.concatenate([nodes.paths.path(nodes.index(a), nodes.index(b))[1:]
-                               for a, b in zip(route, route[1:])])
+    expected = np.concatenate([nodes.positions_enu_m[[nodes.index(route[0])]]]
+                              + [nodes.paths.path(nodes.index(a), nodes.index(b))[1:]
+                                 for a, b in zip(route, route[1:])])
     assert np.allclose(enu[:, :2], expected[:, :2], atol=1e-6)
+
+
+def test_a_replan_starts_with_a_plain_waypoint_at_its_start(urban_env: Environment) -> None:
+    """Without take-off the first item is the start (no dwell, no plan waypoint), so a vehicle that
+    braked past the point it reported flies back onto the costed path first."""
+    nodes = environment_nodes(urban_env)
+    planned = plan_to_mission(env=urban_env, nodes=nodes, route_ids=["W41", "W13", "BASE"],
+                              default_dwell_s=10.0)
+    first = planned.mission.items[0]
+    lat, lon, _ = urban_env.to_geodetic(nodes.positions_enu_m[nodes.index("W41")])
+    assert first.command == MavCmd.NAV_WAYPOINT and first.param1 == 0.0
+    assert (first.x, first.y) == pytest.approx((lat, lon), abs=1e-9)
+    assert planned.waypoint_of_item[0] is None
 
 
 @pytest.mark.parametrize(("flavour", "wire_target"), [(Flavour.PX4, 0), (Flavour.ARDUPILOT, 1)])
