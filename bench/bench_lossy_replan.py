@@ -19,10 +19,13 @@ the vehicle clock and position); from there everything is the agent's and the GC
 HOLD, REPLAN_REQUEST (re-sent every second until a status), plan, upload (whole-upload retries,
 read back), REPLAN_STATUS (kept alive; a final one repeated for 3 s), the agent's download and
 count/CRC32 check, MISSION_SET_CURRENT, MISSION mode. Latency: from the trigger to the agent's
-MISSION mode command being acknowledged. Success: within the planner deadline + 10 s, and the
+MISSION mode command being acknowledged (p50/p95 over every replan that resumed, late or not). Success: within the planner deadline + 10 s, and the
 simulator then flies (truth) the mission whose CRC32 the GCS uploaded. Throughout, a monitor reads
 the simulator every 10 ms: whenever it is in MISSION mode its mission must be the original or a
-complete planned one (CRC32 as uploaded by the GCS); anything else counts as a violation.
+complete planned one (the CRC32 of a plan the GCS made); anything else (a partial or mixed
+mission) counts as a violation. After a failed trial (RTL) the bench, not the agent, puts the
+vehicle back in MISSION mode on whatever it holds once the GCS is idle, so the trials go on.
+The agent's own battery-shortfall trigger is kept out of the way (min_replan_interval_s 1e9).
 
 Timeouts ("tuned", as bench_lossy's tuned rows): mission protocol ack 0.1 s / item 0.05 s /
 20 retries on the GCS and in the agent, commands 0.15 s x 20 attempts in the agent; the
@@ -76,7 +79,7 @@ from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
 from onboard.config import AgentConfig  # noqa: E402
 from onboard.link.commands import CommandTimeouts  # noqa: E402
 from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
-from onboard.policy import FaultReport, Phase, PolicyState  # noqa: E402
+from onboard.policy import FaultReport, Phase  # noqa: E402
 from tests.gcs.fakes import free_udp_port  # noqa: E402
 
 TUNED = ProtocolTimeouts(ack_timeout_s=0.1, item_timeout_s=0.05, max_retries=20)
@@ -108,10 +111,13 @@ class Level:
     wall_s: float = 0.0
 
     def summary(self) -> dict[str, Any]:
-        lat = sorted(t.latency_s for t in self.trials if t.ok)
+        # Latency over every replan that ended resumed (in time or late), not only the
+        # successes: a percentile of the successes alone would hide the slow tail.
+        lat = sorted(t.latency_s for t in self.trials if t.outcome in ("resumed", "late"))
         done = [t for t in self.trials if t.ok]
         return {
             "loss": self.loss, "n": len(self.trials), "ok": len(done),
+            "resumed": len(lat),
             "success_rate": len(done) / len(self.trials) if self.trials else math.nan,
             "p50_s": _pct(lat, 0.5), "p95_s": _pct(lat, 0.95), "max_s": lat[-1] if lat else None,
             "limit_s": self.deadline_s + 10.0, "violations": self.violations,
@@ -177,7 +183,10 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
     acfg = AgentConfig.from_scenario(scenario)
     acfg = dataclasses.replace(
         acfg, link=dataclasses.replace(acfg.link, connect=f"udpin:127.0.0.1:{agent_port}"),
-        policy=dataclasses.replace(acfg.policy, plan_timeout_s=60.0, max_replans=100_000))
+        # Only the bench's triggers: the battery-shortfall trigger is kept out of the way (its
+        # own requests late in a long run would interleave with the bench's).
+        policy=dataclasses.replace(acfg.policy, plan_timeout_s=60.0, max_replans=100_000,
+                                   min_replan_interval_s=1e9))
     link = MavlinkVehicleLink(acfg.link, series_cells=acfg.battery.series_cells,
                               mission_timeouts=TUNED, command_timeouts=COMMANDS)
     events: list[AgentEvent] = []
@@ -185,7 +194,7 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
                          observer=events.append, ready_timeout_s=20.0)
     endpoints = await build(sim_config)
     vehicle = endpoints[0].vehicle
-    allowed = {rows_crc32(list(prepared.rows))}
+    allowed = {rows_crc32(list(prepared.rows))}  # the original and every plan made, complete
     stop = asyncio.Event()
     tasks = [asyncio.create_task(serve(sim_config, stop=stop, endpoints=endpoints)),
              asyncio.create_task(daemon.run()), asyncio.create_task(agent.run())]
@@ -197,6 +206,9 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
             booked = daemon.book.get(1)
             if booked is not None and booked.state is ReplanState.UPLOADED:
                 allowed.add(booked.crc32)
+            planned = daemon.replanner.last.get(1)
+            if planned is not None and planned.feasible:
+                allowed.add(planned.crc32)
             if vehicle.rows is not last_rows:
                 last_rows = vehicle.rows
                 crc = rows_crc32(list(last_rows))
@@ -245,7 +257,8 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
     trial = Trial(index=k)
     await asyncio.sleep(gap_s)
     if agent.policy.phase is not Phase.FLYING or vehicle.mode is not FlightMode.MISSION:
-        await _recover(agent, link, vehicle)
+        trial.phases_s["recovered_first"] = 1.0
+        await _recover(agent, link, vehicle, daemon, gap_s=gap_s)
     health, sample = agent._health, agent._sample  # the bench's trigger point (see docstring)
     assert health is not None and sample is not None
     state = link.state()
@@ -283,9 +296,14 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
             name = f"mode_{e.detail}"
         if name is not None and name not in trial.phases_s:
             trial.phases_s[name] = round(e.wall_s - t0, 3)
+    booked = daemon.book.get(1)
+    if booked is not None and booked.request_id == trial.request_id:
+        trial.phases_s["gcs_received"] = round(booked.received_at_s - t0, 3)
+        planned = daemon.replanner.last.get(1)
+        if planned is not None:
+            trial.phases_s["gcs_plan_s"] = round(planned.build_s + planned.search_s, 3)
     if done is not None:
         trial.latency_s = done.wall_s - t0
-        booked = daemon.book.get(1)
         want = booked.crc32 if booked is not None and booked.request_id == trial.request_id \
             else None
         await asyncio.sleep(0.05)
@@ -303,9 +321,14 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
     return trial
 
 
-async def _recover(agent: OnboardAgent, link: MavlinkVehicleLink, vehicle: Any) -> None:
-    """After a failed trial (RTL): back to flying the vehicle's mission (bench only)."""
+async def _recover(agent: OnboardAgent, link: MavlinkVehicleLink, vehicle: Any,
+                   daemon: GcsDaemon, *, gap_s: float) -> None:
+    """After a failed trial (RTL): once the GCS is done with the old request and its statuses
+    have stopped, back to flying whatever complete mission the vehicle holds. Bench only (the
+    agent never resumes after a fallback); the truth monitor still checks what is flown."""
     await _wait(lambda: agent.policy.phase not in (Phase.WAITING, Phase.FETCHING), 5.0)
+    await _wait(lambda: not daemon.book.active(), 60.0)
+    await asyncio.sleep(gap_s)
     agent.policy = dataclasses.replace(agent.policy, phase=Phase.FLYING,
                                        waiting_since_s=math.nan)
     with contextlib.suppress(Exception):
@@ -320,13 +343,14 @@ def agent_mode_mission() -> Any:
 
 
 def _table(levels: list[Level]) -> str:
-    lines = ["| loss each link, each way | replans | ok <= deadline+10 s | success | p50 s | "
-             "p95 s | max s | mission-mode checks | violations | outcomes |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| loss each link, each way | replans | ok <= deadline+10 s | success | resumed | "
+             "p50 s | p95 s | max s | mission-mode checks | violations | outcomes |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for lv in levels:
         s = lv.summary()
         fmt = (lambda v: "-" if v is None else f"{v:.2f}")
         lines.append(f"| {lv.loss:.0%} | {s['n']} | {s['ok']} | {s['success_rate']:.0%} | "
+                     f"{s['resumed']} | "
                      f"{fmt(s['p50_s'])} | {fmt(s['p95_s'])} | {fmt(s['max_s'])} | "
                      f"{s['checks']} | {s['violations']} | "
                      f"{', '.join(f'{k}: {v}' for k, v in s['outcomes'].items())} |")
