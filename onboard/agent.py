@@ -19,6 +19,7 @@ import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +41,13 @@ from onboard.policy import (
 from onboard.telemetry import TelemetrySample
 
 log = logging.getLogger(__name__)
+
+
+class _SysidLog(logging.LoggerAdapter):  # type: ignore[type-arg]
+    """Every line names its vehicle: several agents may share one process (a fleet)."""
+
+    def process(self, msg: str, kwargs: Any) -> tuple[str, Any]:
+        return f"sysid={self.extra['sysid']} {msg}", kwargs  # type: ignore[index]
 
 READY_TIMEOUT_S = 15.0
 _MODE_OF = {ActionKind.RTL: Mode.RTL, ActionKind.LAND: Mode.LAND}
@@ -94,6 +102,7 @@ class OnboardAgent:
                  ready_timeout_s: float = READY_TIMEOUT_S) -> None:
         self.link = link
         self.config = config
+        self._log = _SysidLog(log, {"sysid": config.link.system_id})
         self.params = params
         b = config.battery
         self.cell = cell or dataclasses.replace(NEW_CELL, capacity_ah=b.cell_capacity_ah,
@@ -150,11 +159,11 @@ class OnboardAgent:
             await self._load_mission()
         except LinkError as exc:
             # Keep serving: the next mission change or LEG_BUDGETS tries again.
-            log.warning("event=mission_download_failed error=%s", exc)
+            self._log.warning("event=mission_download_failed error=%s", exc)
         self._emit("ready", f"autopilot={state.autopilot} mode={state.mode} phase={phase}")
-        log.info("event=agent_ready sysid=%d vehicle_s=%.1f mode=%s phase=%s items=%d",
-                 self.config.link.system_id, state.time_s, state.mode, phase,
-                 self.mission.count if self.mission else 0)
+        self._log.info("event=agent_ready vehicle_s=%.1f mode=%s phase=%s items=%d",
+                       state.time_s, state.mode, phase,
+                       self.mission.count if self.mission else 0)
 
     async def _load_mission(self) -> VehicleMission | None:
         rows = await self.link.download_mission()
@@ -177,8 +186,8 @@ class OnboardAgent:
         self.mission = mission
         self._emit("mission", f"items={mission.count} crc32={mission.crc32:08x} "
                               f"budgets={'gcs' if mission.budgets_from_gcs else 'model'}")
-        log.info("event=mission items=%d crc32=%08x budgets=%s", mission.count, mission.crc32,
-                 "gcs" if mission.budgets_from_gcs else "model")
+        self._log.info("event=mission items=%d crc32=%08x budgets=%s", mission.count,
+                       mission.crc32, "gcs" if mission.budgets_from_gcs else "model")
         if not mission.items:
             return
         if self.monitor is None:
@@ -216,13 +225,14 @@ class OnboardAgent:
                     new = monitor.update(sample, now_s)
                 except ValueError as exc:
                     # A pack that does not match the configured layout: say so, keep the link.
-                    log.error("event=sample_rejected vehicle_s=%.1f error=%s", now_s, exc)
+                    self._log.error("event=sample_rejected vehicle_s=%.1f error=%s", now_s, exc)
                     continue
                 for fault in new:
                     self._emit("fault", f"{fault.type.value} magnitude={fault.magnitude:.3g} "
                                         f"onset_s={fault.onset_s:.1f}", vehicle_s=now_s)
-                    log.info("event=fault type=%s magnitude=%.3g onset_s=%.1f detected_s=%.1f",
-                             fault.type.value, fault.magnitude, fault.onset_s, now_s)
+                    self._log.info(
+                        "event=fault type=%s magnitude=%.3g onset_s=%.1f detected_s=%.1f",
+                        fault.type.value, fault.magnitude, fault.onset_s, now_s)
                 if math.isnan(next_assess_s):
                     next_assess_s = now_s + self.config.period_s
                 due = now_s >= next_assess_s
@@ -272,8 +282,8 @@ class OnboardAgent:
             else action.kind.value
         self._emit("decision", action.reason, action=action.kind, request_id=action.request_id,
                    vehicle_s=now_s)
-        log.info("event=decision action=%s reason=%r vehicle_s=%.1f request=%d", action.kind.value,
-                 action.reason, now_s, action.request_id)
+        self._log.info("event=decision action=%s reason=%r vehicle_s=%.1f request=%d",
+                       action.kind.value, action.reason, now_s, action.request_id)
         if action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN:
             await self._hold_and_request(action)
         elif action.kind is ActionKind.FETCH_MISSION:
@@ -298,7 +308,8 @@ class OnboardAgent:
             rows = await self.link.download_mission()
         except LinkError as exc:
             self._emit("error", f"download: {exc}")
-            log.warning("event=replan_download_failed request=%d error=%s", action.request_id, exc)
+            self._log.warning("event=replan_download_failed request=%d error=%s",
+                              action.request_id, exc)
             await self._decide(now_s, downloaded=DownloadedMission(
                 request_id=action.request_id, item_count=-1, mission_crc32=0))
             return
@@ -327,7 +338,7 @@ class OnboardAgent:
             await self.link.set_current(seq)
         except LinkError as exc:
             self._emit("error", f"set current: {exc}")
-            log.warning("event=set_current_failed seq=%d error=%s", seq, exc)
+            self._log.warning("event=set_current_failed seq=%d error=%s", seq, exc)
         await self._command(Mode.MISSION)
 
     async def _command(self, mode: Mode) -> None:
@@ -337,7 +348,7 @@ class OnboardAgent:
             await self.link.set_mode(mode)
         except LinkError as exc:
             self._emit("error", f"mode {mode}: {exc}")
-            log.error("event=mode_command_failed mode=%s error=%s", mode, exc)
+            self._log.error("event=mode_command_failed mode=%s error=%s", mode, exc)
             return
         self._emit("mode_set", str(mode))
 
@@ -363,11 +374,11 @@ class OnboardAgent:
         await self._reload(f"vehicle reports {change.count} items")
 
     async def _reload(self, why: str) -> None:
-        log.info("event=mission_reload reason=%r", why)
+        self._log.info("event=mission_reload reason=%r", why)
         try:
             await self._load_mission()
         except LinkError as exc:
-            log.warning("event=mission_download_failed error=%s", exc)
+            self._log.warning("event=mission_download_failed error=%s", exc)
 
     def _emit(self, kind: str, detail: str, *, action: ActionKind | None = None,
               request_id: int = 0, vehicle_s: float | None = None) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import logging
 import dataclasses
 import math
 from collections.abc import AsyncIterator, Awaitable, Callable
@@ -161,6 +162,18 @@ def test_start_downloads_the_vehicle_mission() -> None:
         assert r.agent.mission is not None and r.agent.mission.crc32 == rows_crc32(list(ROWS))
         assert not r.agent.mission.budgets_from_gcs and r.agent.monitor is not None
     _run(body)
+
+
+def test_every_log_line_names_the_vehicle(caplog: pytest.LogCaptureFixture) -> None:
+    """Several agents may share a process (a fleet): each line starts with its sysid."""
+    caplog.set_level(logging.INFO, logger="onboard.agent")
+
+    async def body(r: Run) -> None:
+        await r.fault_and_hold()
+    _run(body)
+    lines = [rec.getMessage() for rec in caplog.records if rec.name == "onboard.agent"]
+    assert any("event=decision" in line for line in lines)
+    assert all(line.startswith(f"sysid={CONFIG.link.system_id} event=") for line in lines)
 
 
 def test_a_series_cell_loss_holds_and_requests_at_once() -> None:
