@@ -261,6 +261,10 @@ def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
 
 def _waiting(state: PolicyState, now_s: float, config: PolicyConfig, health: Health | None,
              status: ReplanStatus | None, downloaded: DownloadedMission | None) -> Decision:
+    if status is not None and status.request_id < state.request_id:
+        # The GCS repeats a final status for a few seconds (lossy links): a late repeat for an
+        # earlier request says nothing about this one.
+        status = None
     if status is not None:
         if status.request_id != state.request_id:
             return _fallback(state, health, config,

@@ -107,6 +107,20 @@ def test_status_for_another_request_rtl() -> None:
     assert d.action.kind is ActionKind.RTL and d.state.phase is Phase.RETURNING
 
 
+def test_a_late_repeat_for_an_earlier_request_is_ignored() -> None:
+    """The GCS repeats a final status for 3 s: request 1's UPLOADED arriving while request 2 waits
+    neither resumes nor falls back; request 2's own answer still counts."""
+    state = replace(waiting(), request_id=2)
+    late = decide(state, now_s=105.0, config=CONFIG,
+                  status=ReplanStatus(request_id=1, state=StatusState.UPLOADED, item_count=9,
+                                      mission_crc32=1))
+    assert late.action.kind is ActionKind.CONTINUE and late.state.phase is Phase.WAITING
+    own = decide(late.state, now_s=106.0, config=CONFIG,
+                 status=ReplanStatus(request_id=2, state=StatusState.UPLOADED, item_count=9,
+                                     mission_crc32=1))
+    assert own.action.kind is ActionKind.FETCH_MISSION
+
+
 def test_no_plan_and_refused_rtl() -> None:
     """NO_PLAN and REFUSED both end the wait with RTL."""
     for state in (StatusState.NO_PLAN, StatusState.REFUSED):
