@@ -4,10 +4,19 @@ Paths come from a visibility graph over the inflated obstacle polygons (vertices
 few centimetres so a path may run along an inflated edge without entering it). Path geometry is
 the shortest by distance, which wind does not change; the resources along it (time, energy) are
 directed, because wind makes r_ij != r_ji. Altitude varies linearly with distance along a leg.
+
+Every replan in one environment shares the obstacles, the corners and the blocked tests between
+the environment's own sites and corners; these are kept in a small per-process cache keyed by a
+digest of the environment's content (so an edited environment is never served stale data), and
+only the segments touching other points (the hover point) are tested per build.
 """
 
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,12 +72,10 @@ def _path(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.int32],
         return np.column_stack([xy, z0 + frac * (z1 - z0)])
 
 
-def _visibility_edges(points: NDArray[np.float64], polygons: list[NDArray[np.float64]]
-                      ) -> NDArray[np.float64]:
-    k = len(points)
-    ii, jj = np.triu_indices(k, 1)
-    a, b = points[ii], points[jj]
-    blocked = np.zeros(len(ii), dtype=bool)
+def _blocked_segments(a: NDArray[np.float64], b: NDArray[np.float64],
+                      polygons: Sequence[NDArray[np.float64]]) -> NDArray[np.bool_]:
+    """Which segments a->b (each (k, 2)) enter some polygon's interior."""
+    blocked = np.zeros(len(a), dtype=bool)
     for poly in polygons:
         # A cheap bounding-box reject first: most segment/polygon pairs are far apart.
         lo, hi = poly.min(axis=0), poly.max(axis=0)
@@ -76,6 +83,30 @@ def _visibility_edges(points: NDArray[np.float64], polygons: list[NDArray[np.flo
         near &= ~blocked
         if near.any():
             blocked[near] |= segments_blocked(a[near], b[near], poly)
+    return blocked
+
+
+def _visibility_edges(points: NDArray[np.float64], polygons: Sequence[NDArray[np.float64]],
+                      static: _StaticGraph | None = None,
+                      static_index: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
+    """Symmetric k x k weights of the unblocked straight segments between points (0: no edge).
+
+    Pairs whose both ends are vertices of ``static`` (``static_index`` >= 0) take their blocked
+    flag from its table; the others are tested against the polygons.
+    """
+    k = len(points)
+    ii, jj = np.triu_indices(k, 1)
+    a, b = points[ii], points[jj]
+    if static is None or static_index is None:
+        blocked = _blocked_segments(a, b, polygons)
+    else:
+        si, sj = static_index[ii], static_index[jj]
+        known = (si >= 0) & (sj >= 0)
+        blocked = np.zeros(len(ii), dtype=bool)
+        blocked[known] = static.blocked[si[known], sj[known]]
+        fresh = ~known
+        if fresh.any():
+            blocked[fresh] = _blocked_segments(a[fresh], b[fresh], polygons)
     w = np.full((k, k), 0.0)
     length = np.linalg.norm(b - a, axis=1)
     ok = ~blocked
@@ -84,14 +115,47 @@ def _visibility_edges(points: NDArray[np.float64], polygons: list[NDArray[np.flo
     return w
 
 
-def build_paths(env: Environment, node_ids: tuple[str, ...],
-                positions_enu_m: NDArray[np.float64]) -> Paths:
-    """Shortest obstacle-free paths between all ordered pairs of the given nodes."""
-    pos = np.asarray(positions_enu_m, dtype=np.float64)
-    blocked = env.blocked_points(pos)
-    if blocked.any():
-        bad = [node_ids[i] for i in np.flatnonzero(blocked)]
-        raise UnreachableError(f"nodes inside an inflated obstacle: {', '.join(bad)}")
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _StaticGraph:
+    """What every request in one environment shares: the obstacles, the usable corners, and
+    which straight segments between the environment's sites and corners are blocked.
+
+    Vertices are the sites (base, then the waypoints) followed by the corners; ``blocked[p, q]``
+    is the test of the segment from vertex p to vertex q (both directions are stored, so a
+    request sees exactly the floating-point test it would have made itself).
+    """
+
+    obstacles: tuple[NDArray[np.float64], ...]
+    corners: NDArray[np.float64]
+    n_sites: int
+    site_index: dict[bytes, int]
+    blocked: NDArray[np.bool_]
+
+
+STATIC_CACHE_MAX = 8
+_static_cache: OrderedDict[bytes, _StaticGraph] = OrderedDict()
+_static_lock = threading.Lock()
+
+
+def _environment_key(env: Environment) -> bytes:
+    """A digest of everything the static graph depends on (content, not identity: never stale)."""
+    h = hashlib.blake2b(digest_size=20)
+    h.update(np.array([env.obstacle_margin_m, env.vertical_clearance_m, env.cruise_alt_m,
+                       VERTEX_CLEARANCE_M], dtype=np.float64).tobytes())
+    for bld in env.buildings:
+        fp = np.ascontiguousarray(bld.footprint_enu_m, dtype=np.float64)
+        h.update(np.array([bld.height_m, *fp.shape], dtype=np.float64).tobytes())
+        h.update(fp.tobytes())
+    sites = [env.base, *env.waypoints]
+    h.update(np.array([[s.east_m, s.north_m, s.alt_m] for s in sites], dtype=np.float64).tobytes())
+    return h.digest()
+
+
+def _xy_key(xy: NDArray[np.float64]) -> bytes:
+    return np.ascontiguousarray(xy, dtype=np.float64).tobytes()
+
+
+def _make_static_graph(env: Environment) -> _StaticGraph:
     obstacles = env.inflated_obstacles()
     corners = env.inflated_obstacles(extra_m=VERTEX_CLEARANCE_M)
     corner_pts = np.concatenate(corners) if corners else np.zeros((0, 2))
@@ -101,8 +165,118 @@ def build_paths(env: Environment, node_ids: tuple[str, ...],
         for poly in obstacles:
             inside |= points_inside(corner_pts, poly)
         corner_pts = corner_pts[~inside]
-    vertices = np.concatenate([pos[:, :2], corner_pts])
-    weights = _visibility_edges(vertices, obstacles)
+    sites = np.array([[s.east_m, s.north_m] for s in (env.base, *env.waypoints)],
+                     dtype=np.float64)
+    vertices = np.concatenate([sites, corner_pts])
+    k = len(vertices)
+    pp, qq = np.nonzero(~np.eye(k, dtype=bool))
+    blocked = np.zeros((k, k), dtype=bool)
+    blocked[pp, qq] = _blocked_segments(vertices[pp], vertices[qq], obstacles)
+    blocked.setflags(write=False)
+    corner_pts.setflags(write=False)
+    site_index: dict[bytes, int] = {}
+    for idx, xy in enumerate(sites):
+        site_index.setdefault(_xy_key(xy), idx)
+    return _StaticGraph(obstacles=tuple(obstacles), corners=corner_pts, n_sites=len(sites),
+                        site_index=site_index, blocked=blocked)
+
+
+def _static_graph(env: Environment) -> _StaticGraph:
+    """The environment's static graph from a small per-process LRU cache keyed by content."""
+    key = _environment_key(env)
+    with _static_lock:
+        hit = _static_cache.get(key)
+        if hit is not None:
+            _static_cache.move_to_end(key)
+            return hit
+    made = _make_static_graph(env)
+    with _static_lock:
+        _static_cache[key] = made
+        _static_cache.move_to_end(key)
+        while len(_static_cache) > STATIC_CACHE_MAX:
+            _static_cache.popitem(last=False)
+    return made
+
+
+def clear_static_cache() -> None:
+    """Forget every cached environment graph (the next build of each recomputes it)."""
+    with _static_lock:
+        _static_cache.clear()
+
+
+def static_cache_len() -> int:
+    """How many environments' static graphs this process holds (at most STATIC_CACHE_MAX)."""
+    with _static_lock:
+        return len(_static_cache)
+
+
+def _pair_segments(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.int32],
+                   pos: NDArray[np.float64], node_ids: tuple[str, ...]
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """The segments of every path i->j (i != j), pair-major in (i, j) order, each path's in
+    flying order: the same arithmetic as ``_path`` per pair, done for all pairs of a length at
+    once."""
+    n = len(pos)
+    src, dst = np.nonzero(~np.eye(n, dtype=bool))
+    if not len(src):
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    steps = [dst]
+    cur = dst
+    while True:
+        active = cur != src
+        if not active.any():
+            break
+        prev = np.where(active, predecessors[src, cur], cur)
+        if (prev < 0).any():
+            bad = int(np.flatnonzero(prev < 0)[0])
+            raise UnreachableError(f"no path from {node_ids[src[bad]]} to {node_ids[dst[bad]]}")
+        steps.append(prev)
+        cur = prev
+    back = np.stack(steps, axis=1)  # j, ..., i, then i repeated
+    n_points = 1 + (back != src[:, None]).sum(axis=1)
+    n_segs = n_points - 1
+    first = np.concatenate([[0], np.cumsum(n_segs)[:-1]])
+    total = int(n_segs.sum())
+    starts = np.empty((total, 3))
+    ends = np.empty((total, 3))
+    for length in np.unique(n_points):
+        rows = np.flatnonzero(n_points == length)
+        chain = back[rows, :length][:, ::-1]
+        xy = vertices_2d[chain]
+        seg = np.linalg.norm(np.diff(xy, axis=1), axis=2)
+        frac = np.concatenate([np.zeros((len(rows), 1)), np.cumsum(seg, axis=1)], axis=1)
+        frac /= np.maximum(seg.sum(axis=1), 1e-12)[:, None]
+        z0, z1 = pos[src[rows], 2], pos[dst[rows], 2]
+        pts = np.concatenate([xy, (z0[:, None] + frac * (z1 - z0)[:, None])[..., None]], axis=2)
+        at = (first[rows][:, None] + np.arange(length - 1)).ravel()
+        starts[at] = pts[:, :-1].reshape(-1, 3)
+        ends[at] = pts[:, 1:].reshape(-1, 3)
+    owner = np.repeat(src.astype(np.int64) * n + dst, n_segs)
+    return starts, ends, owner
+
+
+def build_paths(env: Environment, node_ids: tuple[str, ...],
+                positions_enu_m: NDArray[np.float64]) -> Paths:
+    """Shortest obstacle-free paths between all ordered pairs of the given nodes.
+
+    The obstacles, corners and the blocked tests between the environment's own sites and corners
+    come from a per-process cache keyed by the environment's content; only segments touching
+    other points (a hover point) are tested per call. Dijkstra runs on the same graph as an
+    uncached build, so the paths are the same.
+    """
+    pos = np.asarray(positions_enu_m, dtype=np.float64)
+    static = _static_graph(env)
+    blocked = np.zeros(len(pos), dtype=bool)
+    for poly in static.obstacles:
+        blocked |= points_inside(pos[:, :2], poly)
+    if blocked.any():
+        bad = [node_ids[i] for i in np.flatnonzero(blocked)]
+        raise UnreachableError(f"nodes inside an inflated obstacle: {', '.join(bad)}")
+    vertices = np.concatenate([pos[:, :2], static.corners])
+    node_index = [static.site_index.get(_xy_key(xy), -1) for xy in pos[:, :2]]
+    static_index = np.concatenate([np.array(node_index, dtype=np.int64),
+                                   static.n_sites + np.arange(len(static.corners))])
+    weights = _visibility_edges(vertices, static.obstacles, static, static_index)
     dist, pred = shortest_path(csr_matrix(weights), method="D", directed=False,
                                return_predecessors=True, indices=np.arange(len(pos)))
     n = len(pos)
@@ -111,20 +285,10 @@ def build_paths(env: Environment, node_ids: tuple[str, ...],
         i, j = np.argwhere(~np.isfinite(horizontal))[0]
         raise UnreachableError(f"no obstacle-free path from {node_ids[i]} to {node_ids[j]}")
     pred = pred.astype(np.int32)
-    starts, ends, owner = [], [], []
-    for i in range(n):
-        for j in range(n):
-            if i != j:
-                pts = _path(vertices, pred, pos, tuple(node_ids), i, j)
-                starts.append(pts[:-1])
-                ends.append(pts[1:])
-                owner.append(np.full(len(pts) - 1, i * n + j, dtype=np.int64))
-    empty = np.zeros((0, 3))
+    starts, ends, owner = _pair_segments(vertices, pred, pos, tuple(node_ids))
     return Paths(node_ids=tuple(node_ids), positions_enu_m=pos, vertices_2d=vertices,
-                 predecessors=pred, horizontal_m=horizontal,
-                 segment_start_m=np.concatenate(starts) if starts else empty,
-                 segment_end_m=np.concatenate(ends) if ends else empty,
-                 segment_pair=np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64))
+                 predecessors=pred, horizontal_m=horizontal, segment_start_m=starts,
+                 segment_end_m=ends, segment_pair=owner)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
