@@ -5,9 +5,10 @@ run so both see the same machine load.
 
     .venv/bin/python bench/bench_build.py
     .venv/bin/python bench/bench_build.py --scenario harder --requests 30 --cold-rounds 7 --pin 0
+    .venv/bin/python bench/bench_build.py --next-index 1   # 54 nodes (base, 52 waypoints, START): 2,862 pairs
 
-Requests: hover points spread over the area, each with its own progress (exclusion set), the
-same list for both builds. Cold: the first request after an empty cache (the new build fills it;
+Requests: hover points spread over the area, each with its own progress (exclusion set; or
+all at ``--next-index``), the same list for both builds. Cold: the first request after an empty cache (the new build fills it;
 the old one has none), median over ``--cold-rounds``. Warm: every request after that. Each new
 problem is checked against the old one (largest absolute difference of its matrices). Prints a
 table and writes JSON (default out/bench_build.json).
@@ -44,13 +45,14 @@ from missions.scenario import Scenario  # noqa: E402
 from tests.missions._reference_graph import free_points, reference_paths  # noqa: E402
 
 
-def _requests(scenario: Scenario, count: int, seed: int) -> list[Situation]:
+def _requests(scenario: Scenario, count: int, seed: int, next_index: int | None
+              ) -> list[Situation]:
     base = situation_from_scenario(scenario)
     n_wps = len(scenario.waypoint_ids)
     rng = np.random.default_rng(seed)
     hovers = free_points(scenario.environment, count, seed=seed)
-    return [dataclasses.replace(base, position_enu_m=h, next_index=int(rng.integers(1, n_wps)))
-            for h in hovers]
+    return [dataclasses.replace(base, position_enu_m=h, next_index=int(
+        rng.integers(1, n_wps) if next_index is None else next_index)) for h in hovers]
 
 
 def _old(scenario: Scenario, situation: Situation) -> BuiltProblem:
@@ -88,13 +90,15 @@ def main() -> None:
     ap.add_argument("--requests", type=int, default=30)
     ap.add_argument("--cold-rounds", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--next-index", type=int, default=None,
+                    help="every request's progress (default: random per request)")
     ap.add_argument("--pin", type=int, default=None, help="pin to this CPU (Linux)")
     ap.add_argument("--out", default="out/bench_build.json")
     args = ap.parse_args()
     if args.pin is not None and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.pin})
     scenario = load_scenario(args.scenario)
-    requests = _requests(scenario, args.requests, args.seed)
+    requests = _requests(scenario, args.requests, args.seed, args.next_index)
     # One throwaway build of each so imports and first-call costs are not in any figure.
     _old(scenario, requests[0])
     _new(scenario, requests[0])
@@ -121,7 +125,8 @@ def main() -> None:
         old_s, new_s = _stats(data["old"]), _stats(data["new"])
         rows.append({"phase": phase, "old": old_s, "new": new_s,
                      "ratio": old_s["median_s"] / new_s["median_s"]})
-    print(f"build_problem, scenario {args.scenario}: {args.requests} requests, "
+    print(f"build_problem, scenario {args.scenario}, next_index {'random' if args.next_index is None else args.next_index}: "
+          f"{args.requests} requests, "
           f"{args.cold_rounds} cold rounds; max |new - old| over the matrices = {worst:.3g}")
     print(f"{'phase':<6}{'n':>4}{'old median ms':>15}{'new median ms':>15}"
           f"{'new p90 ms':>12}{'old/new':>9}")
@@ -133,7 +138,7 @@ def main() -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({
         "scenario": args.scenario, "requests": args.requests, "cold_rounds": args.cold_rounds,
-        "seed": args.seed, "pin": args.pin, "python": platform.python_version(),
+        "seed": args.seed, "next_index": args.next_index, "pin": args.pin, "python": platform.python_version(),
         "machine": platform.machine(), "load_avg": os.getloadavg(),
         "max_abs_diff": worst, "rows": rows,
         "raw_s": {"cold": cold, "warm": warm},
