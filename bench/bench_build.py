@@ -5,13 +5,14 @@ run so both see the same machine load.
 
     .venv/bin/python bench/bench_build.py
     .venv/bin/python bench/bench_build.py --scenario harder --requests 30 --cold-rounds 7 --pin 0
-    .venv/bin/python bench/bench_build.py --next-index 1   # 54 nodes (base, 52 waypoints, START): 2,862 pairs
+    .venv/bin/python bench/bench_build.py --next-index 1   # 54 nodes: 2,862 pairs
 
 Requests: hover points spread over the area, each with its own progress (exclusion set; or
-all at ``--next-index``), the same list for both builds. Cold: the first request after an empty cache (the new build fills it;
-the old one has none), median over ``--cold-rounds``. Warm: every request after that. Each new
-problem is checked against the old one (largest absolute difference of its matrices). Prints a
-table and writes JSON (default out/bench_build.json).
+all at ``--next-index``), the same list for both builds. Cold: the first request after an
+empty cache (the new build fills it; the old one has none), median over ``--cold-rounds``.
+Warm: every request after that. Each new problem is checked against the old one (largest
+absolute difference of its matrices). Prints a table and writes JSON (default
+out/bench_build.json).
 """
 
 from __future__ import annotations
@@ -125,7 +126,8 @@ def main() -> None:
         old_s, new_s = _stats(data["old"]), _stats(data["new"])
         rows.append({"phase": phase, "old": old_s, "new": new_s,
                      "ratio": old_s["median_s"] / new_s["median_s"]})
-    print(f"build_problem, scenario {args.scenario}, next_index {'random' if args.next_index is None else args.next_index}: "
+    progress = "random" if args.next_index is None else args.next_index
+    print(f"build_problem, scenario {args.scenario}, next_index {progress}: "
           f"{args.requests} requests, "
           f"{args.cold_rounds} cold rounds; max |new - old| over the matrices = {worst:.3g}")
     print(f"{'phase':<6}{'n':>4}{'old median ms':>15}{'new median ms':>15}"
@@ -138,7 +140,8 @@ def main() -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({
         "scenario": args.scenario, "requests": args.requests, "cold_rounds": args.cold_rounds,
-        "seed": args.seed, "next_index": args.next_index, "pin": args.pin, "python": platform.python_version(),
+        "seed": args.seed, "next_index": args.next_index, "pin": args.pin,
+        "python": platform.python_version(),
         "machine": platform.machine(), "load_avg": os.getloadavg(),
         "max_abs_diff": worst, "rows": rows,
         "raw_s": {"cold": cold, "warm": warm},
