@@ -14,6 +14,7 @@ only the segments touching other points (the hover point) are tested per build.
 from __future__ import annotations
 
 import hashlib
+import os
 import threading
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -135,6 +136,16 @@ class _StaticGraph:
 STATIC_CACHE_MAX = 8
 _static_cache: OrderedDict[bytes, _StaticGraph] = OrderedDict()
 _static_lock = threading.Lock()
+
+
+def _new_lock_in_child() -> None:
+    # A process forked while another thread held the lock must not inherit it held.
+    global _static_lock
+    _static_lock = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_new_lock_in_child)
 
 
 def _environment_key(env: Environment) -> bytes:
