@@ -43,7 +43,8 @@ def item_plans(vehicle: SimVehicle) -> tuple[MissionItemPlan, ...]:
     plans = []
     for item in vehicle.items:
         prev = _item_position(item, prev, ground_up_m=home[2])
-        plans.append(MissionItemPlan(position_enu_m=prev, dwell_s=item.hold_s))
+        plans.append(MissionItemPlan(position_enu_m=prev, dwell_s=item.hold_s,
+                                     lands=item.step is Step.LAND))
     return tuple(plans)
 
 

@@ -28,10 +28,17 @@ CRUISE_GATE_M = 5.0
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MissionItemPlan:
-    """What the auxiliary model needs of one mission item: where it is and how long to hold."""
+    """What the auxiliary model needs of one mission item: where it is and how long to hold.
+
+    ``lands``: the item is a landing (NAV_LAND), which the vehicle flies as the autopilot does:
+    to the point at the altitude it is at, then straight down. Costed as one slanted segment
+    instead, its transit (often the headwind leg home at cruise speed, the highest power of the
+    flight) was blended into the slow descent and its power peak lost.
+    """
 
     position_enu_m: tuple[float, float, float]
     dwell_s: float = 0.0
+    lands: bool = False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -80,6 +87,7 @@ class AuxiliaryEstimator:
         self._items = items
         self._positions = np.array([i.position_enu_m for i in items], dtype=np.float64)
         self._dwell = np.array([i.dwell_s for i in items], dtype=np.float64)
+        self._lands = np.array([i.lands for i in items], dtype=bool)
         self._launch = np.asarray(launch_enu_m, dtype=np.float64)
         self._starts = np.vstack([self._launch[None, :], self._positions[:-1]])
         if resume_from_enu_m is not None and 0 <= resume_seq < len(items):
@@ -102,15 +110,24 @@ class AuxiliaryEstimator:
         model = FlightCondition(wind_east_m_s=condition.wind_east_m_s,
                                 wind_north_m_s=condition.wind_north_m_s,
                                 speed_factor=condition.speed_factor)
-        dist, time_s, energy = segment_resources(starts, ends, self._params, model)
+        # A landing leg: the transit at the start's altitude, then the descent (zero elsewhere).
+        lands = self._lands[seq:]
+        turn = np.where(lands[:, None], np.column_stack([ends[:, :2], starts[:, 2]]), ends)
+        dist_a, time_a, energy_a = segment_resources(starts, turn, self._params, model)
+        dist_b, time_b, energy_b = segment_resources(turn, ends, self._params, model)
+        dist = dist_a + dist_b
         hover_w = hover_power_w(self._params, model) * power_scale + condition.extra_power_w
         dwell = np.concatenate([[max(dwell_left, 0.0)], self._dwell[seq + 1:]])
-        travel_w = np.where(time_s > 0, energy * 3600.0 / np.where(time_s > 0, time_s, 1.0),
+
+        def watts(energy: Array, time_s: Array) -> Array:
+            return np.where(time_s > 0, energy * 3600.0 / np.where(time_s > 0, time_s, 1.0),
                             hover_w) * power_scale + condition.extra_power_w
-        leg_time = time_s + dwell
-        leg_energy = (travel_w * time_s + hover_w * dwell) / 3600.0
-        durations = np.column_stack([time_s, dwell]).ravel()
-        powers = np.column_stack([travel_w, np.full_like(dwell, hover_w)]).ravel()
+
+        transit_w, descent_w = watts(energy_a, time_a), watts(energy_b, time_b)
+        leg_time = time_a + time_b + dwell
+        leg_energy = (transit_w * time_a + descent_w * time_b + hover_w * dwell) / 3600.0
+        durations = np.column_stack([time_a, time_b, dwell]).ravel()
+        powers = np.column_stack([transit_w, descent_w, np.full_like(dwell, hover_w)]).ravel()
         home_d, home_t, home_e = segment_resources(pos, self._launch, self._params, model)
         cruising, track = self.cruise_state(sample, now_s)
         budget_t, budget_e = self._budget(seq, float(leg_time[0]), now_s)

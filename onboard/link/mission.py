@@ -65,8 +65,11 @@ def item_plans(rows: Sequence[ItemRow], home: Home) -> tuple[MissionItemPlan, ..
             else:
                 here = home.to_enu(item.x, item.y, float(up))
         dwell = float(item.param1) if command in _DWELL_IN_PARAM1 else 0.0
+        # A landing (or RTL) is flown at altitude to its point, then straight down.
+        lands = command in _ON_GROUND or command == MavCmd.NAV_RETURN_TO_LAUNCH
         out.append(MissionItemPlan(position_enu_m=here,
-                                   dwell_s=dwell if math.isfinite(dwell) and dwell > 0 else 0.0))
+                                   dwell_s=dwell if math.isfinite(dwell) and dwell > 0 else 0.0,
+                                   lands=lands))
     return tuple(out)
 
 

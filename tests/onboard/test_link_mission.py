@@ -95,3 +95,18 @@ def test_without_a_resume_point_the_first_leg_starts_at_home(default_scenario: S
     items = item_plans(rows, home)
     assert vehicle_mission(rows, home, PLANNER_ESTIMATE).budgets == model_budgets(
         items, (0.0, 0.0, 0.0), PLANNER_ESTIMATE)
+
+
+def test_only_landings_and_rtl_are_flown_at_altitude_then_down() -> None:
+    """NAV_LAND and RTL items are marked as landings (transit, then descent); waypoints not."""
+    from missions.commands import MavCmd, MavFrame
+    from missions.mission import Mission, MissionItem
+
+    _, home = _original(load_scenario("default"))
+    wp = MissionItem(command=MavCmd.NAV_WAYPOINT, frame=MavFrame.GLOBAL_RELATIVE_ALT,
+                     x=home.lat_deg + 0.001, y=home.lon_deg, z=20.0)
+    land = MissionItem(command=MavCmd.NAV_LAND, frame=MavFrame.GLOBAL_RELATIVE_ALT,
+                       x=home.lat_deg, y=home.lon_deg, z=0.0)
+    rtl = MissionItem(command=MavCmd.NAV_RETURN_TO_LAUNCH, frame=MavFrame.MISSION)
+    rows = mission_to_rows(Mission(items=(wp, land, rtl)), Flavour.PX4)
+    assert [i.lands for i in item_plans(rows, home)] == [False, True, True]

@@ -35,3 +35,24 @@ def test_speed_loss_lengthens_the_rest(mission) -> None:  # type: ignore[no-unty
     normal = aux.update(_sample(mission), 0.0, condition=FlightCondition())
     slow = aux.update(_sample(mission), 0.0, condition=FlightCondition(speed_factor=0.5))
     assert slow.flight_time_s > normal.flight_time_s + 100.0
+
+
+def test_a_landing_is_costed_as_transit_at_altitude_then_descent() -> None:
+    """A landing leg is flown at cruise speed at altitude (into the wind here), then straight
+    down: its transit shows in the profile at the headwind cruise power, not blended away."""
+    from missions.performance import FlightCondition, hover_power_w, level_power_w
+    from onboard.estimators.auxiliary import MissionItemPlan
+    items = (MissionItemPlan(position_enu_m=(120.0, 0.0, 0.0), lands=True),)
+    aux = AuxiliaryEstimator(items=items, launch_enu_m=(120.0, 0.0, 0.0), params=PLANNER_ESTIMATE)
+    here = TelemetrySample(time_s=0.0, voltage_v=15.0, cell_voltages_v=(3.8,) * 4, current_a=1.0,
+                           position_enu_m=(0.0, 0.0, 30.0), velocity_enu_m_s=(0.0, 0.0, 0.0),
+                           mode="MISSION", mission_seq=0)
+    headwind = FlightCondition(wind_east_m_s=-4.0)
+    rest = aux.update(here, 0.0, condition=headwind)
+    pieces = [(d, p) for d, p in zip(rest.profile.durations_s, rest.profile.power_w, strict=True)
+              if d > 0]
+    cruise_s, descent_s = 120.0 / 6.0, 30.0 / PLANNER_ESTIMATE.descent_speed_m_s
+    assert pieces == [
+        (pytest.approx(cruise_s), pytest.approx(float(level_power_w(10.0, PLANNER_ESTIMATE)))),
+        (pytest.approx(descent_s), pytest.approx(hover_power_w(PLANNER_ESTIMATE, headwind))),
+    ]
