@@ -7,8 +7,9 @@ REPLAN_STATUS or a mission download arrives. DESIGN.md's steps 2 and 4:
 - trigger on a newly isolated fault, or when the battery's end of discharge (its low band) falls
   short of the rest of the mission plus ``margin_frac`` (only once the battery estimate has
   settled: for its first minutes the band is the filter's prior, not a measurement); one replan per fault; after a trigger the
-  shortfall trigger re-arms only once the estimate clears need plus margin plus hysteresis, and
-  never sooner than ``min_replan_interval_s`` after a resume; at most ``max_replans`` per flight;
+  shortfall trigger re-arms only once the estimate clears need plus margin plus hysteresis (a
+  mission short even without margin triggers regardless), and never sooner than
+  ``min_replan_interval_s`` after a resume; at most ``max_replans`` per flight;
 - resume only on an UPLOADED status for the request in flight whose count and CRC32 match the
   downloaded mission; a mismatch, NO_PLAN, REFUSED, a status for another request, the plan
   timeout (vehicle time), or a battery that could soon no longer reach home -> RTL, or LAND when
@@ -224,9 +225,14 @@ def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
         health.need_time_s, health.need_energy_wh, config.margin_frac + config.hysteresis_frac)
     state = replace(state, shortfall_armed=armed)
     fresh = [f for f in health.faults if f.key not in state.handled_faults]
-    short = (armed and health.battery_settled
+    # The hysteresis keeps a plan that sits inside the margin band from triggering again and
+    # again; a plan the battery cannot finish even without margin (the GCS's limits are energy
+    # and time, not what an aged pack can still deliver on the last headwind leg) is acted on.
+    outright = health.short_of(health.need_time_s, health.need_energy_wh, 0.0)
+    short = (health.battery_settled
              and now_s - state.last_resume_s >= config.min_replan_interval_s
-             and health.short_of(health.need_time_s, health.need_energy_wh, config.margin_frac))
+             and (outright or (armed and health.short_of(
+                 health.need_time_s, health.need_energy_wh, config.margin_frac))))
     if not fresh and not short:
         return Decision(state=state, action=CONTINUE)
     handled = state.handled_faults | {f.key for f in fresh}

@@ -146,3 +146,13 @@ def test_holding_stops_before_home_becomes_unreachable() -> None:
     """While waiting, a battery close to the return's need ends the hold with RTL."""
     d = decide(waiting(), now_s=110.0, config=CONFIG, health=health(battery_s=65.0, home_s=60.0))
     assert d.action.kind is ActionKind.RTL
+
+
+def test_a_mission_short_without_margin_triggers_before_rearming() -> None:
+    """Right after a replan, a plan the battery cannot finish even without margin is acted on
+    (the hysteresis only covers plans inside the margin band)."""
+    state = replace(waiting(), phase=Phase.FLYING, last_resume_s=0.0, shortfall_armed=False)
+    d = decide(state, now_s=500.0, config=CONFIG, health=health(battery_s=950.0))
+    assert d.action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
+    assert d.action.request is not None
+    assert d.action.request.fault_type is WireFaultType.RUL_SHORT
