@@ -143,13 +143,15 @@ def _timeouts(config: GcsConfig) -> ProtocolTimeouts:
                             item_timeout_s=config.item_timeout_s, max_retries=config.max_retries)
 
 
-def make_executor(config: GcsConfig) -> Executor:
-    """Planner workers, started and warmed now so the first request pays no imports."""
+def make_executor(config: GcsConfig, scenario: Scenario | None = None) -> Executor:
+    """Planner workers, started and warmed now so the first request pays no imports (nor, with
+    the scenario, the cold build of its environment's visibility graph)."""
     if config.executor == "thread":
         return ThreadPoolExecutor(max_workers=config.workers, thread_name_prefix="planner")
     pool = ProcessPoolExecutor(max_workers=config.workers,
                                mp_context=multiprocessing.get_context("spawn"))
-    for f in [pool.submit(warm_up) for _ in range(config.workers)]:
+    env = scenario.environment if scenario is not None else None
+    for f in [pool.submit(warm_up, env) for _ in range(config.workers)]:
         f.result()
     return pool
 
@@ -181,7 +183,7 @@ def serve(args: argparse.Namespace) -> int:
     else:
         _setup_logging()
     key = signing_key(args)
-    executor = make_executor(config)
+    executor = make_executor(config, scenario)
     router = _router(config, key)
     try:
         daemon = GcsDaemon(

@@ -24,9 +24,12 @@ from dataclasses import dataclass, replace
 from gcs.planning import plan, route_ids
 from gcs.replan.build import build_problem
 from gcs.services.situation import PlanJob
+from missions.environment import Environment
+from missions.graph import static_cache_len
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
 from missions.plan_items import plan_to_mission
 from missions.resources import Resources
+from missions.trajectory import environment_nodes
 
 # Without a stop time from the scheduler: kept back from the deadline for turning the plan into
 # rows, getting it to the event loop and uploading it.
@@ -199,6 +202,11 @@ def run_job(job: PlanJob, search_until_s: float | None = None,
     )
 
 
-def warm_up() -> bool:
-    """Run in each worker at start so the first request does not pay for imports."""
-    return True
+def warm_up(environment: Environment | None = None) -> bool:
+    """Run in each worker at start so the first request pays neither the imports nor, given the
+    environment it will plan in, the cold build of its visibility graph (about 20 ms, x3 a warm
+    build). Returns whether that graph is now cached in this process."""
+    if environment is None:
+        return False
+    environment_nodes(environment)
+    return static_cache_len() > 0

@@ -9,8 +9,9 @@ import time
 import pytest
 
 from gcs.replan.build import situation_from_scenario
-from gcs.services.planjob import CostModel, _meets, run_job, search_budget
+from gcs.services.planjob import CostModel, _meets, run_job, search_budget, warm_up
 from gcs.services.situation import PlanJob, PlanSettings
+from missions.graph import clear_static_cache, static_cache_len
 from missions.items import Flavour
 from missions.scenario import Scenario
 
@@ -113,3 +114,13 @@ def test_run_job_keeps_to_the_stop_time_it_is_given(default_scenario: Scenario) 
     assert result.budget_s == pytest.approx(COST.min_search_s)
     assert result.feasible and result.rows
     assert (result.system_id, result.request_id) == (3, 7)
+
+
+def test_warming_a_worker_with_the_environment_caches_its_visibility_graph(
+        default_scenario: Scenario) -> None:
+    """A worker warmed with the scenario's environment already holds its static graph, so the
+    first request's build is a warm one; warmed without it, nothing is cached."""
+    clear_static_cache()
+    assert warm_up() is False and static_cache_len() == 0
+    assert warm_up(default_scenario.environment) is True
+    assert static_cache_len() == 1
