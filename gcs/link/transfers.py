@@ -69,7 +69,10 @@ async def _drive(router: Router, machine: UploadClient | DownloadClient, target:
             due = machine.next_deadline_s
             wait_s = _IDLE_WAKE_S if due is None else min(max(due - loop.time(), 0.0), _IDLE_WAKE_S)
             try:
-                msg = await asyncio.wait_for(inbox.get(), timeout=wait_s)
+                # asyncio.timeout, not wait_for: 3.11's wait_for can swallow a cancel that
+                # arrives as the awaited item does, and the task then never stops.
+                async with asyncio.timeout(wait_s):
+                    msg = await inbox.get()
             except TimeoutError:
                 msg = None
             now_s = loop.time()

@@ -13,7 +13,10 @@ A link drives one like this (``inbox`` is fed by the task reading the connection
         mav.send(m)
     while not up.done:
         try:
-            msg = await asyncio.wait_for(inbox.get(), timeout=0.05)
+            # asyncio.timeout, not wait_for: 3.11's wait_for can swallow a cancel that
+            # arrives as the awaited item does, and the task then never stops.
+            async with asyncio.timeout(0.05):
+                msg = await inbox.get()
         except TimeoutError:
             msg = None
         now_s = loop.time()

@@ -71,7 +71,10 @@ class CommandSender:
             deadline = loop.time() + self._timeouts.ack_timeout_s
             while (left := deadline - loop.time()) > 0:
                 try:
-                    result = await asyncio.wait_for(queue.get(), timeout=left)
+                    # asyncio.timeout, not wait_for: 3.11's wait_for can swallow a cancel that
+                    # arrives as the awaited item does, and the task then never stops.
+                    async with asyncio.timeout(left):
+                        result = await queue.get()
                 except TimeoutError:
                     break
                 if result == MAV_RESULT_ACCEPTED:

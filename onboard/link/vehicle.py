@@ -116,7 +116,10 @@ class MavlinkVehicleLink:
                     HOME_POSITION_ID, 0, 0, 0, 0, 0, 0))
                 next_home_request = loop.time() + 2.0
             try:
-                await asyncio.wait_for(self._ready.wait(), timeout=min(left, 0.25))
+                # asyncio.timeout, not wait_for: 3.11's wait_for can swallow a cancel that
+                # arrives as the awaited item does, and the task then never stops.
+                async with asyncio.timeout(min(left, 0.25)):
+                    await self._ready.wait()
             except TimeoutError:
                 pass
 
@@ -143,7 +146,8 @@ class MavlinkVehicleLink:
             self.vehicle.send(self.vehicle.mav.mission_set_current_encode(
                 self._sysid, AUTOPILOT_COMPONENT, seq))
             try:
-                await asyncio.wait_for(done, timeout=_SET_CURRENT_WAIT_S)
+                async with asyncio.timeout(_SET_CURRENT_WAIT_S):  # not wait_for (see above)
+                    await done
                 return
             except TimeoutError:
                 continue
@@ -183,7 +187,8 @@ class MavlinkVehicleLink:
                     wait_s = _IDLE_WAKE_S if due is None else min(max(due - loop.time(), 0.0),
                                                                   _IDLE_WAKE_S)
                     try:
-                        msg = await asyncio.wait_for(inbox.get(), timeout=wait_s)
+                        async with asyncio.timeout(wait_s):  # not wait_for (see above)
+                            msg = await inbox.get()
                     except TimeoutError:
                         msg = None
                     now_s = loop.time()
