@@ -3,7 +3,10 @@
 Paths come from a visibility graph over the inflated obstacle polygons (vertices pushed out by a
 few centimetres so a path may run along an inflated edge without entering it). Path geometry is
 the shortest by distance, which wind does not change; the resources along it (time, energy) are
-directed, because wind makes r_ij != r_ji. Altitude varies linearly with distance along a leg.
+directed, because wind makes r_ij != r_ji. Altitude varies linearly with distance along a leg
+between two waypoints; a leg into the base (a ground node) is flown as NAV_LAND is, at the start's
+altitude and then straight down, and a leg out of it as NAV_TAKEOFF is, straight up and then at the
+destination's altitude, so the costs carry the whole climb and descent the vehicle flies.
 
 Every replan in one environment shares the obstacles, the corners and the blocked tests between
 the environment's own sites and corners; these are kept in a small per-process cache keyed by a
@@ -40,7 +43,10 @@ class UnreachableError(ValueError):
 class Paths:
     """Shortest obstacle-free paths between every ordered pair of nodes.
 
-    ``path(i, j)`` is a (k, 3) polyline from node i to node j including both ends.
+    ``path(i, j)`` is a (k, 3) polyline from node i to node j including both ends; ``ground``
+    marks the nodes the vehicle lands at and takes off from (the base). The segments, pair-major
+    in flying order, are what the costs are summed over: a ground leg's vertical part is its own
+    segment at the ground node.
     """
 
     node_ids: tuple[str, ...]
@@ -51,14 +57,26 @@ class Paths:
     segment_start_m: NDArray[np.float64]
     segment_end_m: NDArray[np.float64]
     segment_pair: NDArray[np.int64]
+    ground: NDArray[np.bool_]
 
     def path(self, i: int, j: int) -> NDArray[np.float64]:
-        return _path(self.vertices_2d, self.predecessors, self.positions_enu_m, self.node_ids, i, j)
+        return _path(self.vertices_2d, self.predecessors, self.positions_enu_m, self.node_ids, i, j,
+                     ground=self.ground)
+
+
+def _flight_altitude(frac: NDArray[np.float64], z0: NDArray[np.float64], z1: NDArray[np.float64],
+                     into_ground: NDArray[np.bool_], out_of_ground: NDArray[np.bool_]
+                     ) -> NDArray[np.float64]:
+    """Altitude at each fraction of a leg's length (rows: legs) before its ground part: the start's
+    on the way to land, the destination's after a take-off, linear between two waypoints."""
+    linear = z0[:, None] + frac * (z1 - z0)[:, None]
+    return np.where(into_ground[:, None], z0[:, None],
+                    np.where(out_of_ground[:, None], z1[:, None], linear))
 
 
 def _path(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.int32],
-          positions_enu_m: NDArray[np.float64], node_ids: tuple[str, ...], i: int, j: int
-          ) -> NDArray[np.float64]:
+          positions_enu_m: NDArray[np.float64], node_ids: tuple[str, ...], i: int, j: int,
+          *, ground: NDArray[np.bool_]) -> NDArray[np.float64]:
         chain = [j]
         while chain[-1] != i:
             prev = int(predecessors[i, chain[-1]])
@@ -69,8 +87,11 @@ def _path(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.int32],
         xy = vertices_2d[chain]
         seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
         frac = np.concatenate([[0.0], np.cumsum(seg)]) / max(seg.sum(), 1e-12)
-        z0, z1 = positions_enu_m[i, 2], positions_enu_m[j, 2]
-        return np.column_stack([xy, z0 + frac * (z1 - z0)])
+        z = _flight_altitude(frac[None, :], positions_enu_m[[i], 2], positions_enu_m[[j], 2],
+                             ground[[j]], ground[[i]] & ~ground[[j]])[0]
+        # The ground node itself keeps its own altitude: the polyline ends (or starts) on it.
+        z[0], z[-1] = positions_enu_m[i, 2], positions_enu_m[j, 2]
+        return np.column_stack([xy, z])
 
 
 def _blocked_segments(a: NDArray[np.float64], b: NDArray[np.float64],
@@ -222,11 +243,11 @@ def static_cache_len() -> int:
 
 
 def _pair_segments(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.int32],
-                   pos: NDArray[np.float64], node_ids: tuple[str, ...]
+                   pos: NDArray[np.float64], node_ids: tuple[str, ...], ground: NDArray[np.bool_]
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
     """The segments of every path i->j (i != j), pair-major in (i, j) order, each path's in
     flying order: the same arithmetic as ``_path`` per pair, done for all pairs of a length at
-    once."""
+    once, plus the vertical segment at the ground end of a landing or take-off leg."""
     n = len(pos)
     src, dst = np.nonzero(~np.eye(n, dtype=bool))
     if not len(src):
@@ -245,25 +266,50 @@ def _pair_segments(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.in
         cur = prev
     back = np.stack(steps, axis=1)  # j, ..., i, then i repeated
     n_points = 1 + (back != src[:, None]).sum(axis=1)
-    n_segs = n_points - 1
+    into_ground = ground[dst]
+    out_of_ground = ground[src] & ~into_ground
+    vertical = into_ground | out_of_ground
+    n_segs = n_points - 1 + vertical
     first = np.concatenate([[0], np.cumsum(n_segs)[:-1]])
     total = int(n_segs.sum())
     starts = np.empty((total, 3))
     ends = np.empty((total, 3))
     for length in np.unique(n_points):
-        rows = np.flatnonzero(n_points == length)
-        chain = back[rows, :length][:, ::-1]
-        xy = vertices_2d[chain]
-        seg = np.linalg.norm(np.diff(xy, axis=1), axis=2)
-        frac = np.concatenate([np.zeros((len(rows), 1)), np.cumsum(seg, axis=1)], axis=1)
-        frac /= np.maximum(seg.sum(axis=1), 1e-12)[:, None]
-        z0, z1 = pos[src[rows], 2], pos[dst[rows], 2]
-        pts = np.concatenate([xy, (z0[:, None] + frac * (z1 - z0)[:, None])[..., None]], axis=2)
-        at = (first[rows][:, None] + np.arange(length - 1)).ravel()
-        starts[at] = pts[:, :-1].reshape(-1, 3)
-        ends[at] = pts[:, 1:].reshape(-1, 3)
+        for kind in (~vertical, into_ground, out_of_ground):
+            rows = np.flatnonzero((n_points == length) & kind)
+            if not len(rows):
+                continue
+            chain = back[rows, :length][:, ::-1]
+            xy = vertices_2d[chain]
+            seg = np.linalg.norm(np.diff(xy, axis=1), axis=2)
+            frac = np.concatenate([np.zeros((len(rows), 1)), np.cumsum(seg, axis=1)], axis=1)
+            frac /= np.maximum(seg.sum(axis=1), 1e-12)[:, None]
+            z0, z1 = pos[src[rows], 2], pos[dst[rows], 2]
+            z = _flight_altitude(frac, z0, z1, into_ground[rows], out_of_ground[rows])
+            pts = np.concatenate([xy, z[..., None]], axis=2)
+            if kind is into_ground:
+                down = np.concatenate([xy[:, -1], z1[:, None]], axis=1)
+                pts = np.concatenate([pts, down[:, None]], axis=1)
+            elif kind is out_of_ground:
+                up = np.concatenate([xy[:, 0], z0[:, None]], axis=1)
+                pts = np.concatenate([up[:, None], pts], axis=1)
+            k = pts.shape[1] - 1
+            at = (first[rows][:, None] + np.arange(k)).ravel()
+            starts[at] = pts[:, :-1].reshape(-1, 3)
+            ends[at] = pts[:, 1:].reshape(-1, 3)
     owner = np.repeat(src.astype(np.int64) * n + dst, n_segs)
     return starts, ends, owner
+
+
+def flown_points(path: NDArray[np.float64], *, into_ground: bool, out_of_ground: bool
+                 ) -> NDArray[np.float64]:
+    """A leg's polyline as flown: a landing leg's last point repeated at the transit altitude
+    before it (down at the end), a take-off leg's first point at the cruise altitude after it."""
+    if into_ground:
+        return np.concatenate([path[:-1], [[*path[-1, :2], path[-2, 2]]], path[-1:]])
+    if out_of_ground:
+        return np.concatenate([path[:1], [[*path[0, :2], path[1, 2]]], path[1:]])
+    return path
 
 
 def build_paths(env: Environment, node_ids: tuple[str, ...],
@@ -296,10 +342,18 @@ def build_paths(env: Environment, node_ids: tuple[str, ...],
         i, j = np.argwhere(~np.isfinite(horizontal))[0]
         raise UnreachableError(f"no obstacle-free path from {node_ids[i]} to {node_ids[j]}")
     pred = pred.astype(np.int32)
-    starts, ends, owner = _pair_segments(vertices, pred, pos, tuple(node_ids))
+    ground = ground_nodes(env, node_ids)
+    starts, ends, owner = _pair_segments(vertices, pred, pos, tuple(node_ids), ground)
     return Paths(node_ids=tuple(node_ids), positions_enu_m=pos, vertices_2d=vertices,
                  predecessors=pred, horizontal_m=horizontal, segment_start_m=starts,
-                 segment_end_m=ends, segment_pair=owner)
+                 segment_end_m=ends, segment_pair=owner, ground=ground)
+
+
+def ground_nodes(env: Environment, node_ids: Sequence[str]) -> NDArray[np.bool_]:
+    """Which nodes are the base, where plans land (NAV_LAND) and missions take off."""
+    marks = np.array([nid == env.base.id for nid in node_ids], dtype=bool)
+    marks.setflags(write=False)
+    return marks
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

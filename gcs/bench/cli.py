@@ -67,7 +67,8 @@ def _ablation(args: argparse.Namespace) -> int:
                                      total=len(trials) * len(budgets) * args.runs)
             result = run_ablation(name, runs=args.runs, trials=trials, budgets=budgets,
                                   progress=lambda mods, seed: progress.advance(task))
-        j, m = write(result, args.out, f"ablation_{name}")
+        # A scenario given as a file is written under its stem, beside the named ones.
+        j, m = write(result, args.out, f"ablation_{Path(name).stem}")
         console.print(markdown(result))
         console.print(f"wrote {j} and {m}")
     return 0

@@ -15,7 +15,8 @@ from scipy.sparse.csgraph import shortest_path
 import missions.trajectory
 from missions.environment import Environment
 from missions.geometry import points_inside, segments_blocked
-from missions.graph import VERTEX_CLEARANCE_M, Paths, UnreachableError, _path
+from missions.graph import (VERTEX_CLEARANCE_M, Paths, UnreachableError, _path, flown_points,
+                            ground_nodes)
 
 
 def _visibility_edges(points: NDArray[np.float64], polygons: list[NDArray[np.float64]]
@@ -64,11 +65,14 @@ def reference_build_paths(env: Environment, node_ids: tuple[str, ...],
         i, j = np.argwhere(~np.isfinite(horizontal))[0]
         raise UnreachableError(f"no obstacle-free path from {node_ids[i]} to {node_ids[j]}")
     pred = pred.astype(np.int32)
+    ground = ground_nodes(env, node_ids)
     starts, ends, owner = [], [], []
     for i in range(n):
         for j in range(n):
             if i != j:
-                pts = _path(vertices, pred, pos, tuple(node_ids), i, j)
+                pts = flown_points(_path(vertices, pred, pos, tuple(node_ids), i, j,
+                                         ground=ground),
+                                   into_ground=bool(ground[j]), out_of_ground=bool(ground[i]))
                 starts.append(pts[:-1])
                 ends.append(pts[1:])
                 owner.append(np.full(len(pts) - 1, i * n + j, dtype=np.int64))
@@ -77,7 +81,8 @@ def reference_build_paths(env: Environment, node_ids: tuple[str, ...],
                  predecessors=pred, horizontal_m=horizontal,
                  segment_start_m=np.concatenate(starts) if starts else empty,
                  segment_end_m=np.concatenate(ends) if ends else empty,
-                 segment_pair=np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64))
+                 segment_pair=np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64),
+                 ground=ground)
 
 
 @contextmanager

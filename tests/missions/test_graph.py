@@ -60,3 +60,36 @@ def test_inflation_contains_the_footprint_with_margin() -> None:
     ring = np.array([[-1.9, 5], [11.9, 5], [5, -1.9], [5, 11.9], [-1.3, -1.3]])
     assert points_inside(ring, inflated).all()
     assert not points_inside(np.array([[-2.1, 5.0]]), inflated).any()
+
+
+def _hover_to_base(env: Environment) -> tuple:  # type: ignore[type-arg]
+    wp = env.waypoints[0]
+    pos = np.array([[wp.east_m, wp.north_m, 40.0], env.base.enu_m])
+    return build_paths(env, ("HOVER", env.base.id), pos), pos
+
+
+def test_a_landing_leg_is_costed_as_transit_then_descent(urban_env: Environment) -> None:
+    """Into the base the vehicle flies at its altitude, then descends (NAV_LAND): the leg's time is
+    the level transit plus the whole descent, not the longer of the two."""
+    paths, pos = _hover_to_base(urban_env)
+    legs = leg_resources(paths, PLANNER_ESTIMATE, FlightCondition())
+    level = paths.horizontal_m[0, 1] / PLANNER_ESTIMATE.cruise_speed_m_s
+    descent = 40.0 / PLANNER_ESTIMATE.descent_speed_m_s
+    assert legs.time_s[0, 1] == pytest.approx(level + descent, rel=1e-9)
+
+
+def test_a_landing_path_keeps_its_altitude_until_the_base(urban_env: Environment) -> None:
+    """Every bend of a leg into the base is at the start's altitude; only the base is on the ground."""
+    paths, _ = _hover_to_base(urban_env)
+    path = paths.path(0, 1)
+    assert np.all(path[:-1, 2] == 40.0) and path[-1, 2] == urban_env.base.alt_m
+
+
+def test_a_take_off_leg_climbs_first(urban_env: Environment) -> None:
+    """Out of the base the vehicle climbs straight up (NAV_TAKEOFF), then flies level."""
+    paths, _ = _hover_to_base(urban_env)
+    climb = 40.0 / PLANNER_ESTIMATE.climb_speed_m_s
+    level = paths.horizontal_m[1, 0] / PLANNER_ESTIMATE.cruise_speed_m_s
+    legs = leg_resources(paths, PLANNER_ESTIMATE, FlightCondition())
+    assert legs.time_s[1, 0] == pytest.approx(level + climb, rel=1e-9)
+    assert np.all(paths.path(1, 0)[1:, 2] == 40.0)

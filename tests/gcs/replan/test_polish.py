@@ -36,12 +36,13 @@ def test_polish_never_loses_reward_and_stays_feasible(harder) -> None:  # type: 
 
 
 def test_polished_ga_reaches_the_optimum_where_the_ga_stalls(harder) -> None:  # type: ignore[no-untyped-def]
-    """On harder, a small GA (100 x 25) stalls short of the optimum 45; polishing its plan reaches it.
+    """On harder, a small GA (100 x 25) stalls short of the optimum; polishing its plan reaches it.
 
-    (At Table 1's 1000 x 100 the GA itself now reaches 45, so the stall is shown on a small budget.)
+    (At Table 1's 1000 x 100 the GA itself reaches the optimum, so the stall is shown on a small
+    budget; seed 1 is one of the seeds that stalls.)
     """
     best = solve_exact(harder, order="ordered", time_limit_s=30).reward
     ga = solve_ga(harder, params=GAParams(population_size=100, generations=25),
-                  mods=Mods.parse("BCD"), rng=np.random.default_rng(0))
+                  mods=Mods.parse("BCD"), rng=np.random.default_rng(1))
     assert ga.reward < best
     assert harder.route_reward(polish_route(harder, ga.route)) == best
