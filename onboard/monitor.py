@@ -19,7 +19,7 @@ from onboard.estimators.auxiliary import (
 )
 from onboard.estimators.battery import BatteryEstimator, BatteryFilterParams
 from onboard.estimators.cell_model import CellModel
-from onboard.estimators.rul import EodPrediction, predict_eod
+from onboard.estimators.rul import EodPrediction, power_deadline_s, predict_eod
 from onboard.estimators.wind import WindEstimate, WindEstimator
 from onboard.faults import DetectedFault, DetectorParams, FaultDetector
 from onboard.policy import FaultReport, Health
@@ -32,6 +32,13 @@ BATTERY_SETTLE_S = 180.0
 # numbers), so the band moves with the estimate, not with the sampling; the 5th percentile of a
 # few dozen fresh draws jumped by +-5 % between assessments and called shortfalls on that alone.
 EOD_DRAWS = 64
+# What the pack must still deliver near the end of a plan: the remaining profile's hungriest
+# sustained piece (10 s or more: not a turn or a climb's first seconds), for as long as that piece
+# lasts, at POWER_RESERVE_FRAC more power than modelled (the model is a few per cent off the
+# airframe: 278 W modelled against about 300 W flown upwind in campaign seed 691, where the last
+# leg pulled a cell that had lost its series neighbour to cut-off at half charge).
+POWER_RESERVE_FRAC = 0.05
+SUSTAINED_S = 10.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -49,6 +56,9 @@ class Assessment:
     position_enu_m: tuple[float, float, float]
     cruise_speed_m_s: float
     battery_age_s: float = math.inf  # how long the battery filter has been running
+    # After this long the pack can no longer deliver the mission's hungriest sustained piece (plus
+    # the reserve): a mission, or a plan the GCS is asked for, must be over by then.
+    power_deadline_s: float = math.inf
 
     def health(self) -> Health:
         """The policy's view of this assessment."""
@@ -57,6 +67,7 @@ class Assessment:
             time_s=self.time_s, position_enu_m=self.position_enu_m, next_seq=m.next_seq,
             battery_time_s=b.time_left_s, battery_time_std_s=b.time_left_std_s,
             battery_time_low_s=min(b.time_left_p05_s, b.time_left_s),
+            power_deadline_s=self.power_deadline_s,
             battery_energy_wh=b.energy_left_wh, battery_energy_std_wh=b.energy_left_std_wh,
             need_time_s=m.flight_time_s, need_energy_wh=m.energy_wh,
             home_time_s=m.home_time_s, home_energy_wh=m.home_energy_wh,
@@ -123,12 +134,23 @@ class HealthMonitor:
         eod = predict_eod(self.battery.estimate, mission.profile,
                           rng=np.random.default_rng(self._eod_seed), draws=EOD_DRAWS)
         amps = self._parasitic_a if self._sensed else self.battery.estimate.extra_current_a
+        profile = mission.profile
+        pieces = [(w, d) for w, d in zip(profile.power_w, profile.durations_s) if d >= SUSTAINED_S]
+        peak_w, peak_s = max(pieces, default=(profile.tail_power_w, SUSTAINED_S))
+        base_w = (mission.energy_wh * 3600.0 / mission.flight_time_s
+                  if mission.flight_time_s > 0 else profile.tail_power_w)
+        # The deadline is when the piece must start; the plan may run on for the piece itself.
+        deadline = peak_s + power_deadline_s(
+            self.battery.estimate, base_power_w=base_w,
+            burst_power_w=peak_w * (1.0 + POWER_RESERVE_FRAC), burst_s=peak_s,
+            horizon_s=eod.time_left_s)
         return Assessment(time_s=now_s, battery=eod, mission=mission, wind=wind,
                           faults=self.detector.faults, speed_factor=self._speed_factor,
                           parasitic_power_w=amps * volts, power_scale=scale,
                           position_enu_m=self._sample.position_enu_m,
                           cruise_speed_m_s=self._params.cruise_speed_m_s,
-                          battery_age_s=self.battery.estimate.age_s)
+                          battery_age_s=self.battery.estimate.age_s,
+                          power_deadline_s=deadline)
 
     def _reconfigure(self, fault: DetectedFault) -> None:
         if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":

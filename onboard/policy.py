@@ -122,6 +122,9 @@ class Health:
     faults: tuple[FaultReport, ...] = ()
     # False while the battery band is still mostly the filter's prior: no shortfall call on it.
     battery_settled: bool = True
+    # When the pack will no longer deliver the mission's peak power: a mission must end by then.
+    # Not a limit on the way home (whose legs are not the mission's), only on plans.
+    power_deadline_s: float = math.inf
 
     def short_of(self, need_time_s: float, need_energy_wh: float, margin: float) -> bool:
         energy_low = self.battery_energy_wh - self.battery_energy_std_wh
@@ -228,7 +231,8 @@ def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
     # The hysteresis keeps a plan that sits inside the margin band from triggering again and
     # again; a plan the battery cannot finish even without margin (the GCS's limits are energy
     # and time, not what an aged pack can still deliver on the last headwind leg) is acted on.
-    outright = health.short_of(health.need_time_s, health.need_energy_wh, 0.0)
+    outright = (health.short_of(health.need_time_s, health.need_energy_wh, 0.0)
+                or health.power_deadline_s < health.need_time_s)
     short = (health.battery_settled
              and now_s - state.last_resume_s >= config.min_replan_interval_s
              and (outright or (armed and health.short_of(
@@ -249,7 +253,7 @@ def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
         position_enu_m=health.position_enu_m, next_seq=health.next_seq,
         remaining_distance_m=health.battery_time_s * health.ground_speed_m_s,
         remaining_distance_std_m=health.battery_time_std_s * health.ground_speed_m_s,
-        remaining_flight_time_s=health.battery_time_s,
+        remaining_flight_time_s=min(health.battery_time_s, health.power_deadline_s),
         remaining_flight_time_std_s=health.battery_time_std_s,
         remaining_energy_wh=health.battery_energy_wh,
         remaining_energy_std_wh=health.battery_energy_std_wh,

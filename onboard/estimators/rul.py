@@ -299,3 +299,31 @@ def _draw_states(mean: Array, cov: Array, rng: np.random.Generator, draws: int) 
     z = rng.standard_normal((draws, groups, n))
     z[0] = 0.0
     return mean[None] + np.einsum("gnm,dgm->dgn", root, z)
+
+
+def power_deadline_s(estimate: BatteryEstimate, *, base_power_w: float, burst_power_w: float,
+                     burst_s: float, horizon_s: float, resolution_s: float = 2.0) -> float:
+    """How long the pack can fly at ``base_power_w`` and still deliver ``burst_power_w`` for
+    ``burst_s`` afterwards (the filter's mean state); inf if it still can after ``horizon_s``.
+
+    Near empty, and sooner on a pack that lost a series cell, the power a pack can deliver falls
+    off a cliff: an upwind leg or a landing that the energy left covers many times over can pull
+    a cell to cut-off within seconds. The end of discharge under the mission's profile does not
+    show that margin; this deadline does.
+    """
+    def survives(after_s: float) -> bool:
+        profile = PowerProfile(durations_s=(after_s,), power_w=(base_power_w,),
+                               tail_power_w=burst_power_w)
+        eod = predict_eod(estimate, profile, rng=np.random.default_rng(0), draws=1,
+                          horizon_s=after_s + burst_s)
+        return not eod.reached_cutoff or eod.time_left_s >= after_s + burst_s
+
+    if not (math.isfinite(horizon_s) and horizon_s > 0) or survives(horizon_s):
+        return math.inf
+    lo, hi = 0.0, float(horizon_s)
+    if not survives(lo):
+        return 0.0
+    while hi - lo > resolution_s:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if survives(mid) else (lo, mid)
+    return lo

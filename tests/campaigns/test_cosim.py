@@ -51,6 +51,16 @@ def test_replan_resumes_a_verified_mission_and_gets_home() -> None:
     assert r.safe and r.replans >= 1 and r.reward > fly(draw(1), "rtl").reward
 
 
+def test_a_pack_near_its_power_cliff_is_flown_home_in_time() -> None:
+    """Draw 691 (series cell loss, 63-flight pack, 3.4 N): at half charge the three groups left
+    could not hold the last upwind leg's power, and the replanned vehicle cut off 27 m from base
+    while its energy estimate still read 27 Wh. The power deadline caps the time the GCS is
+    offered, so the plan is one the pack can still deliver."""
+    r = fly(draw(691), "replan")
+    assert r.detected == "cell_loss" and r.replans >= 1
+    assert r.safe
+
+
 def test_fly_all_equals_flying_each_alone() -> None:
     """Flights sharing their stretch before the first action (rtl, replan at two margins)
     give exactly what each gives flown alone."""

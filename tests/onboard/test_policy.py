@@ -156,3 +156,21 @@ def test_a_mission_short_without_margin_triggers_before_rearming() -> None:
     assert d.action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
     assert d.action.request is not None
     assert d.action.request.fault_type is WireFaultType.RUL_SHORT
+
+
+def test_a_mission_past_the_power_deadline_triggers_a_replan() -> None:
+    """Energy and time cover the mission, but the pack will not deliver its hungriest leg after
+    600 s: the mission (1000 s) is acted on, and the GCS is offered 600 s, not 1500."""
+    h = replace(health(), power_deadline_s=600.0)
+    d = decide(PolicyState(), now_s=300.0, config=CONFIG, health=h)
+    assert d.action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
+    assert d.action.request is not None
+    assert d.action.request.remaining_flight_time_s == 600.0
+
+
+def test_the_power_deadline_does_not_strand_a_vehicle_on_its_way_home() -> None:
+    """The deadline is about the mission's legs, not the way home: while waiting for a plan, a
+    deadline shorter than the return does not end the hold by landing where the vehicle is."""
+    h = replace(health(home_s=90.0), power_deadline_s=30.0)
+    d = decide(waiting(), now_s=110.0, config=CONFIG, health=h)
+    assert d.action.kind is ActionKind.CONTINUE

@@ -6,7 +6,9 @@ import numpy as np
 
 from onboard.estimators.battery import CAP, RES, SOC, V1, BatteryEstimate
 from onboard.estimators.cell_model import NEW_CELL
-from onboard.estimators.rul import PowerProfile, predict_eod
+import math
+
+from onboard.estimators.rul import PowerProfile, power_deadline_s, predict_eod
 
 
 def _estimate(*, soc: float, cap_scale: float = 0.9, res_scale: float = 1.2) -> BatteryEstimate:
@@ -71,3 +73,27 @@ def test_same_seed_same_prediction() -> None:
     a = predict_eod(est, profile, rng=np.random.default_rng(9), draws=32)
     b = predict_eod(est, profile, rng=np.random.default_rng(9), draws=32)
     assert a == b
+
+
+def _burst_survives(est: BatteryEstimate, after_s: float, base_w: float, burst_w: float) -> bool:
+    profile = PowerProfile(durations_s=(after_s,), power_w=(base_w,), tail_power_w=burst_w)
+    eod = predict_eod(est, profile, rng=np.random.default_rng(0), draws=1, coarse_step_s=1.0)
+    return eod.time_left_s >= after_s + 30.0
+
+
+def test_power_deadline_is_the_last_moment_a_burst_can_still_be_delivered() -> None:
+    """After the deadline at cruise power the pack can no longer hold the burst for 30 s; just
+    before it, it can (fine steps re-check what the search found)."""
+    est = _estimate(soc=0.35, res_scale=1.3)
+    deadline = power_deadline_s(est, base_power_w=200.0, burst_power_w=300.0, burst_s=30.0,
+                                horizon_s=2000.0)
+    assert 0.0 < deadline < 2000.0
+    assert _burst_survives(est, deadline - 5.0, 200.0, 300.0)
+    assert not _burst_survives(est, deadline + 10.0, 200.0, 300.0)
+
+
+def test_no_power_deadline_when_the_burst_stays_deliverable() -> None:
+    """A modest burst on a well-charged pack: no deadline within the horizon."""
+    est = _estimate(soc=0.9)
+    assert math.isinf(power_deadline_s(est, base_power_w=250.0, burst_power_w=300.0,
+                                       burst_s=30.0, horizon_s=300.0))
