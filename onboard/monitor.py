@@ -103,6 +103,7 @@ class HealthMonitor:
         self.detector = FaultDetector(series_cells=series_cells, params=params,
                                       detector=detector_params)
         self._sample: TelemetrySample | None = None
+        self._burst_deadline_at_s = math.inf  # the last power deadline, in vehicle time
         self._speed_factor = 1.0
         self._parasitic_a = 0.0
         self._sensed = True
@@ -140,10 +141,12 @@ class HealthMonitor:
         base_w = (mission.energy_wh * 3600.0 / mission.flight_time_s
                   if mission.flight_time_s > 0 else profile.tail_power_w)
         # The deadline is when the piece must start; the plan may run on for the piece itself.
-        deadline = peak_s + power_deadline_s(
+        burst_in_s = power_deadline_s(
             self.battery.estimate, base_power_w=base_w,
             burst_power_w=peak_w * (1.0 + POWER_RESERVE_FRAC), burst_s=peak_s,
-            horizon_s=eod.time_left_s)
+            horizon_s=eod.time_left_s, guess_s=self._burst_deadline_at_s - now_s)
+        self._burst_deadline_at_s = now_s + burst_in_s
+        deadline = peak_s + burst_in_s
         return Assessment(time_s=now_s, battery=eod, mission=mission, wind=wind,
                           faults=self.detector.faults, speed_factor=self._speed_factor,
                           parasitic_power_w=amps * volts, power_scale=scale,

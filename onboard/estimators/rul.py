@@ -302,14 +302,17 @@ def _draw_states(mean: Array, cov: Array, rng: np.random.Generator, draws: int) 
 
 
 def power_deadline_s(estimate: BatteryEstimate, *, base_power_w: float, burst_power_w: float,
-                     burst_s: float, horizon_s: float, resolution_s: float = 2.0) -> float:
+                     burst_s: float, horizon_s: float, resolution_s: float = 4.0,
+                     guess_s: float | None = None, bracket_s: float = 12.0) -> float:
     """How long the pack can fly at ``base_power_w`` and still deliver ``burst_power_w`` for
     ``burst_s`` afterwards (the filter's mean state); inf if it still can after ``horizon_s``.
 
     Near empty, and sooner on a pack that lost a series cell, the power a pack can deliver falls
     off a cliff: an upwind leg or a landing that the energy left covers many times over can pull
     a cell to cut-off within seconds. The end of discharge under the mission's profile does not
-    show that margin; this deadline does.
+    show that margin; this deadline does. A bisection to ``resolution_s``; given ``guess_s`` (the
+    last assessment's answer, moved on by the time since) it first tries the ``bracket_s`` either
+    side of it, which is where the answer is while nothing changes but the clock.
     """
     def survives(after_s: float) -> bool:
         profile = PowerProfile(durations_s=(after_s,), power_w=(base_power_w,),
@@ -318,10 +321,19 @@ def power_deadline_s(estimate: BatteryEstimate, *, base_power_w: float, burst_po
                           horizon_s=after_s + burst_s)
         return not eod.reached_cutoff or eod.time_left_s >= after_s + burst_s
 
-    if not (math.isfinite(horizon_s) and horizon_s > 0) or survives(horizon_s):
+    if not (math.isfinite(horizon_s) and horizon_s > 0):
         return math.inf
-    lo, hi = 0.0, float(horizon_s)
-    if not survives(lo):
+    lo = hi = None
+    if guess_s is not None and math.isfinite(guess_s) and guess_s < horizon_s:
+        low, high = max(guess_s - bracket_s, 0.0), min(guess_s + bracket_s, horizon_s)
+        if not survives(high):
+            if low == 0.0 or survives(low):
+                lo, hi = low, high
+    if lo is None or hi is None:
+        if survives(horizon_s):
+            return math.inf
+        lo, hi = 0.0, float(horizon_s)
+    if lo == 0.0 and not survives(0.0):
         return 0.0
     while hi - lo > resolution_s:
         mid = 0.5 * (lo + hi)

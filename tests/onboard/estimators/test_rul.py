@@ -97,3 +97,14 @@ def test_no_power_deadline_when_the_burst_stays_deliverable() -> None:
     est = _estimate(soc=0.9)
     assert math.isinf(power_deadline_s(est, base_power_w=250.0, burst_power_w=300.0,
                                        burst_s=30.0, horizon_s=300.0))
+
+
+def test_a_good_guess_finds_the_same_deadline() -> None:
+    """Started from the last answer's bracket, the bisection lands within its resolution of the
+    full search; a wrong guess falls back to the full search."""
+    est = _estimate(soc=0.35, res_scale=1.3)
+    kwargs = dict(base_power_w=200.0, burst_power_w=300.0, burst_s=30.0, horizon_s=2000.0)
+    full = power_deadline_s(est, **kwargs)  # type: ignore[arg-type]
+    near = power_deadline_s(est, guess_s=full + 5.0, **kwargs)  # type: ignore[arg-type]
+    wrong = power_deadline_s(est, guess_s=full + 500.0, **kwargs)  # type: ignore[arg-type]
+    assert abs(near - full) <= 4.0 and abs(wrong - full) <= 4.0
