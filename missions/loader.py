@@ -242,7 +242,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         keep_originals_minus=keep,
         dwell_s=r.number("dwell_s", 90.0, min_value=0.0, max_value=3600.0),
         agent_margin_frac=r.number("agent_margin_frac", 0.05, min_value=0.0, max_value=0.5),
-        gcs_margin_frac=r.number("gcs_margin_frac", 0.30, min_value=0.0, max_value=0.5),
+        gcs_margin_frac=r.number("gcs_margin_frac", 0.08, min_value=0.0, max_value=0.5),
         round_trip_s=r.number("round_trip_s", 2.0, min_value=0.0, max_value=60.0),
         deadline_s=r.number("deadline_s", 1.5, min_value=0.05, max_value=600.0),
         max_replans=r.integer("max_replans", 2, min_value=0, max_value=20),

@@ -85,7 +85,7 @@ class ReplanSettings:
     keep_originals_minus: int | None = 1
     dwell_s: float = 90.0
     agent_margin_frac: float = 0.05
-    gcs_margin_frac: float = 0.30
+    gcs_margin_frac: float = 0.08
     round_trip_s: float = 2.0
     deadline_s: float = 1.5
     max_replans: int = 2
