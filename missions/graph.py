@@ -301,17 +301,6 @@ def _pair_segments(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.in
     return starts, ends, owner
 
 
-def flown_points(path: NDArray[np.float64], *, into_ground: bool, out_of_ground: bool
-                 ) -> NDArray[np.float64]:
-    """A leg's polyline as flown: a landing leg's last point repeated at the transit altitude
-    before it (down at the end), a take-off leg's first point at the cruise altitude after it."""
-    if into_ground:
-        return np.concatenate([path[:-1], [[*path[-1, :2], path[-2, 2]]], path[-1:]])
-    if out_of_ground:
-        return np.concatenate([path[:1], [[*path[0, :2], path[1, 2]]], path[1:]])
-    return path
-
-
 def build_paths(env: Environment, node_ids: tuple[str, ...],
                 positions_enu_m: NDArray[np.float64]) -> Paths:
     """Shortest obstacle-free paths between all ordered pairs of the given nodes.

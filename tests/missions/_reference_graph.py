@@ -15,8 +15,7 @@ from scipy.sparse.csgraph import shortest_path
 import missions.trajectory
 from missions.environment import Environment
 from missions.geometry import points_inside, segments_blocked
-from missions.graph import (VERTEX_CLEARANCE_M, Paths, UnreachableError, _path, flown_points,
-                            ground_nodes)
+from missions.graph import VERTEX_CLEARANCE_M, Paths, UnreachableError, _path, ground_nodes
 
 
 def _visibility_edges(points: NDArray[np.float64], polygons: list[NDArray[np.float64]]
@@ -37,6 +36,17 @@ def _visibility_edges(points: NDArray[np.float64], polygons: list[NDArray[np.flo
     w[ii[ok], jj[ok]] = np.maximum(length[ok], 1e-9)
     w[jj[ok], ii[ok]] = np.maximum(length[ok], 1e-9)
     return w
+
+
+def _flown_points(path: NDArray[np.float64], *, into_ground: bool, out_of_ground: bool
+                 ) -> NDArray[np.float64]:
+    """A leg's polyline as flown: a landing leg's last point repeated at the transit altitude
+    before it (down at the end), a take-off leg's first point at the cruise altitude after it."""
+    if into_ground:
+        return np.concatenate([path[:-1], [[*path[-1, :2], path[-2, 2]]], path[-1:]])
+    if out_of_ground:
+        return np.concatenate([path[:1], [[*path[0, :2], path[1, 2]]], path[1:]])
+    return path
 
 
 def reference_build_paths(env: Environment, node_ids: tuple[str, ...],
@@ -70,7 +80,7 @@ def reference_build_paths(env: Environment, node_ids: tuple[str, ...],
     for i in range(n):
         for j in range(n):
             if i != j:
-                pts = flown_points(_path(vertices, pred, pos, tuple(node_ids), i, j,
+                pts = _flown_points(_path(vertices, pred, pos, tuple(node_ids), i, j,
                                          ground=ground),
                                    into_ground=bool(ground[j]), out_of_ground=bool(ground[i]))
                 starts.append(pts[:-1])
