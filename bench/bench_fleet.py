@@ -225,7 +225,7 @@ def original_records(scenario_name: str, n: int, state_dir: Path) -> MissionReco
     prepared = prepare(original_mission(scenario), scenario, Flavour.PX4)
     store = MissionStore(state_dir)
     record = MissionRecord(system_id=1, flavour=Flavour.PX4, scenario=scenario.name,
-                           crc32=rows_crc32(list(prepared.rows)),
+                           crc32=rows_crc32(prepared.rows, Flavour.PX4),
                            waypoint_of_row=prepared.waypoint_of_row, reached_before=(),
                            kind="original", uploaded_unix_s=time.time())
     for k in range(1, n + 1):

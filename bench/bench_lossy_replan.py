@@ -173,7 +173,7 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
     store = MissionStore(state_dir)
     prepared = prepare(original_mission(scenario), scenario, Flavour.PX4)
     store.put(MissionRecord(system_id=1, flavour=Flavour.PX4, scenario=scenario.name,
-                            crc32=rows_crc32(list(prepared.rows)),
+                            crc32=rows_crc32(prepared.rows, Flavour.PX4),
                             waypoint_of_row=prepared.waypoint_of_row, reached_before=(),
                             kind="original", uploaded_unix_s=time.time()))
     daemon = GcsDaemon(router=router, scenario=scenario, plan_settings=plan_settings,
@@ -194,7 +194,7 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
                          observer=events.append, ready_timeout_s=20.0)
     endpoints = await build(sim_config)
     vehicle = endpoints[0].vehicle
-    allowed = {rows_crc32(list(prepared.rows))}  # the original and every plan made, complete
+    allowed = {rows_crc32(prepared.rows, Flavour.PX4)}  # the original and every plan made, complete
     stop = asyncio.Event()
     tasks = [asyncio.create_task(serve(sim_config, stop=stop, endpoints=endpoints)),
              asyncio.create_task(daemon.run()), asyncio.create_task(agent.run())]
@@ -211,7 +211,7 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
                 allowed.add(planned.crc32)
             if vehicle.rows is not last_rows:
                 last_rows = vehicle.rows
-                crc = rows_crc32(list(last_rows))
+                crc = rows_crc32(last_rows, Flavour.PX4)
             if vehicle.mode is FlightMode.MISSION:
                 level.checks += 1
                 if crc not in allowed:
@@ -308,7 +308,7 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
             else None
         await asyncio.sleep(0.05)
         trial.truth_crc_ok = (want is not None and vehicle.mode is FlightMode.MISSION
-                              and rows_crc32(list(vehicle.rows)) == want)
+                              and rows_crc32(vehicle.rows, Flavour.PX4) == want)
         trial.ok = trial.latency_s <= limit and trial.truth_crc_ok
         trial.outcome = "resumed" if trial.ok else (
             "late" if trial.latency_s > limit else "truth mismatch")

@@ -34,7 +34,7 @@ from campaigns.agent import Agent
 from campaigns.draws import Draw, base_scenario, scenario_for
 from campaigns.planner import PlannedMission, PlannerSettings, replan
 from campaigns.policies import CampaignPolicy, Response, respond, uses_agent
-from missions.items import ItemRow, rows_crc32
+from missions.items import Flavour, ItemRow, rows_crc32
 from missions.scenario import Scenario
 from mavlink_sim import FlightMode, Result, SimVehicle, world_for
 from mavlink_sim.plan import original_rows
@@ -248,7 +248,7 @@ class _Flight:
         self._answer(decide(agent.state, now_s=now, config=agent.config, status=status))
         if agent.state.phase is Phase.FETCHING:
             got = DownloadedMission(request_id=pending.request_id, item_count=len(v.rows),
-                                    mission_crc32=rows_crc32(list(v.rows)))
+                                    mission_crc32=rows_crc32(v.rows, Flavour.PX4))
             self._answer(decide(agent.state, now_s=now, config=agent.config, downloaded=got))
 
     def _answer(self, decision: Decision) -> None:

@@ -120,7 +120,7 @@ def replan(scenario: Scenario, req: ReplanRequestFields, *, position_enu_m: tupl
                               route_ids=route_ids(built, out), default_dwell_s=r.dwell_s)
     rows = tuple(mission_to_rows(planned.mission, Flavour.PX4))
     return PlannedMission(feasible=True, reward=out.reward, waypoints=out.waypoints, rows=rows,
-                          crc32=rows_crc32(list(rows)), limits=limits,
+                          crc32=rows_crc32(rows, Flavour.PX4), limits=limits,
                           generations=out.generations)
 
 

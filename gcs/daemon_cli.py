@@ -223,7 +223,7 @@ async def _upload(config: GcsConfig, args: argparse.Namespace, scenario: Scenari
                 system_id=args.vehicle, flavour=flavour,
                 target=Target(system_id=args.vehicle, component_id=vehicle.autopilot_component,
                               source_system=config.system_id,
-                              source_component=config.component_id,
+                              source_component=config.component_id, flavour=flavour,
                               timeouts=_timeouts(config)),
                 margin_frac=max(settings.margin_frac, scenario.replanning.agent_margin_frac))
         finally:

@@ -56,7 +56,7 @@ class VehicleEndpoint:
                                  system_id=system_id)
         self.missions = MissionServer(
             ServerConfig.for_flavour(flavour, system_id=system_id,
-                                     component_id=AUTOPILOT_COMPONENT),
+                                     component_id=AUTOPILOT_COMPONENT, home=vehicle.home),
             on_replaced=self._replaced)
         self._parsers = {id(link): new_parser() for link in links}
         if signing_key is not None:

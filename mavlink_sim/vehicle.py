@@ -15,6 +15,7 @@ import numpy as np
 
 from missions.graph import UnreachableError, build_paths
 from missions.items import ItemRow
+from missions.mission import GeoPoint
 from missions.performance import AIR_DENSITY_KG_M3, GRAVITY_M_S2, FlightCondition, hover_power_w
 from mavlink_sim.battery import endurance, step as step_pack
 from mavlink_sim.physics import (
@@ -97,6 +98,12 @@ class SimVehicle:
         self._home_lla = tuple(float(v) for v in world.env.to_geodetic(np.array(world.home_enu_m)))
 
     # --- inspection -------------------------------------------------------------------------
+    @property
+    def home(self) -> GeoPoint:
+        """Where the vehicle took off: what ArduPilot's mission row 0 reads back as."""
+        lat, lon, alt = self._home_lla
+        return GeoPoint(lat_deg=lat, lon_deg=lon, alt_amsl_m=alt)
+
     @property
     def airborne(self) -> bool:
         return not self.landed

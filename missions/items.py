@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import struct
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -17,6 +18,7 @@ import numpy as np
 
 from missions.commands import GLOBAL_FRAMES, LOCAL_FRAMES, MavCmd, MavFrame, MissionType
 from missions.mission import GeoPoint, Mission, MissionItem
+from missions.stored import ARDUPILOT_LOCATION_COMMANDS, ardupilot_altitude, canonical_rows
 
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 
@@ -114,6 +116,15 @@ def _shift_jumps(items: list[MissionItem], by: int) -> list[MissionItem]:
             and math.isfinite(it.param1) else it for it in items]
 
 
+def _for_ardupilot(item: MissionItem) -> MissionItem:
+    """ArduPilot stores whole centimetres by truncation: send an altitude that keeps its own."""
+    from dataclasses import replace
+
+    if item.command in ARDUPILOT_LOCATION_COMMANDS and item.frame in GLOBAL_FRAMES:
+        return replace(item, z=ardupilot_altitude(item.z))
+    return item
+
+
 def mission_to_rows(mission: Mission, flavour: Flavour | str = Flavour.PX4) -> list[ItemRow]:
     """The rows to upload. ArduPilot needs a home (seq 0); an empty mission is no rows.
 
@@ -129,6 +140,8 @@ def mission_to_rows(mission: Mission, flavour: Flavour | str = Flavour.PX4) -> l
         if mission.home is None:
             raise ValueError("the ArduPilot flavour keeps home at seq 0: the mission needs a home")
         items.insert(0, home_item(mission.home))
+    if flavour is Flavour.ARDUPILOT:
+        items = [_for_ardupilot(it) for it in items]
     return [item_to_row(it, seq=i, mission_type=mission.mission_type) for i, it in enumerate(items)]
 
 
@@ -162,14 +175,22 @@ def _row_key(row: ItemRow) -> bytes:
     )
 
 
-def rows_crc32(rows: list[ItemRow]) -> int:
-    """CRC32 (zlib) of the rows as uploaded, in seq order.
+def same_mission(a: Sequence[ItemRow], b: Sequence[ItemRow], flavour: Flavour | str) -> bool:
+    """True when an autopilot of ``flavour`` keeps the same mission for both lists of rows."""
+    flavour = Flavour(flavour)
+    return canonical_rows(list(a), flavour.value) == canonical_rows(list(b), flavour.value)
 
-    Each row contributes the little-endian packing of (seq u16, frame u8, command u16,
-    autocontinue u8, param1-4 f32, x i32, y i32, z f32, mission_type u8). ``current`` is left out
-    because the vehicle moves it as it flies. Both the GCS and the agent compute it this way.
+
+def rows_crc32(rows: Sequence[ItemRow], flavour: Flavour | str) -> int:
+    """CRC32 (zlib) of what an autopilot of ``flavour`` keeps of the rows, in seq order.
+
+    Each row contributes the UTF-8 ``repr`` of its canonical form (``missions.stored``): the
+    command, frame class, position as int 1e-7 degrees, altitude in cm and the params that
+    flavour stores. ``current`` is left out because the vehicle moves it as it flies. The GCS
+    computes it over the rows it uploads and the agent over the rows it downloads; both agree
+    whenever the autopilot kept the mission.
     """
     crc = 0
-    for row in sorted(rows, key=lambda r: r.seq):
-        crc = zlib.crc32(_row_key(row), crc)
+    for key in canonical_rows(list(rows), Flavour(flavour).value):
+        crc = zlib.crc32(repr(key).encode(), crc)
     return crc & 0xFFFFFFFF

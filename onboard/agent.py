@@ -165,6 +165,11 @@ class OnboardAgent:
                        state.time_s, state.mode, phase,
                        self.mission.count if self.mission else 0)
 
+    def _flavour(self) -> str:
+        """The autopilot's mission flavour (known once the link is ready)."""
+        autopilot = self.link.state().autopilot
+        return (autopilot or Autopilot.PX4).value
+
     async def _load_mission(self) -> VehicleMission | None:
         rows = await self.link.download_mission()
         home = self.link.home
@@ -174,11 +179,11 @@ class OnboardAgent:
         # restart), not necessarily at the item before it (a replanned mission's first leg).
         here = self._sample.position_enu_m if self._sample is not None else None
         seq = max(self.link.state().mission_seq, 0)
-        mission = vehicle_mission(rows, home, self.params, gcs_budgets=budgets,
-                                  resume_seq=seq, resume_from_enu_m=here)
+        mission = vehicle_mission(rows, home, self.params, flavour=self._flavour(),
+                                  gcs_budgets=budgets, resume_seq=seq, resume_from_enu_m=here)
         if self._budgets is not None and self._budgets.mission_crc32 != mission.crc32:
-            mission = vehicle_mission(rows, home, self.params, resume_seq=seq,
-                                      resume_from_enu_m=here)
+            mission = vehicle_mission(rows, home, self.params, flavour=self._flavour(),
+                                      resume_seq=seq, resume_from_enu_m=here)
         self._install(mission)
         return mission
 
@@ -314,7 +319,7 @@ class OnboardAgent:
                 request_id=action.request_id, item_count=-1, mission_crc32=0))
             return
         assert home is not None
-        mission = vehicle_mission(rows, home, self.params)
+        mission = vehicle_mission(rows, home, self.params, flavour=self._flavour())
         self._fetched = mission
         await self._decide(self.link.state().time_s, downloaded=DownloadedMission(
             request_id=action.request_id, item_count=mission.count,
@@ -330,7 +335,8 @@ class OnboardAgent:
         # The new mission is flown from the hover point: its first leg is costed (model leg
         # budgets, the speed-loss cruise gate's track) from there, not from home.
         here = self._sample.position_enu_m if self._sample is not None else None
-        self._install(vehicle_mission(self._fetched.rows, home, self.params, resume_seq=seq,
+        self._install(vehicle_mission(self._fetched.rows, home, self.params,
+                                      flavour=self._flavour(), resume_seq=seq,
                                       resume_from_enu_m=here))
         self._emit("verified", f"items={action.item_count} crc32={action.mission_crc32:08x}",
                    request_id=action.request_id)
@@ -360,7 +366,7 @@ class OnboardAgent:
             home = self.link.home
             assert home is not None
             self._install(vehicle_mission(self.mission.rows, home, self.params,
-                                          gcs_budgets=budgets.legs,
+                                          flavour=self._flavour(), gcs_budgets=budgets.legs,
                                           resume_seq=self.mission.resume_seq,
                                           resume_from_enu_m=self.mission.resume_from_enu_m))
             return

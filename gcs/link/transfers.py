@@ -1,8 +1,10 @@
 """The mission-protocol machines of missions/mavlink driven over a Router on wall time.
 
-Every upload is verified by readback: the vehicle's mission is downloaded again and compared row
-for row (NaN-aware) and by CRC32. An upload whose final ACK was lost (outcome unknown) is
-settled by that same readback instead of being repeated blindly.
+Every upload is verified by readback: the vehicle's mission is downloaded again and compared,
+row for row, in the canonical form of what the target's autopilot flavour keeps
+(``missions.stored``), which the CRC32 reported to the agent covers too. An upload whose final
+ACK was lost (outcome unknown) is settled by that same readback instead of being repeated
+blindly.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gcs.link.router import Router
-from missions.items import ItemRow, rows_crc32
+from missions.items import Flavour, ItemRow, rows_crc32, same_mission
 from missions.mavlink.mission_client import DownloadClient, UploadClient
 from missions.mavlink.transfer import Failed, ProtocolTimeouts, Succeeded, TransferResult
 
@@ -51,6 +53,7 @@ class Target:
     component_id: int
     source_system: int
     source_component: int
+    flavour: Flavour
     timeouts: ProtocolTimeouts = field(default_factory=ProtocolTimeouts)
 
 
@@ -100,16 +103,12 @@ async def download(router: Router, target: Target) -> TransferResult:
         return await _drive(router, _download_client(target), target)
 
 
-def _same(a: Sequence[ItemRow], b: Sequence[ItemRow]) -> bool:
-    return len(a) == len(b) and all(x.same_content(y) for x, y in zip(a, b))
-
-
 async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Target, *,
                           attempts: int = 2) -> VerifiedUpload:
     """Upload, read back, compare; repeat the whole transfer up to ``attempts`` times."""
     loop = asyncio.get_running_loop()
     rows = tuple(rows)
-    want_crc = rows_crc32(list(rows))
+    want_crc = rows_crc32(rows, target.flavour)
     last = "no attempt made"
     failure: Failed | None = None
     async with router.lock_for(target.system_id):
@@ -127,10 +126,12 @@ async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Targe
                 failure, last = back, f"readback: {back.describe()}"
                 log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
                 continue
-            if _same(back.rows, rows) and back.crc32 == want_crc:
+            got_crc = rows_crc32(back.rows, target.flavour)
+            if same_mission(back.rows, rows, target.flavour):
                 return VerifiedUpload(rows=rows, crc32=want_crc, attempts=attempt,
                                       upload_s=t1 - t0, readback_s=t2 - t1)
-            last = (f"readback differs: {back.count} rows crc {back.crc32:08x}, "
+            last = (f"readback differs ({target.flavour.value}): {back.count} rows crc "
+                    f"{got_crc:08x}, "
                     f"sent {len(rows)} rows crc {want_crc:08x}")
             log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
     raise UploadError(last, failure=failure)

@@ -193,7 +193,7 @@ def run_job(job: PlanJob, search_until_s: float | None = None,
     return JobResult(
         system_id=job.system_id, request_id=job.request_id, feasible=outcome.feasible,
         fallback=outcome.fallback, reward=outcome.reward, route_ids=ids,
-        waypoints=outcome.waypoints, flavour=job.flavour, rows=rows, crc32=rows_crc32(list(rows)),
+        waypoints=outcome.waypoints, flavour=job.flavour, rows=rows, crc32=rows_crc32(rows, job.flavour),
         waypoint_of_row=owners, reached=job.reached, limits=outcome.limits,
         resources_used=outcome.resources_used, build_s=t1 - t0, search_s=t2 - t1,
         convert_s=t3 - t2, generations=outcome.generations,

@@ -46,7 +46,7 @@ class Uploader:
         compid = vehicle.autopilot_component if vehicle is not None else 1
         target = Target(system_id=result.system_id, component_id=compid,
                         source_system=self.own[0], source_component=self.own[1],
-                        timeouts=self.timeouts)
+                        flavour=result.flavour, timeouts=self.timeouts)
         try:
             done = await upload_verified(self.router, result.rows, target)
         except UploadError as exc:

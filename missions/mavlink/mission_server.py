@@ -4,7 +4,12 @@ Pure state machine, driven like the clients: ``on_message(msg, now_s)`` for ever
 message, ``on_tick(now_s)`` periodically; both return the messages to send. Downloads are served
 statelessly from the stored rows (any number of clients at once); an upload is one transaction
 with one client at a time, and the stored rows change only when its last item has arrived, so an
-abandoned or cancelled upload leaves the old mission in place. Items are stored verbatim.
+abandoned or cancelled upload leaves the old mission in place. With a flavour
+(``ServerConfig.for_flavour``, as the simulator runs it) items are stored as an autopilot of
+that flavour stores them (``missions.stored.stored_row``: params it does not use zeroed,
+altitude to its precision, its frame numbering) and ArduPilot's row 0 reads back as the
+vehicle's home, so clients meet the same loss as on a real vehicle; without one they are stored
+verbatim (the protocol alone, for tests of the transfer machines).
 """
 
 from __future__ import annotations
@@ -14,10 +19,12 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 from missions.errors import MissionsError
-from missions.items import Flavour, ItemRow
+from missions.items import Flavour, ItemRow, home_item, item_to_row
+from missions.mission import GeoPoint
 from missions.mavlink import codec
 from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message, Received
 from missions.mavlink.transfer import MissionResult, ProtocolTimeouts
+from missions.stored import stored_row
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -25,11 +32,15 @@ class ServerConfig:
     """Who the server is and how it behaves.
 
     ``legacy_mission_request``: answer the deprecated MISSION_REQUEST with MISSION_ITEM, as
-    ArduPilot does; otherwise refuse it with ACK UNSUPPORTED, as PX4 does.
+    ArduPilot does; otherwise refuse it with ACK UNSUPPORTED, as PX4 does. ``flavour``: how
+    items are stored (None: verbatim); ``home``: what ArduPilot's mission row 0 reads back as
+    (the row uploaded there when None).
     """
 
     system_id: int = 1
     component_id: int = 1
+    flavour: Flavour | None = None
+    home: GeoPoint | None = None
     legacy_mission_request: bool = False
     max_items: int = 1000
     timeouts: ProtocolTimeouts = field(default_factory=ProtocolTimeouts)
@@ -46,7 +57,9 @@ class ServerConfig:
 
     @classmethod
     def for_flavour(cls, flavour: Flavour | str, **kwargs: object) -> ServerConfig:
-        return cls(legacy_mission_request=Flavour(flavour) is Flavour.ARDUPILOT, **kwargs)  # type: ignore[arg-type]
+        flavour = Flavour(flavour)
+        return cls(flavour=flavour, legacy_mission_request=flavour is Flavour.ARDUPILOT,
+                   **kwargs)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -104,7 +117,18 @@ class MissionServer:
         if int(mission_type) not in MISSION_TYPES:
             allowed = sorted(MISSION_TYPES)
             raise MissionsError(f"mission_type: not one of {allowed} (got {mission_type!r})")
-        self._stored[int(mission_type)] = tuple(rows)
+        self._stored[int(mission_type)] = self._as_stored(int(mission_type), rows)
+
+    def _as_stored(self, mission_type: int, rows: tuple[ItemRow, ...] | list[ItemRow]
+                   ) -> tuple[ItemRow, ...]:
+        flavour = self.config.flavour
+        if flavour is None:
+            return tuple(rows)
+        kept = [stored_row(r, flavour) for r in rows]
+        home = self.config.home
+        if flavour is Flavour.ARDUPILOT and mission_type == 0 and kept and home is not None:
+            kept[0] = stored_row(item_to_row(home_item(home), seq=0), flavour)
+        return tuple(kept)
 
     # --- the protocol -----------------------------------------------------------------------
     def on_message(self, msg: Received, now_s: float) -> list[Message]:
@@ -185,7 +209,7 @@ class MissionServer:
             return [self._request(up)]
         self._upload = None
         self._last_commit = (who, mission_type, up.count)
-        self._replace(mission_type, tuple(up.rows), who, now_s)
+        self._replace(mission_type, self._as_stored(mission_type, up.rows), who, now_s)
         return self._ack(who, MissionResult.ACCEPTED, mission_type)
 
     def _on_request_list(self, msg: Received, now_s: float) -> list[Message]:

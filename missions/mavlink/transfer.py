@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 
-from missions.items import ItemRow, rows_crc32
+from missions.items import ItemRow
 
 
 class MissionResult(IntEnum):
@@ -79,10 +79,6 @@ class Succeeded:
     @property
     def count(self) -> int:
         return len(self.rows)
-
-    @property
-    def crc32(self) -> int:
-        return rows_crc32(list(self.rows))
 
     def unwrap(self) -> tuple[ItemRow, ...]:
         return self.rows

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from missions.commands import MavCmd, MavFrame
-from missions.items import ItemRow, row_to_item, rows_crc32
+from missions.items import Flavour, ItemRow, row_to_item, rows_crc32
 from missions.performance import FlightCondition, PerformanceParams, hover_power_w, segment_resources
 from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
 from onboard.link.assembler import Home
@@ -92,11 +92,12 @@ def model_budgets(items: Sequence[MissionItemPlan], launch_enu_m: tuple[float, f
 
 
 def vehicle_mission(rows: Sequence[ItemRow], home: Home, params: PerformanceParams, *,
-                    gcs_budgets: tuple[LegBudget, ...] | None = None, resume_seq: int = 0,
+                    flavour: Flavour | str, gcs_budgets: tuple[LegBudget, ...] | None = None, resume_seq: int = 0,
                     resume_from_enu_m: tuple[float, float, float] | None = None
                     ) -> VehicleMission:
     """The mission as downloaded; ``resume_from_enu_m``: where leg ``resume_seq`` starts (the
-    hover point of a replan, the vehicle's position on a restart), home when None."""
+    hover point of a replan, the vehicle's position on a restart), home when None. The CRC32 is
+    of what an autopilot of ``flavour`` keeps (``missions.items.rows_crc32``)."""
     rows = tuple(sorted(rows, key=lambda r: r.seq))
     items = item_plans(rows, home)
     launch = (0.0, 0.0, 0.0)
@@ -104,6 +105,6 @@ def vehicle_mission(rows: Sequence[ItemRow], home: Home, params: PerformancePara
     budgets = gcs_budgets if use_gcs and gcs_budgets is not None else (
         model_budgets(items, launch, params, resume_seq=resume_seq,
                       resume_from_enu_m=resume_from_enu_m) if items else ())
-    return VehicleMission(rows=rows, crc32=rows_crc32(list(rows)), items=items,
+    return VehicleMission(rows=rows, crc32=rows_crc32(rows, flavour), items=items,
                           launch_enu_m=launch, budgets=budgets, budgets_from_gcs=use_gcs,
                           resume_seq=resume_seq, resume_from_enu_m=resume_from_enu_m)

@@ -3,7 +3,9 @@
 Identity: the vehicle's sysid, compid 191 (MAV_COMP_ID_ONBOARD_COMPUTER), a 1 Hz heartbeat as
 MAV_TYPE_ONBOARD_CONTROLLER. Telemetry becomes TelemetrySamples; REPLAN_STATUS and complete
 LEG_BUDGETS become events (each LEG_BUDGETS chunk is acknowledged on the link it came in on).
-Without ``--gcs`` replan messages reach the GCS through the vehicle's router.
+Without ``--gcs`` replan messages reach the GCS through the vehicle's router. The telemetry the
+monitor needs is asked for with SET_MESSAGE_INTERVAL (``onboard.link.streams``), since ArduPilot
+streams nothing until asked.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from onboard.link.budgets import BudgetsAssembler
 from onboard.link.commands import CommandSender, CommandTimeouts
 from onboard.link.connection import Connection, LinkError
 from onboard.link.modes import Mode, set_mode_params
+from onboard.link.streams import StreamRequests
 from onboard.policy import ReplanRequestFields, ReplanStatus, StatusState
 from onboard.telemetry import TelemetrySample
 
@@ -35,6 +38,8 @@ MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_REQUEST_MESSAGE = 512
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+STREAM_CHECK_S = 0.5
 HOME_POSITION_ID = 242
 MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK",
                               "MISSION_REQUEST", "MISSION_REQUEST_INT"})
@@ -74,6 +79,7 @@ class MavlinkVehicleLink:
         self._ready = asyncio.Event()
         self._current_waiters: list[tuple[int, asyncio.Future[None]]] = []
         self._last_total = -1
+        self._streams = StreamRequests()
 
     # --- the VehicleLink protocol ------------------------------------------------------------
     @property
@@ -93,6 +99,7 @@ class MavlinkVehicleLink:
                     tg.create_task(self.gcs.run())
                 tg.create_task(self._heartbeats())
                 tg.create_task(self._resend_requests())
+                tg.create_task(self._request_streams())
         finally:
             self.close()
 
@@ -225,6 +232,7 @@ class MavlinkVehicleLink:
         if kind == "COMMAND_ACK":
             self._commands.on_ack(msg)
             return
+        self._streams.seen(kind, asyncio.get_running_loop().time())
         sample = self._telemetry.on_message(msg)
         if kind == "MISSION_CURRENT":
             self._on_mission_current()
@@ -302,6 +310,19 @@ class MavlinkVehicleLink:
                         MAV_STATE_ACTIVE))
             next_at += HEARTBEAT_S  # from the previous slot, so the period does not drift
             await asyncio.sleep(max(next_at - loop.time(), 0.0))
+
+    async def _request_streams(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            await asyncio.sleep(STREAM_CHECK_S)
+            if self._telemetry.autopilot is None:
+                continue  # nobody to ask yet
+            for want in self._streams.due(loop.time()):
+                self.vehicle.send(self.vehicle.mav.command_long_encode(
+                    self._sysid, AUTOPILOT_COMPONENT, MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                    want.message_id, want.interval_us, 0, 0, 0, 0, 0))
+                log.debug("event=stream_requested message=%d interval_us=%.0f",
+                          want.message_id, want.interval_us)
 
     async def _resend_requests(self) -> None:
         loop = asyncio.get_running_loop()

@@ -18,7 +18,7 @@ from gcs.services.original import original_mission, prepare
 from gcs.services.preflight import preflight, wait_for_vehicle
 from gcs.services.store import MissionStore
 from missions.geo import geodetic_to_enu
-from missions.items import Flavour, ItemRow, f32, mission_to_rows
+from missions.items import Flavour, ItemRow, f32, mission_to_rows, rows_crc32, same_mission
 from missions.plan_items import plan_to_mission
 from missions.scenario import Scenario
 from missions.trajectory import environment_nodes
@@ -68,7 +68,7 @@ async def upload_original(daemon: GcsDaemon, scenario: Scenario, *, system_id: i
     await preflight(daemon.router, registry=daemon.registry, store=store, prepared=prepared,
                     scenario_name=scenario.name, system_id=system_id, flavour=flavour,
                     target=Target(system_id=system_id, component_id=1, source_system=255,
-                                  source_component=190),
+                                  source_component=190, flavour=flavour),
                     margin_frac=0.08)
 
 
@@ -110,8 +110,8 @@ def test_request_ends_with_the_plan_on_the_vehicle(
         stored = vehicle.stored()
         want = expected_rows(default_scenario, req, result.route_ids, 3, flavour)
         assert len(stored) == len(want) == final.msg.item_count
-        assert all(a.same_content(b) for a, b in zip(stored, want))
-        assert final.msg.mission_crc32 == result.crc32
+        assert same_mission(stored, want, flavour)
+        assert final.msg.mission_crc32 == result.crc32 == rows_crc32(stored, flavour)
         assert math.isclose(final.msg.reward, result.reward, rel_tol=1e-6)
         states = [h.msg.state for h in agent.statuses_for(1)]
         assert states[:2] == [ReplanState.RECEIVED, ReplanState.PLANNING]
@@ -225,7 +225,7 @@ def test_gcs_upload_puts_the_original_mission_and_sends_leg_budgets(
         stored = vehicle.stored()
     assert code == 0
     assert len(stored) == len(prepared.rows)
-    assert all(a.same_content(b) for a, b in zip(stored, prepared.rows))
+    assert same_mission(stored, prepared.rows, Flavour.PX4)
     crc = MissionStore(tmp_path).get(1)
     assert crc is not None and crc.kind == "original"
     legs = sorted({m.leg_index_start: m for m in agent.budgets}.values(),

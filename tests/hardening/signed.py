@@ -14,7 +14,7 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil  # noqa: E402
 
-from missions.items import ItemRow, rows_crc32  # noqa: E402
+from missions.items import Flavour, ItemRow, rows_crc32  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.mission_client import UploadClient  # noqa: E402
 from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
@@ -121,7 +121,7 @@ def renumbered(rows: tuple[ItemRow, ...]) -> tuple[ItemRow, ...]:
 
 def crc(rows: tuple[ItemRow, ...] | list[ItemRow]) -> tuple[int, int]:
     """(count, CRC32) of rows: NaN-safe identity, what the agent checks before flying them."""
-    return len(rows), rows_crc32(list(rows))
+    return len(rows), rows_crc32(rows, Flavour.PX4)
 
 
 def refusals(records: list[logging.LogRecord], name: str, reason: str | None = None) -> int:

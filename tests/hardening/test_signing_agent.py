@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from missions.items import ItemRow, rows_crc32
+from missions.items import Flavour, ItemRow, rows_crc32
 from missions.mavlink.mission_client import DownloadClient
 from onboard.link.modes import Mode
 from onboard.policy import ActionKind, StatusState
@@ -49,7 +49,7 @@ def _answer(kind: str | None) -> GcsPlay:
         def status(mav: Any) -> Any:
             return mav.replan_status_encode(1, 191, request.request_id,
                                             int(StatusState.UPLOADED), len(rows),
-                                            rows_crc32(list(rows)), 42.0, 0)
+                                            rows_crc32(rows, Flavour.PX4), 42.0, 0)
         if kind is None:
             gcs.mav.send(status(gcs.mav))
             return

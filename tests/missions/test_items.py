@@ -43,26 +43,44 @@ def test_ardupilot_keeps_home_at_seq_zero() -> None:
 
 @pytest.mark.parametrize("flavour", list(Flavour))
 def test_rows_round_trip(flavour: Flavour) -> None:
-    """Mission -> rows -> mission keeps every item within degE7 and float32, NaN included."""
+    """Mission -> rows -> mission keeps every item within degE7 and float32 (ArduPilot: within
+    the quarter centimetre its altitudes are sent at), NaN included."""
+    alt_tol_m = 0.003 if flavour is Flavour.ARDUPILOT else 1e-5
     m = _mission()
     back = rows_to_mission(mission_to_rows(m, flavour), flavour)
     assert len(back.items) == len(m.items)
     for a, b in zip(m.items, back.items):
         assert a.command == b.command and a.frame == b.frame
         assert b.x == pytest.approx(a.x, abs=1e-7) and b.y == pytest.approx(a.y, abs=1e-7)
-        assert (math.isnan(a.z) and math.isnan(b.z)) or b.z == pytest.approx(a.z, abs=1e-5)
+        assert (math.isnan(a.z) and math.isnan(b.z)) or b.z == pytest.approx(a.z, abs=alt_tol_m)
         assert math.isnan(b.param4) == math.isnan(a.param4)
 
 
-def test_crc_changes_with_any_field_and_ignores_current() -> None:
-    """The CRC32 moves when an item changes and not when only the current flag moves."""
-    rows = mission_to_rows(_mission())
-    base = rows_crc32(rows)
+@pytest.mark.parametrize("flavour", list(Flavour))
+def test_crc_ignores_the_current_flag(flavour: Flavour) -> None:
+    """The vehicle moves ``current`` as it flies; the CRC32 does not follow it."""
     from dataclasses import replace
-    moved = [replace(rows[0], current=0), replace(rows[1], current=1), rows[2]]
-    assert rows_crc32(moved) == base
-    changed = [rows[0], rows[1], replace(rows[2], x=rows[2].x + 1)]
-    assert rows_crc32(changed) != base
+    rows = mission_to_rows(_mission(), flavour)
+    moved = [replace(r, current=1 - r.current) for r in rows]
+    assert rows_crc32(moved, flavour) == rows_crc32(rows, flavour)
+
+
+@pytest.mark.parametrize("flavour", list(Flavour))
+def test_crc_changes_with_a_moved_position(flavour: Flavour) -> None:
+    """One item 1e-7 degrees further north is another mission."""
+    from dataclasses import replace
+    rows = mission_to_rows(_mission(), flavour)
+    changed = [*rows[:-1], replace(rows[-1], x=rows[-1].x + 1)]
+    assert rows_crc32(changed, flavour) != rows_crc32(rows, flavour)
+
+
+def test_ardupilot_altitude_survives_truncation_to_whole_cm() -> None:
+    """ArduPilot truncates altitude to whole cm; the rows it is sent keep their own cm."""
+    mission = Mission(home=HOME, items=tuple(
+        waypoint(lat_deg=47.3978, lon_deg=8.5456, alt_rel_m=cm / 100.0) for cm in range(-300, 9000, 7)))
+    rows = mission_to_rows(mission, Flavour.ARDUPILOT)[1:]
+    stored_cm = [math.trunc(float(np.float32(r.z) * np.float32(100.0))) for r in rows]
+    assert stored_cm == list(range(-300, 9000, 7))
 
 
 def test_positional_item_with_nan_latitude_is_refused() -> None:

@@ -159,7 +159,7 @@ def _run(body: Callable[[Run], Awaitable[None]], *, link: FakeLink | None = None
 def test_start_downloads_the_vehicle_mission() -> None:
     """The agent's mission is the vehicle's, with model budgets until the GCS sends some."""
     async def body(r: Run) -> None:
-        assert r.agent.mission is not None and r.agent.mission.crc32 == rows_crc32(list(ROWS))
+        assert r.agent.mission is not None and r.agent.mission.crc32 == rows_crc32(ROWS, Flavour.PX4)
         assert not r.agent.mission.budgets_from_gcs and r.agent.monitor is not None
     _run(body)
 
@@ -214,7 +214,7 @@ def test_a_verified_upload_resumes_the_new_mission() -> None:
         r.link.rows = REPLANNED
         r.link.event_q.put_nowait(ReplanStatus(
             request_id=request.request_id, state=StatusState.UPLOADED,
-            item_count=len(REPLANNED), mission_crc32=rows_crc32(list(REPLANNED))))
+            item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
         await r.settle()
         assert r.link.currents == [0] and r.link.commands[-1][0] is Mode.MISSION
         assert r.agent.mission is not None and r.agent.mission.count == len(REPLANNED)
@@ -231,7 +231,7 @@ async def _hold_at_hover_point_then_resume(r: Run) -> None:
     r.link.rows = REPLANNED
     r.link.event_q.put_nowait(ReplanStatus(
         request_id=request.request_id, state=StatusState.UPLOADED,
-        item_count=len(REPLANNED), mission_crc32=rows_crc32(list(REPLANNED))))
+        item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
     await r.settle()
     assert r.kinds("verified"), "the replanned mission was not resumed"
 
@@ -278,7 +278,7 @@ def _answer_then_expect_rtl(status: Callable[[int], ReplanStatus]) -> None:
         await r.settle()
         assert r.link.commands[-1][0] is Mode.RTL and r.link.cancelled >= 1
         assert r.agent.policy.phase is Phase.RETURNING
-        assert r.agent.mission is not None and r.agent.mission.crc32 == rows_crc32(list(ROWS))
+        assert r.agent.mission is not None and r.agent.mission.crc32 == rows_crc32(ROWS, Flavour.PX4)
     _run(body)
 
 
@@ -286,14 +286,14 @@ def test_a_crc_that_does_not_match_the_vehicle_leads_to_rtl() -> None:
     """The mission read back differs from what the GCS says it uploaded: refused, RTL."""
     _answer_then_expect_rtl(lambda rid: ReplanStatus(
         request_id=rid, state=StatusState.UPLOADED, item_count=len(REPLANNED),
-        mission_crc32=rows_crc32(list(REPLANNED)) ^ 1))
+        mission_crc32=rows_crc32(REPLANNED, Flavour.PX4) ^ 1))
 
 
 def test_a_status_for_another_request_leads_to_rtl() -> None:
     """An UPLOADED that answers a different request id is not trusted: RTL."""
     _answer_then_expect_rtl(lambda rid: ReplanStatus(
         request_id=rid + 1, state=StatusState.UPLOADED, item_count=len(REPLANNED),
-        mission_crc32=rows_crc32(list(REPLANNED))))
+        mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
 
 
 def test_no_plan_leads_to_rtl() -> None:
@@ -361,7 +361,7 @@ def test_leg_budgets_for_the_mission_on_board_replace_the_model() -> None:
     """LEG_BUDGETS with the mission's CRC32 become its budgets."""
     async def body(r: Run) -> None:
         legs = tuple(LegBudget(time_s=10.0, energy_wh=0.5) for _ in ROWS)
-        r.link.event_q.put_nowait(MissionBudgets(mission_crc32=rows_crc32(list(ROWS)),
+        r.link.event_q.put_nowait(MissionBudgets(mission_crc32=rows_crc32(ROWS, Flavour.PX4),
                                                  legs=legs, margin_frac=0.08))
         await r.settle()
         assert r.agent.mission is not None and r.agent.mission.budgets_from_gcs

@@ -11,14 +11,14 @@ import pytest
 from gcs.link import Dispatcher, MavLink, Router, Target, UploadError, upload_verified
 from gcs.link.connection import check_url
 from gcs.services.original import original_mission
-from missions.items import Flavour, mission_to_rows
+from missions.items import Flavour, mission_to_rows, same_mission
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 from tests.gcs.fakes import FakeVehicle, endpoints, free_udp_port, wait_until
 
 FAST = ProtocolTimeouts(ack_timeout_s=0.2, item_timeout_s=0.05, max_retries=2)
 TARGET = Target(system_id=1, component_id=1, source_system=255, source_component=190,
-                timeouts=FAST)
+                flavour=Flavour.PX4, timeouts=FAST)
 
 
 async def _with_router(port: int, body: Any) -> Any:
@@ -49,7 +49,7 @@ def test_upload_is_verified_by_readback(default_scenario: Scenario) -> None:
         done = asyncio.run(_with_router(port, lambda r: upload_verified(r, rows, TARGET)))
         stored = vehicle.stored()
     assert done.attempts == 1 and len(stored) == len(rows)
-    assert all(a.same_content(b) for a, b in zip(stored, rows))
+    assert same_mission(stored, rows, Flavour.PX4)
 
 
 @pytest.mark.integration

@@ -19,7 +19,7 @@ os.environ["MAVLINK20"] = "1"
 import pytest
 from pymavlink import mavutil
 
-from missions.items import ItemRow
+from missions.items import Flavour, ItemRow, same_mission
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.dialect import mavlink_for
 from missions.mavlink.mission_server import MissionServer
@@ -99,13 +99,13 @@ async def _upload_then_download(port: int, rows: list[ItemRow]) -> list[object]:
 
 
 def test_mavsdk_upload_and_download_round_trip(vehicle: tuple[Vehicle, int]) -> None:
-    """MAVSDK MissionRaw uploads rows our server stores verbatim, and downloads them back."""
+    """MAVSDK MissionRaw uploads rows our server keeps as PX4 does, and downloads them back."""
     v, port = vehicle
     rows = make_rows(5)
     got = asyncio.run(asyncio.wait_for(_upload_then_download(port, rows), timeout=20))
     stored = v.server.stored()
     assert len(stored) == len(rows)
-    assert all(a.same_content(b) for a, b in zip(stored, rows, strict=True))
+    assert same_mission(stored, rows, Flavour.PX4)
     assert [g.seq for g in got] == [r.seq for r in rows]  # type: ignore[attr-defined]
     assert [g.x for g in got] == [r.x for r in rows]  # type: ignore[attr-defined]
     assert math.isnan(got[0].param4)  # type: ignore[attr-defined]

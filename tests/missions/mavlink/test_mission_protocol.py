@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from missions.commands import MissionType
-from missions.items import ItemRow, rows_crc32
+from missions.items import Flavour, ItemRow, rows_crc32
 from missions.mavlink.mission_client import ClearClient, DownloadClient, UploadClient
 from missions.mavlink.mission_server import MissionServer
 from missions.mavlink.transfer import Failed, FailureReason, MissionResult, Stage, Succeeded
@@ -76,7 +76,7 @@ def test_complete_upload_replaces_the_mission(
     assert same(server.stored(MissionType.MISSION), new_rows)
     assert [e.mission_type for e in events.events] == [MissionType.MISSION]
     assert (events.events[0].source_system, events.events[0].source_component) == GCS
-    assert client.result.crc32 == rows_crc32(new_rows)
+    assert rows_crc32(client.result.rows, Flavour.PX4) == rows_crc32(new_rows, Flavour.PX4)
     assert not server.busy
 
 
@@ -223,7 +223,7 @@ def test_nan_params_survive_upload_and_download_bit_for_bit(
                 == _bits32(getattr(stored, name))
                 == _bits32(getattr(got, name))
             )
-    assert rows_crc32(list(back.unwrap())) == rows_crc32(rows)
+    assert rows_crc32(back.unwrap(), Flavour.PX4) == rows_crc32(rows, Flavour.PX4)
 
 
 def test_busy_vehicle_denies_a_second_uploader(

@@ -8,12 +8,11 @@ from missions.mavlink.transfer import Failed, FailureReason, MissionTransferErro
 from tests.missions.mavlink.conftest import make_rows
 
 
-def test_succeeded_unwraps_to_its_rows_and_crc() -> None:
-    """Succeeded gives its rows back, with the CRC32 of the rows as uploaded."""
+def test_succeeded_unwraps_to_its_rows() -> None:
+    """Succeeded gives its rows back and counts them."""
     rows = make_rows(3)
     done = Succeeded(rows=tuple(rows))
     assert done.unwrap() == tuple(rows) and done.count == 3
-    assert done.crc32 == Succeeded(rows=tuple(make_rows(3))).crc32 != Succeeded(rows=()).crc32
 
 
 def test_failed_unwrap_raises_with_reason_stage_and_code() -> None:

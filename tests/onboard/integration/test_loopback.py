@@ -15,7 +15,7 @@ from typing import Any
 
 import pytest
 
-from missions.items import ItemRow, rows_crc32
+from missions.items import Flavour, ItemRow, rows_crc32
 from missions.loader import load_scenario
 from missions.mavlink.mission_client import UploadClient
 from missions.mavlink.transfer import Succeeded
@@ -110,7 +110,7 @@ def _gcs_answer(*, crc_xor: int = 0, id_offset: int = 0) -> GcsPlay:
                                  source_component=190))
         gcs.mav.send(gcs.mav.replan_status_encode(
             1, 191, request.request_id + id_offset, int(StatusState.UPLOADED), len(rows),
-            rows_crc32(list(rows)) ^ crc_xor, 42.0, 0))
+            rows_crc32(rows, Flavour.PX4) ^ crc_xor, 42.0, 0))
     return answer
 
 
