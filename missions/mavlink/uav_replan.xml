@@ -1,7 +1,9 @@
 <?xml version="1.0"?>
 <!-- uav-replan dialect: health-triggered replanning between the onboard agent and the GCS.
-     Ids 42100-42109 are used by no dialect shipped with pymavlink 2.4.50
-     (tests/missions/mavlink/test_dialect_xml.py checks every XML it ships). -->
+     Message ids 65000-65009 are ours. They lie outside every range the allocation comments in
+     MAVLink's all.xml hand out or reserve (the highest ends at 60099), are defined by no XML
+     shipped with pymavlink 2.4.50, and fit uint16 message_id fields such as MESSAGE_INTERVAL's
+     (tests/missions/mavlink/test_uav_replan_xml.py checks all three). See docs/dialect.md. -->
 <mavlink>
   <include>common.xml</include>
   <version>1</version>
@@ -72,7 +74,7 @@
     </enum>
   </enums>
   <messages>
-    <message id="42100" name="REPLAN_REQUEST">
+    <message id="65000" name="REPLAN_REQUEST">
       <description>Agent to GCS: the vehicle holds and asks for a new mission within these limits. Sent again with the same request_id until a REPLAN_STATUS with that id arrives.</description>
       <field type="uint8_t" name="target_system">System ID of the GCS (0 for broadcast).</field>
       <field type="uint8_t" name="target_component">Component ID of the GCS (0 for broadcast).</field>
@@ -95,7 +97,7 @@
       <field type="float" name="speed_factor">Achievable fraction of the planned cruise speed (1 = nominal).</field>
       <field type="float" name="parasitic_power_w" units="W">Estimated extra electrical power drawn besides propulsion.</field>
     </message>
-    <message id="42101" name="REPLAN_STATUS">
+    <message id="65001" name="REPLAN_STATUS">
       <description>GCS to agent: progress and outcome of the REPLAN_REQUEST with the same request_id. The GCS never changes the flight mode.</description>
       <field type="uint8_t" name="target_system">System ID of the vehicle.</field>
       <field type="uint8_t" name="target_component">Component ID of the agent.</field>
@@ -106,7 +108,7 @@
       <field type="float" name="reward">UPLOADED: total reward of the plan; NaN otherwise.</field>
       <field type="uint8_t" name="reason" enum="UAV_REPLAN_REASON">Why there is no plan (NONE when uploaded or in progress).</field>
     </message>
-    <message id="42102" name="LEG_BUDGETS">
+    <message id="65002" name="LEG_BUDGETS">
       <description>GCS to agent, before departure: the expected time and energy of each leg of the uploaded mission, in chunks. Leg k ends at mission item seq k: the flight from item k-1 (from the launch point for k = 0) plus the dwell at item k; items without a position have 0.</description>
       <field type="uint8_t" name="target_system">System ID of the vehicle.</field>
       <field type="uint8_t" name="target_component">Component ID of the agent.</field>
@@ -118,7 +120,7 @@
       <field type="float[20]" name="time_s" units="s">Expected time of legs leg_index_start .. leg_index_start + count - 1.</field>
       <field type="float[20]" name="energy_wh" units="Wh">Expected energy of the same legs.</field>
     </message>
-    <message id="42103" name="LEG_BUDGETS_ACK">
+    <message id="65003" name="LEG_BUDGETS_ACK">
       <description>Agent to GCS: how much of the LEG_BUDGETS of a mission has arrived, so the GCS resends what is missing.</description>
       <field type="uint8_t" name="target_system">System ID of the GCS.</field>
       <field type="uint8_t" name="target_component">Component ID of the GCS.</field>
