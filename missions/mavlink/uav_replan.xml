@@ -104,7 +104,7 @@
       <field type="uint16_t" name="request_id">request_id of the REPLAN_REQUEST this answers.</field>
       <field type="uint8_t" name="state" enum="UAV_REPLAN_STATE">Where the request stands.</field>
       <field type="uint16_t" name="item_count">UPLOADED: number of mission items uploaded; 0 otherwise.</field>
-      <field type="uint32_t" name="mission_crc32">UPLOADED: CRC32 of the items as uploaded (missions.items.rows_crc32); 0 otherwise.</field>
+      <field type="uint32_t" name="mission_crc32">UPLOADED: CRC32 of what the autopilot keeps of the items uploaded (missions.items.rows_crc32, per flavour); 0 otherwise.</field>
       <field type="float" name="reward">UPLOADED: total reward of the plan; NaN otherwise.</field>
       <field type="uint8_t" name="reason" enum="UAV_REPLAN_REASON">Why there is no plan (NONE when uploaded or in progress).</field>
     </message>
@@ -112,7 +112,7 @@
       <description>GCS to agent, before departure: the expected time and energy of each leg of the uploaded mission, in chunks. Leg k ends at mission item seq k: the flight from item k-1 (from the launch point for k = 0) plus the dwell at item k; items without a position have 0.</description>
       <field type="uint8_t" name="target_system">System ID of the vehicle.</field>
       <field type="uint8_t" name="target_component">Component ID of the agent.</field>
-      <field type="uint32_t" name="mission_crc32">CRC32 (missions.items.rows_crc32) of the mission these legs belong to.</field>
+      <field type="uint32_t" name="mission_crc32">CRC32 (missions.items.rows_crc32, per flavour) of the mission these legs belong to.</field>
       <field type="uint16_t" name="total_legs">Number of legs of the whole mission (its item count).</field>
       <field type="uint16_t" name="leg_index_start">Index of the first leg in this chunk.</field>
       <field type="uint8_t" name="count">Number of valid entries in time_s and energy_wh (at most 20); the rest are 0.</field>

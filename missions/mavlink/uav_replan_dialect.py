@@ -17536,7 +17536,7 @@ class MAVLink(object):
         request_id                : request_id of the REPLAN_REQUEST this answers. (type:uint16_t)
         state                     : Where the request stands. (type:uint8_t, values:UAV_REPLAN_STATE)
         item_count                : UPLOADED: number of mission items uploaded; 0 otherwise. (type:uint16_t)
-        mission_crc32             : UPLOADED: CRC32 of the items as uploaded (missions.items.rows_crc32); 0 otherwise. (type:uint32_t)
+        mission_crc32             : UPLOADED: CRC32 of what the autopilot keeps of the items uploaded (missions.items.rows_crc32, per flavour); 0 otherwise. (type:uint32_t)
         reward                    : UPLOADED: total reward of the plan; NaN otherwise. (type:float)
         reason                    : Why there is no plan (NONE when uploaded or in progress). (type:uint8_t, values:UAV_REPLAN_REASON)
 
@@ -17553,7 +17553,7 @@ class MAVLink(object):
         request_id                : request_id of the REPLAN_REQUEST this answers. (type:uint16_t)
         state                     : Where the request stands. (type:uint8_t, values:UAV_REPLAN_STATE)
         item_count                : UPLOADED: number of mission items uploaded; 0 otherwise. (type:uint16_t)
-        mission_crc32             : UPLOADED: CRC32 of the items as uploaded (missions.items.rows_crc32); 0 otherwise. (type:uint32_t)
+        mission_crc32             : UPLOADED: CRC32 of what the autopilot keeps of the items uploaded (missions.items.rows_crc32, per flavour); 0 otherwise. (type:uint32_t)
         reward                    : UPLOADED: total reward of the plan; NaN otherwise. (type:float)
         reason                    : Why there is no plan (NONE when uploaded or in progress). (type:uint8_t, values:UAV_REPLAN_REASON)
 
@@ -17570,7 +17570,7 @@ class MAVLink(object):
 
         target_system             : System ID of the vehicle. (type:uint8_t)
         target_component          : Component ID of the agent. (type:uint8_t)
-        mission_crc32             : CRC32 (missions.items.rows_crc32) of the mission these legs belong to. (type:uint32_t)
+        mission_crc32             : CRC32 (missions.items.rows_crc32, per flavour) of the mission these legs belong to. (type:uint32_t)
         total_legs                : Number of legs of the whole mission (its item count). (type:uint16_t)
         leg_index_start           : Index of the first leg in this chunk. (type:uint16_t)
         count                     : Number of valid entries in time_s and energy_wh (at most 20); the rest are 0. (type:uint8_t)
@@ -17591,7 +17591,7 @@ class MAVLink(object):
 
         target_system             : System ID of the vehicle. (type:uint8_t)
         target_component          : Component ID of the agent. (type:uint8_t)
-        mission_crc32             : CRC32 (missions.items.rows_crc32) of the mission these legs belong to. (type:uint32_t)
+        mission_crc32             : CRC32 (missions.items.rows_crc32, per flavour) of the mission these legs belong to. (type:uint32_t)
         total_legs                : Number of legs of the whole mission (its item count). (type:uint16_t)
         leg_index_start           : Index of the first leg in this chunk. (type:uint16_t)
         count                     : Number of valid entries in time_s and energy_wh (at most 20); the rest are 0. (type:uint8_t)
