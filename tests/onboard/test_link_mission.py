@@ -46,12 +46,12 @@ def test_model_budgets_unless_the_gcs_sent_some_for_this_mission(
         default_scenario: Scenario) -> None:
     """Budgets come from the performance model; GCS budgets of the right length replace them."""
     rows, home = _original(default_scenario)
-    mine = vehicle_mission(rows, home, PLANNER_ESTIMATE)
+    mine = vehicle_mission(rows, home, PLANNER_ESTIMATE, flavour="px4")
     assert not mine.budgets_from_gcs and len(mine.budgets) == len(rows)
     assert sum(b.time_s for b in mine.budgets) == pytest.approx(1200, rel=0.25)
     theirs = tuple(LegBudget(time_s=1.0, energy_wh=0.1) for _ in rows)
-    assert vehicle_mission(rows, home, PLANNER_ESTIMATE, gcs_budgets=theirs).budgets_from_gcs
-    assert not vehicle_mission(rows, home, PLANNER_ESTIMATE,
+    assert vehicle_mission(rows, home, PLANNER_ESTIMATE, flavour="px4", gcs_budgets=theirs).budgets_from_gcs
+    assert not vehicle_mission(rows, home, PLANNER_ESTIMATE, flavour="px4",
                                gcs_budgets=theirs[:-1]).budgets_from_gcs
 
 
@@ -82,8 +82,8 @@ def test_the_leg_resumed_on_is_budgeted_from_where_the_vehicle_is(
     seq = 3
     here = (items[seq].position_enu_m[0] + 240.0, items[seq].position_enu_m[1],
             items[seq].position_enu_m[2])
-    mine = vehicle_mission(rows, home, PLANNER_ESTIMATE, resume_seq=seq, resume_from_enu_m=here)
-    plain = vehicle_mission(rows, home, PLANNER_ESTIMATE)
+    mine = vehicle_mission(rows, home, PLANNER_ESTIMATE, flavour="px4", resume_seq=seq, resume_from_enu_m=here)
+    plain = vehicle_mission(rows, home, PLANNER_ESTIMATE, flavour="px4")
     want_s = 240.0 / PLANNER_ESTIMATE.cruise_speed_m_s + items[seq].dwell_s
     assert mine.budgets[seq].time_s == pytest.approx(want_s, rel=0.01)
     assert mine.budgets[:seq] + mine.budgets[seq + 1:] == plain.budgets[:seq] + plain.budgets[seq + 1:]
@@ -93,7 +93,7 @@ def test_without_a_resume_point_the_first_leg_starts_at_home(default_scenario: S
     """The original mission (no resume point) keeps its first leg from the launch point."""
     rows, home = _original(default_scenario)
     items = item_plans(rows, home)
-    assert vehicle_mission(rows, home, PLANNER_ESTIMATE).budgets == model_budgets(
+    assert vehicle_mission(rows, home, PLANNER_ESTIMATE, flavour="px4").budgets == model_budgets(
         items, (0.0, 0.0, 0.0), PLANNER_ESTIMATE)
 
 

@@ -16,6 +16,7 @@ from onboard.link.budgets import MissionBudgets
 from onboard.link.commands import CommandTimeouts
 from onboard.link.connection import LinkError
 from onboard.link.modes import Mode
+from onboard.link.streams import WANTED_HZ
 from onboard.link.vehicle import MavlinkVehicleLink
 from onboard.policy import ReplanRequestFields, ReplanStatus, StatusState, WireFaultType
 from tests.onboard.integration.wire import FakeVehicle, free_udp_port
@@ -77,7 +78,7 @@ def test_set_mode_waits_for_the_ack() -> None:
     """HOLD goes out as DO_SET_MODE(1, 4, 3) to 1/1 and returns once ACCEPTED."""
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
         await link.set_mode(Mode.HOLD)
-        [cmd] = vehicle.of_type("COMMAND_LONG")
+        [cmd] = _mode_commands(vehicle)
         assert (cmd.command, cmd.target_system, cmd.target_component) == (176, 1, 1)
         assert (cmd.param1, cmd.param2, cmd.param3) == (1.0, 4.0, 3.0)
         await asyncio.sleep(0.2)
@@ -91,7 +92,7 @@ def test_an_unanswered_command_is_retried_then_fails() -> None:
         vehicle.ack_result = None
         with pytest.raises(LinkError, match="no COMMAND_ACK"):
             await link.set_mode(Mode.RTL)
-        assert [c.confirmation for c in vehicle.of_type("COMMAND_LONG")] == [0, 1, 2]
+        assert [c.confirmation for c in _mode_commands(vehicle)] == [0, 1, 2]
     _with_link(body)
 
 
@@ -101,7 +102,21 @@ def test_a_denied_command_fails_at_once() -> None:
         vehicle.ack_result = 2
         with pytest.raises(LinkError, match="denied"):
             await link.set_mode(Mode.LAND)
-        assert len(vehicle.of_type("COMMAND_LONG")) == 1
+        assert len(_mode_commands(vehicle)) == 1
+    _with_link(body)
+
+
+def _mode_commands(vehicle: FakeVehicle) -> list[Any]:
+    return [c for c in vehicle.of_type("COMMAND_LONG") if c.command == 176]
+
+
+def test_the_link_asks_for_the_telemetry_it_needs() -> None:
+    """SET_MESSAGE_INTERVAL to the autopilot (1/1) for messages the vehicle does not send."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        await asyncio.sleep(1.5)
+        asks = [c for c in vehicle.of_type("COMMAND_LONG") if c.command == 511]
+        assert asks and all((c.target_system, c.target_component) == (1, 1) for c in asks)
+        assert {int(c.param1) for c in asks} <= {i for i, _ in WANTED_HZ.values()}
     _with_link(body)
 
 
