@@ -74,7 +74,7 @@ class VehicleEndpoint:
     def load_mission(self, rows: tuple[ItemRow, ...]) -> None:
         """Put rows on the vehicle as if uploaded (autostart, --start-at); no event is sent."""
         self.missions.load(0, rows)
-        self.vehicle.replace_mission(rows)
+        self.vehicle.replace_mission(self.missions.stored(0))  # what the autopilot kept
 
     def _replaced(self, event: MissionReplaced) -> None:
         if event.mission_type == 0:

@@ -24,7 +24,7 @@ def test_ten_thousand_mutated_frames_change_nothing_they_should_not(
     active mission is the one loaded, and the vehicle still answers."""
     ep, gcs, _ = make_endpoint(default_scenario)
     ep.load_mission(original_rows(default_scenario))
-    before = ep.vehicle.rows
+    before = ep.missions.stored(0)
     fuzz = Fuzzer(np.random.default_rng(0))
     for k, data in enumerate(fuzz.stream(12_000)):
         ep.on_datagram(gcs, data, 0.001 * k)  # type: ignore[arg-type]
@@ -67,8 +67,8 @@ def test_restarted_upload_replaces_only_when_complete(default_scenario: Scenario
     """Half an upload, then a new COUNT restarts it: the old mission flies until the new one
     has fully arrived, then the new one is active."""
     ep, gcs, _ = make_endpoint(default_scenario)
-    old = original_rows(default_scenario)
-    ep.load_mission(old)
+    ep.load_mission(original_rows(default_scenario))
+    old = ep.vehicle.rows
     new: tuple[ItemRow, ...] = old[:6] + old[-1:]
     client = Client(ep, gcs)
 

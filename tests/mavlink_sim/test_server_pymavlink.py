@@ -11,7 +11,8 @@ from typing import Any
 import pytest
 from pymavlink import mavwp
 
-from missions.items import Flavour, ItemRow, f32
+from missions.items import Flavour, ItemRow, same_mission
+from missions.mavlink import codec
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.scenario import Scenario
 from mavlink_sim.config import SimConfig
@@ -83,17 +84,10 @@ def _int_of(item: Any) -> Any:
         item.z, 0)
 
 
-def _key(m: Any) -> tuple[object, ...]:
-    def bits(v: float) -> object:
-        return "nan" if math.isnan(v) else f32(v)
-    return (m.seq, m.frame, m.command, m.autocontinue, bits(m.param1), bits(m.param2),
-            bits(m.param3), bits(m.param4), m.x, m.y, bits(m.z))
-
-
 def test_mavwp_upload_and_download_item_by_item(default_scenario: Scenario,
                                                 ports: tuple[int, int], tmp_path: Path) -> None:
     """A mavwp-loaded WPL file goes up item by item (ArduPilot flavour, home at seq 0) and
-    comes back exactly; the vehicle flies the uploaded rows."""
+    comes back as ArduPilot keeps it (row 0 its own home); the vehicle flies the uploaded rows."""
     _wpl_file(default_scenario, tmp_path / "m.txt")
     loader = mavwp.MAVWPLoader()
     n = loader.load(str(tmp_path / "m.txt"))
@@ -116,7 +110,8 @@ def test_mavwp_upload_and_download_item_by_item(default_scenario: Scenario,
             gcs.mav.mission_request_int_send(1, 1, seq, 0)
             got.append(wait_for(gcs, "MISSION_ITEM_INT", condition=lambda m, s=seq: m.seq == s))
         gcs.mav.mission_ack_send(1, 1, 0, 0)
-        assert [_key(m) for m in got] == [_key(m) for m in sent]
+        assert same_mission([codec.item_int_to_row(m) for m in got],
+                            [codec.item_int_to_row(m) for m in sent], Flavour.ARDUPILOT)
         rows: tuple[ItemRow, ...] = sim.call(lambda: sim.vehicle_endpoint.vehicle.rows)
         assert len(rows) == n
     gcs.close()
