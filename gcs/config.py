@@ -1,7 +1,8 @@
 """`gcs serve` / `gcs upload` settings: defaults < YAML file (``--config``) < UAV_* env < flags.
 
 The YAML file holds the field names below at top level (or under a ``gcs:`` key); every env var
-is ``UAV_`` plus the field name in capitals (``UAV_CONNECT`` takes comma-separated URLs).
+is ``UAV_`` plus the field name in capitals (``UAV_CONNECT`` takes comma-separated URLs; a serial
+``DEVICE,BAUD`` keeps its comma).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from pathlib import Path
 
 import yaml
 
-from gcs.link.connection import check_url
+from gcs.link.connection import check_url, split_urls
 from missions.errors import MissionsError
 from missions.items import Flavour
 
@@ -89,7 +90,7 @@ def _coerce(name: str, value: object, where: str) -> object:
     try:
         if name == "connect":
             if isinstance(value, str):
-                return tuple(u.strip() for u in value.split(",") if u.strip())
+                return split_urls(value)
             if isinstance(value, list | tuple) and all(isinstance(u, str) for u in value):
                 return tuple(value)
             raise TypeError("a URL or a list of URLs")

@@ -45,8 +45,8 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, default=None, metavar="FILE",
                    help="YAML settings (UAV_* env vars and these flags override it)")
     p.add_argument("--connect", action="append", default=None, metavar="URL",
-                   help="udpin:0.0.0.0:14550 (default), udpout:HOST:PORT or tcp:HOST:PORT; "
-                        "repeat for several links")
+                   help="udpin:0.0.0.0:14550 (default), udpout:HOST:PORT, tcp:HOST:PORT or a "
+                        "serial DEVICE[,BAUD] (/dev/ttyUSB0,57600); repeat for several links")
     p.add_argument("--scenario", default=None, help="environment and vehicle to plan for "
                                                     "(shipped name or YAML file)")
     p.add_argument("--flavour", choices=("px4", "ardupilot"), default=None,
@@ -122,10 +122,21 @@ def _setup_logging(handler: logging.Handler | None = None) -> None:
 
 
 def _router(config: GcsConfig, key: SigningKey | None = None) -> Router:
+    """One link per ``connect`` URL; exit 2 naming the URL if one cannot be opened (a port in
+    use, a serial device that is not there)."""
     dispatcher = Dispatcher()
-    links = [MavLink(url, dispatcher=dispatcher, source_system=config.system_id,
-                     source_component=config.component_id, signing_key=key, link_id=1 + k)
-             for k, url in enumerate(config.connect)]
+    links: list[MavLink] = []
+    for k, url in enumerate(config.connect):
+        try:
+            links.append(MavLink(url, dispatcher=dispatcher, source_system=config.system_id,
+                                 source_component=config.component_id, signing_key=key,
+                                 link_id=1 + k))
+        except OSError as exc:
+            for link in links:
+                link.close()
+            from gcs.cli import ArgumentError
+
+            raise ArgumentError(f"connect {url!r}: {exc}") from exc
     return Router(links, dispatcher)
 
 
@@ -183,8 +194,8 @@ def serve(args: argparse.Namespace) -> int:
     else:
         _setup_logging()
     key = signing_key(args)
-    executor = make_executor(config, scenario)
     router = _router(config, key)
+    executor = make_executor(config, scenario)
     try:
         daemon = GcsDaemon(
             router=router, scenario=scenario, plan_settings=settings, executor=executor,

@@ -46,7 +46,8 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="onboard", description="uav-replan onboard agent")
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="serve one vehicle: estimate, detect, hold, replan, resume")
-    run.add_argument("--connect", metavar="URL", help="vehicle link (default udpin:0.0.0.0:14540)")
+    run.add_argument("--connect", metavar="URL",
+                     help="vehicle link (default udpin:0.0.0.0:14540; serial: /dev/ttyACM0,921600)")
     run.add_argument("--gcs", metavar="URL", help="a direct GCS link for the replan messages")
     run.add_argument("--config", type=Path, metavar="FILE", help="YAML settings")
     run.add_argument("--scenario", metavar="NAME", help="scenario name or file (pack, margins)")

@@ -1,14 +1,16 @@
 """The GCS's pymavlink connections: the shared one, feeding a Dispatcher.
 
 ``udpin:0.0.0.0:14550`` listens and answers every peer that has written to it (several vehicles
-on one port); ``udpout:HOST:PORT`` and ``tcp:HOST:PORT`` connect out. URL check, open, dialect,
-signing and read loop live in ``missions/mavlink/connection.py`` (shared with the onboard agent).
+on one port); ``udpout:HOST:PORT`` and ``tcp:HOST:PORT`` connect out; ``DEVICE,BAUD`` is a serial
+port (``/dev/ttyUSB0,57600``, a telemetry radio). URL check, open, dialect, signing and read loop
+live in ``missions/mavlink/connection.py`` (shared with the onboard agent).
 """
 
 from __future__ import annotations
 
 from gcs.link.dispatch import Dispatcher
-from missions.mavlink.connection import SCHEMES as SCHEMES, MavConnection, check_url as check_url
+from missions.mavlink.connection import (SCHEMES as SCHEMES, MavConnection,
+                                         check_url as check_url, split_urls as split_urls)
 from missions.mavlink.signing import SigningKey
 
 

@@ -13,8 +13,7 @@ from dataclasses import dataclass
 
 os.environ.setdefault("MAVLINK20", "1")
 
-from pymavlink import mavutil  # noqa: E402
-
+from missions.mavlink.connection import open_mavlink  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 
@@ -55,8 +54,7 @@ def arm_and_start(url: str, *, system_id: int = 1, wait_s: float = 10.0,
                   signing_key: SigningKey | None = None) -> StartResult:
     """Arm vehicle ``system_id`` and start its mission; raises OperatorError on refusal."""
     t0 = time.monotonic()
-    conn = mavutil.mavlink_connection(url, source_system=source_system,
-                                      source_component=source_component)
+    conn = open_mavlink(url, source_system=source_system, source_component=source_component)
     try:
         mav = mavlink_for(conn, source_system=source_system, source_component=source_component)
         if signing_key is not None:

@@ -26,11 +26,18 @@ def test_env_overrides_yaml_and_flags_override_env(tmp_path: Path) -> None:
     assert c.replace(seed=4, mods=None).seed == 4
 
 
+def test_a_serial_url_in_uav_connect_keeps_its_baud_rate() -> None:
+    """UAV_CONNECT separates URLs with commas; DEVICE,BAUD is one URL."""
+    c = load_config(None, {"UAV_CONNECT": "/dev/ttyACM0,921600,udpin:0.0.0.0:14550"})
+    assert c.connect == ("/dev/ttyACM0,921600", "udpin:0.0.0.0:14550")
+
+
 @pytest.mark.parametrize("text, match", [
     ("deadlin_s: 2\n", "unknown setting 'deadlin_s'"),
     ("deadline_s: -1\n", "deadline_s"),
     ("solver: magic\n", "solver"),
     ("connect: serial:/dev/tty\n", "connect"),
+    ("connect: /dev/ttyACM0,fast\n", "baud rate 'fast'"),
     ("seed: 1.5\n", "seed"),
 ])
 def test_bad_settings_name_file_field_and_value(tmp_path: Path, text: str, match: str) -> None:

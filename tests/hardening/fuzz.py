@@ -3,9 +3,9 @@ MAVLink 2 frames whose payloads are mutated, for the message types each one cons
 
 Two ways in, the same running service behind them:
 - ``via="inject"`` (the bulk, fast): frames are handed to the service link's own receive path
-  (pymavlink ``recv_msg`` -> our dialect's parser and signing verifier -> the link's drain ->
-  the service's handlers) by replacing only the socket read; the service runs on its event loop
-  with its real fake peers on UDP.
+  (the link's drain -> its framing and pymavlink's decode with our dialect and signing
+  verifier -> the service's handlers) by replacing only the socket read; the service runs on
+  its event loop with its real fake peers on UDP.
 - ``via="udp"``: frames are sent from a UDP socket on 127.0.0.1 to the service's port.
 
 After the fuzz each target must still be alive and still do its job: the GCS plans and uploads a
@@ -194,32 +194,34 @@ class FrameFuzzer:
 
 class Injector:
     """Replaces only a pymavlink connection's socket read: queued frames come first, one per
-    read (a datagram each). Counts the injected frames the parser or verifier refused."""
+    read (a datagram each). Counts the injected frames the parser or verifier refused (those
+    the link never handed to pymavlink's ``post_message``)."""
 
     def __init__(self, conn: Any) -> None:
         self.queue: deque[bytes] = deque()
         self.injected = 0
-        self.refused = 0
+        self.accepted = 0
         self._recv = conn.recv
-        self._recv_msg = conn.recv_msg
+        self._post_message = conn.post_message
         self._from_queue = False
         conn.recv = self._next
-        conn.recv_msg = self._next_msg
+        conn.post_message = self._posted
+
+    @property
+    def refused(self) -> int:
+        return self.injected - self.accepted
 
     def _next(self, n: int | None = None) -> Any:
-        if self.queue:
-            self._from_queue = True
-            return self.queue.popleft()
-        return self._recv(n)
-
-    def _next_msg(self) -> Any:
-        self._from_queue = False
-        msg = self._recv_msg()
+        self._from_queue = bool(self.queue)
         if self._from_queue:
             self.injected += 1
-            if msg is None or msg.get_type() == "BAD_DATA":
-                self.refused += 1
-        return msg
+            return self.queue.popleft()
+        return self._recv() if n is None else self._recv(n)
+
+    def _posted(self, msg: Any) -> None:
+        if self._from_queue:
+            self.accepted += 1
+        self._post_message(msg)
 
 
 class LogTally(logging.Handler):

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import os
+import pty
 import signal
 import subprocess
 import sys
 import time
+import tty
 from pathlib import Path
 
 import pytest
 
-from onboard.cli import main
+from onboard.cli import _parser, build_config, main
 from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
 
 pytestmark = pytest.mark.timeout(60)
@@ -28,6 +30,43 @@ def test_a_bad_url_exits_2_naming_the_field(capsys: pytest.CaptureFixture[str]) 
     assert main(["run", "--connect", "serial:/dev/ttyS0"]) == 2
     err = capsys.readouterr().err
     assert "link.connect" in err and "serial:/dev/ttyS0" in err
+
+
+def test_serial_devices_are_accepted_for_connect_and_gcs() -> None:
+    """DEVICE,BAUD (pymavlink's serial spelling) or a bare DEVICE, for either link."""
+    args = _parser().parse_args(["run", "--connect", "/dev/ttyACM0,921600",
+                                 "--gcs", "/dev/ttyUSB1"])
+    config, _ = build_config(args, {})
+    assert (config.link.connect, config.link.gcs) == ("/dev/ttyACM0,921600", "/dev/ttyUSB1")
+
+
+@pytest.mark.parametrize("flag, field", [("--connect", "link.connect"), ("--gcs", "link.gcs")])
+def test_a_bad_baud_rate_exits_2_naming_the_field_and_value(
+        flag: str, field: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", flag, "/dev/ttyACM0,abc"]) == 2
+    err = capsys.readouterr().err
+    assert field in err and "'/dev/ttyACM0,abc'" in err and "baud rate 'abc'" in err
+
+
+def test_no_vehicle_on_a_serial_device_exits_4(capsys: pytest.CaptureFixture[str]) -> None:
+    """The agent opens the device and waits on it: nothing there within --wait is exit 4."""
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    try:
+        code = main(["run", "--connect", f"{os.ttyname(slave)},57600", "--wait", "0.5",
+                     "--plain"])
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert code == 4
+    assert "event=no_vehicle" in capsys.readouterr().err
+
+
+def test_a_missing_serial_device_exits_2_naming_it(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    url = f"{tmp_path}/no-such-tty,57600"
+    assert main(["run", "--connect", url, "--wait", "0.5", "--plain"]) == 2
+    assert repr(url) in capsys.readouterr().err
 
 
 def test_a_bad_config_file_exits_2_naming_the_field(tmp_path: Path,

@@ -1,0 +1,79 @@
+"""``gcs serve`` / ``gcs upload`` / ``gcs start``: every ``--connect`` spelling, serial included."""
+
+from __future__ import annotations
+
+import os
+import pty
+import tty
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from gcs.cli import build_parser, main
+from gcs.daemon_cli import _config
+from gcs.link import operator
+from gcs.link.operator import StartResult
+
+SERIAL = "/dev/ttyACM0,921600"
+COMMANDS = ("serve", "upload", "start")
+
+
+@pytest.fixture
+def pty_device() -> Iterator[str]:
+    """A pseudo-terminal's device path: a serial port with nothing on the far end."""
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    yield os.ttyname(slave)
+    os.close(slave)
+    os.close(master)
+
+
+@pytest.mark.parametrize("command", ["serve", "upload"])
+def test_serve_and_upload_take_a_serial_device(command: str) -> None:
+    args = build_parser().parse_args([command, "--connect", SERIAL, "--connect",
+                                      "udpin:0.0.0.0:14550"])
+    assert _config(args).connect == (SERIAL, "udpin:0.0.0.0:14550")
+
+
+def test_start_takes_a_serial_device(monkeypatch: pytest.MonkeyPatch) -> None:
+    opened: list[str] = []
+
+    def arm_and_start(url: str, **_: object) -> StartResult:
+        opened.append(url)
+        return StartResult(system_id=1, armed_s=0.1, started_s=0.2)
+
+    monkeypatch.setattr(operator, "arm_and_start", arm_and_start)
+    assert main(["start", "--connect", SERIAL, "--json"]) == 0
+    assert opened == [SERIAL]
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_bad_baud_rate_exits_2_naming_the_value(command: str,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([command, "--connect", "/dev/ttyACM0,abc"]) == 2
+    err = capsys.readouterr().err
+    assert "'/dev/ttyACM0,abc'" in err and "baud rate 'abc'" in err
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_colon_before_the_baud_rate_exits_2_with_the_comma_spelling(
+        command: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([command, "--connect", "/dev/ttyUSB0:57600"]) == 2
+    assert "/dev/ttyUSB0,57600" in capsys.readouterr().err
+
+
+def test_a_missing_serial_device_exits_2_naming_it(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    url = f"{tmp_path}/no-such-tty,57600"
+    assert main(["upload", "--connect", url, "--state-dir", str(tmp_path), "--wait", "0.3"]) == 2
+    assert repr(url) in capsys.readouterr().err
+
+
+@pytest.mark.integration
+def test_upload_over_a_serial_device_with_nothing_on_it_exits_4(pty_device: str,
+                                                                tmp_path: Path) -> None:
+    """The link opens the device and listens: no heartbeat within --wait is exit 4."""
+    code = main(["upload", "--scenario", "default", "--connect", f"{pty_device},57600",
+                 "--state-dir", str(tmp_path), "--wait", "0.3"])
+    assert code == 4
