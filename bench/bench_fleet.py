@@ -53,6 +53,7 @@ from gcs.services.store import MissionRecord, MissionStore  # noqa: E402
 from missions.items import Flavour, rows_crc32  # noqa: E402
 from missions.loader import load_scenario  # noqa: E402
 from missions.mavlink import uav_replan_dialect as dialect  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
 from onboard.config import AgentConfig  # noqa: E402
 from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
@@ -298,7 +299,8 @@ def as_received(system_id: int, fields: ReplanRequestFields,
         wind_north_m_s=fields.wind_north_m_s, wind_east_m_s=fields.wind_east_m_s,
         speed_factor=fields.speed_factor, parasitic_power_w=fields.parasitic_power_w)
     mav = dialect.MAVLink(None, srcSystem=system_id, srcComponent=AGENT_COMPONENT)
-    wire = request_msg(req, target_system=255, target_component=190).pack(mav)
+    wire = request_msg(req, target_system=GCS_SYSTEM_ID,
+                       target_component=GCS_COMPONENT_ID).pack(mav)
     return request_from_msg(mav.decode(bytearray(wire)))
 
 

@@ -45,6 +45,7 @@ from mavlink_sim.impair import Impairment, ImpairmentProxy  # noqa: E402
 from missions.commands import MavCmd, MavFrame  # noqa: E402
 from missions.items import ItemRow, mission_to_rows  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.mavlink.mission_client import UploadClient  # noqa: E402
 from missions.mavlink.mission_server import (  # noqa: E402
     MissionReplaced,
@@ -65,7 +66,7 @@ from missions.mavlink.transfer import (  # noqa: E402
 )
 from missions.mission import Mission, MissionItem, waypoint  # noqa: E402
 
-GCS = (255, 190)
+GCS = (GCS_SYSTEM_ID, GCS_COMPONENT_ID)
 VEHICLE = (1, 1)
 # Loopback answers in well under a millisecond; 50 ms per step is generous there and keeps a
 # 40-item upload at 30% loss well inside 10 s. "default" is the mavlink.io/PX4 1.5 s / 250 ms.

@@ -73,6 +73,7 @@ from mavlink_sim.vehicle_records import FlightMode  # noqa: E402
 from mavlink_sim.server import build, serve  # noqa: E402
 from missions.items import Flavour, rows_crc32  # noqa: E402
 from missions.loader import load_scenario  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.mavlink.transfer import ProtocolTimeouts  # noqa: E402
 from missions.scenario import FaultType  # noqa: E402
 from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
@@ -167,8 +168,9 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
                            links=(f"udpout:127.0.0.1:{pg.port}", f"udpout:127.0.0.1:{pc.port}"))
     # GCS: the original mission is on the vehicle from the start (the simulator loads it).
     dispatcher = Dispatcher()
-    gcs_link = MavLink(f"udpin:127.0.0.1:{gcs_port}", dispatcher=dispatcher, source_system=255,
-                       source_component=190)
+    gcs_link = MavLink(f"udpin:127.0.0.1:{gcs_port}", dispatcher=dispatcher,
+                       source_system=GCS_SYSTEM_ID,
+                       source_component=GCS_COMPONENT_ID)
     router = Router([gcs_link], dispatcher)
     store = MissionStore(state_dir)
     prepared = prepare(original_mission(scenario), scenario, Flavour.PX4)

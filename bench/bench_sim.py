@@ -34,6 +34,7 @@ from rich.table import Table  # noqa: E402
 
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from mavlink_sim.endpoint_fuzz import Fuzzer  # noqa: E402
 from mavlink_sim.endpoint_telemetry import DEFAULT_RATES_HZ  # noqa: E402
 
@@ -55,9 +56,9 @@ def _start(args: list[str], gcs_port: int) -> subprocess.Popen[str]:
 
 
 def _client(port: int) -> Any:
-    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255,
-                                      source_component=190)
-    mavlink_for(conn, source_system=255, source_component=190)
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=GCS_SYSTEM_ID,
+                                      source_component=GCS_COMPONENT_ID)
+    mavlink_for(conn, source_system=GCS_SYSTEM_ID, source_component=GCS_COMPONENT_ID)
     return conn
 
 

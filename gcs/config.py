@@ -2,6 +2,8 @@
 
 The YAML file holds the field names below at top level (or under a ``gcs:`` key); every env var
 is ``UAV_`` plus the field name in capitals (``UAV_CONNECT`` takes comma-separated URLs).
+The GCS speaks as ``system_id``/``component_id``: 255/195 (MAV_COMP_ID_PATHPLANNER) by default,
+never QGroundControl's 255/190 (see ``missions/mavlink/identity.py``).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import yaml
 from gcs.link.connection import check_url
 from missions.errors import MissionsError
 from missions.items import Flavour
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id
 
 SOLVERS = ("ga", "exact", "greedy")
 EXECUTORS = ("process", "thread")
@@ -29,8 +32,8 @@ class ConfigError(MissionsError):
 @dataclass(frozen=True, slots=True, kw_only=True)
 class GcsConfig:
     connect: tuple[str, ...] = ("udpin:0.0.0.0:14550",)
-    system_id: int = 255
-    component_id: int = 190
+    system_id: int = GCS_SYSTEM_ID
+    component_id: int = GCS_COMPONENT_ID
     scenario: str = "default"  # the environment and vehicle this GCS plans for
     solver: str = "ga"
     mods: str = "ABCD"
@@ -57,8 +60,10 @@ class GcsConfig:
             except ValueError as exc:
                 raise ConfigError(f"connect: {exc}") from exc
         for name in ("system_id", "component_id"):
-            if not 1 <= getattr(self, name) <= 255:
-                raise ConfigError(f"{name}: must be 1..255 (got {getattr(self, name)!r})")
+            try:
+                check_id(getattr(self, name))
+            except ValueError as exc:
+                raise ConfigError(f"{name}: {exc}") from exc
         if self.solver not in SOLVERS:
             raise ConfigError(f"solver: one of {', '.join(SOLVERS)} (got {self.solver!r})")
         if self.executor not in EXECUTORS:

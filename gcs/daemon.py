@@ -28,6 +28,7 @@ from gcs.services.uploader import Uploader
 from gcs.services.vehicles import VehicleRegistry
 from gcs.services.watchdog import Watchdog
 from missions.items import Flavour
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 
@@ -36,8 +37,8 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DaemonSettings:
-    system_id: int = 255
-    component_id: int = 190
+    system_id: int = GCS_SYSTEM_ID
+    component_id: int = GCS_COMPONENT_ID
     flavour: Flavour | None = None  # None: per vehicle, from its heartbeat
     workers: int = 2
     heartbeat_period_s: float = 1.0

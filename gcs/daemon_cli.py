@@ -32,6 +32,7 @@ from gcs.services.vehicles import VehicleRegistry
 from gcs.services.watchdog import Watchdog
 from missions.items import Flavour
 from missions.loader import load_scenario
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 from missions.mavlink.signing import SigningKey, load_signing_key
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
@@ -53,7 +54,18 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="mission numbering; default: from the vehicle's heartbeat")
     p.add_argument("--state-dir", default=None, metavar="DIR",
                    help="where the uploaded missions are recorded (default out/gcs)")
+    add_identity_flags(p)
     add_signing_flag(p)
+
+
+def add_identity_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--system-id", type=parse_id, default=None, metavar="N",
+                   help=f"the MAVLink system id this GCS sends as, 1..255 (default "
+                        f"{GCS_SYSTEM_ID}; config system_id, UAV_SYSTEM_ID)")
+    p.add_argument("--component-id", type=parse_id, default=None, metavar="N",
+                   help=f"the MAVLink component id this GCS sends as, 1..255 (default "
+                        f"{GCS_COMPONENT_ID}, MAV_COMP_ID_PATHPLANNER: not QGroundControl's 190; "
+                        f"config component_id, UAV_COMPONENT_ID); the agents must trust it")
 
 
 def add_signing_flag(p: argparse.ArgumentParser) -> None:
@@ -107,7 +119,8 @@ def _config(args: argparse.Namespace) -> GcsConfig:
     base = load_config(args.config, os.environ)
     return base.replace(
         connect=tuple(args.connect) if args.connect else None, scenario=args.scenario,
-        flavour=args.flavour, state_dir=args.state_dir,
+        flavour=args.flavour, state_dir=args.state_dir, system_id=args.system_id,
+        component_id=args.component_id,
         **{k: getattr(args, k, None) for k in ("solver", "mods", "seed", "deadline_s",
                                                "margin_frac", "workers")})
 

@@ -5,34 +5,45 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("start", help="arm the vehicle and start its mission (operator action)")
-    p.add_argument("--connect", default="udpin:0.0.0.0:14550", metavar="URL")
+    p.add_argument("--config", type=Path, default=None, metavar="FILE",
+                   help="YAML settings, as for serve (UAV_* env vars and these flags override it)")
+    p.add_argument("--connect", default=None, metavar="URL",
+                   help="the link (default: the config's first, udpin:0.0.0.0:14550)")
     p.add_argument("--vehicle", type=int, default=1, metavar="N", help="sysid (default 1)")
     p.add_argument("--wait", type=float, default=10.0, metavar="S",
                    help="how long to wait for the vehicle's heartbeat")
     p.add_argument("--json", action="store_true")
-    from gcs.daemon_cli import add_signing_flag
+    from gcs.daemon_cli import add_identity_flags, add_signing_flag
 
+    add_identity_flags(p)
     add_signing_flag(p)
     p.set_defaults(handler=_start)
 
 
 def _start(args: argparse.Namespace) -> int:
+    from gcs.config import load_config
     from gcs.daemon_cli import signing_key
     from gcs.link.connection import check_url
     from gcs.link.operator import OperatorError, arm_and_start
 
+    config = load_config(args.config, os.environ).replace(
+        system_id=args.system_id, component_id=args.component_id)
     try:
-        url = check_url(args.connect)
+        url = check_url(args.connect or config.connect[0])
     except ValueError as exc:
         from gcs.cli import ArgumentError
 
         raise ArgumentError(str(exc)) from exc
     try:
         res = arm_and_start(url, system_id=args.vehicle, wait_s=args.wait,
+                            source_system=config.system_id,
+                            source_component=config.component_id,
                             signing_key=signing_key(args))
     except OperatorError as exc:
         print(f"error: {exc}")

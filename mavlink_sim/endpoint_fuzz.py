@@ -16,6 +16,7 @@ import numpy as np
 
 from missions.commands import MavCmd
 from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 
 TYPES = ("COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MISSION_SET_CURRENT", "MISSION_COUNT",
          "MISSION_ITEM_INT", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
@@ -48,7 +49,8 @@ def raw_frame(msg_id: int, payload: bytes, *, seq: int, system: int, component: 
 
 
 class Fuzzer:
-    def __init__(self, rng: np.random.Generator, *, system: int = 255, component: int = 190,
+    def __init__(self, rng: np.random.Generator, *, system: int = GCS_SYSTEM_ID,
+                 component: int = GCS_COMPONENT_ID,
                  vehicle_system: int = 1) -> None:
         self._rng = rng
         self._sink = _Sink()
@@ -70,7 +72,8 @@ class Fuzzer:
         size = mavlink.mavlink_map[msg_id].unpacker.size
         payload = rng.bytes(size)
         self._seq += 1
-        frame = raw_frame(msg_id, payload, seq=self._seq, system=255, component=190)
+        frame = raw_frame(msg_id, payload, seq=self._seq, system=GCS_SYSTEM_ID,
+                          component=GCS_COMPONENT_ID)
         msg = self._decode(frame)
         if msg is None:
             return frame

@@ -5,7 +5,8 @@
   ``period_s`` of *vehicle* time, and at once when a fault is isolated;
 - listen: REPLAN_STATUS, LEG_BUDGETS and mission changes off the link;
 - act: the policy on each of those, with the vehicle clock as ``now_s`` (so the wait-for-plan
-  timeout is vehicle time), and whatever it decides carried out on the link.
+  timeout is vehicle time), and whatever it decides carried out on the link; a hold, a resume,
+  an RTL or a LAND is also told to the operator in STATUSTEXT (``onboard/operator.py``).
 
 On start it downloads the vehicle's mission and rebuilds from it and from telemetry (a restart
 mid-flight keeps flying the mission the vehicle holds; RTL or LAND in progress is kept).
@@ -34,6 +35,7 @@ from onboard.link.connection import LinkError
 from onboard.link.mission import VehicleMission, vehicle_mission
 from onboard.link.modes import Autopilot, Mode
 from onboard.monitor import HealthMonitor
+from onboard.operator import operator_messages
 from onboard.policy import (
     Action, ActionKind, Decision, DownloadedMission, Health, Phase, PolicyState, ReplanStatus,
     decide,
@@ -284,6 +286,8 @@ class OnboardAgent:
                    vehicle_s=now_s)
         self._log.info("event=decision action=%s reason=%r vehicle_s=%.1f request=%d",
                        action.kind.value, action.reason, now_s, action.request_id)
+        for text in operator_messages(action):
+            self.link.send_statustext(text)
         if action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN:
             await self._hold_and_request(action)
         elif action.kind is ActionKind.FETCH_MISSION:

@@ -3,7 +3,8 @@
 the simulator, which ``onboard`` may not import) and is loaded from that package by name.
 
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
-then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs``.
+then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs`` and
+``--gcs-system-id``/``--gcs-component-id`` (the one GCS whose replan messages it trusts).
 Exit codes: 0 stopped (SIGTERM/Ctrl-C included); 2 bad arguments or configuration, the message
 naming the field and value; 4 no vehicle (heartbeat, clock and home) within ``--wait``.
 """
@@ -23,6 +24,7 @@ from pathlib import Path
 
 from missions.errors import MissionsError
 from missions.loader import load_scenario
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
 from missions.performance import PLANNER_ESTIMATE, PerformanceParams
 from onboard.agent import OnboardAgent
@@ -48,6 +50,14 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="serve one vehicle: estimate, detect, hold, replan, resume")
     run.add_argument("--connect", metavar="URL", help="vehicle link (default udpin:0.0.0.0:14540)")
     run.add_argument("--gcs", metavar="URL", help="a direct GCS link for the replan messages")
+    run.add_argument("--gcs-system-id", type=parse_id, metavar="N",
+                     help=f"the GCS's MAVLink system id, 1..255: replan requests go to it, "
+                          f"statuses and leg budgets count only from it (default "
+                          f"{GCS_SYSTEM_ID}; link.gcs_system_id, UAV_LINK__GCS_SYSTEM_ID)")
+    run.add_argument("--gcs-component-id", type=parse_id, metavar="N",
+                     help=f"the GCS's MAVLink component id, 1..255 (default {GCS_COMPONENT_ID}, "
+                          f"the GCS daemon's; link.gcs_component_id, "
+                          f"UAV_LINK__GCS_COMPONENT_ID)")
     run.add_argument("--config", type=Path, metavar="FILE", help="YAML settings")
     run.add_argument("--scenario", metavar="NAME", help="scenario name or file (pack, margins)")
     run.add_argument("--wait", type=float, default=15.0, metavar="S",
@@ -107,6 +117,9 @@ def build_config(args: argparse.Namespace, env: dict[str, str]
         link = dataclasses.replace(link, connect=args.connect)
     if args.gcs:
         link = dataclasses.replace(link, gcs=args.gcs)
+    for name in ("gcs_system_id", "gcs_component_id"):
+        if getattr(args, name) is not None:
+            link = dataclasses.replace(link, **{name: getattr(args, name)})
     for name in ("connect", "gcs"):
         url = getattr(link, name)
         if url or name == "connect":
@@ -195,9 +208,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"onboard: link.connect {config.link.connect!r}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     agent = OnboardAgent(link, config, params=params, ready_timeout_s=args.wait)
-    log.info("event=starting connect=%s gcs=%s sysid=%d compid=%d signing=%s",
+    log.info("event=starting connect=%s gcs=%s sysid=%d compid=%d gcs_ids=%d/%d signing=%s",
              config.link.connect, config.link.gcs or "-", config.link.system_id,
-             config.link.component_id, "on" if key is not None else "off")
+             config.link.component_id, config.link.gcs_system_id, config.link.gcs_component_id,
+             "on" if key is not None else "off")
     try:
         return asyncio.run(serve(agent, live=live, console=console))
     except ExceptionGroup as group:

@@ -3,6 +3,10 @@
 Sections nest (``policy``, ``battery``, ``link``); an override names the section and field in
 upper case joined by a double underscore, e.g. ``UAV_POLICY__MAX_REPLANS=3``,
 ``UAV_LINK__CONNECT=udpin:0.0.0.0:14541``. Top-level fields have none: ``UAV_PERIOD_S``.
+
+``link.gcs_system_id``/``link.gcs_component_id`` name the one GCS the agent trusts (255/195 by
+default, the GCS daemon's own default): replan statuses and leg budgets from any other sender are
+ignored, and replan requests are addressed to it.
 """
 
 from __future__ import annotations
@@ -16,6 +20,9 @@ from typing import Any
 
 import yaml
 
+from missions.mavlink.identity import (
+    AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id,
+)
 from missions.scenario import DEFAULT_BATTERY, Scenario
 from onboard.policy import PolicyConfig
 
@@ -31,9 +38,16 @@ class LinkConfig:
     connect: str = "udpin:0.0.0.0:14540"
     gcs: str = ""  # empty: reach the GCS through the vehicle's router
     system_id: int = 1
-    component_id: int = 191
-    gcs_system_id: int = 255
-    gcs_component_id: int = 190
+    component_id: int = AGENT_COMPONENT_ID
+    gcs_system_id: int = GCS_SYSTEM_ID  # the GCS the agent trusts and asks
+    gcs_component_id: int = GCS_COMPONENT_ID
+
+    def __post_init__(self) -> None:
+        for name in ("system_id", "component_id", "gcs_system_id", "gcs_component_id"):
+            try:
+                check_id(getattr(self, name))
+            except ValueError as exc:
+                raise ConfigError(f"{name}: {exc}") from exc
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -127,7 +141,7 @@ def _build(cls: type, raw: Mapping[str, Any], where: str) -> Any:
     try:
         return cls(**kwargs)
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{where or 'config'}: {exc}") from exc
+        raise ConfigError(f"{where.rstrip('.') or 'config'}: {exc}") from exc
 
 
 def _coerce(value: Any, default: Any, where: str) -> Any:

@@ -12,6 +12,7 @@ from enum import IntEnum
 from typing import Any
 
 from missions.mavlink import uav_replan_dialect as d
+from missions.mavlink.statustext import OperatorText
 
 Message = d.MAVLink_message
 LEGS_PER_CHUNK = 20
@@ -130,6 +131,12 @@ def leg_budgets_ack_msg(*, target_system: int, target_component: int, crc32: int
                         total_legs: int, next_leg_index: int) -> Message:
     return d.MAVLink_leg_budgets_ack_message(target_system, target_component, crc32,
                                              total_legs, next_leg_index)
+
+
+def statustext_msg(text: OperatorText) -> Message:
+    """STATUSTEXT for the operator: no target (every ground station), a standalone message."""
+    return d.MAVLink_statustext_message(int(text.severity),
+                                        text.text.encode("ascii", errors="replace"))
 
 
 def gcs_heartbeat_msg() -> Message:

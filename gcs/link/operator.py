@@ -16,6 +16,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 
 MAV_CMD_COMPONENT_ARM_DISARM = 400
@@ -51,7 +52,8 @@ def _command(conn: object, mav: object, *, target: int, command: int, params: li
 
 
 def arm_and_start(url: str, *, system_id: int = 1, wait_s: float = 10.0,
-                  source_system: int = 255, source_component: int = 190,
+                  source_system: int = GCS_SYSTEM_ID,
+                  source_component: int = GCS_COMPONENT_ID,
                   signing_key: SigningKey | None = None) -> StartResult:
     """Arm vehicle ``system_id`` and start its mission; raises OperatorError on refusal."""
     t0 = time.monotonic()

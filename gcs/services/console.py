@@ -17,6 +17,8 @@ from rich.live import Live
 from rich.logging import RichHandler
 from rich.table import Table
 
+from missions.mavlink.identity import AGENT_COMPONENT_ID
+
 if TYPE_CHECKING:
     from gcs.daemon import GcsDaemon
 
@@ -43,7 +45,7 @@ def render(daemon: GcsDaemon, now_s: float) -> Group:
         beat = f"[red]lost {age:.0f}s[/red]" if v.lost else f"{age:.1f}s ago"
         rec = daemon.listener.store.get(v.system_id)
         mission = "-" if rec is None else f"{rec.kind} {rec.item_count} items {rec.crc32:08x}"
-        agent = " +agent" if 191 in v.components else ""
+        agent = " +agent" if AGENT_COMPONENT_ID in v.components else ""
         vehicles.add_row(str(v.system_id), v.flavour.value + agent, v.link, beat,
                          "yes" if t.armed else "no", _num(t.mode, "#010x"),
                          _num(t.lat_deg, ".6f"), _num(t.lon_deg, ".6f"), _num(t.alt_rel_m, ".1f"),

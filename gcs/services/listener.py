@@ -13,6 +13,7 @@ from typing import Any
 
 from gcs.link.dispatch import Dispatcher
 from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState, request_from_msg
+from gcs.services.operator import Received, Refused
 from gcs.services.requests import Replies, Status, Verdict
 from gcs.services.situation import PlanJob, PlanSettings, make_job
 from gcs.services.store import MissionStore
@@ -65,6 +66,8 @@ class RequestListener:
             system_id=req.system_id, component_id=req.component_id, request_id=req.request_id,
             state=ReplanState.REFUSED, reason=refusal.reason, received_at_s=received_at,
             detail=refusal.detail), now_s=received_at, remember=remember)
+        self.replies.tell(req.system_id, Refused(request_id=req.request_id, reason=refusal.reason,
+                                                 detail=refusal.detail))
 
     def handle(self, req: ReplanRequest, received_at: float) -> None:
         verdict, last = self.replies.book.classify(req)
@@ -97,6 +100,9 @@ class RequestListener:
         self.replies.send(Status(
             system_id=req.system_id, component_id=req.component_id, request_id=req.request_id,
             state=ReplanState.RECEIVED, received_at_s=received_at), now_s=received_at)
+        self.replies.tell(req.system_id, Received(request_id=req.request_id,
+                                                  fault_type=req.fault_type,
+                                                  fault_magnitude=req.fault_magnitude))
         # The worker process measures the deadline on time.monotonic (the loop's clock too).
         waited = (self._loop.time() if self._loop else received_at) - received_at
         job = make_job(req, scenario=self.scenario, record=record, settings=self.settings,

@@ -162,6 +162,8 @@ class JobResult:
     generations: int | None
     stop_reason: str | None
     budget_s: float = math.nan  # the search time the job was given once the problem was built
+    original_reward: float = math.nan  # what the original waypoints still ahead are worth
+    time_left_s: float = math.nan  # flight time expected at landing with this plan
 
 
 def run_job(job: PlanJob, search_until_s: float | None = None,
@@ -199,6 +201,9 @@ def run_job(job: PlanJob, search_until_s: float | None = None,
         convert_s=t3 - t2, generations=outcome.generations,
         stop_reason=str(outcome.extra.get("stop_reason")) if outcome.extra else None,
         budget_s=budget_s,
+        original_reward=scenario.replanning.reward_original * len(built.remaining_ids),
+        time_left_s=(job.flight_time_s - outcome.resources_used.time_s if outcome.feasible
+                     else math.nan),
     )
 
 

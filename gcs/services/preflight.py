@@ -17,10 +17,9 @@ from gcs.services.original import Prepared
 from gcs.services.store import MissionRecord, MissionStore
 from gcs.services.vehicles import VehicleRegistry
 from missions.items import Flavour
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 
 log = logging.getLogger(__name__)
-
-AGENT_COMPONENT = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
 
 
 class VehicleNotFound(RuntimeError):
@@ -59,7 +58,7 @@ async def send_leg_budgets(router: Router, *, system_id: int, crc32: int, prepar
     start = 0
     with router.dispatcher.subscribed(("LEG_BUDGETS_ACK",), take):
         for _ in range(attempts):
-            for m in leg_budget_msgs(target_system=system_id, target_component=AGENT_COMPONENT,
+            for m in leg_budget_msgs(target_system=system_id, target_component=AGENT_COMPONENT_ID,
                                      crc32=crc32, time_s=prepared.leg_time_s,
                                      energy_wh=prepared.leg_energy_wh, margin_frac=margin_frac,
                                      start_leg=start):

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 from gcs.link.messages import ReplanReason, ReplanState
 from gcs.services.events import log_event
+from gcs.services.operator import NoPlan
 from gcs.services.planjob import CostModel, JobResult, run_job, search_budget
 from gcs.services.requests import Replies
 from gcs.services.situation import PlanJob
@@ -136,9 +137,7 @@ class Replanner:
         except Exception as exc:
             log.exception("planning failed for vehicle %d request %d", job.system_id,
                           job.request_id)
-            self.replies.advance(job.system_id, job.request_id, now_s=loop.time(),
-                                 state=ReplanState.NO_PLAN, reason=ReplanReason.INFEASIBLE,
-                                 detail=f"planner error: {exc}")
+            self._no_plan(job, f"planner error: {exc}")
             return
         finally:
             self.in_flight -= 1
@@ -161,10 +160,17 @@ class Replanner:
                   planned_s=back - received, est_build_s=self.cost.build_s,
                   est_upload_s=self.cost.upload_s)
         if not result.feasible:
-            self.replies.advance(job.system_id, job.request_id, now_s=loop.time(),
-                                 state=ReplanState.NO_PLAN, reason=ReplanReason.INFEASIBLE,
-                                 detail=f"no feasible plan; fallback {result.fallback}")
+            self._no_plan(job, f"no feasible plan; fallback {result.fallback}")
             return
         self._handed.append(_Handed(system_id=job.system_id, request_id=job.request_id,
                                     received_s=received, handed_s=self.clock()))
         self.results.put_nowait(result)
+
+    def _no_plan(self, job: PlanJob, detail: str) -> None:
+        now_s = asyncio.get_running_loop().time()
+        if self.replies.advance(job.system_id, job.request_id, now_s=now_s,
+                                state=ReplanState.NO_PLAN, reason=ReplanReason.INFEASIBLE,
+                                detail=detail):
+            self.replies.tell(job.system_id, NoPlan(request_id=job.request_id,
+                                                    reason=ReplanReason.INFEASIBLE,
+                                                    detail=detail))

@@ -6,6 +6,7 @@ answered with the latest status rather than planned again. It stops repeating at
 the keep-alive repeats a final status for ``final_repeat_s`` after it was booked (every
 keep-alive period), as it repeats the statuses of requests in progress. Repeats are idempotent
 at the agent (a second UPLOADED for the request it is verifying or has resumed changes nothing).
+What the daemon decides is also told to the operator, once, in STATUSTEXT (``Replies.tell``).
 """
 
 from __future__ import annotations
@@ -15,9 +16,12 @@ import math
 from dataclasses import dataclass, replace
 from enum import Enum
 
-from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState, status_msg
+from gcs.link.messages import (
+    ReplanReason, ReplanRequest, ReplanState, status_msg, statustext_msg,
+)
 from gcs.link.router import Router
 from gcs.services.events import ReplanEntry, ReplanHistory, log_event
+from gcs.services.operator import Decision, operator_messages
 
 log = logging.getLogger(__name__)
 
@@ -139,9 +143,16 @@ class Replies:
             request_id=status.request_id, state=status.state, reason=status.reason,
             item_count=status.item_count, crc32=status.crc32, reward=status.reward))
 
-    def advance(self, system_id: int, request_id: int, *, now_s: float, **changes: object) -> None:
-        """Move a booked request on (planning, uploaded, no_plan), if it is still the latest."""
+    def tell(self, system_id: int, decision: Decision) -> None:
+        """The decision in STATUSTEXT for the operator, on the vehicle's link (not repeated)."""
+        for text in operator_messages(decision):
+            self.router.send_to(system_id, statustext_msg(text))
+
+    def advance(self, system_id: int, request_id: int, *, now_s: float, **changes: object) -> bool:
+        """Move a booked request on (planning, uploaded, no_plan), if it is still the latest;
+        whether it was."""
         current = self.book.get(system_id)
         if current is None or current.request_id != request_id:
-            return
+            return False
         self.send(replace(current, **changes), now_s=now_s)  # type: ignore[arg-type]
+        return True

@@ -8,6 +8,7 @@ below the agent's own so the agent does not trigger again as soon as the new pla
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +56,9 @@ class PlanJob:
     flavour: Flavour
     reached: tuple[str, ...]
     deadline_at_s: float  # time.monotonic() by which the plan must be ready
+    # The agent's (mean) flight time left once the new mission starts, after the hover: what
+    # the plan's own flight time leaves at landing is this less the plan's time (nan: unknown).
+    flight_time_s: float = math.nan
 
 
 def condition_of(req: ReplanRequest) -> FlightCondition:
@@ -66,11 +70,16 @@ def margin_frac(settings: PlanSettings, scenario: Scenario) -> float:
     return max(settings.margin_frac, scenario.replanning.agent_margin_frac)
 
 
+def hover_s(settings: PlanSettings) -> float:
+    """How long the vehicle hovers before a new mission can start: planning and the round trip."""
+    return settings.deadline_s + settings.round_trip_s
+
+
 def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
                     condition: FlightCondition, settings: PlanSettings,
                     margin: float) -> Resources:
-    hover_s = settings.deadline_s + settings.round_trip_s
-    hover_wh = hover_power_w(params, condition) * hover_s / 3600.0
+    hover = hover_s(settings)
+    hover_wh = hover_power_w(params, condition) * hover / 3600.0
     keep = 1.0 - margin
     # Plan on the low end of the agent's estimate, the same end its triggers compare (energy
     # minus one sigma; flight time at the 5th percentile): planning on the mean while the agent
@@ -80,7 +89,7 @@ def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
     distance_m = req.remaining_distance_m - max(req.remaining_distance_std_m, 0.0)
     return Resources(
         distance_m=max(distance_m, 0.0) * keep,
-        time_s=max(time_s - hover_s, 0.0) * keep,
+        time_s=max(time_s - hover, 0.0) * keep,
         energy_wh=max(energy_wh - hover_wh, 0.0) * keep,
     )
 
@@ -113,4 +122,5 @@ def make_job(req: ReplanRequest, *, scenario: Scenario, record: MissionRecord,
                           next_index=len(reached), limits=limits, condition=condition)
     return PlanJob(system_id=req.system_id, request_id=req.request_id, scenario=view,
                    situation=situation, settings=settings, flavour=flavour, reached=reached,
-                   deadline_at_s=deadline_at_s)
+                   deadline_at_s=deadline_at_s,
+                   flight_time_s=max(req.remaining_time_s - hover_s(settings), 0.0))

@@ -11,6 +11,7 @@ from gcs.link.messages import ReplanReason, ReplanState
 from gcs.link.router import Router
 from gcs.link.transfers import Target, UploadError, upload_verified
 from gcs.services.events import log_event
+from gcs.services.operator import NoPlan, Uploaded
 from gcs.services.planjob import JobResult
 from gcs.services.requests import Replies
 from gcs.services.store import MissionRecord, MissionStore
@@ -50,9 +51,12 @@ class Uploader:
         try:
             done = await upload_verified(self.router, result.rows, target)
         except UploadError as exc:
-            self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
-                                 state=ReplanState.NO_PLAN, reason=ReplanReason.UPLOAD_FAILED,
-                                 detail=exc.detail)
+            if self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
+                                    state=ReplanState.NO_PLAN,
+                                    reason=ReplanReason.UPLOAD_FAILED, detail=exc.detail):
+                self.replies.tell(result.system_id, NoPlan(
+                    request_id=result.request_id, reason=ReplanReason.UPLOAD_FAILED,
+                    detail=exc.detail))
             return
         self.store.put(MissionRecord(
             system_id=result.system_id, flavour=result.flavour, scenario=self.scenario_name,
@@ -62,7 +66,11 @@ class Uploader:
         log_event(log, "mission_uploaded", sysid=result.system_id, request=result.request_id,
                   items=len(done.rows), crc32=f"{done.crc32:08x}", attempts=done.attempts,
                   upload_s=done.upload_s, readback_s=done.readback_s)
-        self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
-                             state=ReplanState.UPLOADED, item_count=len(done.rows),
-                             crc32=done.crc32,
-                             reward=result.reward if math.isfinite(result.reward) else math.nan)
+        if self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
+                                state=ReplanState.UPLOADED, item_count=len(done.rows),
+                                crc32=done.crc32,
+                                reward=result.reward if math.isfinite(result.reward) else math.nan):
+            self.replies.tell(result.system_id, Uploaded(
+                request_id=result.request_id, reward=result.reward,
+                original_reward=result.original_reward, time_left_s=result.time_left_s,
+                item_count=len(done.rows)))

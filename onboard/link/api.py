@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from missions.items import ItemRow
+from missions.mavlink.statustext import OperatorText
 from onboard.link.assembler import Home
 from onboard.link.budgets import MissionBudgets
 from onboard.link.modes import Autopilot, Mode
@@ -69,3 +70,6 @@ class VehicleLink(Protocol):
         """Send now and again every second until a REPLAN_STATUS for it arrives."""
 
     def cancel_request(self) -> None: ...
+
+    def send_statustext(self, text: OperatorText) -> None:
+        """One STATUSTEXT for the operator, to every ground station (fire and forget)."""

@@ -3,7 +3,10 @@
 Identity: the vehicle's sysid, compid 191 (MAV_COMP_ID_ONBOARD_COMPUTER), a 1 Hz heartbeat as
 MAV_TYPE_ONBOARD_CONTROLLER. Telemetry becomes TelemetrySamples; REPLAN_STATUS and complete
 LEG_BUDGETS become events (each LEG_BUDGETS chunk is acknowledged on the link it came in on).
-Without ``--gcs`` replan messages reach the GCS through the vehicle's router.
+REPLAN_REQUEST goes to the configured GCS (``gcs_system_id``/``gcs_component_id``, 255/195 by
+default), and only that GCS's REPLAN_STATUS and LEG_BUDGETS count: another sender's are ignored
+(one WARNING per sender). Without ``--gcs`` replan messages reach the GCS through the vehicle's
+router; STATUSTEXT for the operator always goes that way, to every ground station.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Any
 from missions.items import ItemRow
 from missions.mavlink.mission_client import DownloadClient
 from missions.mavlink.signing import SigningKey
+from missions.mavlink.statustext import OperatorText
 from missions.mavlink.transfer import ProtocolTimeouts, Succeeded
 from onboard.config import LinkConfig
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
@@ -52,6 +56,7 @@ class MavlinkVehicleLink:
         self.config = config
         self._sysid, self._compid = config.system_id, config.component_id
         self._gcs_ids = (config.gcs_system_id, config.gcs_component_id)
+        self._untrusted: set[tuple[int, int]] = set()  # senders already warned about
         self.vehicle = Connection(config.connect, handler=self._on_message,
                                   source_system=self._sysid, source_component=self._compid,
                                   signing_key=signing_key, link_id=20)
@@ -170,6 +175,10 @@ class MavlinkVehicleLink:
     def cancel_request(self) -> None:
         self._pending = None
 
+    def send_statustext(self, text: OperatorText) -> None:
+        self.vehicle.send(self.vehicle.mav.statustext_encode(
+            int(text.severity), text.text.encode("ascii", errors="replace")))
+
     async def download_mission(self) -> tuple[ItemRow, ...]:
         async with self._mission_lock:
             loop = asyncio.get_running_loop()
@@ -247,8 +256,19 @@ class MavlinkVehicleLink:
         return (int(msg.target_system) in (0, self._sysid)
                 and int(msg.target_component) in (0, self._compid))
 
+    def _from_trusted_gcs(self, msg: Any) -> bool:
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if sender == self._gcs_ids:
+            return True
+        if sender not in self._untrusted:
+            self._untrusted.add(sender)
+            log.warning("event=untrusted_sender type=%s sender=%d/%d trusted_gcs=%d/%d: ignored "
+                        "(this sender's further messages too, without another line)",
+                        msg.get_type(), *sender, *self._gcs_ids)
+        return False
+
     def _on_status(self, msg: Any) -> None:
-        if not self._addressed_to_us(msg):
+        if not self._addressed_to_us(msg) or not self._from_trusted_gcs(msg):
             return
         try:
             state = StatusState(int(msg.state))
@@ -266,7 +286,7 @@ class MavlinkVehicleLink:
         self._events.put_nowait(status)
 
     def _on_budgets(self, msg: Any, conn: Connection) -> None:
-        if not self._addressed_to_us(msg):
+        if not self._addressed_to_us(msg) or not self._from_trusted_gcs(msg):
             return
         ack, done = self._budgets.on_chunk(msg)
         conn.send(conn.mav.leg_budgets_ack_encode(

@@ -31,11 +31,14 @@ from gcs.services.situation import PlanSettings  # noqa: E402
 from gcs.services.store import MissionStore  # noqa: E402
 from missions.items import Flavour, ItemRow  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.identity import (  # noqa: E402
+    AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, QGC_COMPONENT_ID,
+)
 from missions.mavlink.mission_server import MissionServer, ServerConfig  # noqa: E402
 from missions.scenario import Scenario  # noqa: E402
 
 MAV_AUTOPILOT_PX4, MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_INVALID = 12, 3, 8
-MAV_TYPE_QUADROTOR, MAV_TYPE_ONBOARD_CONTROLLER = 2, 18
+MAV_TYPE_GCS, MAV_TYPE_QUADROTOR, MAV_TYPE_ONBOARD_CONTROLLER = 6, 2, 18
 
 
 def free_udp_port() -> int:
@@ -135,7 +138,7 @@ class FakeAgent(_Endpoint):
     """Sends REPLAN_REQUEST, records REPLAN_STATUS and LEG_BUDGETS (and acknowledges them)."""
 
     def __init__(self, gcs_port: int, *, system_id: int = 1, ack_budgets: bool = True) -> None:
-        super().__init__(gcs_port, system_id=system_id, component_id=191)
+        super().__init__(gcs_port, system_id=system_id, component_id=AGENT_COMPONENT_ID)
         self.statuses: list[Heard] = []
         self.budgets: list[Any] = []
         self.ack_budgets = ack_budgets
@@ -149,7 +152,7 @@ class FakeAgent(_Endpoint):
         kind = msg.get_type()
         if kind == "REPLAN_STATUS":
             self.statuses.append(Heard(msg=msg, at_s=now_s))
-        elif kind == "LEG_BUDGETS" and msg.target_component == 191:
+        elif kind == "LEG_BUDGETS" and msg.target_component == AGENT_COMPONENT_ID:
             self.budgets.append(msg)
             if self.ack_budgets:
                 got = sorted({(m.leg_index_start, m.count) for m in self.budgets
@@ -166,7 +169,7 @@ class FakeAgent(_Endpoint):
 
     def request(self, req: ReplanRequest) -> float:
         """Send a request; returns when (time.monotonic()) it left."""
-        self.send(request_msg(req, target_system=255, target_component=190))
+        self.send(request_msg(req, target_system=GCS_SYSTEM_ID, target_component=GCS_COMPONENT_ID))
         return time.monotonic()
 
     def statuses_for(self, request_id: int) -> list[Heard]:
@@ -177,6 +180,23 @@ class FakeAgent(_Endpoint):
             if h.msg.state in (2, 3, 4):
                 return h
         return None
+
+
+class FakeGroundStation(_Endpoint):
+    """An operator's ground station on the GCS port, as QGroundControl runs (255/190): it only
+    listens, and records every STATUSTEXT."""
+
+    def __init__(self, gcs_port: int) -> None:
+        super().__init__(gcs_port, system_id=GCS_SYSTEM_ID, component_id=QGC_COMPONENT_ID)
+        self.texts: list[Any] = []
+
+    def heartbeat(self) -> Any:
+        return self.mav.heartbeat_encode(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, 4)
+
+    def on_message(self, msg: Any, now_s: float) -> list[Any]:
+        if msg.get_type() == "STATUSTEXT":
+            self.texts.append(msg)
+        return []
 
 
 async def wait_until(predicate: Any, *, timeout_s: float, poll_s: float = 0.02) -> bool:
@@ -204,8 +224,8 @@ def make_daemon(scenario: Scenario, *, port: int, executor: Executor, store: Mis
                 plan_settings: PlanSettings | None = None,
                 settings: DaemonSettings | None = None) -> GcsDaemon:
     dispatcher = Dispatcher()
-    link = MavLink(f"udpin:127.0.0.1:{port}", dispatcher=dispatcher, source_system=255,
-                   source_component=190)
+    link = MavLink(f"udpin:127.0.0.1:{port}", dispatcher=dispatcher, source_system=GCS_SYSTEM_ID,
+                   source_component=GCS_COMPONENT_ID)
     router = Router([link], dispatcher)
     return GcsDaemon(router=router, scenario=scenario,
                      plan_settings=plan_settings or PlanSettings(),

@@ -7,6 +7,7 @@ import dataclasses
 import math
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,11 +20,14 @@ from gcs.services.preflight import preflight, wait_for_vehicle
 from gcs.services.store import MissionStore
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour, ItemRow, f32, mission_to_rows
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
+from missions.mavlink.statustext import Severity
 from missions.plan_items import plan_to_mission
 from missions.scenario import Scenario
 from missions.trajectory import environment_nodes
 from tests.gcs.fakes import (
     FakeAgent,
+    FakeGroundStation,
     FakeVehicle,
     endpoints,
     free_udp_port,
@@ -45,7 +49,8 @@ def hover_request(scenario: Scenario, *, system_id: int = 1, request_id: int = 1
         np.array([point.east_m, point.north_m, point.alt_m]))
     cond = scenario.wind.condition(scenario.vehicle.planner_params)
     req = ReplanRequest(
-        system_id=system_id, component_id=191, request_id=request_id, time_boot_ms=217_000,
+        system_id=system_id, component_id=AGENT_COMPONENT_ID, request_id=request_id,
+        time_boot_ms=217_000,
         lat_deg=float(lat), lon_deg=float(lon), alt_amsl_m=float(alt), next_seq=next_seq,
         remaining_distance_m=point.limits.distance_m, remaining_distance_std_m=50.0,
         remaining_time_s=point.limits.time_s, remaining_time_std_s=20.0,
@@ -67,8 +72,8 @@ async def upload_original(daemon: GcsDaemon, scenario: Scenario, *, system_id: i
     prepared = prepare(original_mission(scenario), scenario, flavour)
     await preflight(daemon.router, registry=daemon.registry, store=store, prepared=prepared,
                     scenario_name=scenario.name, system_id=system_id, flavour=flavour,
-                    target=Target(system_id=system_id, component_id=1, source_system=255,
-                                  source_component=190),
+                    target=Target(system_id=system_id, component_id=1, source_system=GCS_SYSTEM_ID,
+                                  source_component=GCS_COMPONENT_ID),
                     margin_frac=0.08)
 
 
@@ -119,6 +124,39 @@ def test_request_ends_with_the_plan_on_the_vehicle(
             assert stored[0].frame == 0 and stored[1].command == 16
 
     with endpoints(vehicle, agent):
+        asyncio.run(scenario_run())
+
+
+def test_an_upload_is_told_to_the_operator_in_statustext(
+        default_scenario: Scenario, process_pool: ProcessPoolExecutor,  # noqa: F811
+        tmp_path: Path) -> None:
+    """A ground station listening on the GCS port hears, from 255/195, a NOTICE with the new
+    plan's reward against the original's once the plan is on the vehicle."""
+    port = free_udp_port()
+    vehicle, agent, station = FakeVehicle(port), FakeAgent(port), FakeGroundStation(port)
+    store = MissionStore(tmp_path)
+    req = hover_request(default_scenario, next_seq=seq_after(default_scenario, Flavour.PX4, 3))
+
+    def uploaded_text() -> Any:
+        return next((m for m in list(station.texts) if m.text.startswith("GCS plan 1:")), None)
+
+    async def scenario_run() -> None:
+        daemon = make_daemon(default_scenario, port=port, executor=process_pool, store=store)
+        async with serving(daemon):
+            await upload_original(daemon, default_scenario, system_id=1, flavour=Flavour.PX4,
+                                  store=store)
+            agent.request(req)
+            assert await wait_until(lambda: uploaded_text() is not None, timeout_s=6.0)
+            result = daemon.replanner.last[1]
+        text = uploaded_text()
+        assert text.text.startswith(f"GCS plan 1: reward {result.reward:.0f} (orig "
+                                    f"{result.original_reward:.0f}), ")
+        assert text.text.endswith(" s left") and len(text.text) <= 50
+        assert text.severity == int(Severity.NOTICE)
+        assert (text.get_srcSystem(), text.get_srcComponent()) == (GCS_SYSTEM_ID,
+                                                                   GCS_COMPONENT_ID)
+
+    with endpoints(vehicle, agent, station):
         asyncio.run(scenario_run())
 
 

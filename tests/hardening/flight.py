@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from missions.loader import load_scenario
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.signing import SigningKey
 from onboard.agent import AgentEvent, OnboardAgent
 from onboard.config import AgentConfig
@@ -69,21 +70,25 @@ def signed_sim(procs: Procs, tmp: Path, *, gcs_port: int, companion_port: int,
 def fly(procs: Procs, tmp: Path, *, done: Callable[[Flight], bool],
         answer: GcsPlay | None = None, key: SigningKey | None = KEY,
         scenario: str = "default", start_at_s: float = 195.0, speedup: float = 10.0,
-        wall_limit_s: float = 30.0) -> Flight:
+        wall_limit_s: float = 30.0,
+        gcs_ids: tuple[int, int] = (GCS_SYSTEM_ID, GCS_COMPONENT_ID)) -> Flight:
     """Fly until ``done(flight)`` or ``wall_limit_s``; ``answer`` plays the GCS on the first
-    REPLAN_REQUEST (in a thread, with the GCS connection)."""
+    REPLAN_REQUEST (in a thread, with the GCS connection). The GCS is ``gcs_ids`` (system,
+    component), and the agent is configured to trust it."""
     if key is not None and key != KEY:
         raise ValueError(f"key {key!r}: the simulator only has the test key's file")
     gcs_port, companion_port = free_udp_port(), free_udp_port()
     # Bound before the simulator starts, and not waited on: the agent must be up before the
     # fault (at speed-up 20, a second of waiting is 20 s of flight).
-    gcs = client(f"udpin:127.0.0.1:{gcs_port}", key=key, wait_for_peer=False)
+    gcs = client(f"udpin:127.0.0.1:{gcs_port}", key=key, wait_for_peer=False,
+                 system=gcs_ids[0], component=gcs_ids[1])
     sim = sim_process(procs, tmp, gcs_port=gcs_port, companion_port=companion_port, key=key,
                       scenario=scenario, start_at_s=start_at_s, speedup=speedup)
     spec = load_scenario(scenario)
     base = AgentConfig.from_scenario(spec)
     config = dataclasses.replace(
-        base, link=dataclasses.replace(base.link, connect=f"udpin:127.0.0.1:{companion_port}"),
+        base, link=dataclasses.replace(base.link, connect=f"udpin:127.0.0.1:{companion_port}",
+                                       gcs_system_id=gcs_ids[0], gcs_component_id=gcs_ids[1]),
         policy=dataclasses.replace(base.policy, plan_timeout_s=PLAN_TIMEOUT_S))
     flight = Flight(companion_port=companion_port)
 

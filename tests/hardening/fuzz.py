@@ -44,6 +44,7 @@ from gcs.services.store import MissionStore
 from missions.items import Flavour, ItemRow
 from missions.loader import load_scenario
 from missions.mavlink import uav_replan_dialect as d
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.signing import SigningKey, secure_link
 from onboard.agent import AgentEvent, OnboardAgent
 from onboard.config import AgentConfig
@@ -54,6 +55,7 @@ from tests.gcs.fakes import free_udp_port, wait_until
 from tests.gcs.test_daemon import hover_request, seq_after, upload_original
 from tests.onboard.integration.wire import FakeVehicle as AgentFakeVehicle
 
+GCS = (GCS_SYSTEM_ID, GCS_COMPONENT_ID)
 GCS_TYPES = ("REPLAN_REQUEST", "HEARTBEAT", "GLOBAL_POSITION_INT", "SYS_STATUS",
              "MISSION_CURRENT", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK",
              "MISSION_COUNT", "MISSION_ITEM_INT", "LEG_BUDGETS_ACK", "COMMAND_ACK",
@@ -361,8 +363,8 @@ async def fuzz_gcs(*, inputs: int, seed: int, executor: Executor, state_dir: Pat
     report = FuzzReport(target="gcs", via=via, signed=key is not None)
     port = free_udp_port()
     dispatcher = Dispatcher()
-    link = MavLink(f"udpin:127.0.0.1:{port}", dispatcher=dispatcher, source_system=255,
-                   source_component=190, signing_key=key, link_id=1)
+    link = MavLink(f"udpin:127.0.0.1:{port}", dispatcher=dispatcher, source_system=GCS_SYSTEM_ID,
+                   source_component=GCS_COMPONENT_ID, signing_key=key, link_id=1)
     router = Router([link], dispatcher)
     store = MissionStore(state_dir)
     daemon = GcsDaemon(router=router, scenario=scenario, plan_settings=PlanSettings(),
@@ -373,7 +375,7 @@ async def fuzz_gcs(*, inputs: int, seed: int, executor: Executor, state_dir: Pat
         for n, peer in enumerate((vehicle, agent)):
             secure_link(peer.conn, key, policy="require_signed", link_id=30 + n)
     fuzzer = FrameFuzzer(random.Random(seed), types=GCS_TYPES,
-                         sources=[(1, 1), (1, 191), (2, 1), (255, 190)], target=(255, 190),
+                         sources=[(1, 1), (1, AGENT_COMPONENT_ID), (2, 1), GCS], target=GCS,
                          key=key)
     injector = Injector(link.conn)
     seq = seq_after(scenario, Flavour.PX4, 3)
@@ -457,8 +459,8 @@ async def fuzz_agent(*, inputs: int, seed: int, key: SigningKey | None = None,
     agent = OnboardAgent(link, config, params=scenario.vehicle.planner_params,
                          observer=events.append, ready_timeout_s=10.0)
     fuzzer = FrameFuzzer(random.Random(seed), types=AGENT_TYPES,
-                         sources=[(1, 1), (255, 190), (1, 191), (2, 1)], target=(1, 191),
-                         key=key)
+                         sources=[(1, 1), GCS, (1, AGENT_COMPONENT_ID), (2, 1)],
+                         target=(1, AGENT_COMPONENT_ID), key=key)
     injector = Injector(link.vehicle.conn)
     with tally_logs() as tally:
         tasks = [asyncio.create_task(agent.run()), asyncio.create_task(vehicle.run())]
@@ -539,7 +541,7 @@ async def _leg_budgets_acked(port: int, *, key: SigningKey | None) -> bool:
         loop = asyncio.get_running_loop()
         end = loop.time() + 3.0
         while loop.time() < end:
-            gcs.mav.send(d.MAVLink_leg_budgets_message(1, 191, 0x1234, 1, 0, 1, 0.1,
+            gcs.mav.send(d.MAVLink_leg_budgets_message(1, AGENT_COMPONENT_ID, 0x1234, 1, 0, 1, 0.1,
                                                        [10.0] + [0.0] * 19,
                                                        [1.0] + [0.0] * 19))
             await asyncio.sleep(0.2)

@@ -16,6 +16,7 @@ from pymavlink import mavutil  # noqa: E402
 
 from missions.items import ItemRow, rows_crc32  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.mavlink.mission_client import UploadClient  # noqa: E402
 from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 from missions.mavlink.transfer import ProtocolTimeouts, TransferResult  # noqa: E402
@@ -37,8 +38,8 @@ def key_file(tmp: Path) -> Path:
     return path
 
 
-def client(url: str, *, key: SigningKey | None, link_id: int = 1, system: int = 255,
-           component: int = 190, wait_for_peer: bool = True) -> Any:
+def client(url: str, *, key: SigningKey | None, link_id: int = 1, system: int = GCS_SYSTEM_ID,
+           component: int = GCS_COMPONENT_ID, wait_for_peer: bool = True) -> Any:
     """A pymavlink connection on our dialect, signed with ``key`` (None: unsigned).
 
     A udpin one waits (up to 5 s) for its peer's first datagram unless ``wait_for_peer`` is

@@ -13,6 +13,7 @@ import pytest
 from tests.hardening.procs import processes
 from tests.hardening.signed import client, wait_for
 from tests.mavlink_sim.live import free_udp_port
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(150)]
 AGENT_ENV = {"UAV_POLICY__PLAN_TIMEOUT_S": "4"}
@@ -58,14 +59,15 @@ def test_a_daemon_killed_mid_replan_leaves_rtl_and_a_restarted_one_serves(
         restarted = procs.start("serve", serve_argv)
         restarted.wait_line(r"event=vehicle_seen", 40.0)
         companion = client(f"udpin:127.0.0.1:{operator_port}", key=None, system=1,
-                           component=191)
+                           component=AGENT_COMPONENT_ID)
         try:
             pos = wait_for(companion, "GLOBAL_POSITION_INT")
             current = wait_for(companion, "MISSION_CURRENT")
             assert pos is not None and current is not None
             next_id = request_id + 100
             companion.mav.replan_request_send(
-                255, 190, next_id, int(pos.time_boot_ms), int(pos.lat), int(pos.lon),
+                GCS_SYSTEM_ID, GCS_COMPONENT_ID, next_id, int(pos.time_boot_ms), int(pos.lat),
+                int(pos.lon),
                 pos.alt / 1000.0, max(int(current.seq), 1), 1500.0, 50.0, 300.0, 20.0, 30.0,
                 2.0, 1, 0.25, 0.0, 0.0, 1.0, 0.0)
             final = restarted.wait_line(

@@ -14,6 +14,7 @@ from typing import Any
 import pytest
 
 from missions.items import ItemRow, rows_crc32
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_client import DownloadClient
 from onboard.link.modes import Mode
 from onboard.policy import ActionKind, StatusState
@@ -26,8 +27,8 @@ pytestmark = [pytest.mark.integration, pytest.mark.timeout(90)]
 
 
 def _download(gcs: Any) -> tuple[ItemRow, ...]:
-    down = DownloadClient(target_system=1, target_component=1, source_system=255,
-                          source_component=190)
+    down = DownloadClient(target_system=1, target_component=1, source_system=GCS_SYSTEM_ID,
+                          source_component=GCS_COMPONENT_ID)
     for m in down.start(time.monotonic()):
         gcs.mav.send(m)
     while not down.done:
@@ -47,7 +48,7 @@ def _answer(kind: str | None) -> GcsPlay:
         upload(gcs, rows)
 
         def status(mav: Any) -> Any:
-            return mav.replan_status_encode(1, 191, request.request_id,
+            return mav.replan_status_encode(1, AGENT_COMPONENT_ID, request.request_id,
                                             int(StatusState.UPLOADED), len(rows),
                                             rows_crc32(list(rows)), 42.0, 0)
         if kind is None:

@@ -17,6 +17,7 @@ from tests.hardening.procs import Proc, processes
 from tests.hardening.signed import (FORGERIES, KEY, REASONS, WRONG_KEY, client, key_file,
                                     leaks_key, packed)
 from tests.mavlink_sim.live import free_udp_port
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(90)]
 
@@ -24,8 +25,8 @@ pytestmark = [pytest.mark.integration, pytest.mark.timeout(90)]
 def request(mav: Any, request_id: int) -> Any:
     """A plausible REPLAN_REQUEST from vehicle 1's companion, near the default home."""
     return mav.replan_request_encode(
-        255, 190, request_id, 200000, 473977420, 85455940, 30.0, 3, 900.0, 150.0, 20.0, 15.0,
-        30.0, 3.0, 1, 0.25, 0.5, -0.3, 1.0, 0.0)
+        GCS_SYSTEM_ID, GCS_COMPONENT_ID, request_id, 200000, 473977420, 85455940, 30.0, 3, 900.0,
+        150.0, 20.0, 15.0, 30.0, 3.0, 1, 0.25, 0.5, -0.3, 1.0, 0.0)
 
 
 class Vehicle:
@@ -80,7 +81,8 @@ def test_a_forged_replan_request_is_refused_and_logged(daemon: tuple[Proc, int],
                              "replayed": (301, 302)}[kind]
     key = {"unsigned": None, "wrong_key": WRONG_KEY, "replayed": KEY}[kind]
     mark = len(proc.text())
-    agent = client(f"udpout:127.0.0.1:{port}", key=key, link_id=20, system=1, component=191)
+    agent = client(f"udpout:127.0.0.1:{port}", key=key, link_id=20, system=1,
+                   component=AGENT_COMPONENT_ID)
     try:
         if kind == "replayed":
             captured = packed(agent, request(agent.mav, forged_id))
@@ -97,7 +99,8 @@ def test_a_forged_replan_request_is_refused_and_logged(daemon: tuple[Proc, int],
         assert _statuses(proc, forged_id, mark) == []
     finally:
         agent.close()
-    genuine = client(f"udpout:127.0.0.1:{port}", key=KEY, link_id=22, system=1, component=191)
+    genuine = client(f"udpout:127.0.0.1:{port}", key=KEY, link_id=22, system=1,
+                     component=AGENT_COMPONENT_ID)
     try:
         genuine.mav.send(request(genuine.mav, genuine_id))
         proc.wait_line(rf"event=replan_status .*request={genuine_id}\b", 10.0, after=mark)

@@ -19,6 +19,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from mavlink_sim.config import SimConfig  # noqa: E402
 from mavlink_sim.endpoint import VehicleEndpoint  # noqa: E402
 from mavlink_sim.server import build, serve  # noqa: E402
@@ -94,7 +95,7 @@ class SimThread:
             self.error = self.error or exc
 
 
-def gcs_client(port: int, *, system: int = 255, component: int = 190) -> Any:
+def gcs_client(port: int, *, system: int = GCS_SYSTEM_ID, component: int = GCS_COMPONENT_ID) -> Any:
     """A pymavlink GCS listening where the vehicle sends (udpin), with our dialect bound."""
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=system,
                                       source_component=component)

@@ -8,6 +8,7 @@ import pytest
 
 from missions.items import Flavour, ItemRow
 from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_client import UploadClient
 from missions.scenario import Scenario
 from mavlink_sim.plan import original_rows
@@ -27,8 +28,8 @@ def _fly_to_hold(client: Client) -> None:
 
 
 def _upload(client: Client, rows: list[ItemRow] | tuple[ItemRow, ...]) -> UploadClient:
-    up = UploadClient(list(rows), target_system=1, target_component=1, source_system=255,
-                      source_component=190)
+    up = UploadClient(list(rows), target_system=1, target_component=1, source_system=GCS_SYSTEM_ID,
+                      source_component=GCS_COMPONENT_ID)
     pending = up.start(0.0)
     for _ in range(5 * len(rows) + 10):
         client.link.clear()
@@ -141,16 +142,17 @@ def test_battery_status_reports_what_an_autopilot_knows(default_scenario: Scenar
 
 
 def test_messages_route_between_links_by_target(default_scenario: Scenario) -> None:
-    """A REPLAN_REQUEST from the companion (1/191) to the GCS (255/190) reaches the GCS link
+    """A REPLAN_REQUEST from the companion (1/191) to the GCS (255/195) reaches the GCS link
     unchanged; a message for the autopilot itself is not forwarded."""
     ep, gcs_link, comp_link = make_endpoint(default_scenario)
     gcs = Client(ep, gcs_link)
-    agent = Client(ep, comp_link, system=1, component=191)
+    agent = Client(ep, comp_link, system=1, component=AGENT_COMPONENT_ID)
     gcs.send(gcs.mav.heartbeat_encode(6, 8, 0, 0, 0))
     assert [m.get_type() for m in comp_link.messages()] == ["HEARTBEAT"]
     gcs_link.clear()
     frame = agent.frame(agent.mav.replan_request_encode(
-        255, 190, 7, 1000, 0, 0, 30.0, 3, 1.0, 0.1, 2.0, 0.2, 3.0, 0.3, 1, 1.0, 0.0, 0.0, 1.0, 0.0))
+        GCS_SYSTEM_ID, GCS_COMPONENT_ID, 7, 1000, 0, 0, 30.0, 3, 1.0, 0.1, 2.0, 0.2, 3.0, 0.3, 1,
+        1.0, 0.0, 0.0, 1.0, 0.0))
     ep.on_datagram(comp_link, frame, 0.0)  # type: ignore[arg-type]
     assert gcs_link.sent == [frame]
     gcs_link.clear()

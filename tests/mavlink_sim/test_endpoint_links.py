@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from mavlink_sim.endpoint_links import LinkSpec, new_parser, parse_datagram
 
 
@@ -30,7 +31,7 @@ def _frame() -> bytes:
 
         def write(self, b: bytes) -> None:
             Sink.buf = bytes(b)
-    mav = mavlink.MAVLink(Sink(), srcSystem=255, srcComponent=190)
+    mav = mavlink.MAVLink(Sink(), srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
     mav.send(mav.heartbeat_encode(6, 8, 0, 0, 0))
     return Sink.buf
 

@@ -17,6 +17,7 @@ from bench.bench_lossy import TUNED, run_level, same_rows
 from mavlink_sim.impair import Impairer, Impairment, ImpairmentProxy
 from mavlink_sim.impair_cli import main as cli_main
 from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_server import MissionServer, ServerConfig
 
 
@@ -75,7 +76,7 @@ def test_corrupt_flips_one_byte_and_mavlink_rejects_it() -> None:
     for _ in range(100):
         [(_, bad)] = impairer.process(frame)
         assert sum(a != b for a, b in zip(frame, bad)) == 1
-        rx = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+        rx = mavlink.MAVLink(None, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
         rx.robust_parsing = True
         decoded = [m for m in rx.parse_buffer(bytearray(bad)) or []
                    if m.get_type() != "BAD_DATA" and not isinstance(m, mavlink.MAVLink_unknown)]
@@ -297,11 +298,11 @@ def test_a_new_upload_whose_count_is_lost_never_blends_into_an_abandoned_one() -
     bus.add("vehicle", server, system=1, component=1)
 
     def client(rows: list[Any]) -> UploadClient:
-        return UploadClient(rows, target_system=1, target_component=1, source_system=255,
-                            source_component=190)
+        return UploadClient(rows, target_system=1, target_component=1, source_system=GCS_SYSTEM_ID,
+                            source_component=GCS_COMPONENT_ID)
 
     upload_b = client(b)
-    bus.add("gcs", upload_b, system=255, component=190)
+    bus.add("gcs", upload_b, system=GCS_SYSTEM_ID, component=GCS_COMPONENT_ID)
     bus.send("gcs", upload_b.start(0.0))
     upload_a = client(a)
     bus.attach("gcs", upload_a)

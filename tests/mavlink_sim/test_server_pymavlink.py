@@ -13,6 +13,7 @@ from pymavlink import mavwp
 
 from missions.items import Flavour, ItemRow, f32
 from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.scenario import Scenario
 from mavlink_sim.config import SimConfig
 from mavlink_sim.plan import original_rows
@@ -124,19 +125,20 @@ def test_mavwp_upload_and_download_item_by_item(default_scenario: Scenario,
 
 def test_replan_request_is_routed_from_companion_to_gcs(default_scenario: Scenario,
                                                         ports: tuple[int, int]) -> None:
-    """Our dialect's REPLAN_REQUEST from the onboard agent (1/191) reaches the GCS (255/190)
+    """Our dialect's REPLAN_REQUEST from the onboard agent (1/191) reaches the GCS (255/195)
     through the vehicle's router, unchanged."""
     gcs = gcs_client(ports[0])
-    agent = gcs_client(ports[1], system=1, component=191)
+    agent = gcs_client(ports[1], system=1, component=AGENT_COMPONENT_ID)
     with _sim(default_scenario, ports):
         say_hello(gcs)
         say_hello(agent)
         time.sleep(0.2)
-        agent.mav.replan_request_send(255, 190, 42, 1234, 0, 0, 30.0, 3, 1.0, 0.1, 2.0, 0.2,
+        agent.mav.replan_request_send(GCS_SYSTEM_ID, GCS_COMPONENT_ID, 42, 1234, 0, 0, 30.0, 3,
+                                      1.0, 0.1, 2.0, 0.2,
                                       3.0, 0.3, 1, 1.0, 0.5, 0.25, 1.0, 0.0)
         msg = wait_for(gcs, "REPLAN_REQUEST")
         assert msg is not None and msg.request_id == 42
-        assert (msg.get_srcSystem(), msg.get_srcComponent()) == (1, 191)
+        assert (msg.get_srcSystem(), msg.get_srcComponent()) == (1, AGENT_COMPONENT_ID)
     for c in (gcs, agent):
         c.close()
 
@@ -197,8 +199,8 @@ def test_udpin_link_answers_whoever_writes(default_scenario: Scenario) -> None:
     port = free_udp_port()
     config = SimConfig(scenario=default_scenario, links=(f"udpin:127.0.0.1:{port}",))
     with SimThread(config):
-        client = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255,
-                                            source_component=190)
+        client = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=GCS_SYSTEM_ID,
+                                            source_component=GCS_COMPONENT_ID)
         client.mav.heartbeat_send(6, 8, 0, 0, 0)
         assert wait_for(client, "HEARTBEAT", timeout_s=3.0) is not None
         client.close()

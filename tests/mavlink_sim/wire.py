@@ -11,6 +11,7 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from missions.items import Flavour  # noqa: E402
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.scenario import Scenario  # noqa: E402
 from mavlink_sim.endpoint import VehicleEndpoint  # noqa: E402
 from mavlink_sim.endpoint_links import new_parser, parse_datagram  # noqa: E402
@@ -53,8 +54,8 @@ class _Sink:
 class Client:
     """Packs messages as system/component would, and hands them to the endpoint on a link."""
 
-    def __init__(self, ep: VehicleEndpoint, link: FakeLink, *, system: int = 255,
-                 component: int = 190) -> None:
+    def __init__(self, ep: VehicleEndpoint, link: FakeLink, *, system: int = GCS_SYSTEM_ID,
+                 component: int = GCS_COMPONENT_ID) -> None:
         self._sink = _Sink()
         self.mav = mavlink.MAVLink(self._sink, srcSystem=system, srcComponent=component)
         self.ep = ep

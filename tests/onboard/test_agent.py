@@ -13,6 +13,7 @@ import pytest
 
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
 from missions.loader import load_scenario
+from missions.mavlink.statustext import OperatorText, Severity
 from missions.performance import PLANNER_ESTIMATE
 from missions.plan_items import home_of
 from onboard.agent import AgentEvent, OnboardAgent
@@ -61,6 +62,7 @@ class FakeLink:
         self.currents: list[int] = []
         self.requests: list[tuple[ReplanRequestFields, float]] = []
         self.cancelled = 0
+        self.texts: list[OperatorText] = []
         self.sample_q: asyncio.Queue[TelemetrySample] = asyncio.Queue()
         self.event_q: asyncio.Queue[LinkEvent] = asyncio.Queue()
 
@@ -101,6 +103,9 @@ class FakeLink:
 
     def cancel_request(self) -> None:
         self.cancelled += 1
+
+    def send_statustext(self, text: OperatorText) -> None:
+        self.texts.append(text)
 
     def push(self, time_s: float, *, shorted: bool = False) -> None:
         self.time_s = time_s
@@ -188,6 +193,43 @@ def test_a_series_cell_loss_holds_and_requests_at_once() -> None:
         assert r.link.requests[-1][1] - decision.wall_s < 1.0
         assert r.agent.policy.phase is Phase.WAITING
         assert r.kinds("fault")[0].vehicle_s - 110.0 <= 30.0
+    _run(body)
+
+
+def test_a_hold_tells_the_operator_the_fault() -> None:
+    """The hold for a cell loss sends one WARNING STATUSTEXT naming the fault and request."""
+    async def body(r: Run) -> None:
+        request = await r.fault_and_hold()
+        assert r.link.texts == [OperatorText(
+            severity=Severity.WARNING,
+            text=f"Hold: fault cell loss, replan {request.request_id} requested")]
+    _run(body)
+
+
+def test_a_resume_tells_the_operator_the_new_plan() -> None:
+    """After the verified download, a NOTICE names the new plan and its size."""
+    async def body(r: Run) -> None:
+        request = await r.fault_and_hold()
+        r.link.rows = REPLANNED
+        r.link.event_q.put_nowait(ReplanStatus(
+            request_id=request.request_id, state=StatusState.UPLOADED,
+            item_count=len(REPLANNED), mission_crc32=rows_crc32(list(REPLANNED))))
+        await r.settle()
+        assert r.link.texts[-1] == OperatorText(
+            severity=Severity.NOTICE,
+            text=f"Resume: new plan {request.request_id}, {len(REPLANNED)} items")
+    _run(body)
+
+
+def test_rtl_tells_the_operator_why() -> None:
+    """NO_PLAN from the GCS: the RTL's STATUSTEXT says the GCS had no plan."""
+    async def body(r: Run) -> None:
+        request = await r.fault_and_hold()
+        r.link.event_q.put_nowait(ReplanStatus(request_id=request.request_id,
+                                               state=StatusState.NO_PLAN))
+        await r.settle()
+        assert r.link.texts[-1] == OperatorText(severity=Severity.WARNING,
+                                                text="RTL: GCS answered NO PLAN")
     _run(body)
 
 

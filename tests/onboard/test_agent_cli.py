@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from onboard.cli import main
+from onboard.cli import _parser, build_config, main
 from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
 
 pytestmark = pytest.mark.timeout(60)
@@ -38,6 +38,34 @@ def test_a_bad_config_file_exits_2_naming_the_field(tmp_path: Path,
     assert main(["run", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "policy.max_replans" in err and "lots" in err
+
+
+@pytest.mark.parametrize("flag, value", [("--gcs-system-id", "0"),
+                                         ("--gcs-component-id", "256")])
+def test_a_gcs_id_out_of_range_exits_2_naming_flag_and_value(
+        flag: str, value: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """The trusted GCS's ids are 1..255; the message names the flag and the value."""
+    assert main(["run", flag, value]) == 2
+    err = capsys.readouterr().err
+    assert flag in err and repr(value) in err
+
+
+def test_the_gcs_identity_comes_from_the_environment_then_the_flags() -> None:
+    """UAV_LINK__GCS_SYSTEM_ID sets the system id; --gcs-component-id the component id."""
+    args = _parser().parse_args(["run", "--gcs-component-id", "200"])
+    config, _ = build_config(args, {"UAV_LINK__GCS_SYSTEM_ID": "250",
+                                    "UAV_LINK__GCS_COMPONENT_ID": "150"})
+    assert (config.link.gcs_system_id, config.link.gcs_component_id) == (250, 200)
+
+
+def test_a_gcs_id_out_of_range_in_the_config_names_the_field(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """link.gcs_component_id: 300 in the YAML exits 2 naming the setting and the value."""
+    bad = tmp_path / "agent.yaml"
+    bad.write_text("link:\n  gcs_component_id: 300\n")
+    assert main(["run", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "link: gcs_component_id" in err and "300" in err
 
 
 def test_no_vehicle_exits_4(capsys: pytest.CaptureFixture[str]) -> None:

@@ -50,3 +50,9 @@ def test_default_pack_is_the_scenarios_pack(name: str) -> None:
     assert (battery.series_cells, battery.parallel_cells, battery.cell_capacity_ah,
             battery.cell_cutoff_v) == (spec.series_cells, spec.parallel_cells,
                                        spec.cell_capacity_ah, spec.cell_cutoff_v)
+
+
+def test_the_agent_trusts_the_gcs_daemon_by_default() -> None:
+    """255/195, the GCS daemon's default identity (not QGroundControl's 255/190); itself 191."""
+    link = AgentConfig().link
+    assert (link.gcs_system_id, link.gcs_component_id, link.component_id) == (255, 195, 191)

@@ -6,6 +6,7 @@ from typing import Any
 
 import pytest
 
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from onboard.link.budgets import BudgetsAssembler
 from tests.onboard.integration.wire import wire
 
@@ -13,9 +14,9 @@ from tests.onboard.integration.wire import wire
 def _chunk(crc: int, total: int, start: int, times: list[float]) -> Any:
     n = len(times)
     pad = [0.0] * (20 - n)
-    return wire(lambda m: m.leg_budgets_encode(1, 191, crc, total, start, n, 0.08, times + pad,
-                                               [t / 100 for t in times] + pad), system=255,
-                component=190)
+    return wire(lambda m: m.leg_budgets_encode(1, AGENT_COMPONENT_ID, crc, total, start, n, 0.08,
+                                               times + pad, [t / 100 for t in times] + pad),
+                system=GCS_SYSTEM_ID, component=GCS_COMPONENT_ID)
 
 
 def test_chunks_in_any_order_complete_once() -> None:

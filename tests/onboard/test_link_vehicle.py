@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import asyncio
+import dataclasses
+import logging
 from collections.abc import Awaitable, Callable
 from typing import Any
 
@@ -11,6 +13,10 @@ import pytest
 from missions.items import Flavour, mission_to_rows
 from missions.loader import load_scenario
 from missions.mavlink import uav_replan_dialect as d
+from missions.mavlink.identity import (
+    AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, QGC_COMPONENT_ID,
+)
+from missions.mavlink.statustext import OperatorText, Severity
 from onboard.config import LinkConfig
 from onboard.link.budgets import MissionBudgets
 from onboard.link.commands import CommandTimeouts
@@ -31,10 +37,14 @@ def _rows() -> tuple[Any, ...]:
 
 
 def _with_link(body: Callable[[MavlinkVehicleLink, FakeVehicle], Awaitable[None]], *,
-               rows: tuple[Any, ...] = ()) -> None:
+               rows: tuple[Any, ...] = (), gcs_ids: tuple[int, int] | None = None) -> None:
     async def main() -> None:
         port = free_udp_port()
-        link = MavlinkVehicleLink(LinkConfig(connect=f"udpin:127.0.0.1:{port}"), series_cells=4,
+        config = LinkConfig(connect=f"udpin:127.0.0.1:{port}")
+        if gcs_ids is not None:
+            config = dataclasses.replace(config, gcs_system_id=gcs_ids[0],
+                                         gcs_component_id=gcs_ids[1])
+        link = MavlinkVehicleLink(config, series_cells=4,
                                   command_timeouts=CommandTimeouts(ack_timeout_s=0.2, attempts=3))
         vehicle = FakeVehicle(port, rows=rows)
         try:
@@ -69,7 +79,8 @@ def test_samples_flow_and_the_agent_heartbeats_as_an_onboard_computer() -> None:
         await asyncio.sleep(1.2)
         beats = vehicle.of_type("HEARTBEAT")
         assert beats and all(b.type == 18 and b.autopilot == 8 for b in beats)
-        assert {(b.get_srcSystem(), b.get_srcComponent()) for b in beats} == {(1, 191)}
+        assert {(b.get_srcSystem(), b.get_srcComponent()) for b in beats} == {(1,
+                                                                               AGENT_COMPONENT_ID)}
     _with_link(body)
 
 
@@ -125,16 +136,18 @@ def test_set_current_waits_for_mission_current() -> None:
 
 
 def test_request_is_resent_until_a_status_for_it_arrives() -> None:
-    """REPLAN_REQUEST goes to 255/190 every second; a REPLAN_STATUS for its id stops that."""
+    """REPLAN_REQUEST goes to 255/195 every second; a REPLAN_STATUS for its id stops that."""
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
         link.request_replan(_request(5))
         await asyncio.sleep(2.3)
         sent = vehicle.of_type("REPLAN_REQUEST")
         assert len(sent) >= 3 and {m.request_id for m in sent} == {5}
-        assert (sent[0].target_system, sent[0].target_component) == (255, 190)
+        assert (sent[0].target_system, sent[0].target_component) == (GCS_SYSTEM_ID,
+                                                                     GCS_COMPONENT_ID)
         assert sent[0].lat_deg_e7 == pytest.approx(473977420 + 899, abs=2)
-        gcs = d.MAVLink(vehicle.conn, srcSystem=255, srcComponent=190)
-        gcs.send(gcs.replan_status_encode(1, 191, 5, int(StatusState.RECEIVED), 0, 0, 0.0, 0))
+        gcs = d.MAVLink(vehicle.conn, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
+        gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, 5, int(StatusState.RECEIVED), 0,
+                                          0, 0.0, 0))
         event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
         assert isinstance(event, ReplanStatus) and event.request_id == 5
         count = len(vehicle.of_type("REPLAN_REQUEST"))
@@ -144,18 +157,103 @@ def test_request_is_resent_until_a_status_for_it_arrives() -> None:
 
 
 def test_leg_budgets_are_acknowledged_to_their_sender() -> None:
-    """Each chunk gets LEG_BUDGETS_ACK to 255/190; the complete budgets become an event."""
+    """Each chunk gets LEG_BUDGETS_ACK to 255/195; the complete budgets become an event."""
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
-        gcs = d.MAVLink(vehicle.conn, srcSystem=255, srcComponent=190)
-        gcs.send(gcs.leg_budgets_encode(1, 191, 0xABC, 3, 0, 3, 0.08, [10.0] * 3 + [0.0] * 17,
+        gcs = d.MAVLink(vehicle.conn, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
+        gcs.send(gcs.leg_budgets_encode(1, AGENT_COMPONENT_ID, 0xABC, 3, 0, 3, 0.08,
+                                        [10.0] * 3 + [0.0] * 17,
                                         [0.5] * 3 + [0.0] * 17))
         event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
         assert isinstance(event, MissionBudgets) and len(event.legs) == 3
         await asyncio.sleep(0.2)
         vehicle.serve(0.0)
         [ack] = vehicle.of_type("LEG_BUDGETS_ACK")
-        assert (ack.target_system, ack.target_component) == (255, 190)
+        assert (ack.target_system, ack.target_component) == (GCS_SYSTEM_ID, GCS_COMPONENT_ID)
         assert (ack.mission_crc32, ack.next_leg_index) == (0xABC, 3)
+    _with_link(body)
+
+
+def _status(vehicle: FakeVehicle, sender: tuple[int, int], request_id: int) -> None:
+    gcs = d.MAVLink(vehicle.conn, srcSystem=sender[0], srcComponent=sender[1])
+    gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id,
+                                      int(StatusState.UPLOADED), 14, 0xABC, 50.0, 0))
+
+
+def _budgets(vehicle: FakeVehicle, sender: tuple[int, int], crc32: int) -> None:
+    gcs = d.MAVLink(vehicle.conn, srcSystem=sender[0], srcComponent=sender[1])
+    gcs.send(gcs.leg_budgets_encode(1, AGENT_COMPONENT_ID, crc32, 3, 0, 3, 0.08,
+                                    [10.0] * 3 + [0.0] * 17, [0.5] * 3 + [0.0] * 17))
+
+
+UNTRUSTED = [(77, 77), (GCS_SYSTEM_ID, QGC_COMPONENT_ID)]
+UNTRUSTED_IDS = ["77/77", "qgc_255/190"]
+
+
+@pytest.mark.parametrize("sender", UNTRUSTED, ids=UNTRUSTED_IDS)
+def test_a_status_from_another_sender_is_ignored(sender: tuple[int, int]) -> None:
+    """REPLAN_STATUS from anyone but the configured GCS is no event: the first event is the
+    GCS's own status, sent after it."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        _status(vehicle, sender, 8)
+        _status(vehicle, (GCS_SYSTEM_ID, GCS_COMPONENT_ID), 9)
+        event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert isinstance(event, ReplanStatus) and event.request_id == 9
+    _with_link(body)
+
+
+@pytest.mark.parametrize("sender", UNTRUSTED, ids=UNTRUSTED_IDS)
+def test_leg_budgets_from_another_sender_are_ignored_and_not_acknowledged(
+        sender: tuple[int, int]) -> None:
+    """LEG_BUDGETS from anyone but the configured GCS: no event, no LEG_BUDGETS_ACK."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        _budgets(vehicle, sender, 0x111)
+        _budgets(vehicle, (GCS_SYSTEM_ID, GCS_COMPONENT_ID), 0xABC)
+        event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert isinstance(event, MissionBudgets) and event.mission_crc32 == 0xABC
+        await asyncio.sleep(0.2)
+        vehicle.serve(0.0)
+        assert [a.mission_crc32 for a in vehicle.of_type("LEG_BUDGETS_ACK")] == [0xABC]
+    _with_link(body)
+
+
+def test_an_untrusted_sender_is_logged_once_at_warning(caplog: pytest.LogCaptureFixture) -> None:
+    """Two statuses and a LEG_BUDGETS from 77/77: one WARNING, naming the sender."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        _status(vehicle, (77, 77), 8)
+        _status(vehicle, (77, 77), 9)
+        _budgets(vehicle, (77, 77), 0x111)
+        _status(vehicle, (GCS_SYSTEM_ID, GCS_COMPONENT_ID), 10)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+    with caplog.at_level(logging.WARNING, logger="onboard.link.vehicle"):
+        _with_link(body)
+    warnings = [r.getMessage() for r in caplog.records if "untrusted_sender" in r.getMessage()]
+    assert len(warnings) == 1 and "sender=77/77" in warnings[0]
+
+
+def test_a_configured_gcs_identity_is_asked_and_trusted() -> None:
+    """gcs 200/201: REPLAN_REQUEST goes to 200/201; a status from 255/195 (the default) is
+    ignored, the one from 200/201 is the event."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        await asyncio.sleep(0.3)
+        [sent] = vehicle.of_type("REPLAN_REQUEST")
+        assert (sent.target_system, sent.target_component) == (200, 201)
+        _status(vehicle, (GCS_SYSTEM_ID, GCS_COMPONENT_ID), 4)
+        _status(vehicle, (200, 201), 5)
+        event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert isinstance(event, ReplanStatus) and event.request_id == 5
+    _with_link(body, gcs_ids=(200, 201))
+
+
+def test_statustext_goes_to_the_vehicle_for_every_ground_station() -> None:
+    """send_statustext: STATUSTEXT from 1/191 with the severity and text, on the vehicle link."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.send_statustext(OperatorText(severity=Severity.WARNING, text="RTL: no plan"))
+        await asyncio.sleep(0.2)
+        vehicle.serve(0.0)
+        [msg] = vehicle.of_type("STATUSTEXT")
+        assert (msg.severity, msg.text) == (int(Severity.WARNING), "RTL: no plan")
+        assert (msg.get_srcSystem(), msg.get_srcComponent()) == (1, AGENT_COMPONENT_ID)
     _with_link(body)
 
 

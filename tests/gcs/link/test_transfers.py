@@ -12,19 +12,21 @@ from gcs.link import Dispatcher, MavLink, Router, Target, UploadError, upload_ve
 from gcs.link.connection import check_url
 from gcs.services.original import original_mission
 from missions.items import Flavour, mission_to_rows
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 from tests.gcs.fakes import FakeVehicle, endpoints, free_udp_port, wait_until
 
 FAST = ProtocolTimeouts(ack_timeout_s=0.2, item_timeout_s=0.05, max_retries=2)
-TARGET = Target(system_id=1, component_id=1, source_system=255, source_component=190,
+TARGET = Target(system_id=1, component_id=1, source_system=GCS_SYSTEM_ID,
+                source_component=GCS_COMPONENT_ID,
                 timeouts=FAST)
 
 
 async def _with_router(port: int, body: Any) -> Any:
     disp = Dispatcher()
-    link = MavLink(f"udpin:127.0.0.1:{port}", dispatcher=disp, source_system=255,
-                   source_component=190)
+    link = MavLink(f"udpin:127.0.0.1:{port}", dispatcher=disp, source_system=GCS_SYSTEM_ID,
+                   source_component=GCS_COMPONENT_ID)
     router = Router([link], disp)
     heard: list[int] = []
     disp.subscribe("HEARTBEAT", lambda m, _l: heard.append(m.get_srcSystem()))

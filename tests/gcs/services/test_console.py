@@ -11,6 +11,7 @@ from gcs.link.messages import ReplanState
 from gcs.services.console import render
 from gcs.services.requests import Status
 from gcs.services.store import MissionStore
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 from missions.scenario import Scenario
 from tests.gcs.fakes import free_udp_port, make_daemon
 
@@ -24,7 +25,7 @@ def test_render_shows_vehicles_and_replans(default_scenario: Scenario) -> None:
             daemon.registry.on_heartbeat(system_id=1, component_id=1, autopilot=12,
                                          vehicle_type=2, base_mode=128, custom_mode=0,
                                          link="udpin", now_s=0.0)
-            daemon.replies.send(Status(system_id=1, component_id=191, request_id=3,
+            daemon.replies.send(Status(system_id=1, component_id=AGENT_COMPONENT_ID, request_id=3,
                                        state=ReplanState.UPLOADED, item_count=18, crc32=1,
                                        reward=45.0, received_at_s=0.0), now_s=1.25)
             out = io.StringIO()

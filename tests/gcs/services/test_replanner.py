@@ -19,6 +19,7 @@ from gcs.services.replanner import Replanner
 from gcs.services.requests import Replies, RequestBook
 from gcs.services.situation import PlanJob, PlanSettings
 from missions.items import Flavour
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 from missions.resources import Resources
 from missions.scenario import Scenario
 
@@ -140,7 +141,7 @@ def test_the_upload_estimate_is_learned_from_the_final_statuses(
             task = asyncio.create_task(rp.run())
             for n in (1, 2):
                 now = loop.time()
-                replies.send(Status(system_id=n, component_id=191, request_id=1,
+                replies.send(Status(system_id=n, component_id=AGENT_COMPONENT_ID, request_id=1,
                                     state=ReplanState.RECEIVED, received_at_s=now), now_s=now)
                 q.put_nowait(_job(default_scenario, n, now + 1.5))
                 await asyncio.wait_for(out.get(), 5.0)

@@ -6,9 +6,11 @@ import dataclasses
 
 from gcs.link.messages import ReplanRequest, ReplanState
 from gcs.services.requests import RequestBook, Status, Verdict
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 
 REQ = ReplanRequest(
-    system_id=1, component_id=191, request_id=10, time_boot_ms=0, lat_deg=0.0, lon_deg=0.0,
+    system_id=1, component_id=AGENT_COMPONENT_ID, request_id=10, time_boot_ms=0, lat_deg=0.0,
+    lon_deg=0.0,
     alt_amsl_m=0.0, next_seq=0, remaining_distance_m=0.0, remaining_distance_std_m=0.0,
     remaining_time_s=0.0, remaining_time_std_s=0.0, remaining_energy_wh=0.0,
     remaining_energy_std_wh=0.0, fault_type=0, fault_magnitude=0.0, wind_north_m_s=0.0,
@@ -17,7 +19,8 @@ REQ = ReplanRequest(
 
 def _book(request_id: int, state: ReplanState) -> RequestBook:
     book = RequestBook()
-    book.set(Status(system_id=1, component_id=191, request_id=request_id, state=state))
+    book.set(Status(system_id=1, component_id=AGENT_COMPONENT_ID, request_id=request_id,
+                    state=state))
     return book
 
 
@@ -55,7 +58,8 @@ def test_a_final_status_is_repeated_for_a_while_then_no_more() -> None:
     """A lost UPLOADED is never asked for again (the agent stopped repeating at RECEIVED), so
     the keep-alive sends it again for final_repeat_s after it was booked, then stops."""
     book = RequestBook(final_repeat_s=3.0)
-    book.set(Status(system_id=1, component_id=191, request_id=10, state=ReplanState.UPLOADED),
+    book.set(Status(system_id=1, component_id=AGENT_COMPONENT_ID, request_id=10,
+                    state=ReplanState.UPLOADED),
              now_s=100.0)
     assert [s.request_id for s in book.to_repeat(102.9)] == [10]
     assert book.to_repeat(103.0) == []
@@ -65,8 +69,10 @@ def test_a_request_in_progress_is_repeated_until_it_ends() -> None:
     """RECEIVED/PLANNING are kept alive however long planning takes; the next request's
     status replaces the previous final one at once."""
     book = RequestBook(final_repeat_s=3.0)
-    book.set(Status(system_id=1, component_id=191, request_id=10, state=ReplanState.UPLOADED),
+    book.set(Status(system_id=1, component_id=AGENT_COMPONENT_ID, request_id=10,
+                    state=ReplanState.UPLOADED),
              now_s=100.0)
-    book.set(Status(system_id=1, component_id=191, request_id=11, state=ReplanState.PLANNING),
+    book.set(Status(system_id=1, component_id=AGENT_COMPONENT_ID, request_id=11,
+                    state=ReplanState.PLANNING),
              now_s=100.5)
     assert [s.request_id for s in book.to_repeat(1000.0)] == [11]

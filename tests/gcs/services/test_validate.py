@@ -12,6 +12,7 @@ from gcs.link.messages import ReplanReason, ReplanRequest
 from gcs.services.store import MissionRecord
 from gcs.services.validate import check_fields, check_mission
 from missions.items import Flavour
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 from missions.scenario import Scenario
 
 
@@ -19,7 +20,8 @@ from missions.scenario import Scenario
 def good(default_scenario: Scenario) -> ReplanRequest:
     lat, lon, alt = default_scenario.environment.to_geodetic(np.array([73.6, 42.5, 30.0]))
     return ReplanRequest(
-        system_id=1, component_id=191, request_id=1, time_boot_ms=0, lat_deg=float(lat),
+        system_id=1, component_id=AGENT_COMPONENT_ID, request_id=1, time_boot_ms=0,
+        lat_deg=float(lat),
         lon_deg=float(lon), alt_amsl_m=float(alt), next_seq=5, remaining_distance_m=2000.0,
         remaining_distance_std_m=10.0, remaining_time_s=600.0, remaining_time_std_s=5.0,
         remaining_energy_wh=40.0, remaining_energy_std_wh=1.0, fault_type=1,

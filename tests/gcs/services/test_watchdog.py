@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from gcs.services.vehicles import VehicleRegistry
 from missions.items import Flavour
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 
 
 def _beat(reg: VehicleRegistry, sysid: int, now_s: float, *, autopilot: int = 12,
@@ -25,7 +26,7 @@ def test_several_vehicles_by_sysid_with_their_flavour() -> None:
 def test_a_companion_alone_is_not_a_vehicle_and_gcs_are_ignored() -> None:
     """The agent (autopilot INVALID) or another GCS does not create a vehicle."""
     reg = VehicleRegistry()
-    assert _beat(reg, 1, 0.0, autopilot=8, compid=191, vtype=18) is None
+    assert _beat(reg, 1, 0.0, autopilot=8, compid=AGENT_COMPONENT_ID, vtype=18) is None
     assert _beat(reg, 9, 0.0, vtype=6) is None
     assert reg.all() == []
 

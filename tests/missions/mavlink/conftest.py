@@ -8,13 +8,14 @@ import pytest
 
 from missions.commands import MavCmd, MavFrame, MissionType
 from missions.items import ItemRow, mission_to_rows
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_server import MissionReplaced, MissionServer, ServerConfig
 from missions.mission import Mission, MissionItem, waypoint
 from tests.missions.mavlink.wire import Bus
 
 VEHICLE = (1, 1)
-GCS = (255, 190)
-AGENT = (1, 191)
+GCS = (GCS_SYSTEM_ID, GCS_COMPONENT_ID)
+AGENT = (1, AGENT_COMPONENT_ID)
 
 
 def make_rows(n: int, *, lat0_deg: float = 47.397, alt_m: float = 30.0) -> list[ItemRow]:

@@ -11,11 +11,12 @@ from missions.commands import MavFrame
 from missions.items import ItemRow
 from missions.mavlink import codec
 from missions.mavlink import uav_replan_dialect as mavlink
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 
 
 def through_the_wire(msg: codec.Message) -> Any:
     tx = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-    rx = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+    rx = mavlink.MAVLink(None, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
     (got,) = rx.parse_buffer(bytearray(msg.pack(tx))) or []
     return got
 
@@ -43,7 +44,8 @@ def test_item_int_round_trip_keeps_every_field() -> None:
     original = row(
         MavFrame.GLOBAL_RELATIVE_ALT_INT, x=-473_977_420, y=1_799_999_999, mission_type=2
     )
-    msg = codec.row_to_item_int(original, target_system=255, target_component=190)
+    msg = codec.row_to_item_int(original, target_system=GCS_SYSTEM_ID,
+                                target_component=GCS_COMPONENT_ID)
     back = codec.item_int_to_row(through_the_wire(msg))
     assert back.same_content(original) and back.current == original.current
 
@@ -57,7 +59,8 @@ def test_item_int_round_trip_keeps_every_field() -> None:
 )
 def test_legacy_item_uses_frame_units(frame: int, x: int, expected_deg_or_m: float) -> None:
     """MISSION_ITEM carries x in degrees for global frames and metres for local ones."""
-    msg = codec.row_to_item_float(row(frame, x=x, y=0), target_system=255, target_component=190)
+    msg = codec.row_to_item_float(row(frame, x=x, y=0), target_system=GCS_SYSTEM_ID,
+                                  target_component=GCS_COMPONENT_ID)
     got = through_the_wire(msg)
     assert got.get_type() == "MISSION_ITEM"
     assert got.x == pytest.approx(expected_deg_or_m, rel=1e-6)

@@ -10,9 +10,10 @@ import pytest
 
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.connection import MavConnection, check_url
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 
-AGENT = (1, 191)
-GCS = (255, 190)
+AGENT = (1, AGENT_COMPONENT_ID)
+GCS = (GCS_SYSTEM_ID, GCS_COMPONENT_ID)
 
 
 def _ignore(_: Any) -> None:
@@ -45,7 +46,8 @@ def test_unsupported_urls_raise_naming_the_value(url: str) -> None:
 def test_a_bad_url_raises_before_any_socket_is_opened() -> None:
     """The constructor checks the URL first (no socket is left behind by a typo)."""
     with pytest.raises(ValueError, match="connect URL"):
-        MavConnection("udpin:14550", on_message=_ignore, source_system=1, source_component=191)
+        MavConnection("udpin:14550", on_message=_ignore, source_system=1,
+                      source_component=AGENT_COMPONENT_ID)
 
 
 def test_the_connection_speaks_our_dialect() -> None:

@@ -15,6 +15,7 @@ from pymavlink import mavutil
 
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.dialect import mavlink_for
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 
 
 def _free_udp_port() -> int:
@@ -27,10 +28,10 @@ def _free_udp_port() -> int:
 def pair() -> Iterator[tuple[mavutil.mavfile, mavutil.mavfile]]:
     port = _free_udp_port()
     gcs = mavutil.mavlink_connection(
-        f"udpin:127.0.0.1:{port}", source_system=255, source_component=190
+        f"udpin:127.0.0.1:{port}", source_system=GCS_SYSTEM_ID, source_component=GCS_COMPONENT_ID
     )
     agent = mavutil.mavlink_connection(
-        f"udpout:127.0.0.1:{port}", source_system=1, source_component=191
+        f"udpout:127.0.0.1:{port}", source_system=1, source_component=AGENT_COMPONENT_ID
     )
     try:
         yield gcs, agent
@@ -42,7 +43,7 @@ def pair() -> Iterator[tuple[mavutil.mavfile, mavutil.mavfile]]:
 def _request(mav: mavlink.MAVLink) -> mavlink.MAVLink_replan_request_message:
     return mavlink.MAVLink_replan_request_message(
         target_system=255,
-        target_component=190,
+        target_component=GCS_COMPONENT_ID,
         request_id=7,
         time_boot_ms=207_500,
         lat_deg_e7=473_977_420,
@@ -67,13 +68,13 @@ def _request(mav: mavlink.MAVLink) -> mavlink.MAVLink_replan_request_message:
 def test_replan_request_round_trip_over_udp(pair: tuple[mavutil.mavfile, mavutil.mavfile]) -> None:
     """A REPLAN_REQUEST sent by the agent decodes at the GCS field for field, header included."""
     gcs, agent = pair
-    mavlink_for(gcs, source_system=255, source_component=190)
-    agent_mav = mavlink_for(agent, source_system=1, source_component=191)
+    mavlink_for(gcs, source_system=GCS_SYSTEM_ID, source_component=GCS_COMPONENT_ID)
+    agent_mav = mavlink_for(agent, source_system=1, source_component=AGENT_COMPONENT_ID)
     sent = _request(agent_mav)
     agent_mav.send(sent)
     got = gcs.recv_match(type="REPLAN_REQUEST", blocking=True, timeout=3)
     assert got is not None
-    assert (got.get_srcSystem(), got.get_srcComponent()) == (1, 191)
+    assert (got.get_srcSystem(), got.get_srcComponent()) == (1, AGENT_COMPONENT_ID)
     for name in sent.get_fieldnames():
         want, have = getattr(sent, name), getattr(got, name)
         if isinstance(want, float) and math.isnan(want):
@@ -85,8 +86,8 @@ def test_replan_request_round_trip_over_udp(pair: tuple[mavutil.mavfile, mavutil
 def test_common_messages_still_decode(pair: tuple[mavutil.mavfile, mavutil.mavfile]) -> None:
     """The dialect includes common.xml: a HEARTBEAT still goes through."""
     gcs, agent = pair
-    mavlink_for(gcs, source_system=255, source_component=190)
-    agent_mav = mavlink_for(agent, source_system=1, source_component=191)
+    mavlink_for(gcs, source_system=GCS_SYSTEM_ID, source_component=GCS_COMPONENT_ID)
+    agent_mav = mavlink_for(agent, source_system=1, source_component=AGENT_COMPONENT_ID)
     agent_mav.heartbeat_send(
         mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
     )
@@ -101,8 +102,8 @@ def test_signing_survives_the_swap(pair: tuple[mavutil.mavfile, mavutil.mavfile]
     key = bytes(range(32))
     agent.setup_signing(key, sign_outgoing=True, link_id=3)
     gcs.setup_signing(key, sign_outgoing=False, allow_unsigned_callback=lambda mav, msg_id: False)
-    gcs_mav = mavlink_for(gcs, source_system=255, source_component=190)
-    agent_mav = mavlink_for(agent, source_system=1, source_component=191)
+    gcs_mav = mavlink_for(gcs, source_system=GCS_SYSTEM_ID, source_component=GCS_COMPONENT_ID)
+    agent_mav = mavlink_for(agent, source_system=1, source_component=AGENT_COMPONENT_ID)
     assert agent_mav.signing.secret_key == key and agent_mav.signing.sign_outgoing
     assert gcs_mav.signing.allow_unsigned_callback is not None
     agent_mav.send(_request(agent_mav))
@@ -115,10 +116,10 @@ def test_signing_survives_the_swap(pair: tuple[mavutil.mavfile, mavutil.mavfile]
 
 def test_leg_budgets_fill_one_message_of_twenty_legs() -> None:
     """LEG_BUDGETS carries 20 legs per chunk and packs within the MAVLink 2 payload limit."""
-    mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+    mav = mavlink.MAVLink(None, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
     msg = mavlink.MAVLink_leg_budgets_message(
         target_system=1,
-        target_component=191,
+        target_component=AGENT_COMPONENT_ID,
         mission_crc32=0xDEADBEEF,
         total_legs=45,
         leg_index_start=40,

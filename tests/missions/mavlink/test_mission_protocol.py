@@ -9,6 +9,7 @@ import numpy as np
 
 from missions.commands import MissionType
 from missions.items import ItemRow, rows_crc32
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 from missions.mavlink.mission_client import ClearClient, DownloadClient, UploadClient
 from missions.mavlink.mission_server import MissionServer
 from missions.mavlink.transfer import Failed, FailureReason, MissionResult, Stage, Succeeded
@@ -49,10 +50,10 @@ def download(
         target_component=VEHICLE[1],
         mission_type=mission_type,
         source_system=1,
-        source_component=191,
+        source_component=AGENT_COMPONENT_ID,
     )
     if "agent" not in bus.endpoints:
-        bus.add("agent", client, system=1, component=191)
+        bus.add("agent", client, system=1, component=AGENT_COMPONENT_ID)
     bus.attach("agent", client)
     bus.send("agent", client.start(bus.now_s))
     bus.run(until_s=bus.now_s + until_s, stop=lambda: client.done)

@@ -25,6 +25,7 @@ from bench.bench_lossy import (
 )
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.dialect import mavlink_for
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_server import MissionServer, ServerConfig
 from missions.mavlink.signing import (
     ENV_KEY,
@@ -113,8 +114,8 @@ def test_policy_parses_the_config_form() -> None:
 # --- frames over real UDP -------------------------------------------------------------------
 def replan_request(request_id: int = 7) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_replan_request_message(
-        255, 190, request_id, 207_000, 473_977_419, 85_455_938, 520.0, 3, 1200.0, 30.0,
-        400.0, 12.0, 40.0, 1.5, 1, 0.25, 1.0, -0.5, 1.0, 12.0)
+        GCS_SYSTEM_ID, GCS_COMPONENT_ID, request_id, 207_000, 473_977_419, 85_455_938, 520.0, 3,
+        1200.0, 30.0, 400.0, 12.0, 40.0, 1.5, 1, 0.25, 1.0, -0.5, 1.0, 12.0)
 
 
 class Pair:

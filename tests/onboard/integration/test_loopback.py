@@ -17,6 +17,7 @@ import pytest
 
 from missions.items import ItemRow, rows_crc32
 from missions.loader import load_scenario
+from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_client import UploadClient
 from missions.mavlink.transfer import Succeeded
 from missions.scenario import FaultType
@@ -34,11 +35,13 @@ MISSION_MESSAGES = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
 
 def fly(tmp: Path, scenario: str, *, start_at_s: float, speedup: float,
         done: Callable[[Flight], bool], answer: GcsPlay | None = None,
-        wall_limit_s: float = 25.0) -> Flight:
+        wall_limit_s: float = 25.0,
+        gcs_ids: tuple[int, int] = (GCS_SYSTEM_ID, GCS_COMPONENT_ID)) -> Flight:
     """The hardening driver (tests/hardening/flight.py), unsigned."""
     with processes(tmp) as procs:
         return hardening_fly(procs, tmp, done=done, answer=answer, key=None, scenario=scenario,
-                             start_at_s=start_at_s, speedup=speedup, wall_limit_s=wall_limit_s)
+                             start_at_s=start_at_s, speedup=speedup, wall_limit_s=wall_limit_s,
+                             gcs_ids=gcs_ids)
 
 
 def _returned(flight: Flight) -> bool:
@@ -68,7 +71,7 @@ def test_fault_is_detected_held_requested_and_without_a_gcs_returned(kind: Fault
     assert held.wall_s - decision.wall_s < 1.0
     arrived, request = next((t, m) for t, m in flight.gcs if m.get_type() == "REPLAN_REQUEST")
     assert arrived - decision.wall_s < 1.0
-    assert (request.get_srcSystem(), request.get_srcComponent()) == (1, 191)
+    assert (request.get_srcSystem(), request.get_srcComponent()) == (1, AGENT_COMPONENT_ID)
     assert request.request_id == decision.request_id
     rtl = flight.first("decision", ActionKind.RTL)
     assert "timeout" in rtl.detail
@@ -80,8 +83,8 @@ def _replanned(gcs: Any) -> tuple[ItemRow, ...]:
     """Read the vehicle's mission, keep its tail from item 5 on (a stand-in for a plan)."""
     from missions.mavlink.mission_client import DownloadClient
 
-    down = DownloadClient(target_system=1, target_component=1, source_system=255,
-                          source_component=190)
+    down = DownloadClient(target_system=1, target_component=1, source_system=gcs.source_system,
+                          source_component=gcs.source_component)
     rows = _drive(gcs, down).rows
     return tuple(dataclasses.replace(r, seq=k, current=int(k == 0))
                  for k, r in enumerate(rows[5:]))
@@ -106,11 +109,12 @@ def _drive(gcs: Any, machine: Any) -> Succeeded:
 def _gcs_answer(*, crc_xor: int = 0, id_offset: int = 0) -> GcsPlay:
     def answer(gcs: Any, request: Any, flight: Flight) -> None:
         rows = _replanned(gcs)
-        _drive(gcs, UploadClient(rows, target_system=1, target_component=1, source_system=255,
-                                 source_component=190))
+        _drive(gcs, UploadClient(rows, target_system=1, target_component=1,
+                                 source_system=gcs.source_system,
+                                 source_component=gcs.source_component))
         gcs.mav.send(gcs.mav.replan_status_encode(
-            1, 191, request.request_id + id_offset, int(StatusState.UPLOADED), len(rows),
-            rows_crc32(list(rows)) ^ crc_xor, 42.0, 0))
+            1, AGENT_COMPONENT_ID, request.request_id + id_offset, int(StatusState.UPLOADED),
+            len(rows), rows_crc32(list(rows)) ^ crc_xor, 42.0, 0))
     return answer
 
 
@@ -130,8 +134,11 @@ def test_a_status_that_does_not_match_is_refused_and_rtl_follows(answer: GcsPlay
     assert rtl.vehicle_s - decision.vehicle_s < PLAN_TIMEOUT_S
 
 
-def test_a_verified_upload_is_resumed(tmp_path: Path) -> None:
-    """The matching UPLOADED: downloaded, checked, seq 0, MISSION mode on the vehicle."""
+@pytest.mark.parametrize("gcs_ids", [(GCS_SYSTEM_ID, GCS_COMPONENT_ID), (254, 200)],
+                         ids=["default_gcs", "configured_gcs_254_200"])
+def test_a_verified_upload_is_resumed(gcs_ids: tuple[int, int], tmp_path: Path) -> None:
+    """The matching UPLOADED: downloaded, checked, seq 0, MISSION mode on the vehicle; also with
+    the agent configured for a GCS of another identity, which is the one that answers."""
     def resumed(flight: Flight) -> bool:
         if not flight.has("mode_set", detail="MISSION"):
             return False
@@ -140,7 +147,7 @@ def test_a_verified_upload_is_resumed(tmp_path: Path) -> None:
                    and decode_mode(m.custom_mode, Autopilot.PX4) is Mode.MISSION
                    for t, m in flight.gcs)
     flight = fly(tmp_path, "default", start_at_s=195.0, speedup=10.0, done=resumed,
-                 answer=_gcs_answer())
+                 answer=_gcs_answer(), gcs_ids=gcs_ids)
     assert flight.has("verified") and not flight.has("decision", ActionKind.RTL)
     assert flight.agent is not None and flight.agent.mission is not None
     currents = [m for _, m in flight.gcs if m.get_type() == "MISSION_CURRENT"]

@@ -20,6 +20,7 @@ from pymavlink import mavutil  # noqa: E402
 from missions.items import ItemRow  # noqa: E402
 from missions.mavlink import uav_replan_dialect as d  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.mavlink.mission_server import MissionServer, ServerConfig  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -129,7 +130,7 @@ class FakeVehicle:
             await asyncio.sleep(0.005)
 
 
-def gcs_client(port: int, *, system: int = 255, component: int = 190) -> Any:
+def gcs_client(port: int, *, system: int = GCS_SYSTEM_ID, component: int = GCS_COMPONENT_ID) -> Any:
     """A pymavlink GCS listening where the simulator sends (udpin), with our dialect bound."""
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=system,
                                       source_component=component)
