@@ -79,7 +79,8 @@ def ardupilot(workdir: Path, *, speedup: float = 1.0) -> Iterator[Autopilot]:
             cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             start_new_session=True)
     try:
-        _wait_for_text(log, "5760", proc, timeout_s=60)
+        _wait_for_text(log, "Waiting for connection", proc, timeout_s=60)
+        _wait_for_ardupilot_missions(ARDUPILOT_GCS_URL, timeout_s=90)
         yield Autopilot(name="ardupilot", gcs_url=ARDUPILOT_GCS_URL,
                         companion_url=ARDUPILOT_COMPANION_URL, workdir=workdir, log=log)
     finally:
@@ -113,6 +114,34 @@ def px4(workdir: Path) -> Iterator[Autopilot]:
         _stop(proc)
         with contextlib.suppress(FileNotFoundError):
             os.unlink("/tmp/px4-sock-0")
+
+
+def _wait_for_ardupilot_missions(url: str, *, timeout_s: float) -> None:
+    """Until ArduPilot takes a mission: for its first seconds it answers MAV_MISSION_NO_SPACE.
+
+    The first client on SERIAL0 also lets the SITL start."""
+    from pymavlink import mavutil
+
+    conn = mavutil.mavlink_connection(url, source_system=254, source_component=158)
+    try:
+        assert conn.wait_heartbeat(timeout=30) is not None, f"no heartbeat on {url}"
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            conn.mav.mission_count_send(1, 1, 1, 0)
+            reply = conn.recv_match(type=["MISSION_REQUEST", "MISSION_REQUEST_INT",
+                                          "MISSION_ACK"], blocking=True, timeout=1)
+            if reply is not None and reply.get_type() != "MISSION_ACK":
+                # ArduPilot takes no cancel: finish the probe with home alone in row 0.
+                conn.mav.mission_item_int_send(
+                    1, 1, 0, 0, 16, 0, 1, 0, 0, 0, 0, round(ORIGIN_LAT_DEG * 1e7),
+                    round(ORIGIN_LON_DEG * 1e7), ORIGIN_ALT_M, 0)
+                ack = conn.recv_match(type="MISSION_ACK", blocking=True, timeout=3)
+                assert ack is not None and ack.type == 0, f"probe upload: {ack}"
+                return
+            time.sleep(1.0)
+        pytest.fail(f"ArduPilot refused every mission for {timeout_s:g} s")
+    finally:
+        conn.close()
 
 
 def _wait_for_text(log: Path, text: str, proc: subprocess.Popen[bytes], *,

@@ -198,6 +198,14 @@ def _wait_for_position(ap: Autopilot) -> None:
         conn.wait_heartbeat(timeout=30)
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline:
+            if ap.name == "ardupilot":
+                # AUTO needs the EKF's absolute horizontal position (EKF_POS_HORIZ_ABS), which
+                # comes some seconds after GLOBAL_POSITION_INT shows the fix.
+                conn.mav.command_long_send(1, 1, 511, 0, 193, 500_000, 0, 0, 0, 0, 0)
+                ekf = conn.recv_match(type="EKF_STATUS_REPORT", blocking=True, timeout=2)
+                if ekf is not None and ekf.flags & 0x10:
+                    return
+                continue
             _request_position(conn)
             msg = conn.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=2)
             if msg is not None and msg.lat != 0:
