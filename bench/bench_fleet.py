@@ -1,4 +1,4 @@
-"""Twenty vehicles (issue 9 item 5): one simulator process serving N sysids, N onboard agents in
+"""Twenty vehicles: one simulator process serving N sysids, N onboard agents in
 one process (this one), one `gcs serve`; every vehicle hits the same scripted fault, so all N
 ask for a replan within a few seconds, and the daemon's deadline counts from receipt.
 

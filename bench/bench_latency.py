@@ -1,4 +1,4 @@
-"""Replan latency on loopback at speed-up 1 (issue 7): request leaving the agent -> new mission
+"""Replan latency on loopback at speed-up 1: request leaving the agent -> new mission
 accepted and resumed, with the daemon's deadline at 1.5 s; where the time goes.
 
 Each replan is a fresh flight: the simulator starts from a snapshot just before the `default`

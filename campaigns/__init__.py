@@ -1,4 +1,4 @@
-"""Campaigns: the paper's fault experiments as a Monte Carlo co-simulation (issue 8).
+"""Campaigns: the paper's fault experiments as a Monte Carlo co-simulation.
 
 A composition root: it joins the simulator, the onboard agent and the planner in one process,
 which ``gcs`` and ``onboard`` may not do themselves. Nothing imports it but its CLI hook.

@@ -1,4 +1,4 @@
-"""The onboard benchmark's flight driver (issue 6): ``onboard bench`` loads it by name.
+"""The onboard benchmark's flight driver: ``onboard bench`` loads it by name.
 
     onboard bench                                   # summary JSON on stdout, flights on stderr
     onboard bench --json out/bench_onboard.json --seeds 6

@@ -1,4 +1,4 @@
-"""The onboard benchmark's scoring (pure): flight outcomes in, the JSON summary of issue 6 out.
+"""The onboard benchmark's scoring (pure): flight outcomes in, the JSON summary out.
 
 The flight driver is ``campaigns.onboard_bench`` (it flies the simulator's battery, which
 ``onboard`` may not import; ``onboard bench`` loads it by name); this module only turns what it
@@ -43,7 +43,7 @@ def eod_within_tolerance(outcome: FlightOutcome) -> bool:
 
 
 def summarise(outcomes: list[FlightOutcome], *, cycle_ms: list[float]) -> dict[str, object]:
-    """The JSON object ``onboard bench --json`` writes (keys as issue 6 lists them)."""
+    """The JSON object ``onboard bench --json`` writes (its keys are the benchmark's contract)."""
     faults: dict[str, object] = {}
     for kind in FaultType:
         runs = [o for o in outcomes if o.fault_type is kind]

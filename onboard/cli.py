@@ -1,5 +1,5 @@
 """``onboard run``: the agent's composition root (arguments -> AgentConfig -> link -> agent);
-``onboard bench``: the benchmark of issue 6, whose flight driver lives in ``campaigns`` (it flies
+``onboard bench``: the estimator and fault-detection benchmark, whose flight driver lives in ``campaigns`` (it flies
 the simulator, which ``onboard`` may not import) and is loaded from that package by name.
 
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
@@ -69,7 +69,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
     run.add_argument("-v", "--verbose", action="store_true")
     bench = sub.add_parser("bench", help="fly the simulator in process through each fault and "
-                                         "fault-free; print the JSON summary of issue 6")
+                                         "fault-free; print the JSON summary")
     bench.add_argument("--seeds", type=int, default=4, metavar="N", help="flights per fault type")
     bench.add_argument("--fault-free", type=int, default=20, metavar="N",
                        help="fault-free flights (80 past flights, 3.5 N wind)")
