@@ -76,7 +76,14 @@ def test_fault_is_detected_held_requested_and_without_a_gcs_returned(kind: Fault
     rtl = flight.first("decision", ActionKind.RTL)
     assert "timeout" in rtl.detail
     assert rtl.vehicle_s - decision.vehicle_s == pytest.approx(PLAN_TIMEOUT_S, abs=1.5)
-    assert Mode.HOLD in flight.modes_seen()
+    # A 3 s hold at speed-up 20 can fall between two 1 Hz heartbeats; the simulator's own
+    # STATUSTEXT says the vehicle changed mode.
+    assert "Mode HOLD" in _vehicle_texts(flight)
+
+
+def _vehicle_texts(flight: Flight) -> list[str]:
+    return [m.text for _, m in flight.gcs
+            if m.get_type() == "STATUSTEXT" and m.get_srcComponent() == 1]
 
 
 def _replanned(gcs: Any) -> tuple[ItemRow, ...]:
