@@ -53,14 +53,15 @@ from gcs.services.store import MissionRecord, MissionStore  # noqa: E402
 from missions.items import Flavour, rows_crc32  # noqa: E402
 from missions.loader import load_scenario  # noqa: E402
 from missions.mavlink import uav_replan_dialect as dialect  # noqa: E402
-from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
+from missions.mavlink.identity import (  # noqa: E402
+    AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID,
+)
 from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
 from onboard.config import AgentConfig  # noqa: E402
 from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
 from onboard.policy import ActionKind, ReplanRequestFields  # noqa: E402
 
 log = logging.getLogger("bench_fleet")
-AGENT_COMPONENT = 191
 _ENDED = (ActionKind.RESUME, ActionKind.RTL, ActionKind.LAND)
 
 
@@ -286,7 +287,7 @@ def as_received(system_id: int, fields: ReplanRequestFields,
     """The request as the daemon decoded it: through the wire encoding (float32, 1e-7 deg)."""
     lat, lon, alt = where
     req = ReplanRequest(
-        system_id=system_id, component_id=AGENT_COMPONENT,
+        system_id=system_id, component_id=AGENT_COMPONENT_ID,
         request_id=fields.request_id & 0xFFFF, time_boot_ms=fields.time_boot_ms & 0xFFFFFFFF,
         lat_deg=round(lat * 1e7) / 1e7, lon_deg=round(lon * 1e7) / 1e7, alt_amsl_m=alt,
         next_seq=max(fields.next_seq, 0), remaining_distance_m=fields.remaining_distance_m,
@@ -298,7 +299,7 @@ def as_received(system_id: int, fields: ReplanRequestFields,
         fault_type=int(fields.fault_type), fault_magnitude=fields.fault_magnitude,
         wind_north_m_s=fields.wind_north_m_s, wind_east_m_s=fields.wind_east_m_s,
         speed_factor=fields.speed_factor, parasitic_power_w=fields.parasitic_power_w)
-    mav = dialect.MAVLink(None, srcSystem=system_id, srcComponent=AGENT_COMPONENT)
+    mav = dialect.MAVLink(None, srcSystem=system_id, srcComponent=AGENT_COMPONENT_ID)
     wire = request_msg(req, target_system=GCS_SYSTEM_ID,
                        target_component=GCS_COMPONENT_ID).pack(mav)
     return request_from_msg(mav.decode(bytearray(wire)))
