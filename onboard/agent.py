@@ -248,8 +248,19 @@ class OnboardAgent:
                         next_assess_s += self.config.period_s  # on the cadence, never drifting
                 if new or due:
                     self._health = monitor.assess(now_s).health()
+                    self._log_assessment(self._health)
                     self._inbox.put_nowait(self._health)
             self._inbox.put_nowait(Tick(time_s=now_s))
+
+    def _log_assessment(self, health: Health) -> None:
+        """What the pack has left against what the plan needs: on a real autopilot, the only
+        record of the margin a flight landed with."""
+        self._log.info(
+            "event=assessment vehicle_s=%.1f next_seq=%d battery_time_s=%.0f "
+            "battery_time_low_s=%.0f need_time_s=%.0f battery_energy_wh=%.2f "
+            "need_energy_wh=%.2f", health.time_s, health.next_seq, health.battery_time_s,
+            health.battery_time_low_s, health.need_time_s, health.battery_energy_wh,
+            health.need_energy_wh)
 
     async def _listen(self) -> None:
         async for event in self.link.events():

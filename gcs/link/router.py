@@ -1,4 +1,12 @@
-"""Several links, one GCS: each system is answered on the link it was last heard on."""
+"""Several links, one GCS: each component is answered on the link it was last heard on.
+
+A vehicle's autopilot and its companion agent share a system id but often reach the GCS over
+different links (the autopilot over its telemetry port, the agent over its own UDP link, since
+stock firmware does not forward our dialect): a message addressed to a component goes where that
+component last sent one of our dialect's messages (a link that carried them in carries them back:
+an autopilot forwards the agent's HEARTBEAT to its GCS port but drops REPLAN_*), else where the
+component was heard, and only otherwise where its system was.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +17,7 @@ from typing import Any
 
 from gcs.link.connection import MavLink
 from gcs.link.dispatch import ANY, Dispatcher
+from missions.mavlink.dialect import is_dialect_message
 
 log = logging.getLogger(__name__)
 
@@ -21,6 +30,8 @@ class Router:
         self.dispatcher = dispatcher
         self._by_name = {link.name: link for link in self.links}
         self._link_of: dict[int, MavLink] = {}
+        self._link_of_component: dict[tuple[int, int], MavLink] = {}
+        self._dialect_link_of: dict[tuple[int, int], MavLink] = {}
         dispatcher.subscribe(ANY, self._learn)
         # One transfer at a time per vehicle: the vehicle serves one upload at a time, and two
         # machines reading the same replies would confuse each other.
@@ -30,15 +41,30 @@ class Router:
         link = self._by_name.get(link_name)
         if link is not None:
             self._link_of[msg.get_srcSystem()] = link
+            source = (msg.get_srcSystem(), msg.get_srcComponent())
+            self._link_of_component[source] = link
+            if is_dialect_message(msg):
+                self._dialect_link_of[source] = link
 
     def link_of(self, system_id: int) -> MavLink | None:
         return self._link_of.get(system_id)
 
     def send_to(self, system_id: int, msg: Any) -> None:
-        """Send where ``system_id`` was heard; on every link if it never was."""
-        link = self._link_of.get(system_id)
+        """Send where the addressed component was heard, else where ``system_id`` was; on every
+        link if it never was."""
+        link = self._link_for(system_id, getattr(msg, "target_component", None),
+                              dialect=is_dialect_message(msg))
         for each in (link,) if link is not None else self.links:
             each.send(msg)
+
+    def _link_for(self, system_id: int, component: int | None, *, dialect: bool
+                  ) -> MavLink | None:
+        key = (system_id, component)
+        if component and dialect and key in self._dialect_link_of:
+            return self._dialect_link_of[key]
+        if component and key in self._link_of_component:
+            return self._link_of_component[key]
+        return self._link_of.get(system_id)
 
     def broadcast(self, msg: Any) -> None:
         for link in self.links:

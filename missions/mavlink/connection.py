@@ -21,6 +21,7 @@ MAVLINK20 is set before pymavlink is imported: mission_type and our dialect need
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 import os
 import re
@@ -265,4 +266,7 @@ class MavConnection:
                 return
 
     def close(self) -> None:
-        self.conn.close()
+        # A TCP link whose peer went away and whose reconnect failed has no socket left:
+        # pymavlink's close then raises AttributeError on its None port.
+        with contextlib.suppress(AttributeError, OSError):
+            self.conn.close()

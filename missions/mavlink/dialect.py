@@ -11,6 +11,14 @@ from typing import Any
 
 from missions.mavlink import uav_replan_dialect as mavlink
 
+# The message ids our dialect reserves (docs/dialect.md); 65000-65003 are in use.
+DIALECT_MESSAGE_IDS = range(65000, 65010)
+
+
+def is_dialect_message(msg: Any) -> bool:
+    """REPLAN_* or LEG_BUDGETS*: what stock autopilot firmware neither knows nor forwards."""
+    return msg.get_msgId() in DIALECT_MESSAGE_IDS
+
 
 def mavlink_for(conn: Any, *, source_system: int, source_component: int) -> mavlink.MAVLink:
     """Install and return our dialect's MAVLink on ``conn`` (a pymavlink mavfile).

@@ -32,8 +32,10 @@ PX4_MAIN_POSCTL = 3
 PX4_MAIN_AUTO = 4
 _PX4_AUTO_SUB = {Mode.TAKEOFF: 2, Mode.HOLD: 3, Mode.MISSION: 4, Mode.RTL: 5, Mode.LAND: 6}
 _PX4_FROM_SUB = {sub: mode for mode, sub in _PX4_AUTO_SUB.items()}
-# LOITER (5) is what mavsdk_server asks for on hold; BRAKE (17) and POSHOLD (16) also hover.
-_COPTER = {Mode.MISSION: 3, Mode.TAKEOFF: 4, Mode.HOLD: 5, Mode.RTL: 6, Mode.LAND: 9}
+# Hold is BRAKE (17): it stops and keeps position whatever the sticks say. LOITER (5), which
+# mavsdk_server asks for, follows the pilot's throttle: with no RC (a stick at minimum, as SITL
+# starts) it descends and lands. LOITER and POSHOLD (16) still read back as HOLD.
+_COPTER = {Mode.MISSION: 3, Mode.TAKEOFF: 4, Mode.HOLD: 17, Mode.RTL: 6, Mode.LAND: 9}
 _COPTER_FROM = {3: Mode.MISSION, 5: Mode.HOLD, 6: Mode.RTL, 9: Mode.LAND, 16: Mode.HOLD,
                 17: Mode.HOLD}
 

@@ -34,3 +34,8 @@ def test_position_control_is_not_a_mode_the_agent_flies() -> None:
     assert decode_mode(3 << 16, Autopilot.PX4) is Mode.MANUAL
     with pytest.raises(ValueError):
         set_mode_params(Mode.MANUAL, Autopilot.PX4)
+
+
+def test_ardupilot_hold_is_brake_which_ignores_the_sticks() -> None:
+    """Copter hold is BRAKE (17), not LOITER (5): LOITER descends with the throttle at minimum."""
+    assert set_mode_params(Mode.HOLD, Autopilot.ARDUPILOT) == (1.0, 17.0, 0.0)
