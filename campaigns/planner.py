@@ -36,7 +36,7 @@ class PlannerSettings:
     planning_s: float = 1.5  # the daemon's deadline: what the vehicle hovers while the GCS plans
     round_trip_s: float = 2.0  # the paper's urban round trip
     gcs_margin_frac: float | None = None  # None: the scenario's
-    # DESIGN.md: the GCS margin is at least the agent's. The risk study lifts the floor to see
+    # The GCS margin is at least the agent's. The risk study lifts the floor to see
     # what margins below it would do.
     floor_at_agent_margin: bool = True
 

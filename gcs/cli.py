@@ -1,4 +1,4 @@
-"""`gcs`: the composition root. Arguments in, objects built, exit codes out (DESIGN.md).
+"""`gcs`: the composition root. Arguments in, objects built, exit codes out.
 
 Exit codes: 0 done; 2 bad arguments or malformed input; 3 no feasible plan.
 Subcommands register themselves from their own modules (plan here; serve/upload, bench, demo,

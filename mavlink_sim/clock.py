@@ -1,6 +1,6 @@
 """The vehicle clock against wall time: ``speedup`` times faster, real time while holding.
 
-DESIGN.md: a sped-up simulator drops to real time while the vehicle hovers in HOLD, so the
+A sped-up simulator drops to real time while the vehicle hovers in HOLD, so the
 planning latency a GCS spends in wall time costs the same hover energy at any speed-up.
 """
 

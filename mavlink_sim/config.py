@@ -37,7 +37,7 @@ class SimConfig:
     physics_dt_s: float = 0.1
     tick_s: float = 0.01
     gust_sigma_m_s: float = 0.3
-    # MAVLink 2 signing: None runs unsigned (as before); each link's spec carries its policy.
+    # MAVLink 2 signing: None runs unsigned; each link's spec carries its policy.
     signing_key: SigningKey | None = field(default=None, repr=False, compare=False)
     extra: dict[str, object] = field(default_factory=dict, compare=False)
 
@@ -73,7 +73,7 @@ class SimConfig:
         return max(self.start_at_s - (system_id - 1) * self.stagger_s, 0.0)
 
     def link_specs(self, system_id: int) -> list[LinkSpec]:
-        """DESIGN.md: GCS on 14550, companion on 14540 (14540 + sysid with several vehicles)."""
+        """GCS on 14550, companion on 14540 (14540 + sysid with several vehicles)."""
         if self.links:
             return [LinkSpec.parse(u, name=f"link{k}") for k, u in enumerate(self.links)]
         companion = self.companion_port + (system_id if self.vehicles > 1 else 0)

@@ -1,6 +1,6 @@
 """``missions``: convert, validate and show mission files (the only module here that uses rich).
 
-Exit codes follow DESIGN.md: 0 done, 1 ``validate`` found problems, 2 bad arguments or
+Exit codes: 0 done, 1 ``validate`` found problems, 2 bad arguments or
 malformed input (the message names FILE:LINE, the field and the value).
 """
 
@@ -111,7 +111,7 @@ def _scenario_target(name: str, src_format: str | None) -> bool:
 
 
 def _report(name: str) -> Callable[..., Any]:
-    """A scenario entry point of missions.report (owned by the lead), imported only when needed."""
+    """A scenario entry point of missions.report, imported only when needed."""
     try:
         import missions.report as report
     except ImportError as exc:
@@ -185,7 +185,7 @@ def _print_summary(doc: PlanDocument, out: Console) -> None:
     for line in extras:
         out.print(line, markup=False)
     try:
-        from missions.report import mission_summary  # the shared performance model, via the lead
+        from missions.report import mission_summary  # the shared performance model
     except ImportError:
         out.print(f"distance: {path_length_m(doc):.1f} m (horizontal, along positional items); "
                   "flight time and energy: estimate unavailable", markup=False)

@@ -249,7 +249,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     )
     r.reject_unknown()
     if settings.gcs_margin_frac < settings.agent_margin_frac:
-        raise r.error("gcs_margin_frac", "must be at least agent_margin_frac (DESIGN.md step 3)",
+        raise r.error("gcs_margin_frac", "must be at least agent_margin_frac",
                       settings.gcs_margin_frac)
 
     point = None

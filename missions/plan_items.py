@@ -1,4 +1,4 @@
-"""The plan-to-items rule (DESIGN.md): what a plan becomes on the vehicle.
+"""The plan-to-items rule: what a plan becomes on the vehicle.
 
 Each planned waypoint is a NAV_WAYPOINT with its dwell in param1; the bends of the obstacle-free
 path between them become NAV_WAYPOINTs with no dwell, so the vehicle flies what the planner

@@ -1,6 +1,6 @@
 """Fault detection and isolation from residuals against the battery filter and the power model.
 
-Four residuals, each watched by a one-sided CUSUM (so isolated noise never reaches the
+Five residuals, each watched by a one-sided CUSUM (so isolated noise never reaches the
 threshold; a fault must push the same way for several samples) and latched once it fires,
 because none of these faults heals in flight:
 
@@ -17,8 +17,8 @@ because none of these faults heals in flight:
   (magnitude: the fraction lost). Wind does not explain it: a multirotor holds its ground speed.
   Only steady samples count (the ground speed changed by no more than an acceleration bound over
   the last second): a leg too short to reach cruise speed, the acceleration out of a dwell or a
-  hover and the braking into a bend are not slow flight, and on the short legs of a replanned
-  plan those transients used to add up, leg after leg, to a false speed loss.
+  hover and the braking into a bend are not slow flight (on the short legs of a replanned
+  plan such transients would add up, leg after leg, to a false speed loss).
 
 A damaged propulsion unit (the simulator's speed loss) is slower *and* draws more current: a
 sensed-current alarm within ``speed_power_window_s`` of an isolated speed loss is that loss's

@@ -2,7 +2,7 @@
 
 ``decide(state, now_s=..., health=..., status=..., downloaded=..., config=...)`` returns the next
 state and one action; the agent calls it every 10 s of vehicle time and whenever a
-REPLAN_STATUS or a mission download arrives. DESIGN.md's steps 2 and 4:
+REPLAN_STATUS or a mission download arrives (replanning steps 3 and 6, docs/architecture.md):
 
 - trigger on a newly isolated fault, or when the battery's end of discharge (its low band) falls
   short of the rest of the mission plus ``margin_frac`` (only once the battery estimate has

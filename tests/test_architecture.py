@@ -1,4 +1,4 @@
-"""The import rules of DESIGN.md and STYLE.md, checked on the source tree (AST, no imports run)."""
+"""The import rules between the packages, checked on the source tree (AST, no imports run)."""
 
 from __future__ import annotations
 

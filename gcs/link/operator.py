@@ -1,6 +1,6 @@
 """Explicit operator actions before departure: arm and start the uploaded mission.
 
-Replanning never changes flight mode (DESIGN.md step 3); this is what the operator does by hand at
+The GCS never changes flight mode while replanning; this is what the operator does by hand at
 the start of a flight, so `gcs start` is a separate, explicit command.
 """
 

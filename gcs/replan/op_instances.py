@@ -1,6 +1,6 @@
 """The classic Orienteering Problem instances (Tsiligirides sets 1-3) as ReplanProblems.
 
-File format (../shared/README.md): line 1 ``Tmax P``; then one ``x y score`` line per point, the
+File format: line 1 ``Tmax P``; then one ``x y score`` line per point, the
 first the start, the second the end. Distances are unrounded Euclidean and there is one budget,
 so time and energy repeat the distance matrix and every limit is Tmax. Order is free in these
 instances: ``order`` is just the file order, and nothing limits the originals.

@@ -1,4 +1,4 @@
-"""The pre-departure mission and its per-leg budgets (DESIGN.md step 1). Pure.
+"""The pre-departure mission and its per-leg budgets (step 1 of docs/architecture.md). Pure.
 
 Leg k ends at row seq k: the flight from the row before (from the launch point, base on the
 ground, for k = 0) plus the dwell at row k, costed with the planner's performance model in the

@@ -1,5 +1,6 @@
-"""Pre-departure (DESIGN.md step 1): the original mission onto the vehicle, verified, and its leg
-budgets to the agent. Only ever run on an operator's explicit ``gcs upload``."""
+"""Pre-departure (step 1 of docs/architecture.md): the original mission onto the vehicle,
+verified, and its leg budgets to the agent. Only ever run on an operator's explicit
+``gcs upload``."""
 
 from __future__ import annotations
 

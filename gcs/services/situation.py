@@ -1,4 +1,4 @@
-"""From a replan request to the problem the planner solves (DESIGN.md step 3). Pure.
+"""From a replan request to the problem the planner solves (step 4 of docs/architecture.md). Pure.
 
 Limits are what the agent says is left, minus what hovering costs until the new mission can
 start (the planning deadline plus the round trip), shrunk by the safety margin, which is never

@@ -23,7 +23,7 @@ Array = NDArray[np.float64]
 _SECONDS_PER_HOUR = 3600.0
 # Coarse steps far from cut-off; fine ones (the profile's pieces, at most max_step_s) where a
 # coarse step's highest power would bring a draw within GUARD_V (per group) of cut-off, or the
-# step would end below GUARD_SOC. Against fine steps throughout (the scheme before), the mean
+# step would end below GUARD_SOC. Against fine steps throughout, the mean
 # end of discharge moves by -0.5 s median (1.8 s at most) over 573 assessments of six flights,
 # at under half the cost; the 10 s fine step itself is about 9 s optimistic against 1 s steps.
 COARSE_STEP_S = 60.0

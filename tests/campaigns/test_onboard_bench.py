@@ -1,4 +1,4 @@
-"""The onboard benchmark's driver: a small run gives the JSON of issue 6, the same twice."""
+"""The onboard benchmark's driver: a small run gives the summary JSON, the same twice."""
 
 from __future__ import annotations
 

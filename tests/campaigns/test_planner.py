@@ -45,7 +45,7 @@ def test_limits_take_the_low_end_of_the_estimate_like_gcs_serve() -> None:
 
 
 def test_margin_is_floored_at_the_agents_unless_the_risk_study_lifts_it() -> None:
-    """DESIGN.md step 3: never below the agent's 5 %; the risk study may go lower."""
+    """The GCS margin is never below the agent's 5 %; the risk study may go lower."""
     sc = base_scenario()
     assert PlannerSettings(gcs_margin_frac=0.0).margin_frac(sc) == sc.replanning.agent_margin_frac
     assert PlannerSettings(gcs_margin_frac=0.0, floor_at_agent_margin=False).margin_frac(sc) == 0.0

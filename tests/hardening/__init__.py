@@ -1,1 +1,1 @@
-"""Issue 9: signing wired into every part, crashes and restarts."""
+"""Hardening: signing wired into every part, lossy links, crashes and restarts, fuzzing, fleets."""

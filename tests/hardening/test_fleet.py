@@ -1,4 +1,4 @@
-"""Several vehicles at once (issue 9 item 5): one `mavlink-sim run --vehicles N` process, N onboard
+"""Several vehicles at once: one `mavlink-sim run --vehicles N` process, N onboard
 agents in this process (one event loop), one `gcs serve`; every vehicle hits the default
 scenario's cell loss within a few seconds of the others and asks for a replan.
 

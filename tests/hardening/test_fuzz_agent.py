@@ -1,4 +1,4 @@
-"""The onboard agent fuzzed (issue 9 item 4): valid-CRC frames with mutated payloads of every
+"""The onboard agent fuzzed: valid-CRC frames with mutated payloads of every
 type it consumes (telemetry, HEARTBEAT, MISSION_*, COMMAND_ACK, REPLAN_STATUS, LEG_BUDGETS), in
 process through its link's receive path (the bulk) and over UDP with signing on. Afterwards it
 still runs, follows the vehicle clock, holds the vehicle's mission and answers LEG_BUDGETS.
@@ -42,7 +42,7 @@ def test_fuzzed_over_udp_and_signed_the_agent_stays_up_and_keeps_its_mission() -
 
 @pytest.mark.integration
 def test_fuzzed_the_agent_logs_no_traceback_and_its_telemetry_stays_fresh() -> None:
-    """The issue's bar: only clean refusals in the log, and samples still follow the clock."""
+    """Only clean refusals in the log, and samples still follow the clock."""
     report = asyncio.run(fuzz_agent(inputs=3000, seed=7))
     assert report.crashes == 0, report.crash_samples
     assert report.telemetry_fresh, report.check

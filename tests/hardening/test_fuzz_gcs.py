@@ -1,4 +1,4 @@
-"""The GCS daemon fuzzed (issue 9 item 4): valid-CRC frames with mutated payloads of every type
+"""The GCS daemon fuzzed: valid-CRC frames with mutated payloads of every type
 it consumes (REPLAN_REQUEST, HEARTBEAT, MISSION_*, telemetry, ...), then a real request must
 still be planned and uploaded. In process through the link's receive path (the bulk), and over
 UDP to its port with signing on. bench/bench_fuzz.py runs the same at 10^5 inputs."""

@@ -1,4 +1,4 @@
-"""The replan path under loss (issue 9 item 2): a lost final REPLAN_STATUS is repeated (the
+"""The replan path under loss: a lost final REPLAN_STATUS is repeated (the
 agent stops re-sending its request at the first status, so nothing else would recover it), and
 whole replans through the impairment proxy at 30% loss per link end with the vehicle flying the
 planned mission. bench/bench_lossy_replan.py measures rates and latency at 0-50%."""

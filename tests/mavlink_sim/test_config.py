@@ -15,7 +15,7 @@ def test_stagger_starts_vehicle_n_earlier_in_its_flight(default_scenario: Scenar
 
 
 def test_without_start_at_nothing_is_fast_forwarded(default_scenario: Scenario) -> None:
-    """No --start-at: every vehicle starts on the ground, as before."""
+    """No --start-at: every vehicle starts on the ground."""
     assert SimConfig(scenario=default_scenario, vehicles=3).start_at_for(3) is None
 
 

@@ -1,4 +1,4 @@
-"""The physics requirements of issue 5, checked on the shipped scenarios with the truth model."""
+"""The simulator's physics requirements, checked on the shipped scenarios with the truth model."""
 
 from __future__ import annotations
 

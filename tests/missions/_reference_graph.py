@@ -1,4 +1,4 @@
-"""The uncached, per-pair build of the path graph as it was before the static cache and the
+"""The uncached, per-pair build of the path graph, without the static cache and the
 vectorised path reconstruction: the reference the equality tests and bench/bench_build.py
 compare the real build against. Not used by the product."""
 

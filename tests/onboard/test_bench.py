@@ -1,4 +1,4 @@
-"""The benchmark summary's JSON shape (issue 6 item 5)."""
+"""The benchmark summary's JSON shape."""
 
 from __future__ import annotations
 

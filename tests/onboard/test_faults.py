@@ -167,7 +167,8 @@ def test_short_legs_through_bends_raise_no_speed_loss(seed: int) -> None:
 
 @pytest.mark.parametrize("loss", [0.10, 0.25, 0.40])
 def test_a_real_speed_loss_is_detected_within_30_s(loss: float) -> None:
-    """DESIGN.md's range (10-40 %), setting in mid-leg: isolated within 30 s of vehicle time."""
+    """A speed loss in the campaigns' range (10-40 %), setting in mid-leg: isolated within 30 s
+    of vehicle time."""
     onset_s = 40.0
     flight = _fly_legs(_zigzag([300.0, 300.0, 300.0], turn_deg=60.0), dwell_s=5.0, seed=7,
                        loss=loss, loss_at_s=onset_s)

@@ -21,7 +21,7 @@ replanning:
   keep_originals_minus: 1
   dwell_s: 85.0  # default hold where a waypoint names none
   agent_margin_frac: 0.05
-  gcs_margin_frac: 0.08  # the risk study (README): smallest margin as safe as rtl (200 draws; 1,000 checked)
+  gcs_margin_frac: 0.08  # the risk study (docs/results.md): smallest margin as safe as rtl (200 draws; 1,000 checked)
 # One-shot planning (gcs plan): hovering at the 3rd waypoint once the fault is detected, with the
 # onboard estimate of what the degraded pack has left.
 replan_point:

@@ -1,4 +1,5 @@
-"""build_problem with the cached, vectorised path graph builds the same problem as before."""
+"""build_problem with the cached, vectorised path graph builds the same problem as the uncached
+per-pair reference build (tests/missions/_reference_graph.py)."""
 
 from __future__ import annotations
 
