@@ -122,11 +122,19 @@ def _agent(args: list[str], **extra_env: str) -> subprocess.Popen[str]:
 
 def test_sigterm_stops_cleanly() -> None:
     """SIGTERM while waiting for a vehicle: exit 0 and a last event=stopped line."""
-    proc = _agent(["--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--wait", "30"])
-    time.sleep(1.5)
+    proc = _agent(["--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--wait", "30", "--plain"])
+    assert proc.stderr is not None
+    # The signal handlers are in place once the service logs that it started (slow imports on
+    # a loaded machine would otherwise meet SIGTERM's default action).
+    first: list[str] = []
+    while not any("event=starting" in line for line in first):
+        line = proc.stderr.readline()
+        assert line, "".join(first)  # exited before it started
+        first.append(line)
+    time.sleep(0.3)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=10)
-    assert proc.returncode == 0, err
+    assert proc.returncode == 0, "".join(first) + err
     assert "event=stopped" in err.splitlines()[-1]
 
 
