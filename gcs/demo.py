@@ -23,6 +23,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", type=Path, default=None, metavar="FILE")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE")
     p.add_argument("--one-shot", action="store_true", help="plan once in process, no flight")
+    p.add_argument("--sitl", choices=("ardupilot",), default=None,
+                   help="fly beside a real autopilot in SITL instead of the loopback simulator")
+    p.add_argument("--sitl-binary", type=Path, default=None, metavar="PATH",
+                   help="the SITL binary (default $ARDUPILOT_SITL)")
     p.set_defaults(handler=run)
 
 
@@ -66,6 +70,8 @@ def _planned_waypoints(state_dir: Path) -> list[str] | None:
 def run(args: argparse.Namespace) -> int:
     if args.one_shot:
         return _one_shot(args)
+    if args.sitl is not None:
+        return _sitl(args)
     from gcs.console import new_console, print_demo
     from gcs.demo_figure import figure4, read_flight
     from gcs.demo_run import (
@@ -116,6 +122,35 @@ def run(args: argparse.Namespace) -> int:
     path.write_text(json.dumps(doc, indent=1))
     print_demo(scenario, runs, console=console)
     console.print(f"wrote {path} and {figure} ({doc['wall_s']:.0f} s)")
+    return 0
+
+
+def _sitl(args: argparse.Namespace) -> int:
+    import sys
+
+    from gcs.console import new_console, print_demo
+    from gcs.sitl.demo import DemoError, SitlError, run_sitl_demo, write
+    from missions.loader import load_scenario
+
+    console = new_console()
+    scenario = load_scenario(args.scenario)
+    speedup = args.speedup if args.speedup <= 10 else 5.0  # SITL keeps real-time physics
+    try:
+        doc = run_sitl_demo(scenario, autopilot=args.sitl, binary=args.sitl_binary,
+                            speedup=speedup, out=args.out, console=console)
+    except SitlError as exc:
+        print(f"gcs demo: error: {exc}", file=sys.stderr)
+        return 2
+    except DemoError as exc:
+        console.print(f"[red]demo failed[/red]: {exc}")
+        return 1
+    except KeyboardInterrupt:
+        console.print("interrupted: every process stopped")
+        return 130
+    path = args.json or args.out / "demo_sitl.json"
+    write(doc, path)
+    print_demo(scenario, doc["runs"], console=console)  # type: ignore[arg-type]
+    console.print(f"wrote {path} ({doc['wall_s']:.0f} s)")
     return 0
 
 

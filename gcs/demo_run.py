@@ -125,8 +125,11 @@ def wait_for_line(proc: Proc, pattern: str, timeout_s: float) -> str:
 def run_checked(argv: list[str], *, name: str, log_dir: Path, timeout_s: float) -> str:
     log_path = log_dir / f"{name}.log"
     env = {**os.environ, "MAVLINK20": "1", "MPLBACKEND": "Agg"}
-    res = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, env=env,
-                         stdin=subprocess.DEVNULL)
+    try:
+        res = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, env=env,
+                             stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired as exc:
+        raise DemoError(f"{name} did not finish within {timeout_s:g} s") from exc
     log_path.write_text(res.stdout + res.stderr)
     if res.returncode != 0:
         raise DemoError(f"{name} failed with exit code {res.returncode}; see {log_path}")

@@ -82,7 +82,9 @@ def _instances() -> list[Path]:
 
 # Every eighth instance, across all three sets, runs in `make test`; all 49 run in
 # `make test-all` (about 4 minutes on the 2-core machine) and in `gcs bench op`.
-_SAMPLE = {p.stem for p in _instances()[::8]}
+# Two of that sample take the MILP about 25 s each; they run with the rest in `make test-all`.
+_HARD = {"tsiligirides_problem_3_budget_030", "tsiligirides_problem_3_budget_070"}
+_SAMPLE = {p.stem for p in _instances()[::8]} - _HARD
 
 
 @needs_data

@@ -1,0 +1,160 @@
+"""The user's ArduCopter SITL, started for one flight at the scenario's base.
+
+ArduCopter's default SITL frame has an unlimited battery, so the vehicle is described to it in a
+frame file (``--model +:frame.json``): the scenario vehicle's mass, its cruise power as the
+reference draw, and the scenario's pack (series cells at 4.2 V full, capacity, resistance). A
+parameter file sets the cruise speed and acceleration the scenario's performance model assumes.
+TCP 5760 (SERIAL0) is the GCS port, 5762 (SERIAL1) the companion's, 5763 (SERIAL2) a spare one
+the flight uses to start the vehicle, watch it and inject the fault.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from missions.performance import level_power_w
+from missions.scenario import Scenario
+
+ARDUPILOT_ENV = "ARDUPILOT_SITL"
+GCS_URL = "tcp:127.0.0.1:5760"
+COMPANION_URL = "tcp:127.0.0.1:5762"
+SPARE_URL = "tcp:127.0.0.1:5763"
+FULL_CELL_V = 4.2
+NOMINAL_CELL_V = 3.8
+CELL_R0_OHM = 0.07  # the agent's cell model's series resistance, rounded
+
+
+class SitlError(Exception):
+    """The SITL could not be found or started; the message says what to do."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Sitl:
+    gcs_url: str
+    companion_url: str
+    spare_url: str
+    workdir: Path
+    log: Path
+
+
+def find_binary(flag: Path | None, *, env: dict[str, str] | None = None) -> Path:
+    """``--sitl-binary`` or ``$ARDUPILOT_SITL``: an executable file, or SitlError naming both."""
+    value = str(flag) if flag is not None else (env if env is not None else os.environ).get(
+        ARDUPILOT_ENV, "")
+    if not value:
+        raise SitlError(f"no ArduCopter SITL binary: give --sitl-binary PATH or set "
+                        f"{ARDUPILOT_ENV} (build/sitl/bin/arducopter of your ardupilot build)")
+    path = Path(value)
+    if not path.is_file() or not os.access(path, os.X_OK):
+        raise SitlError(f"{value}: not an executable file (--sitl-binary / {ARDUPILOT_ENV})")
+    return path
+
+
+def base_lla(scenario: Scenario) -> tuple[float, float, float]:
+    """Where the vehicle starts: the scenario's base, in degrees and metres AMSL."""
+    env = scenario.environment
+    lat, lon, alt = env.to_geodetic((env.base.east_m, env.base.north_m, env.base.alt_m))
+    return float(lat), float(lon), float(alt)
+
+
+def default_params_file(binary: Path) -> Path:
+    """The checkout's copter defaults, three folders above ``build/sitl/bin/arducopter``."""
+    return binary.parents[3] / "Tools" / "autotest" / "default_params" / "copter.parm"
+
+
+def frame_model(scenario: Scenario) -> dict[str, float]:
+    """ArduPilot's multicopter frame parameters for the scenario's vehicle and pack."""
+    params = scenario.vehicle.planner_params
+    pack = scenario.vehicle.battery
+    cruise_w = float(level_power_w(params.cruise_speed_m_s, params))
+    nominal_v = NOMINAL_CELL_V * pack.series_cells
+    return {
+        "mass": params.mass_kg,
+        "refVoltage": nominal_v,
+        "refCurrent": cruise_w / nominal_v,
+        "maxVoltage": FULL_CELL_V * pack.series_cells,
+        "battCapacityAh": pack.cell_capacity_ah * pack.parallel_cells,
+        "refBatRes": CELL_R0_OHM * pack.series_cells / pack.parallel_cells,
+    }
+
+
+def vehicle_params(scenario: Scenario) -> str:
+    """A parameter file: waypoint speed and acceleration as the performance model has them."""
+    params = scenario.vehicle.planner_params
+    pack = scenario.vehicle.battery
+    lines = {
+        "WPNAV_SPEED": round(params.cruise_speed_m_s * 100),  # cm/s
+        "WPNAV_ACCEL": 250,  # cm/s/s: the simulator's 2.5 m/s2
+        "WPNAV_JERK": 20,  # m/s3: ramps as short as the model's (it has no jerk limit)
+        "BATT_CAPACITY": round(pack.cell_capacity_ah * pack.parallel_cells * 1000),  # mAh
+    }
+    return "".join(f"{name} {value}\n" for name, value in lines.items())
+
+
+@contextlib.contextmanager
+def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
+              defaults: Path | None = None, ready_timeout_s: float = 120.0) -> Iterator[Sitl]:
+    """ArduCopter SITL in its own process group, ready to take a mission; stopped on exit."""
+    defaults = defaults or default_params_file(binary)
+    if not defaults.is_file():
+        raise SitlError(f"{defaults}: no ArduCopter parameter defaults there")
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "frame.json").write_text(json.dumps(frame_model(scenario), indent=1))
+    (workdir / "vehicle.parm").write_text(vehicle_params(scenario))
+    lat, lon, alt = base_lla(scenario)
+    log = workdir / "arducopter.log"
+    if _port_taken(5760):
+        raise SitlError("TCP port 5760 is in use: another SITL or client holds it")
+    with log.open("wb") as out:
+        # The frame file is named relative to the working folder: ArduPilot's model string
+        # takes it after a colon and does not accept an absolute path there.
+        proc = subprocess.Popen(
+            [str(binary), "--model", "+:frame.json", "--speedup", f"{speedup:g}",
+             "--defaults", f"{defaults},vehicle.parm",
+             "--home", f"{lat:.7f},{lon:.7f},{alt:.2f},0", "-I0"],
+            cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            start_new_session=True)
+    try:
+        _wait_for_text(log, "Waiting for connection", proc, timeout_s=ready_timeout_s)
+        yield Sitl(gcs_url=GCS_URL, companion_url=COMPANION_URL, spare_url=SPARE_URL,
+                   workdir=workdir, log=log)
+    finally:
+        stop_group(proc)
+
+
+def stop_group(proc: subprocess.Popen[bytes]) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+
+
+def _port_taken(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def _wait_for_text(log: Path, text: str, proc: subprocess.Popen[bytes], *,
+                   timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise SitlError(f"ArduCopter SITL exited ({proc.returncode}): "
+                            f"{log.read_text(errors='replace')[-600:]}")
+        if text in log.read_text(errors="replace"):
+            return
+        time.sleep(0.2)
+    raise SitlError(f"ArduCopter SITL printed no {text!r} within {timeout_s:g} s (log {log})")
