@@ -1,8 +1,8 @@
 """The user's ArduCopter SITL, started for one flight at the scenario's base.
 
 ArduCopter's default SITL frame has an unlimited battery, so the vehicle is described to it in a
-frame file (``--model +:frame.json``): the scenario vehicle's mass, its cruise power as the
-reference draw, and the scenario's pack (series cells at 4.2 V full, capacity, resistance). A
+frame file (``--model +:frame.json``): the scenario vehicle's mass, a reference draw, and the
+scenario's pack (series cells at 4.2 V full, capacity, resistance). A
 parameter file sets the cruise speed and acceleration the scenario's performance model assumes.
 TCP 5760 (SERIAL0) is the GCS port, 5762 (SERIAL1) the companion's, 5763 (SERIAL2) a spare one
 the flight uses to start the vehicle, watch it and inject the fault.
@@ -21,7 +21,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from missions.performance import level_power_w
+import yaml
+
+from missions.performance import wind_speed_from_force
 from missions.scenario import Scenario
 
 ARDUPILOT_ENV = "ARDUPILOT_SITL"
@@ -31,6 +33,38 @@ SPARE_URL = "tcp:127.0.0.1:5763"
 FULL_CELL_V = 4.2
 NOMINAL_CELL_V = 3.8
 CELL_R0_OHM = 0.07  # the agent's cell model's series resistance, rounded
+
+
+# ArduCopter SITL's multicopter, flying this frame, measured from its own dataflash log (BAT
+# against EKF velocity): 188 W hovering, 191 W at 6 m/s, 205-210 W climbing at 2.5 m/s. Its
+# motor model has no translational lift, so forward flight costs about what hovering does; the
+# shipped model's shape (223 W hovering, 188 W at 6 m/s) would make every cruise leg after a
+# dwell look like an extra load to the agent. The fit keeps the shipped mass, profile power,
+# tip speed and avionics; a large induced velocity flattens the induced term. Climbing, the SITL
+# spends less than any physical efficiency allows (m g v / 3.2): the model keeps 1.0, the
+# largest the scenario schema takes, and so over-states climbs (the safe side).
+FRAME_REFERENCE_DRAW_W = 185.4  # refVoltage x refCurrent of the frame the model was fitted on
+ARDUCOPTER_SITL_MODEL = {
+    "induced_power_w": 89.0,
+    "hover_induced_velocity_m_s": 30.0,
+    "parasite_coefficient_w_s3_m3": 0.015,
+    "climb_efficiency": 1.0,
+}
+
+
+def sitl_scenario(scenario: Scenario, path: Path) -> Path:
+    """The scenario with the vehicle model of ArduCopter SITL, written to ``path`` for the tools
+    (planner and agent then model the vehicle that actually flies)."""
+    source = Path(scenario.source)
+    doc = yaml.safe_load(source.read_text(encoding="utf-8"))
+    doc["environment"] = str((source.parent / doc["environment"]).resolve())
+    doc["name"] = f"{scenario.name}-arducopter-sitl"
+    vehicle = doc.setdefault("vehicle", {})
+    for key in ("planner", "truth"):
+        vehicle[key] = {**vehicle.get(key, {}), **ARDUCOPTER_SITL_MODEL}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return path
 
 
 class SitlError(Exception):
@@ -72,15 +106,15 @@ def default_params_file(binary: Path) -> Path:
 
 
 def frame_model(scenario: Scenario) -> dict[str, float]:
-    """ArduPilot's multicopter frame parameters for the scenario's vehicle and pack."""
+    """ArduPilot's multicopter frame parameters for the scenario's vehicle mass and pack, with
+    the reference draw ``ARDUCOPTER_SITL_MODEL`` was measured on."""
     params = scenario.vehicle.planner_params
     pack = scenario.vehicle.battery
-    cruise_w = float(level_power_w(params.cruise_speed_m_s, params))
     nominal_v = NOMINAL_CELL_V * pack.series_cells
     return {
         "mass": params.mass_kg,
         "refVoltage": nominal_v,
-        "refCurrent": cruise_w / nominal_v,
+        "refCurrent": FRAME_REFERENCE_DRAW_W / nominal_v,
         "maxVoltage": FULL_CELL_V * pack.series_cells,
         "battCapacityAh": pack.cell_capacity_ah * pack.parallel_cells,
         "refBatRes": CELL_R0_OHM * pack.series_cells / pack.parallel_cells,
@@ -96,6 +130,9 @@ def vehicle_params(scenario: Scenario) -> str:
         "WPNAV_ACCEL": 250,  # cm/s/s: the simulator's 2.5 m/s2
         "WPNAV_JERK": 20,  # m/s3: ramps as short as the model's (it has no jerk limit)
         "BATT_CAPACITY": round(pack.cell_capacity_ah * pack.parallel_cells * 1000),  # mAh
+        # The scenario's wind; ArduPilot's SIM_WIND_DIR is where it blows from, as ours.
+        "SIM_WIND_SPD": round(wind_speed_from_force(scenario.wind.force_n, params), 2),
+        "SIM_WIND_DIR": round(scenario.wind.from_deg),
     }
     return "".join(f"{name} {value}\n" for name, value in lines.items())
 

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from gcs.demo_run import DemoError, processes
-from gcs.sitl.autopilot import SitlError, ardupilot, find_binary
+from gcs.sitl.autopilot import SitlError, ardupilot, find_binary, sitl_scenario
 from gcs.sitl.flight import fly
 from missions.scenario import Scenario
 
@@ -27,6 +27,9 @@ def run_sitl_demo(scenario: Scenario, *, autopilot: str, binary: Path | None, sp
     if autopilot != "ardupilot":
         raise SitlError(f"--sitl {autopilot}: only ardupilot flies the replanning loop here")
     path = find_binary(binary)
+    from missions.loader import load_scenario
+
+    scenario = load_scenario(str(sitl_scenario(scenario, out / "scenario-arducopter-sitl.yaml")))
     runs, t0 = [], time.monotonic()
     for replanning in (False, True):
         name = "with" if replanning else "without"

@@ -8,7 +8,9 @@ from pathlib import Path
 import pytest
 
 from gcs.cli import main
-from gcs.sitl.autopilot import SitlError, base_lla, find_binary, frame_model, vehicle_params
+from gcs.sitl.autopilot import (
+    SitlError, base_lla, find_binary, frame_model, sitl_scenario, vehicle_params,
+)
 from missions.loader import load_scenario
 from missions.performance import level_power_w
 
@@ -34,15 +36,24 @@ def test_gcs_demo_sitl_without_a_binary_exits_2(tmp_path: Path, monkeypatch: pyt
     assert "--sitl-binary" in err and "ARDUPILOT_SITL" in err and "Traceback" not in err
 
 
-def test_the_frame_carries_the_scenario_pack_and_cruise_power() -> None:
-    """4S4P of 2.2 Ah: 16.8 V full, 8.8 Ah; the reference draw is the model's cruise power."""
+def test_the_frame_carries_the_scenario_pack_and_mass() -> None:
+    """4S4P of 2.2 Ah: 16.8 V full, 8.8 Ah."""
     scenario = load_scenario("default")
     frame = frame_model(scenario)
-    params = scenario.vehicle.planner_params
     assert frame["maxVoltage"] == pytest.approx(16.8) and frame["battCapacityAh"] == 8.8
-    assert frame["mass"] == params.mass_kg
-    cruise_w = float(level_power_w(params.cruise_speed_m_s, params))
-    assert frame["refVoltage"] * frame["refCurrent"] == pytest.approx(cruise_w)
+    assert frame["mass"] == scenario.vehicle.planner_params.mass_kg
+
+
+def test_the_sitl_scenario_models_the_sitl_vehicle(tmp_path: Path) -> None:
+    """Planner and agent fly ArduCopter SITL's measured draw: 188 W hovering, 191 W at 6 m/s;
+    everything else is the scenario's."""
+    scenario = load_scenario("default")
+    sitl = load_scenario(str(sitl_scenario(scenario, tmp_path / "s.yaml")))
+    params = sitl.vehicle.planner_params
+    assert float(level_power_w(0.0, params)) == pytest.approx(188.0, abs=0.5)
+    assert float(level_power_w(6.0, params)) == pytest.approx(191.0, abs=0.5)
+    assert sitl.waypoint_ids == scenario.waypoint_ids and sitl.fault == scenario.fault
+    assert sitl.vehicle.battery == scenario.vehicle.battery
 
 
 def test_the_parameters_set_the_model_cruise_speed_in_cm_s() -> None:
