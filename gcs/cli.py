@@ -1,6 +1,7 @@
 """`gcs`: the composition root. Arguments in, objects built, exit codes out (DESIGN.md).
 
-Exit codes: 0 done; 2 bad arguments or malformed input; 3 no feasible plan.
+Exit codes: 0 done; 2 bad arguments, malformed input or a listening port another process holds;
+3 no feasible plan.
 Subcommands register themselves from their own modules (plan here; serve/upload, bench, demo,
 campaign in theirs) so each stays small.
 """
@@ -14,6 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from missions.errors import MissionsError
+from missions.mavlink.ports import PortInUseError
 
 EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_NO_PLAN = 0, 1, 2, 3
 
@@ -121,6 +123,9 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except MissionsError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PortInUseError as exc:
+        print(f"gcs: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130

@@ -1,6 +1,7 @@
 """`gcs serve` and `gcs upload`: arguments and config in, link, planner pool and daemon built.
 
-Exit codes: 0 done; 2 bad arguments, config or mission file; 4 the vehicle did not answer or the
+Exit codes: 0 done; 2 bad arguments, config or mission file, or a listening port another process
+holds; 4 the vehicle did not answer or the
 upload could not be verified.
 """
 
@@ -33,6 +34,7 @@ from gcs.services.watchdog import Watchdog
 from missions.items import Flavour
 from missions.loader import load_scenario
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
+from missions.mavlink.ports import PortInUseError
 from missions.mavlink.signing import SigningKey, load_signing_key
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
@@ -147,6 +149,8 @@ def _router(config: GcsConfig, key: SigningKey | None = None) -> Router:
         except OSError as exc:
             for link in links:
                 link.close()
+            if isinstance(exc, PortInUseError):
+                raise  # gcs.cli.main: exit 2 naming the port
             from gcs.cli import ArgumentError
 
             raise ArgumentError(f"connect {url!r}: {exc}") from exc

@@ -33,6 +33,7 @@ def _start(args: argparse.Namespace) -> int:
     from gcs.cli import ArgumentError
     from gcs.link.connection import check_url
     from gcs.link.operator import OperatorError, arm_and_start
+    from missions.mavlink.ports import PortInUseError
 
     config = load_config(args.config, os.environ).replace(
         system_id=args.system_id, component_id=args.component_id)
@@ -48,6 +49,8 @@ def _start(args: argparse.Namespace) -> int:
     except OperatorError as exc:
         print(f"error: {exc}")
         return 4
+    except PortInUseError:
+        raise  # gcs.cli.main: exit 2 naming the port
     except OSError as exc:  # the link could not be opened (a missing serial device)
         raise ArgumentError(f"connect {url!r}: {exc}") from exc
     out = {"system_id": res.system_id, "armed_s": res.armed_s, "started_s": res.started_s}

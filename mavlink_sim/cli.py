@@ -1,6 +1,7 @@
 """``mavlink-sim run``: the composition root (arguments -> SimConfig -> service -> outcome).
 
-Exit codes: 0 done (SIGTERM/Ctrl-C included), 2 bad arguments or a malformed scenario.
+Exit codes: 0 done (SIGTERM/Ctrl-C included), 2 bad arguments, a malformed scenario or a
+``udpin`` port another process holds.
 At exit every vehicle's outcome is printed as one JSON line and written to --outcome.
 """
 
@@ -18,6 +19,7 @@ from pathlib import Path
 from missions.errors import MissionsError
 from missions.items import Flavour
 from missions.loader import load_scenario
+from missions.mavlink.ports import PortInUseError
 from missions.mavlink.signing import load_signing_key
 from mavlink_sim.config import COMPANION_PORT, GCS_PORT, SimConfig
 from mavlink_sim.server import build, serve
@@ -102,7 +104,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (MissionsError, ValueError, OSError) as exc:
         print(f"mavlink-sim: {exc}", file=sys.stderr)
         return 2
-    outcomes = asyncio.run(_run(config))
+    try:
+        outcomes = asyncio.run(_run(config))
+    except PortInUseError as exc:
+        print(f"mavlink-sim: error: {exc}", file=sys.stderr)
+        return 2
     lines = [json.dumps({"system_id": k + 1, **o.as_json()}) for k, o in enumerate(outcomes)]
     for line in lines:
         print(line, flush=True)

@@ -17,6 +17,7 @@ from typing import Any
 os.environ.setdefault("MAVLINK20", "1")
 
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
+from missions.mavlink.ports import PortInUseError, is_addr_in_use  # noqa: E402
 from missions.mavlink.signing import LinkPolicy  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -103,9 +104,17 @@ class UdpLink(asyncio.DatagramProtocol):
         loop = asyncio.get_running_loop()
         if self.spec.mode == "udpout":
             await loop.create_datagram_endpoint(lambda: self, local_addr=("127.0.0.1", 0))
-        else:
+            return self
+        # asyncio binds without SO_REUSEADDR, so the kernel refuses a port another socket holds
+        # (pymavlink's udpin included); say which port instead of a traceback.
+        try:
             await loop.create_datagram_endpoint(lambda: self,
                                                 local_addr=(self.spec.host, self.spec.port))
+        except OSError as exc:
+            if is_addr_in_use(exc):
+                raise PortInUseError(url=self.spec.url, transport="UDP", host=self.spec.host,
+                                     port=self.spec.port) from None
+            raise
         return self
 
     @property

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from mavlink_sim.clock import SimClock
 from mavlink_sim.config import SimConfig
 from mavlink_sim.endpoint import VehicleEndpoint
-from mavlink_sim.endpoint_links import UdpLink
+from mavlink_sim.endpoint_links import LinkSpec, UdpLink
 from mavlink_sim.headless import autostart, fly, new_vehicle
 from mavlink_sim.plan import original_rows
 from mavlink_sim.truth_log import TruthLog
@@ -59,7 +59,13 @@ async def build(config: SimConfig) -> list[VehicleEndpoint]:
         vehicle = new_vehicle(config.scenario, seed=config.seed + system_id - 1,
                               flavour=config.flavour, world=world)
         truth = _log_for(config, system_id)
-        links = [await UdpLink(spec).open() for spec in config.link_specs(system_id)]
+        try:
+            links = await _open_links(config.link_specs(system_id))
+        except BaseException:
+            if truth is not None:
+                truth.close()
+            _close(endpoints)  # a port in use: what this call opened so far is closed again
+            raise
         ep = VehicleEndpoint(vehicle, system_id=system_id, flavour=config.flavour, links=links,
                              unix_start_us=unix_start_us, truth_log=truth,
                              signing_key=config.signing_key)
@@ -72,6 +78,19 @@ async def build(config: SimConfig) -> list[VehicleEndpoint]:
             vehicle.drain_events()
         endpoints.append(ep)
     return endpoints
+
+
+async def _open_links(specs: list[LinkSpec]) -> list[UdpLink]:
+    """Every link open, or none: a link that fails closes the ones opened before it."""
+    links: list[UdpLink] = []
+    try:
+        for spec in specs:
+            links.append(await UdpLink(spec).open())
+    except BaseException:
+        for link in links:
+            link.close()
+        raise
+    return links
 
 
 async def _stepper(ep: VehicleEndpoint, config: SimConfig, outbox: asyncio.Queue[
@@ -183,6 +202,15 @@ def _finish(endpoints: list[VehicleEndpoint]) -> list[Outcome]:
         for link in ep.links:
             link.close()
     return outcomes
+
+
+def _close(endpoints: list[VehicleEndpoint]) -> None:
+    """Links and logs closed, no outcome written (the service never ran)."""
+    for ep in endpoints:
+        if ep.truth_log is not None:
+            ep.truth_log.close()
+        for link in ep.links:
+            link.close()
 
 
 def effective_speedup(vehicle_s: float, wall_s: float) -> float:

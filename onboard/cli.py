@@ -6,7 +6,8 @@ Settings come from the defaults, then ``--scenario`` (pack layout, margins, perf
 then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs`` and
 ``--gcs-system-id``/``--gcs-component-id`` (the one GCS whose replan messages it trusts).
 Exit codes: 0 stopped (SIGTERM/Ctrl-C included); 2 bad arguments or configuration, the message
-naming the field and value; 4 no vehicle (heartbeat, clock and home) within ``--wait``.
+naming the field and value (a listening port another process holds included); 4 no vehicle
+(heartbeat, clock and home) within ``--wait``.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from pathlib import Path
 from missions.errors import MissionsError
 from missions.loader import load_scenario
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
+from missions.mavlink.ports import PortInUseError
 from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
 from missions.performance import PLANNER_ESTIMATE, PerformanceParams
 from onboard.agent import OnboardAgent
@@ -205,6 +207,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells,
                                   signing_key=key)
+    except PortInUseError as exc:
+        field = "link.gcs" if exc.url == config.link.gcs else "link.connect"
+        print(f"onboard: error: {field}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except OSError as exc:
         print(f"onboard: link.connect {config.link.connect!r}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -9,6 +9,7 @@ message sink and send policy.
 URLs: ``udpin:HOST:PORT`` listens and answers whoever wrote to it (it cannot send before the
 first packet); ``udpout:``/``tcp:`` connect out; ``DEVICE,BAUD`` (``/dev/ttyACM0,921600``) or a
 bare ``DEVICE`` (57600 baud) is a serial port, how a companion computer reaches its autopilot.
+A listening port that another process holds is ``PortInUseError``, never a silent share.
 
 Received bytes go through ``missions/mavlink/framing.py`` before pymavlink decodes them: every
 UDP datagram is parsed on its own (a cut frame at its end is dropped, never joined to the next
@@ -35,6 +36,9 @@ from pymavlink import mavutil  # noqa: E402
 from missions.mavlink import uav_replan_dialect as dialect  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.framing import crc_extras, split_frames  # noqa: E402
+from missions.mavlink.ports import (  # noqa: E402
+    claim, is_addr_in_use, listen_address, make_exclusive,
+)
 from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -116,16 +120,30 @@ def split_urls(text: str) -> tuple[str, ...]:
 def open_mavlink(url: str, *, source_system: int, source_component: int,
                  autoreconnect: bool = False) -> Any:
     """The pymavlink connection a URL names (checked first). ``autoreconnect`` is pymavlink's,
-    for ``tcp:``; a lost serial device is reopened by ``MavConnection.run``."""
+    for ``tcp:``; a lost serial device is reopened by ``MavConnection.run``.
+
+    A listening URL (``udpin:``, ``udp:``, ``tcpin:``) whose port another process holds raises
+    ``PortInUseError`` (missions/mavlink/ports.py), and a UDP port we bind is ours alone."""
     port = serial_port(check_url(url))
     if port is not None:
         # Not mavlink_connection: it takes a device path with a ':' in it
         # (/dev/serial/by-path/...) for a UDP address, and a ",BAUD" suffix as a string.
         return mavutil.mavserial(port.device, baud=port.baud, source_system=source_system,
                                  source_component=source_component)
-    return mavutil.mavlink_connection(url, source_system=source_system,
-                                      source_component=source_component,
-                                      autoreconnect=autoreconnect)
+    listen = listen_address(url)
+    if listen is not None:
+        claim(listen)
+    try:
+        conn = mavutil.mavlink_connection(url, source_system=source_system,
+                                          source_component=source_component,
+                                          autoreconnect=autoreconnect)
+    except OSError as exc:
+        if listen is not None and is_addr_in_use(exc):
+            raise listen.in_use() from None
+        raise
+    if listen is not None and listen.transport == "UDP":
+        make_exclusive(conn.port)  # pymavlink set SO_REUSEADDR; nobody may bind beside us
+    return conn
 
 
 class MavConnection:

@@ -65,9 +65,13 @@ class MavlinkVehicleLink:
         self.vehicle = Connection(config.connect, handler=self._on_message,
                                   source_system=self._sysid, source_component=self._compid,
                                   signing_key=signing_key, link_id=20)
-        self.gcs = Connection(config.gcs, handler=self._on_message, source_system=self._sysid,
-                              source_component=self._compid, signing_key=signing_key,
-                              link_id=21) if config.gcs else None
+        try:
+            self.gcs = Connection(config.gcs, handler=self._on_message,
+                                  source_system=self._sysid, source_component=self._compid,
+                                  signing_key=signing_key, link_id=21) if config.gcs else None
+        except BaseException:
+            self.vehicle.close()  # its port would stay bound until the process exits
+            raise
         self._telemetry = TelemetryAssembler(system_id=self._sysid, series_cells=series_cells)
         self._budgets = BudgetsAssembler()
         self._commands = CommandSender(mav=lambda: self.vehicle.mav, send=self.vehicle.send,

@@ -1,4 +1,5 @@
-"""``gcs serve`` / ``gcs upload`` / ``gcs start``: every ``--connect`` spelling, serial included."""
+"""``gcs serve`` / ``gcs upload`` / ``gcs start``: every ``--connect`` spelling, serial included,
+and a listening port another process holds."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from gcs.cli import build_parser, main
 from gcs.daemon_cli import _config
 from gcs.link import operator
 from gcs.link.operator import StartResult
+from tests.services import held_udp_port, refused_port, run_service
 
 SERIAL = "/dev/ttyACM0,921600"
 COMMANDS = ("serve", "upload", "start")
@@ -77,3 +79,22 @@ def test_upload_over_a_serial_device_with_nothing_on_it_exits_4(pty_device: str,
     code = main(["upload", "--scenario", "default", "--connect", f"{pty_device},57600",
                  "--state-dir", str(tmp_path), "--wait", "0.3"])
     assert code == 4
+
+
+@pytest.mark.parametrize("reuse_address", [False, True], ids=["plain", "so_reuseaddr"])
+def test_serve_on_a_port_another_process_holds_exits_2_naming_it(reuse_address: bool,
+                                                                 tmp_path: Path) -> None:
+    """A second daemon (or MAVProxy, which binds as pymavlink does) on 14550 must not start
+    and silently share the vehicle's traffic."""
+    with held_udp_port(reuse_address=reuse_address) as port:
+        res = run_service("gcs", ["serve", "--connect", f"udpin:127.0.0.1:{port}", "--plain",
+                                  "--state-dir", str(tmp_path)])
+    assert refused_port(res, port, "gcs"), res.stderr
+
+
+def test_upload_on_a_port_another_process_holds_exits_2_naming_it(tmp_path: Path) -> None:
+    with held_udp_port() as port:
+        res = run_service("gcs", ["upload", "--scenario", "default", "--connect",
+                                  f"udpin:127.0.0.1:{port}", "--state-dir", str(tmp_path),
+                                  "--wait", "1"])
+    assert refused_port(res, port, "gcs"), res.stderr

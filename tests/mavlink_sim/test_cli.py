@@ -13,6 +13,7 @@ import pytest
 
 from mavlink_sim.cli import main
 from tests.mavlink_sim.live import free_udp_port, gcs_client, wait_for
+from tests.services import held_udp_port, refused_port, run_service
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -80,3 +81,10 @@ def test_sigterm_exits_cleanly_and_flushes_the_log(tmp_path: Path) -> None:
     assert proc.returncode == 0, stderr
     assert json.loads(stdout.strip().splitlines()[-1])["result"] == "not_finished"
     assert "outcome" in json.loads(log.read_text().splitlines()[-1])
+
+
+def test_a_udpin_link_on_a_port_another_process_holds_exits_2_naming_it() -> None:
+    """One error line naming the port, not the traceback of asyncio's bind."""
+    with held_udp_port(reuse_address=True) as port:
+        res = run_service("mavlink_sim", ["run", "--link", f"udpin:127.0.0.1:{port}"])
+    assert refused_port(res, port, "mavlink-sim"), res.stderr

@@ -1,4 +1,5 @@
-"""``onboard run``: exit codes, messages naming the bad field, clean stop on SIGTERM."""
+"""``onboard run``: exit codes, messages naming the bad field (a port another process holds
+included), clean stop on SIGTERM."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import pytest
 
 from onboard.cli import _parser, build_config, main
 from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
+from tests.services import held_udp_port, refused_port, run_service
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -157,3 +159,18 @@ def test_the_service_holds_and_returns_against_the_simulator() -> None:
     assert "event=decision action=hold_and_request_replan" in text
     assert "event=replan_request_sent" in text and "event=decision action=rtl" in text
     assert agent.returncode == 0
+
+
+def test_a_vehicle_port_another_process_holds_exits_2_naming_field_and_port() -> None:
+    with held_udp_port() as port:
+        res = run_service("onboard.cli", ["run", "--connect", f"udpin:127.0.0.1:{port}",
+                                          "--wait", "1", "--plain"])
+    assert refused_port(res, port, "onboard") and "link.connect" in res.stderr, res.stderr
+
+
+def test_a_gcs_port_another_process_holds_exits_2_naming_field_and_port() -> None:
+    with held_udp_port() as port:
+        res = run_service("onboard.cli", ["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}",
+                                          "--gcs", f"udpin:127.0.0.1:{port}", "--wait", "1",
+                                          "--plain"])
+    assert refused_port(res, port, "onboard") and "link.gcs" in res.stderr, res.stderr

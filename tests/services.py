@@ -1,0 +1,47 @@
+"""Running a service the way an operator does (a subprocess, its own session) and holding a UDP
+port the way another process would, for the tests of what every service does at start-up."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SIGNING_VARS = ("UAV_REPLAN_SIGNING_KEY", "UAV_REPLAN_SIGNING_KEY_FILE")
+
+
+@contextmanager
+def held_udp_port(*, reuse_address: bool = False) -> Iterator[int]:
+    """A UDP port on 127.0.0.1 bound by a socket of ours. ``reuse_address`` binds it as
+    pymavlink's udpin (and MAVProxy) do, the case where a second binder used to succeed."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        if reuse_address:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(("127.0.0.1", 0))
+        yield int(sock.getsockname()[1])
+
+
+def service_env(**extra: str) -> dict[str, str]:
+    """The caller's environment without signing variables (a test names its key itself)."""
+    env = {k: v for k, v in os.environ.items() if k not in SIGNING_VARS}
+    return {**env, "MAVLINK20": "1", "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT),
+            "PYTHONUNBUFFERED": "1", **extra}
+
+
+def run_service(module: str, argv: list[str], *, timeout_s: float = 90.0,
+                **extra_env: str) -> subprocess.CompletedProcess[str]:
+    """``python -m module argv`` to its end; stdout and stderr captured as text."""
+    return subprocess.run([sys.executable, "-m", module, *argv], cwd=ROOT,
+                          env=service_env(**extra_env), capture_output=True, text=True,
+                          timeout=timeout_s, stdin=subprocess.DEVNULL, start_new_session=True)
+
+
+def refused_port(res: subprocess.CompletedProcess[str], port: int, prog: str) -> bool:
+    """Exit 2 with ``prog: error: ...`` naming the port on stderr, and no traceback."""
+    return (res.returncode == 2 and f"{prog}: error:" in res.stderr
+            and f"port {port}" in res.stderr and "Traceback" not in res.stderr)
