@@ -125,10 +125,17 @@ def _agent(args: list[str], **extra_env: str) -> subprocess.Popen[str]:
 def test_sigterm_stops_cleanly() -> None:
     """SIGTERM while waiting for a vehicle: exit 0 and a last event=stopped line."""
     proc = _agent(["--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--wait", "30"])
-    time.sleep(1.5)
+    assert proc.stderr is not None
+    # Its imports take seconds on a loaded machine: signal once it is up, not after a fixed wait.
+    first = ""
+    for line in proc.stderr:
+        first += line
+        if "event=starting" in line:
+            break
+    time.sleep(0.5)  # from its start line to its signal handlers is a few statements
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=10)
-    assert proc.returncode == 0, err
+    assert proc.returncode == 0, first + err
     assert "event=stopped" in err.splitlines()[-1]
 
 
