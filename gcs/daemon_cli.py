@@ -35,7 +35,7 @@ from missions.items import Flavour
 from missions.loader import load_scenario
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 from missions.mavlink.ports import PortInUseError
-from missions.mavlink.signing import SigningKey, load_signing_key
+from missions.mavlink.signing import InsecureKeyFile, SigningKey, load_signing_key
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 
@@ -73,20 +73,24 @@ def add_identity_flags(p: argparse.ArgumentParser) -> None:
 def add_signing_flag(p: argparse.ArgumentParser) -> None:
     p.add_argument("--signing-key-file", default=None, metavar="FILE",
                    help="MAVLink 2 signing key (raw, hex or passphrase; default: "
-                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, "
+                        "with a warning)")
+    p.add_argument("--allow-insecure-key", action="store_true",
+                   help="accept a signing key file that group or others may read or change "
+                        "(a warning instead of exit 2)")
 
 
 def signing_key(args: argparse.Namespace) -> SigningKey | None:
-    """The configured key (flag, else environment), or None; exit 2 on a bad key file."""
-    try:
-        key = load_signing_key(args.signing_key_file)
-    except (OSError, ValueError) as exc:
-        from gcs.cli import ArgumentError
+    """The configured key (flag, else environment), or None (each link then warns that it runs
+    unsigned); exit 2 on a bad key file or one that group or others may read."""
+    from gcs.cli import ArgumentError
 
+    try:
+        return load_signing_key(args.signing_key_file, allow_insecure=args.allow_insecure_key)
+    except InsecureKeyFile as exc:
+        raise ArgumentError(f"gcs: error: {exc}") from exc
+    except (OSError, ValueError) as exc:
         raise ArgumentError(f"signing key: {exc}") from exc
-    if key is None:
-        log.info("no signing key configured: links run unsigned")
-    return key
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -127,7 +131,7 @@ def _config(args: argparse.Namespace) -> GcsConfig:
                                                "margin_frac", "workers")})
 
 
-def _setup_logging(handler: logging.Handler | None = None) -> None:
+def setup_logging(handler: logging.Handler | None = None) -> None:
     root = logging.getLogger()
     if handler is None:
         handler = logging.StreamHandler(sys.stderr)
@@ -206,10 +210,10 @@ def serve(args: argparse.Namespace) -> int:
         from gcs.services.console import terminal_view
 
         handler, view = terminal_view()
-        _setup_logging(handler)
+        setup_logging(handler)
         views.append(view)
     else:
-        _setup_logging()
+        setup_logging()
     key = signing_key(args)
     router = _router(config, key)
     executor = make_executor(config, scenario)
@@ -270,7 +274,7 @@ def _leaf(exc: BaseException) -> BaseException:
 def upload(args: argparse.Namespace) -> int:
     config = _config(args)
     scenario = load_scenario(config.scenario)
-    _setup_logging()
+    setup_logging()
     router = _router(config, signing_key(args))
     try:
         result, flavour = asyncio.run(_upload(config, args, scenario, router))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from pathlib import Path
 
 
@@ -29,12 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _start(args: argparse.Namespace) -> int:
     from gcs.config import load_config
-    from gcs.daemon_cli import signing_key
+    from gcs.daemon_cli import setup_logging, signing_key
     from gcs.cli import ArgumentError
     from gcs.link.connection import check_url
     from gcs.link.operator import OperatorError, arm_and_start
     from missions.mavlink.ports import PortInUseError
 
+    setup_logging()  # stderr, like serve and upload: the unsigned-link warning among others
     config = load_config(args.config, os.environ).replace(
         system_id=args.system_id, component_id=args.component_id)
     try:
@@ -47,7 +49,7 @@ def _start(args: argparse.Namespace) -> int:
                             source_component=config.component_id,
                             signing_key=signing_key(args))
     except OperatorError as exc:
-        print(f"error: {exc}")
+        print(f"gcs: error: {exc}", file=sys.stderr)
         return 4
     except PortInUseError:
         raise  # gcs.cli.main: exit 2 naming the port

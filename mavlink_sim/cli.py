@@ -20,7 +20,7 @@ from missions.errors import MissionsError
 from missions.items import Flavour
 from missions.loader import load_scenario
 from missions.mavlink.ports import PortInUseError
-from missions.mavlink.signing import load_signing_key
+from missions.mavlink.signing import InsecureKeyFile, load_signing_key
 from mavlink_sim.config import COMPANION_PORT, GCS_PORT, SimConfig
 from mavlink_sim.server import build, serve
 from mavlink_sim.vehicle_records import Outcome
@@ -53,7 +53,10 @@ def _parser() -> argparse.ArgumentParser:
                           "default links")
     run.add_argument("--signing-key-file", default=None, metavar="FILE",
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
-                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, with a warning)")
+    run.add_argument("--allow-insecure-key", action="store_true",
+                     help="accept a signing key file that group or others may read or change "
+                          "(a warning instead of exit 2)")
     run.add_argument("--log", type=Path, default=None, help="truth log (JSON lines)")
     run.add_argument("--outcome", type=Path, default=None, help="outcome record (JSON)")
     run.add_argument("--until", type=float, default=None, metavar="S",
@@ -74,7 +77,8 @@ def config_from(args: argparse.Namespace) -> SimConfig:
         gcs_port=args.gcs_port, companion_port=args.companion_port, links=tuple(args.link),
         log_path=args.log, outcome_path=args.outcome, until_s=args.until,
         exit_on_end=args.exit_on_end, gust_sigma_m_s=args.gust_sigma,
-        signing_key=load_signing_key(args.signing_key_file),
+        signing_key=load_signing_key(args.signing_key_file,
+                                     allow_insecure=args.allow_insecure_key),
     )
 
 
@@ -98,9 +102,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else 2
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
-                        format="%(name)s: %(message)s", stream=sys.stderr)
+                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
     try:
         config = config_from(args)
+    except InsecureKeyFile as exc:
+        print(f"mavlink-sim: error: {exc}", file=sys.stderr)
+        return 2
     except (MissionsError, ValueError, OSError) as exc:
         print(f"mavlink-sim: {exc}", file=sys.stderr)
         return 2

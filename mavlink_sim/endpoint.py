@@ -59,11 +59,13 @@ class VehicleEndpoint:
                                      component_id=AUTOPILOT_COMPONENT, home=vehicle.home),
             on_replaced=self._replaced)
         self._parsers = {id(link): new_parser() for link in links}
+        # Each link checks what it receives by its own policy (and, without a key, warns that
+        # it runs unsigned); one state signs what we send.
+        for index, link in enumerate(links):
+            secure_link(self._parsers[id(link)], signing_key, policy=link.spec.policy,
+                        link_id=10 + index, sign_outgoing=False,
+                        label=f"{link.spec.name} {link.spec.url}")
         if signing_key is not None:
-            # Each link checks what it receives by its own policy; one state signs what we send.
-            for index, link in enumerate(links):
-                secure_link(self._parsers[id(link)], signing_key, policy=link.spec.policy,
-                            link_id=10 + index, sign_outgoing=False)
             secure_link(self.mav, signing_key, policy="require_signed", link_id=10)
         self.routes: dict[tuple[int, int], set[int]] = {}
         self.sent: Counter[str] = Counter()

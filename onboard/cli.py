@@ -27,7 +27,7 @@ from missions.errors import MissionsError
 from missions.loader import load_scenario
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 from missions.mavlink.ports import PortInUseError
-from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
+from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, InsecureKeyFile, load_signing_key
 from missions.performance import PLANNER_ESTIMATE, PerformanceParams
 from onboard.agent import OnboardAgent
 from onboard.config import AgentConfig, ConfigError, load_config
@@ -67,7 +67,10 @@ def _parser() -> argparse.ArgumentParser:
                      help="how long to wait for the vehicle (wall s)")
     run.add_argument("--signing-key-file", metavar="FILE",
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
-                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, with a warning)")
+    run.add_argument("--allow-insecure-key", action="store_true",
+                     help="accept a signing key file that group or others may read or change "
+                          "(a warning instead of exit 2)")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
     run.add_argument("-v", "--verbose", action="store_true")
     bench = sub.add_parser("bench", help="fly the simulator in process through each fault and "
@@ -193,7 +196,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The signing variables belong to missions.mavlink.signing, not to AgentConfig.
         env = {k: v for k, v in os.environ.items() if k not in (ENV_KEY, ENV_KEY_FILE)}
         config, params = build_config(args, env)
-        key = load_signing_key(args.signing_key_file)
+        key = load_signing_key(args.signing_key_file, allow_insecure=args.allow_insecure_key)
+    except InsecureKeyFile as exc:
+        print(f"onboard: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except (ConfigError, MissionsError, ValueError, OSError) as exc:
         print(f"onboard: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

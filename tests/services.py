@@ -45,3 +45,16 @@ def refused_port(res: subprocess.CompletedProcess[str], port: int, prog: str) ->
     """Exit 2 with ``prog: error: ...`` naming the port on stderr, and no traceback."""
     return (res.returncode == 2 and f"{prog}: error:" in res.stderr
             and f"port {port}" in res.stderr and "Traceback" not in res.stderr)
+
+
+def key_file(directory: Path, *, mode: int) -> Path:
+    """A passphrase key file with the given permissions."""
+    path = directory / "signing.key"
+    path.write_text("uav-replan service test key\n", encoding="utf-8")
+    path.chmod(mode)
+    return path
+
+
+def warned_unsigned(text: str) -> bool:
+    """A WARNING line saying a link runs unsigned (the services' stderr formats carry the level)."""
+    return any("WARNING" in line and "running unsigned" in line for line in text.splitlines())

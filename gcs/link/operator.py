@@ -21,6 +21,10 @@ from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 MAV_CMD_COMPONENT_ARM_DISARM = 400
 MAV_CMD_MISSION_START = 300
 MAV_RESULT_ACCEPTED = 0
+# Signing link id of `gcs start`: not 1, the first link of `gcs serve`, which runs beside it as
+# the same 255/195. One signing stream per (link id, sysid, compid): two senders sharing one
+# interleave their timestamps, and receivers refuse the older frames as replays.
+OPERATOR_LINK_ID = 200
 
 
 class OperatorError(RuntimeError):
@@ -59,8 +63,9 @@ def arm_and_start(url: str, *, system_id: int = 1, wait_s: float = 10.0,
     conn = open_mavlink(url, source_system=source_system, source_component=source_component)
     try:
         mav = mavlink_for(conn, source_system=source_system, source_component=source_component)
-        if signing_key is not None:
-            secure_link(conn, signing_key, policy="require_signed", link_id=1)
+        # Without a key too: it warns that this link runs unsigned.
+        secure_link(conn, signing_key, policy="require_signed", link_id=OPERATOR_LINK_ID,
+                    label=url)
         deadline = t0 + wait_s
         while True:
             left = deadline - time.monotonic()

@@ -163,9 +163,10 @@ class MavConnection:
                                       autoreconnect=url.startswith("tcp:"))
         self.mav = mavlink_for(self.conn, source_system=source_system,
                                source_component=source_component)
-        # After mavlink_for (it replaces conn.mav); refused frames arrive as BAD_DATA.
-        self.signed = signing_key is not None and secure_link(
-            self.conn, signing_key, policy=signing_policy, link_id=link_id)
+        # After mavlink_for (it replaces conn.mav); refused frames arrive as BAD_DATA. Called
+        # without a key too: that is where the warning that the link runs unsigned comes from.
+        self.signed = secure_link(self.conn, signing_key, policy=signing_policy,
+                                  link_id=link_id, label=self.url)
         self.received = 0
         self.sent = 0
         self._datagrams = isinstance(self.conn, mavutil.mavudp)

@@ -6,6 +6,9 @@ Key formats (``SigningKey.from_file`` / ``from_text`` / ``from_env``):
   * passphrase: any other text, or text after ``passphrase:``; key = SHA-256(UTF-8), as MAVProxy's
     ``signing setup`` derives it, so a MAVProxy user with the same passphrase interoperates.
 Environment: ``UAV_REPLAN_SIGNING_KEY`` (hex or passphrase) or ``UAV_REPLAN_SIGNING_KEY_FILE``.
+A key file that group or others have any permission on is refused (``InsecureKeyFile``) unless
+the caller passes ``allow_insecure=True`` (the CLIs' ``--allow-insecure-key``): a key others can
+read lets them command the vehicle, and one they can write lets them replace it.
 
 ``apply_signing`` goes on after ``dialect.mavlink_for`` (it replaces ``conn.mav``; the signing
 state carries over, the hardened verifier below does not). It differs from pymavlink's own
@@ -47,6 +50,26 @@ _NEW_STREAM_WINDOW_TICKS = 60 * _TICKS_PER_S  # pymavlink's (and the spec's) one
 _HEX64 = re.compile(r"[0-9a-fA-F]{64}")
 _LOUD_REFUSALS = 10  # per reason, then one line per _QUIET_EVERY
 _QUIET_EVERY = 1000
+
+
+class InsecureKeyFile(ValueError):
+    """A key file that group or others may read or change; the message names file and mode."""
+
+    def __init__(self, path: Path, mode: int) -> None:
+        super().__init__(f"signing key file {path} has mode {mode:04o}: group or others may "
+                         f"read or change it (chmod 600 it, or pass --allow-insecure-key)")
+        self.path = path
+        self.mode = mode
+
+
+def _check_key_file_mode(path: Path, *, allow_insecure: bool) -> None:
+    mode = stat.S_IMODE(path.stat().st_mode)
+    if not mode & (stat.S_IRWXG | stat.S_IRWXO):
+        return
+    if not allow_insecure:
+        raise InsecureKeyFile(path, mode)
+    log.warning("signing key file %s has mode %04o: group or others may read or change it "
+                "(accepted: --allow-insecure-key)", path, mode)
 
 
 class SigningKey:
@@ -108,15 +131,15 @@ class SigningKey:
         return cls.from_passphrase(body, source=source)
 
     @classmethod
-    def from_file(cls, path: str | Path, *, fmt: str = "auto") -> SigningKey:
-        """Read a key file; ``fmt`` is auto, raw, hex or passphrase (see the module docstring)."""
+    def from_file(cls, path: str | Path, *, fmt: str = "auto",
+                  allow_insecure: bool = False) -> SigningKey:
+        """Read a key file; ``fmt`` is auto, raw, hex or passphrase (see the module docstring).
+        InsecureKeyFile if group or others have any permission on it, unless ``allow_insecure``
+        (then a warning naming the file and its mode)."""
         path = Path(path)
         source = f"file {path}"
+        _check_key_file_mode(path, allow_insecure=allow_insecure)  # before a byte is read
         data = path.read_bytes()
-        mode = path.stat().st_mode
-        if mode & (stat.S_IRWXG | stat.S_IRWXO):
-            log.warning("signing key file %s is readable by group or others (mode %03o)",
-                        path, stat.S_IMODE(mode))
         if fmt == "raw" or (fmt == "auto" and len(data) == KEY_LEN and not _is_text(data)):
             return cls(data, source=source)
         try:
@@ -133,14 +156,15 @@ class SigningKey:
         raise ValueError(f"signing key format {fmt!r}: expected auto, raw, hex or passphrase")
 
     @classmethod
-    def from_env(cls, environ: Mapping[str, str] | None = None) -> SigningKey | None:
+    def from_env(cls, environ: Mapping[str, str] | None = None, *,
+                 allow_insecure: bool = False) -> SigningKey | None:
         """The key named by UAV_REPLAN_SIGNING_KEY(_FILE), or None when neither is set."""
         env = os.environ if environ is None else environ
         value, path = env.get(ENV_KEY), env.get(ENV_KEY_FILE)
         if value and path:
             raise ValueError(f"set only one of {ENV_KEY} and {ENV_KEY_FILE}")
         if path:
-            return cls.from_file(path)
+            return cls.from_file(path, allow_insecure=allow_insecure)
         if value:
             return cls.from_text(value, source=f"env {ENV_KEY}")
         return None
@@ -368,25 +392,31 @@ def is_guarded(conn_or_mav: Any) -> bool:
 
 # --- what the GCS daemon, the onboard agent and the simulator call ---------------------------
 def load_signing_key(path: str | Path | None = None, *,
-                     environ: Mapping[str, str] | None = None) -> SigningKey | None:
+                     environ: Mapping[str, str] | None = None,
+                     allow_insecure: bool = False) -> SigningKey | None:
     """The configured key: ``path`` (a flag or config entry) if given, else the environment.
 
-    None means no key is configured: the caller runs unsigned (and should say so once).
+    None means no key is configured: the caller runs unsigned (``secure_link`` warns per link).
+    ``allow_insecure`` accepts a key file group or others may read (see ``InsecureKeyFile``).
     """
     if path is not None and str(path):
-        return SigningKey.from_file(path)
-    return SigningKey.from_env(environ)
+        return SigningKey.from_file(path, allow_insecure=allow_insecure)
+    return SigningKey.from_env(environ, allow_insecure=allow_insecure)
 
 
 def secure_link(conn_or_mav: Any, key: SigningKey | None, *,
                 policy: LinkPolicy | str = SigningMode.REQUIRE_SIGNED, link_id: int,
-                sign_outgoing: bool = True) -> bool:
-    """``apply_signing`` when a key is configured; True if it was. Call after ``mavlink_for``.
+                sign_outgoing: bool = True, label: str | None = None) -> bool:
+    """``apply_signing`` when a key is configured; True if it was. Call after ``mavlink_for``,
+    with or without a key: without one it logs the WARNING that this link runs unsigned.
 
-    ``policy`` may be the config form (``"accept_unsigned"``, ``"require_signed:HEARTBEAT"``).
+    ``policy`` may be the config form (``"accept_unsigned"``, ``"require_signed:HEARTBEAT"``);
+    ``label`` (the link's URL or name) goes into that warning.
     """
     if key is None:
-        log.warning("link %d: no signing key configured, running unsigned", link_id)
+        where = f"link {link_id}" + (f" ({label})" if label else "")
+        log.warning("%s: no signing key configured, running unsigned: anyone who can reach it "
+                    "is trusted (--signing-key-file or %s)", where, ENV_KEY)
         return False
     if isinstance(policy, str):
         policy = LinkPolicy.parse(policy)

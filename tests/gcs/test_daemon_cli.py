@@ -1,10 +1,14 @@
 """``gcs serve`` / ``gcs upload`` / ``gcs start``: every ``--connect`` spelling, serial included,
-and a listening port another process holds."""
+a listening port another process holds, and signing at start-up (unsigned links warn, key files
+others may read are refused)."""
 
 from __future__ import annotations
 
 import os
 import pty
+import socket
+import subprocess
+import sys
 import tty
 from collections.abc import Iterator
 from pathlib import Path
@@ -15,10 +19,18 @@ from gcs.cli import build_parser, main
 from gcs.daemon_cli import _config
 from gcs.link import operator
 from gcs.link.operator import StartResult
-from tests.services import held_udp_port, refused_port, run_service
+from tests.services import (
+    ROOT, held_udp_port, key_file, refused_port, run_service, service_env, warned_unsigned,
+)
 
 SERIAL = "/dev/ttyACM0,921600"
 COMMANDS = ("serve", "upload", "start")
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
 
 
 @pytest.fixture
@@ -98,3 +110,55 @@ def test_upload_on_a_port_another_process_holds_exits_2_naming_it(tmp_path: Path
                                   f"udpin:127.0.0.1:{port}", "--state-dir", str(tmp_path),
                                   "--wait", "1"])
     assert refused_port(res, port, "gcs"), res.stderr
+
+
+def test_serve_warns_at_start_that_its_links_run_unsigned(tmp_path: Path) -> None:
+    proc = subprocess.Popen([sys.executable, "-m", "gcs", "serve", "--connect",
+                             f"udpin:127.0.0.1:{free_port()}", "--plain", "--workers", "1",
+                             "--state-dir", str(tmp_path)], cwd=ROOT, env=service_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        assert proc.stderr is not None
+        seen = ""
+        for line in proc.stderr:
+            seen += line
+            if "running unsigned" in line:
+                break
+    finally:
+        proc.terminate()
+        proc.communicate(timeout=30)
+    assert warned_unsigned(seen), seen
+
+
+@pytest.mark.parametrize("command", ["upload", "start"])
+def test_upload_and_start_warn_that_their_link_runs_unsigned(
+        command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """No vehicle answers (exit 4), but the warning came first."""
+    argv = [command, "--connect", f"udpin:127.0.0.1:{free_port()}", "--wait", "0.3"]
+    if command == "upload":
+        argv += ["--scenario", "default", "--state-dir", str(tmp_path)]
+    assert main(argv) == 4
+    assert warned_unsigned(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_key_file_others_may_read_exits_2_naming_file_and_mode(
+        command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = key_file(tmp_path, mode=0o644)
+    state = [] if command == "start" else ["--state-dir", str(tmp_path)]
+    assert main([command, "--connect", f"udpin:127.0.0.1:{free_port()}", "--signing-key-file",
+                 str(path), *state]) == 2
+    err = capsys.readouterr().err
+    assert f"gcs: error: signing key file {path} has mode 0644" in err and "Traceback" not in err
+
+
+def test_allow_insecure_key_accepts_it_with_a_warning(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    """The explicit flag gets past the key (then no vehicle answers: exit 4)."""
+    path = key_file(tmp_path, mode=0o640)
+    assert main(["upload", "--scenario", "default", "--connect",
+                 f"udpin:127.0.0.1:{free_port()}", "--signing-key-file", str(path),
+                 "--allow-insecure-key", "--state-dir", str(tmp_path), "--wait", "0.3"]) == 4
+    err = capsys.readouterr().err
+    assert f"{path} has mode 0640" in err and "running unsigned" not in err

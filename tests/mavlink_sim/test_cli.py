@@ -1,8 +1,10 @@
-"""``mavlink-sim run`` end to end: exit codes, outcome line and file, truth log, SIGTERM."""
+"""``mavlink-sim run`` end to end: exit codes, outcome line and file, truth log, SIGTERM, and
+what it refuses or warns about at start-up (a held port, an unsigned link, an open key file)."""
 
 from __future__ import annotations
 
 import json
+import logging
 import os
 import signal
 import subprocess
@@ -13,7 +15,7 @@ import pytest
 
 from mavlink_sim.cli import main
 from tests.mavlink_sim.live import free_udp_port, gcs_client, wait_for
-from tests.services import held_udp_port, refused_port, run_service
+from tests.services import held_udp_port, key_file, refused_port, run_service
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -88,3 +90,30 @@ def test_a_udpin_link_on_a_port_another_process_holds_exits_2_naming_it() -> Non
     with held_udp_port(reuse_address=True) as port:
         res = run_service("mavlink_sim", ["run", "--link", f"udpin:127.0.0.1:{port}"])
     assert refused_port(res, port, "mavlink-sim"), res.stderr
+
+
+def _short_run(*extra: str) -> list[str]:
+    """A run that ends by itself after a moment of vehicle time, on ports nobody uses."""
+    return ["run", "--until", "0.2", "--gcs-port", str(free_udp_port()), "--companion-port",
+            str(free_udp_port()), *extra]
+
+
+def test_every_link_warns_at_start_that_it_runs_unsigned(
+        caplog: pytest.LogCaptureFixture) -> None:
+    assert main(_short_run()) == 0
+    unsigned = [r for r in caplog.records if "running unsigned" in r.getMessage()]
+    assert [r.levelno for r in unsigned] == [logging.WARNING] * 2  # the gcs and companion links
+
+
+def test_a_key_file_others_may_read_exits_2_naming_file_and_mode(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = key_file(tmp_path, mode=0o644)
+    assert main(_short_run("--signing-key-file", str(path))) == 2
+    assert f"mavlink-sim: error: signing key file {path} has mode 0644" in capsys.readouterr().err
+
+
+def test_allow_insecure_key_lets_the_simulator_start(tmp_path: Path,
+                                                     caplog: pytest.LogCaptureFixture) -> None:
+    path = key_file(tmp_path, mode=0o644)
+    assert main(_short_run("--signing-key-file", str(path), "--allow-insecure-key")) == 0
+    assert f"{path} has mode 0644" in caplog.text and "running unsigned" not in caplog.text

@@ -1,5 +1,5 @@
 """``onboard run``: exit codes, messages naming the bad field (a port another process holds
-included), clean stop on SIGTERM."""
+included), signing at start-up, clean stop on SIGTERM."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import pytest
 
 from onboard.cli import _parser, build_config, main
 from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
-from tests.services import held_udp_port, refused_port, run_service
+from tests.services import held_udp_port, key_file, refused_port, run_service, warned_unsigned
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -181,3 +181,31 @@ def test_a_gcs_port_another_process_holds_exits_2_naming_field_and_port() -> Non
                                           "--gcs", f"udpin:127.0.0.1:{port}", "--wait", "1",
                                           "--plain"])
     assert refused_port(res, port, "onboard") and "link.gcs" in res.stderr, res.stderr
+
+
+def test_the_agent_warns_that_its_links_run_unsigned(capsys: pytest.CaptureFixture[str]) -> None:
+    """No key: a WARNING for the vehicle link and one for the --gcs link, on stderr."""
+    connect, gcs = (f"udpin:127.0.0.1:{free_udp_port()}" for _ in range(2))
+    assert main(["run", "--connect", connect, "--gcs", gcs, "--wait", "0.5", "--plain"]) == 4
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if warned_unsigned(ln)]
+    assert len(lines) == 2 and connect in lines[0] and gcs in lines[1]
+
+
+def test_a_key_file_others_may_read_exits_2_naming_file_and_mode(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = key_file(tmp_path, mode=0o604)
+    assert main(["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--signing-key-file",
+                 str(path), "--wait", "0.5", "--plain"]) == 2
+    assert f"onboard: error: signing key file {path} has mode 0604" in capsys.readouterr().err
+
+
+def test_allow_insecure_key_lets_the_agent_start(tmp_path: Path,
+                                                 caplog: pytest.LogCaptureFixture,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """Past the key (then no vehicle: exit 4); its warning comes before logging is set up."""
+    path = key_file(tmp_path, mode=0o644)
+    assert main(["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--signing-key-file",
+                 str(path), "--allow-insecure-key", "--wait", "0.5", "--plain"]) == 4
+    assert f"{path} has mode 0644" in caplog.text
+    err = capsys.readouterr().err
+    assert "signing=on" in err and "running unsigned" not in err

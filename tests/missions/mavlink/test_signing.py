@@ -30,6 +30,7 @@ from missions.mavlink.mission_server import MissionServer, ServerConfig
 from missions.mavlink.signing import (
     ENV_KEY,
     ENV_KEY_FILE,
+    InsecureKeyFile,
     LinkPolicy,
     SigningKey,
     SigningMode,
@@ -87,15 +88,47 @@ def test_repr_and_errors_never_show_the_key(tmp_path: Path) -> None:
     assert bad not in str(info.value)
 
 
-def test_world_readable_key_file_is_warned_about(tmp_path: Path,
-                                                 caplog: pytest.LogCaptureFixture) -> None:
-    """A key file others can read still loads, with a warning naming the file, not the key."""
+@pytest.mark.parametrize("mode", [0o644, 0o640, 0o604, 0o620])
+def test_a_key_file_group_or_others_may_use_is_refused_naming_file_and_mode(
+        tmp_path: Path, mode: int) -> None:
+    """Read (or write) permission for group or others: InsecureKeyFile, never the key."""
+    path = tmp_path / "key"
+    path.write_text(PASSPHRASE)
+    path.chmod(mode)
+    with pytest.raises(InsecureKeyFile) as info:
+        SigningKey.from_file(path)
+    assert str(path) in str(info.value) and f"{mode:04o}" in str(info.value)
+    assert PASSPHRASE not in str(info.value)
+
+
+def test_a_key_file_named_by_the_environment_is_checked_too(tmp_path: Path) -> None:
+    path = tmp_path / "key"
+    path.write_text(PASSPHRASE)
+    path.chmod(0o644)
+    with pytest.raises(InsecureKeyFile):
+        load_signing_key(None, environ={ENV_KEY_FILE: str(path)})
+
+
+def test_an_insecure_key_file_allowed_explicitly_loads_with_a_warning(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    """allow_insecure (--allow-insecure-key): the key, and a warning naming file and mode."""
     path = tmp_path / "key"
     path.write_text(PASSPHRASE)
     path.chmod(0o644)
     with caplog.at_level(logging.WARNING, logger="missions.mavlink.signing"):
-        SigningKey.from_file(path)
-    assert "readable by group or others" in caplog.text and PASSPHRASE not in caplog.text
+        assert load_signing_key(path, allow_insecure=True) == KEY
+    assert f"{path} has mode 0644" in caplog.text and PASSPHRASE not in caplog.text
+
+
+def test_secure_link_without_a_key_warns_that_the_link_runs_unsigned(
+        caplog: pytest.LogCaptureFixture) -> None:
+    plain = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    with caplog.at_level(logging.WARNING, logger="missions.mavlink.signing"):
+        secure_link(plain, None, link_id=3, label="udpin:0.0.0.0:14550")
+    (record,) = caplog.records
+    assert record.levelno == logging.WARNING
+    assert "link 3 (udpin:0.0.0.0:14550)" in record.getMessage()
+    assert "running unsigned" in record.getMessage()
 
 
 def test_policy_parses_the_config_form() -> None:
@@ -337,9 +370,9 @@ def test_key_material_never_reaches_the_logs(pair: Pair, tmp_path: Path,
     """Loading, applying, accepting and refusing, all at DEBUG: no form of the key is logged."""
     path = tmp_path / "key"
     path.write_text(PASSPHRASE)
-    path.chmod(0o644)
+    path.chmod(0o644)  # allowed explicitly, so the insecure-file warning is checked too
     with caplog.at_level(logging.DEBUG):
-        key = SigningKey.from_file(path)
+        key = SigningKey.from_file(path, allow_insecure=True)
         apply_signing(pair.rx, key, policy=LinkPolicy.require_signed(), link_id=1)
         apply_signing(pair.tx, key, policy=LinkPolicy.require_signed(), link_id=2)
         pair.tx.mav.send(replan_request())
