@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from campaigns.cosim import CosimSettings, FlightResult, fly, fly_all
 from campaigns.draws import draw
 from campaigns.policies import CampaignPolicy
+from gcs.procs import pool_kwargs
 
 Progress = Callable[[int, int], None]  # (done, total)
 LOCAL = "local"
@@ -81,7 +82,7 @@ def run_tasks(tasks: Sequence[Task], *, workers: int | None = None, cluster: str
         for job in jobs:
             collect(job, run_job([tasks[k] for k in job]))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, **pool_kwargs()) as pool:
             futures = {pool.submit(run_job, [tasks[k] for k in job]): job for job in jobs}
             for fut in as_completed(futures):
                 collect(futures[fut], fut.result())

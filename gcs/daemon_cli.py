@@ -24,6 +24,7 @@ from gcs.config import GcsConfig, load_config
 from gcs.daemon import DaemonSettings, GcsDaemon
 from gcs.link import Dispatcher, MavLink, Router, Target, UploadError
 from gcs.link.heartbeat import send_heartbeats
+from gcs.procs import pool_kwargs
 from gcs.services.original import mission_from_file, original_mission, prepare
 from gcs.services.planjob import warm_up
 from gcs.services.preflight import PreflightResult, VehicleNotFound, preflight, wait_for_vehicle
@@ -181,7 +182,7 @@ def make_executor(config: GcsConfig, scenario: Scenario | None = None) -> Execut
     if config.executor == "thread":
         return ThreadPoolExecutor(max_workers=config.workers, thread_name_prefix="planner")
     pool = ProcessPoolExecutor(max_workers=config.workers,
-                               mp_context=multiprocessing.get_context("spawn"))
+                               mp_context=multiprocessing.get_context("spawn"), **pool_kwargs())
     env = scenario.environment if scenario is not None else None
     for f in [pool.submit(warm_up, env) for _ in range(config.workers)]:
         f.result()
@@ -189,11 +190,13 @@ def make_executor(config: GcsConfig, scenario: Scenario | None = None) -> Execut
 
 
 async def _until_cancelled(main: Awaitable[None]) -> None:
-    """Run ``main``; SIGTERM cancels it like Ctrl-C does, so every task shuts down in order."""
+    """Run ``main``; SIGINT, SIGTERM and SIGHUP cancel it, so every task shuts down in order and
+    ``serve`` then stops its planner workers (a closed terminal must not orphan them)."""
     task = asyncio.ensure_future(main)
     loop = asyncio.get_running_loop()
-    with contextlib.suppress(NotImplementedError, RuntimeError):
-        loop.add_signal_handler(signal.SIGTERM, task.cancel)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            loop.add_signal_handler(sig, task.cancel)
     try:
         await task
     except asyncio.CancelledError:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import time
 from pathlib import Path
 
@@ -69,8 +70,8 @@ def run(args: argparse.Namespace) -> int:
     from gcs.console import new_console, print_demo
     from gcs.demo_figure import figure4, read_flight
     from gcs.demo_run import (
-        DemoError, processes, read_outcome, replan_latencies, wait_exit, with_replanning,
-        without_replanning,
+        DemoError, Stopped, processes, read_outcome, replan_latencies, wait_exit,
+        with_replanning, without_replanning,
     )
     from missions.loader import load_scenario
 
@@ -97,9 +98,10 @@ def run(args: argparse.Namespace) -> int:
     except DemoError as exc:
         console.print(f"[red]demo failed[/red]: {exc}")
         return 1
-    except KeyboardInterrupt:
-        console.print("interrupted: every process stopped")
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Stopped) else int(signal.SIGINT)
+        console.print(f"stopped by {signal.Signals(signum).name}: every process stopped")
+        return 128 + signum
     runs = [
         _run_record(scenario, read_outcome(files_a.outcome), replanning=False, latency=[]),
         _run_record(scenario, read_outcome(files_b.outcome), replanning=True,

@@ -1,6 +1,7 @@
 """The demo's process orchestration: simulator, onboard agent and GCS daemon as separate processes
 on loopback, and a flight without replanning beside it. Every process is started in its own
-session and torn down (SIGTERM, then SIGKILL) however the demo ends, Ctrl-C included.
+session and torn down (SIGTERM, then SIGKILL) however the demo ends: SIGINT (Ctrl-C), SIGTERM and
+SIGHUP stop them in order, and a demo that is SIGKILLed takes them with it (``gcs/procs.py``).
 """
 
 from __future__ import annotations
@@ -17,10 +18,23 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
+
+from gcs.procs import popen_kwargs
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class DemoError(RuntimeError):
     """A demo step failed; the message says which and where its log is."""
+
+
+class Stopped(KeyboardInterrupt):
+    """A stop signal arrived (SIGINT, SIGTERM or SIGHUP); ``signum`` says which."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
 
 
 def free_udp_ports(n: int) -> list[int]:
@@ -61,14 +75,27 @@ class ProcessGroup:
 
     def start(self, name: str, argv: list[str]) -> Proc:
         log_path = self.log_dir / f"{name}.log"
-        fh = open(log_path, "wb")  # noqa: SIM115 - closed by the child's lifetime
         env = {**os.environ, "MAVLINK20": "1", "PYTHONUNBUFFERED": "1", "MPLBACKEND": "Agg"}
-        popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                 env=env, start_new_session=True)
-        fh.close()
+        with open(log_path, "wb") as fh:  # the child keeps its own copy of the descriptor
+            popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, env=env, **popen_kwargs())
         proc = Proc(name=name, popen=popen, log_path=log_path)
         self.procs.append(proc)
         return proc
+
+    def run(self, name: str, argv: list[str], *, timeout_s: float) -> str:
+        """Start a command, wait for it and return its log; DemoError on failure. It is one of
+        the group's processes meanwhile, so a stop signal stops it too."""
+        proc = self.start(name, argv)
+        try:
+            proc.popen.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired as exc:
+            raise DemoError(f"{name} still running after {timeout_s:.0f} s; see "
+                            f"{proc.log_path}") from exc
+        if proc.popen.returncode != 0:
+            raise DemoError(f"{name} failed with exit code {proc.popen.returncode}; see "
+                            f"{proc.log_path}")
+        return proc.log_path.read_text(errors="replace")
 
     def stop_all(self, grace_s: float = 5.0) -> None:
         for proc in reversed(self.procs):
@@ -90,20 +117,32 @@ class ProcessGroup:
                 proc.popen.wait(timeout=5)
 
 
+def _raise_stopped(signum: int, frame: FrameType | None) -> None:
+    raise Stopped(signum)
+
+
+def _ignore(signum: int, frame: FrameType | None) -> None:
+    """A second stop signal while stopping: the stop already under way finishes."""
+
+
 @contextmanager
 def processes(log_dir: Path) -> Iterator[ProcessGroup]:
+    """A group whose processes are stopped when the block ends, a stop signal included (it
+    raises ``Stopped`` in the block). SIGHUP counts: a closed terminal must not orphan them."""
     group = ProcessGroup(log_dir)
-    previous = signal.getsignal(signal.SIGTERM)
-
-    def on_term(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, on_term)
+    previous = {sig: signal.getsignal(sig) for sig in STOP_SIGNALS}
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _raise_stopped)
     try:
         yield group
     finally:
-        group.stop_all()
-        signal.signal(signal.SIGTERM, previous)
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, _ignore)
+        try:
+            group.stop_all()
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
 
 
 def wait_for_line(proc: Proc, pattern: str, timeout_s: float) -> str:
@@ -120,17 +159,6 @@ def wait_for_line(proc: Proc, pattern: str, timeout_s: float) -> str:
                             f"{pattern!r}; see {proc.log_path}")
         time.sleep(0.1)
     raise DemoError(f"{proc.name} did not log {pattern!r} within {timeout_s} s; see {proc.log_path}")
-
-
-def run_checked(argv: list[str], *, name: str, log_dir: Path, timeout_s: float) -> str:
-    log_path = log_dir / f"{name}.log"
-    env = {**os.environ, "MAVLINK20": "1", "MPLBACKEND": "Agg"}
-    res = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, env=env,
-                         stdin=subprocess.DEVNULL)
-    log_path.write_text(res.stdout + res.stderr)
-    if res.returncode != 0:
-        raise DemoError(f"{name} failed with exit code {res.returncode}; see {log_path}")
-    return res.stdout
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -178,16 +206,17 @@ def with_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: f
                                           f"udpin:127.0.0.1:{agent_port}", "--scenario", scenario])
     wait_for_line(agent, r"event=agent_ready", 20.0)
     state_dir = out / "gcs"
-    run_checked([_bin("gcs"), "upload", "--scenario", scenario, "--connect",
-                 f"udpin:127.0.0.1:{gcs_port}", "--json", "--state-dir", str(state_dir)],
-                name="gcs_upload", log_dir=log_dir, timeout_s=60.0)
+    group.run("gcs_upload", [_bin("gcs"), "upload", "--scenario", scenario, "--connect",
+                             f"udpin:127.0.0.1:{gcs_port}", "--json", "--state-dir",
+                             str(state_dir)], timeout_s=60.0)
     serve = group.start("gcs_serve", [_bin("gcs"), "serve", "--connect",
                                       f"udpin:127.0.0.1:{gcs_port}", "--plain",
                                       "--scenario", scenario, "--state-dir", str(state_dir)])
     # The daemon must know the vehicle (its heartbeat) before any request can arrive.
     wait_for_line(serve, r"event=vehicle_seen", 30.0)
-    run_checked([_bin("gcs"), "start", "--connect", f"udpin:127.0.0.1:{operator_port}",
-                 "--json"], name="gcs_start", log_dir=log_dir, timeout_s=30.0)
+    group.run("gcs_start", [_bin("gcs"), "start", "--connect",
+                            f"udpin:127.0.0.1:{operator_port}", "--json"],
+              timeout_s=30.0)
     return sim, files
 
 

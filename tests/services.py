@@ -58,3 +58,45 @@ def key_file(directory: Path, *, mode: int) -> Path:
 def warned_unsigned(text: str) -> bool:
     """A WARNING line saying a link runs unsigned (the services' stderr formats carry the level)."""
     return any("WARNING" in line and "running unsigned" in line for line in text.splitlines())
+
+
+# --- process trees, read from /proc (Linux) ---------------------------------------------------
+def _stat(pid: int) -> tuple[str, int, int] | None:
+    """(state, ppid, start time) of a process, None if it is gone."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    fields = text[text.rindex(")") + 2:].split()  # the name in parentheses may hold spaces
+    return fields[0], int(fields[1]), int(fields[19])
+
+
+def descendants(root: int) -> dict[int, int]:
+    """Every live descendant of ``root``: pid -> start time (which tells a reused pid apart)."""
+    children: dict[int, list[int]] = {}
+    starts: dict[int, int] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit() and (st := _stat(int(entry.name))) is not None and st[0] != "Z":
+            children.setdefault(st[1], []).append(int(entry.name))
+            starts[int(entry.name)] = st[2]
+    found: dict[int, int] = {}
+    todo = list(children.get(root, []))
+    while todo:
+        pid = todo.pop()
+        found[pid] = starts[pid]
+        todo += children.get(pid, [])
+    return found
+
+
+def running(pid: int, start: int) -> bool:
+    """That process (not a later one with its pid) still exists and is no zombie."""
+    st = _stat(pid)
+    return st is not None and st[2] == start and st[0] != "Z"
+
+
+def cmdline(pid: int) -> list[str]:
+    try:
+        raw = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except (FileNotFoundError, ProcessLookupError):
+        return []
+    return [part.decode(errors="replace") for part in raw.split(b"\0") if part]

@@ -12,6 +12,8 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from gcs.procs import pool_kwargs
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     bench = sub.add_parser("bench", help="planner benchmarks")
@@ -91,7 +93,7 @@ def _anytime(args: argparse.Namespace) -> int:
     optimum = 0.0
     # One worker at a time, so the two curves never compete for a core.
     for core in (None, 0):
-        with ProcessPoolExecutor(max_workers=1) as pool:
+        with ProcessPoolExecutor(max_workers=1, **pool_kwargs()) as pool:
             curve, optimum = pool.submit(_curve_job, args.scenario, args.mods, args.seeds,
                                          args.horizon, core).result()
         curves.append(curve)
@@ -147,7 +149,7 @@ def _sweep(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     results = []
     for core in (None, 0) if args.pinned else (None,):
-        with ProcessPoolExecutor(max_workers=1) as pool:
+        with ProcessPoolExecutor(max_workers=1, **pool_kwargs()) as pool:
             results.append(pool.submit(_sweep_job, args.scenario, args.repeats, core).result())
     for res in results:
         where = "one pinned core" if res["pinned_core"] is not None else "unpinned"

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import os
 import pty
+import signal
 import socket
 import subprocess
 import sys
+import time
 import tty
 from collections.abc import Iterator
 from pathlib import Path
@@ -20,7 +22,8 @@ from gcs.daemon_cli import _config
 from gcs.link import operator
 from gcs.link.operator import StartResult
 from tests.services import (
-    ROOT, held_udp_port, key_file, refused_port, run_service, service_env, warned_unsigned,
+    ROOT, descendants, held_udp_port, key_file, refused_port, run_service, running, service_env,
+    warned_unsigned,
 )
 
 SERIAL = "/dev/ttyACM0,921600"
@@ -162,3 +165,37 @@ def test_allow_insecure_key_accepts_it_with_a_warning(tmp_path: Path,
                  "--allow-insecure-key", "--state-dir", str(tmp_path), "--wait", "0.3"]) == 4
     err = capsys.readouterr().err
     assert f"{path} has mode 0640" in err and "running unsigned" not in err
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGHUP, 0), (signal.SIGKILL, -9)])
+def test_a_stopped_or_killed_serve_leaves_no_planner_worker(signum: int, code: int,
+                                                            tmp_path: Path) -> None:
+    """SIGHUP (a closed terminal) stops the daemon in order (exit 0) with its pool; after
+    SIGKILL the workers see their parent die and stop themselves."""
+    proc = subprocess.Popen([sys.executable, "-m", "gcs", "serve", "--connect",
+                             f"udpin:127.0.0.1:{free_port()}", "--plain", "--workers", "2",
+                             "--state-dir", str(tmp_path)], cwd=ROOT, env=service_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    workers: dict[int, int] = {}
+    try:
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            if "event=serving" in line:  # the pool is started and warm by then
+                break
+        workers = descendants(proc.pid)
+        assert len(workers) >= 2
+        os.kill(proc.pid, signum)
+        assert proc.wait(30) == code
+        deadline = time.monotonic() + 10
+        while any(running(p, s) for p, s in workers.items()) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not any(running(p, s) for p, s in workers.items())
+    finally:
+        for pid, start in workers.items():
+            if running(pid, start):
+                os.kill(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate(timeout=10)
