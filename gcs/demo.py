@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     from gcs.console import new_console, print_demo
     from gcs.demo_figure import figure4, read_flight
     from gcs.demo_run import (
-        DemoError, Stopped, processes, read_outcome, replan_latencies, wait_exit,
+        DemoError, Stopped, processes, read_outcome, replan_latencies, run_key, wait_exit,
         with_replanning, without_replanning,
     )
     from missions.loader import load_scenario
@@ -85,13 +85,15 @@ def run(args: argparse.Namespace) -> int:
     budget_s = 1500.0 / args.speedup + 90.0
     t0 = time.monotonic()
     try:
-        with processes(logs) as group:
+        with run_key() as key, processes(logs) as group:
             console.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
-                          f"{args.speedup:g}x, logs in {logs})")
+                          f"{args.speedup:g}x, signed with a key made for this run, logs in "
+                          f"{logs})")
             sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
-                                                speedup=args.speedup, seed=args.seed)
+                                                speedup=args.speedup, seed=args.seed, key=key)
             sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
-                                             speedup=args.speedup, seed=args.seed, log_dir=logs)
+                                             speedup=args.speedup, seed=args.seed, log_dir=logs,
+                                             key=key)
             console.print("both vehicles flying; waiting for them to land or fail")
             wait_exit(sim_a, budget_s)
             wait_exit(sim_b, budget_s)

@@ -2,6 +2,7 @@
 on loopback, and a flight without replanning beside it. Every process is started in its own
 session and torn down (SIGTERM, then SIGKILL) however the demo ends: SIGINT (Ctrl-C), SIGTERM and
 SIGHUP stop them in order, and a demo that is SIGKILLed takes them with it (``gcs/procs.py``).
+Every link is signed with a key made for the run (``run_key``), which no other run shares.
 """
 
 from __future__ import annotations
@@ -9,10 +10,12 @@ from __future__ import annotations
 import json
 import os
 import re
+import secrets
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -145,6 +148,18 @@ def processes(log_dir: Path) -> Iterator[ProcessGroup]:
                 signal.signal(sig, handler)
 
 
+@contextmanager
+def run_key() -> Iterator[Path]:
+    """A fresh signing key (64 hex digits) for one run, mode 0600 in a private temporary
+    directory, deleted when the run ends. Nothing outside the run can sign with it."""
+    with tempfile.TemporaryDirectory(prefix="uav-replan-demo-") as directory:
+        path = Path(directory) / "signing.key"
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "w", encoding="ascii") as fh:
+            fh.write(secrets.token_hex(32) + "\n")
+        yield path
+
+
 def wait_for_line(proc: Proc, pattern: str, timeout_s: float) -> str:
     """Block until the process's log has a line matching ``pattern``."""
     rx = re.compile(pattern)
@@ -168,10 +183,16 @@ class RunFiles:
     gcs_log: Path | None
 
 
+def signed(key: Path) -> list[str]:
+    """The flag every process of the run gets: they all sign and check with the run's key."""
+    return ["--signing-key-file", str(key)]
+
+
 def sim_argv(scenario: str, *, links: list[str], speedup: float, truth: Path, outcome: Path,
-             autostart: bool, seed: int) -> list[str]:
+             autostart: bool, seed: int, key: Path) -> list[str]:
     argv = [_bin("mavlink-sim"), "run", "--scenario", scenario, "--speedup", str(speedup),
-            "--log", str(truth), "--outcome", str(outcome), "--exit-on-end", "--seed", str(seed)]
+            "--log", str(truth), "--outcome", str(outcome), "--exit-on-end", "--seed", str(seed),
+            *signed(key)]
     for url in links:
         argv += ["--link", url]
     if autostart:
@@ -180,19 +201,19 @@ def sim_argv(scenario: str, *, links: list[str], speedup: float, truth: Path, ou
 
 
 def without_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: float,
-                       seed: int) -> tuple[Proc, RunFiles]:
+                       seed: int, key: Path) -> tuple[Proc, RunFiles]:
     """The vehicle alone flies its original mission; nobody watches its health."""
     (port,) = free_udp_ports(1)
     files = RunFiles(truth_log=out / "truth_without.jsonl", outcome=out / "outcome_without.json",
                      gcs_log=None)
     sim = group.start("sim_without", sim_argv(
         scenario, links=[f"udpout:127.0.0.1:{port}"], speedup=speedup, truth=files.truth_log,
-        outcome=files.outcome, autostart=True, seed=seed))
+        outcome=files.outcome, autostart=True, seed=seed, key=key))
     return sim, files
 
 
 def with_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: float,
-                    seed: int, log_dir: Path) -> tuple[Proc, RunFiles]:
+                    seed: int, log_dir: Path, key: Path) -> tuple[Proc, RunFiles]:
     """Simulator, agent and daemon as processes; the GCS uploads, the operator starts."""
     gcs_port, agent_port, operator_port = free_udp_ports(3)
     files = RunFiles(truth_log=out / "truth_with.jsonl", outcome=out / "outcome_with.json",
@@ -200,22 +221,25 @@ def with_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: f
     sim = group.start("sim_with", sim_argv(
         scenario, links=[f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{agent_port}",
                          f"udpout:127.0.0.1:{operator_port}"],
-        speedup=speedup, truth=files.truth_log, outcome=files.outcome, autostart=False, seed=seed))
+        speedup=speedup, truth=files.truth_log, outcome=files.outcome, autostart=False, seed=seed,
+        key=key))
     wait_for_line(sim, r"ready", 20.0)
     agent = group.start("onboard_agent", [_bin("onboard"), "run", "--connect",
-                                          f"udpin:127.0.0.1:{agent_port}", "--scenario", scenario])
+                                          f"udpin:127.0.0.1:{agent_port}", "--scenario", scenario,
+                                          *signed(key)])
     wait_for_line(agent, r"event=agent_ready", 20.0)
     state_dir = out / "gcs"
     group.run("gcs_upload", [_bin("gcs"), "upload", "--scenario", scenario, "--connect",
                              f"udpin:127.0.0.1:{gcs_port}", "--json", "--state-dir",
-                             str(state_dir)], timeout_s=60.0)
+                             str(state_dir), *signed(key)], timeout_s=60.0)
     serve = group.start("gcs_serve", [_bin("gcs"), "serve", "--connect",
                                       f"udpin:127.0.0.1:{gcs_port}", "--plain",
-                                      "--scenario", scenario, "--state-dir", str(state_dir)])
+                                      "--scenario", scenario, "--state-dir", str(state_dir),
+                                      *signed(key)])
     # The daemon must know the vehicle (its heartbeat) before any request can arrive.
     wait_for_line(serve, r"event=vehicle_seen", 30.0)
     group.run("gcs_start", [_bin("gcs"), "start", "--connect",
-                            f"udpin:127.0.0.1:{operator_port}", "--json"],
+                            f"udpin:127.0.0.1:{operator_port}", "--json", *signed(key)],
               timeout_s=30.0)
     return sim, files
 

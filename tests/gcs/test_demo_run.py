@@ -1,9 +1,11 @@
-"""gcs/demo_run.py: the demo's processes stop with it, however it is stopped."""
+"""gcs/demo_run.py: the demo's processes stop with it, however it is stopped, and sign with a
+key made for the run."""
 
 from __future__ import annotations
 
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -13,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.demo_run import Stopped, processes
+from gcs.demo_run import Stopped, processes, run_key
 from tests.services import ROOT, cmdline, descendants, running, service_env
 
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"),
@@ -22,6 +24,16 @@ FLYING = "both vehicles flying"
 # What the demo runs once both flights are under way (the flight without replanning may
 # already have ended on a slow machine, so it is not required).
 EXPECTED = ("mavlink-sim", "onboard", "gcs serve", "multiprocessing")
+
+
+def test_a_run_key_is_private_fresh_and_gone_afterwards() -> None:
+    with run_key() as first, run_key() as second:
+        assert stat.S_IMODE(first.stat().st_mode) == 0o600
+        assert stat.S_IMODE(first.parent.stat().st_mode) == 0o700
+        text = first.read_text()
+        assert len(text.strip()) == 64 and int(text, 16) >= 0
+        assert text != second.read_text()
+    assert not first.exists() and not first.parent.exists()
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
@@ -98,3 +110,28 @@ def test_a_sigkilled_demo_takes_every_process_with_it(tmp_path: Path) -> None:
         demo.wait(10)
         assert _survivors(tree, within_s=15.0) == []
 
+
+@linux_only
+@pytest.mark.integration
+@pytest.mark.slow
+@pytest.mark.timeout(360)
+def test_every_process_of_the_demo_signs_with_the_runs_key(tmp_path: Path) -> None:
+    """One key file, mode 0600, on every service's command line; no link ran unsigned."""
+    with _demo(tmp_path) as (demo, tree):
+        keys = {}
+        for pid in tree:
+            argv = cmdline(pid)
+            if any(name in " ".join(argv) for name in ("mavlink-sim", "onboard", "gcs")):
+                assert "--signing-key-file" in argv, argv
+                keys[pid] = argv[argv.index("--signing-key-file") + 1]
+        (key,) = set(keys.values())
+        assert stat.S_IMODE(Path(key).stat().st_mode) == 0o600
+        demo.send_signal(signal.SIGTERM)
+        demo.wait(30)
+    logs = sorted((tmp_path / "logs").glob("*.log"))
+    assert {p.stem for p in logs} >= {"sim_without", "sim_with", "onboard_agent", "gcs_upload",
+                                      "gcs_serve", "gcs_start"}
+    for log in logs:
+        text = log.read_text(errors="replace")
+        assert "running unsigned" not in text and f"key from file {key}" in text, log.name
+    assert not Path(key).exists()
