@@ -14,7 +14,7 @@ from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.scenario import Scenario  # noqa: E402
 from mavlink_sim.endpoint import VehicleEndpoint  # noqa: E402
-from mavlink_sim.endpoint_links import new_parser, parse_datagram  # noqa: E402
+from mavlink_sim.endpoint_links import LinkSpec, new_parser, parse_datagram  # noqa: E402
 from mavlink_sim.vehicle import SimVehicle  # noqa: E402
 from mavlink_sim.vehicle_world import world_for  # noqa: E402
 
@@ -24,6 +24,8 @@ class FakeLink:
 
     def __init__(self, name: str) -> None:
         self.name = name
+        # What the endpoint reads of a link's spec: its signing policy, its name and URL for logs.
+        self.spec = LinkSpec(name=name, mode="udpout", host="127.0.0.1", port=9)
         self.sent: list[bytes] = []
 
     def send(self, buf: bytes) -> None:
