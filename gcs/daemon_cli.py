@@ -1,6 +1,7 @@
 """`gcs serve` and `gcs upload`: arguments and config in, link, planner pool and daemon built.
 
-Exit codes: 0 done; 2 bad arguments, config or mission file; 4 the vehicle did not answer or the
+Exit codes: 0 done; 2 bad arguments, config or mission file, or a listening port another process
+holds; 4 the vehicle did not answer or the
 upload could not be verified.
 """
 
@@ -23,6 +24,7 @@ from gcs.config import GcsConfig, load_config
 from gcs.daemon import DaemonSettings, GcsDaemon
 from gcs.link import Dispatcher, MavLink, Router, Target, UploadError
 from gcs.link.heartbeat import send_heartbeats
+from gcs.procs import pool_kwargs
 from gcs.services.original import mission_from_file, original_mission, prepare
 from gcs.services.planjob import warm_up
 from gcs.services.preflight import PreflightResult, VehicleNotFound, preflight, wait_for_vehicle
@@ -33,7 +35,8 @@ from gcs.services.watchdog import Watchdog
 from missions.items import Flavour
 from missions.loader import load_scenario
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
-from missions.mavlink.signing import SigningKey, load_signing_key
+from missions.mavlink.ports import PortInUseError
+from missions.mavlink.signing import InsecureKeyFile, SigningKey, load_signing_key
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 
@@ -71,20 +74,24 @@ def add_identity_flags(p: argparse.ArgumentParser) -> None:
 def add_signing_flag(p: argparse.ArgumentParser) -> None:
     p.add_argument("--signing-key-file", default=None, metavar="FILE",
                    help="MAVLink 2 signing key (raw, hex or passphrase; default: "
-                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, "
+                        "with a warning)")
+    p.add_argument("--allow-insecure-key", action="store_true",
+                   help="accept a signing key file that group or others may read or change "
+                        "(a warning instead of exit 2)")
 
 
 def signing_key(args: argparse.Namespace) -> SigningKey | None:
-    """The configured key (flag, else environment), or None; exit 2 on a bad key file."""
-    try:
-        key = load_signing_key(args.signing_key_file)
-    except (OSError, ValueError) as exc:
-        from gcs.cli import ArgumentError
+    """The configured key (flag, else environment), or None (each link then warns that it runs
+    unsigned); exit 2 on a bad key file or one that group or others may read."""
+    from gcs.cli import ArgumentError
 
+    try:
+        return load_signing_key(args.signing_key_file, allow_insecure=args.allow_insecure_key)
+    except InsecureKeyFile as exc:
+        raise ArgumentError(f"gcs: error: {exc}") from exc
+    except (OSError, ValueError) as exc:
         raise ArgumentError(f"signing key: {exc}") from exc
-    if key is None:
-        log.info("no signing key configured: links run unsigned")
-    return key
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -125,7 +132,7 @@ def _config(args: argparse.Namespace) -> GcsConfig:
                                                "margin_frac", "workers")})
 
 
-def _setup_logging(handler: logging.Handler | None = None) -> None:
+def setup_logging(handler: logging.Handler | None = None) -> None:
     root = logging.getLogger()
     if handler is None:
         handler = logging.StreamHandler(sys.stderr)
@@ -147,6 +154,8 @@ def _router(config: GcsConfig, key: SigningKey | None = None) -> Router:
         except OSError as exc:
             for link in links:
                 link.close()
+            if isinstance(exc, PortInUseError):
+                raise  # gcs.cli.main: exit 2 naming the port
             from gcs.cli import ArgumentError
 
             raise ArgumentError(f"connect {url!r}: {exc}") from exc
@@ -173,7 +182,7 @@ def make_executor(config: GcsConfig, scenario: Scenario | None = None) -> Execut
     if config.executor == "thread":
         return ThreadPoolExecutor(max_workers=config.workers, thread_name_prefix="planner")
     pool = ProcessPoolExecutor(max_workers=config.workers,
-                               mp_context=multiprocessing.get_context("spawn"))
+                               mp_context=multiprocessing.get_context("spawn"), **pool_kwargs())
     env = scenario.environment if scenario is not None else None
     for f in [pool.submit(warm_up, env) for _ in range(config.workers)]:
         f.result()
@@ -181,11 +190,13 @@ def make_executor(config: GcsConfig, scenario: Scenario | None = None) -> Execut
 
 
 async def _until_cancelled(main: Awaitable[None]) -> None:
-    """Run ``main``; SIGTERM cancels it like Ctrl-C does, so every task shuts down in order."""
+    """Run ``main``; SIGINT, SIGTERM and SIGHUP cancel it, so every task shuts down in order and
+    ``serve`` then stops its planner workers (a closed terminal must not orphan them)."""
     task = asyncio.ensure_future(main)
     loop = asyncio.get_running_loop()
-    with contextlib.suppress(NotImplementedError, RuntimeError):
-        loop.add_signal_handler(signal.SIGTERM, task.cancel)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            loop.add_signal_handler(sig, task.cancel)
     try:
         await task
     except asyncio.CancelledError:
@@ -202,10 +213,10 @@ def serve(args: argparse.Namespace) -> int:
         from gcs.services.console import terminal_view
 
         handler, view = terminal_view()
-        _setup_logging(handler)
+        setup_logging(handler)
         views.append(view)
     else:
-        _setup_logging()
+        setup_logging()
     key = signing_key(args)
     router = _router(config, key)
     executor = make_executor(config, scenario)
@@ -266,7 +277,7 @@ def _leaf(exc: BaseException) -> BaseException:
 def upload(args: argparse.Namespace) -> int:
     config = _config(args)
     scenario = load_scenario(config.scenario)
-    _setup_logging()
+    setup_logging()
     router = _router(config, signing_key(args))
     try:
         result, flavour = asyncio.run(_upload(config, args, scenario, router))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import time
 from pathlib import Path
 
@@ -75,8 +76,8 @@ def run(args: argparse.Namespace) -> int:
     from gcs.console import new_console, print_demo
     from gcs.demo_figure import figure4, read_flight
     from gcs.demo_run import (
-        DemoError, processes, read_outcome, replan_latencies, wait_exit, with_replanning,
-        without_replanning,
+        DemoError, Stopped, processes, read_outcome, replan_latencies, run_key, wait_exit,
+        with_replanning, without_replanning,
     )
     from missions.loader import load_scenario
 
@@ -90,22 +91,25 @@ def run(args: argparse.Namespace) -> int:
     budget_s = 1500.0 / args.speedup + 90.0
     t0 = time.monotonic()
     try:
-        with processes(logs) as group:
+        with run_key() as key, processes(logs) as group:
             console.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
-                          f"{args.speedup:g}x, logs in {logs})")
+                          f"{args.speedup:g}x, signed with a key made for this run, logs in "
+                          f"{logs})")
             sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
-                                                speedup=args.speedup, seed=args.seed)
+                                                speedup=args.speedup, seed=args.seed, key=key)
             sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
-                                             speedup=args.speedup, seed=args.seed, log_dir=logs)
+                                             speedup=args.speedup, seed=args.seed, log_dir=logs,
+                                             key=key)
             console.print("both vehicles flying; waiting for them to land or fail")
             wait_exit(sim_a, budget_s)
             wait_exit(sim_b, budget_s)
     except DemoError as exc:
         console.print(f"[red]demo failed[/red]: {exc}")
         return 1
-    except KeyboardInterrupt:
-        console.print("interrupted: every process stopped")
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Stopped) else int(signal.SIGINT)
+        console.print(f"stopped by {signal.Signals(signum).name}: every process stopped")
+        return 128 + signum
     runs = [
         _run_record(scenario, read_outcome(files_a.outcome), replanning=False, latency=[]),
         _run_record(scenario, read_outcome(files_b.outcome), replanning=True,

@@ -6,7 +6,8 @@ Settings come from the defaults, then ``--scenario`` (pack layout, margins, perf
 then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs`` and
 ``--gcs-system-id``/``--gcs-component-id`` (the one GCS whose replan messages it trusts).
 Exit codes: 0 stopped (SIGTERM/Ctrl-C included); 2 bad arguments or configuration, the message
-naming the field and value; 4 no vehicle (heartbeat, clock and home) within ``--wait``.
+naming the field and value (a listening port another process holds included); 4 no vehicle
+(heartbeat, clock and home) within ``--wait``.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from pathlib import Path
 from missions.errors import MissionsError
 from missions.loader import load_scenario
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
-from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
+from missions.mavlink.ports import PortInUseError
+from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, InsecureKeyFile, load_signing_key
 from missions.performance import PLANNER_ESTIMATE, PerformanceParams
 from onboard.agent import OnboardAgent
 from onboard.config import AgentConfig, ConfigError, load_config
@@ -65,7 +67,10 @@ def _parser() -> argparse.ArgumentParser:
                      help="how long to wait for the vehicle (wall s)")
     run.add_argument("--signing-key-file", metavar="FILE",
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
-                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, with a warning)")
+    run.add_argument("--allow-insecure-key", action="store_true",
+                     help="accept a signing key file that group or others may read or change "
+                          "(a warning instead of exit 2)")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
     run.add_argument("-v", "--verbose", action="store_true")
     bench = sub.add_parser("bench", help="fly the simulator in process through each fault and "
@@ -191,7 +196,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The signing variables belong to missions.mavlink.signing, not to AgentConfig.
         env = {k: v for k, v in os.environ.items() if k not in (ENV_KEY, ENV_KEY_FILE)}
         config, params = build_config(args, env)
-        key = load_signing_key(args.signing_key_file)
+        key = load_signing_key(args.signing_key_file, allow_insecure=args.allow_insecure_key)
+    except InsecureKeyFile as exc:
+        print(f"onboard: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except (ConfigError, MissionsError, ValueError, OSError) as exc:
         print(f"onboard: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -205,6 +213,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells,
                                   signing_key=key)
+    except PortInUseError as exc:
+        field = "link.gcs" if exc.url == config.link.gcs else "link.connect"
+        print(f"onboard: error: {field}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except OSError as exc:
         print(f"onboard: link.connect {config.link.connect!r}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -22,7 +22,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from gcs.demo_run import DemoError, ProcessGroup, _bin, free_udp_ports, run_checked, wait_for_line
+from gcs.demo_run import DemoError, ProcessGroup, _bin, free_udp_ports, wait_for_line
 from gcs.services.store import MissionStore
 from gcs.sitl.autopilot import Sitl
 from missions.geo import geodetic_to_enu
@@ -58,11 +58,11 @@ class Watch:
 def fly(sitl: Sitl, scenario: Scenario, group: ProcessGroup, *, replanning: bool,
         speedup: float, wall_limit_s: float) -> dict[str, object]:
     """Fly the scenario's original mission once; the demo's run record."""
-    logs, state = group.log_dir, sitl.workdir / "gcs-state"
+    state = sitl.workdir / "gcs-state"
     # ArduPilot refuses missions (MAV_MISSION_NO_SPACE) for its first seconds after boot.
-    _until_it_works([_bin("gcs"), "upload", "--scenario", str(scenario.source), "--connect",
-                     sitl.gcs_url, "--vehicle", "1", "--state-dir", str(state), "--wait", "60"],
-                    name="upload", log_dir=logs, within_s=120)
+    _until_it_works(group, [_bin("gcs"), "upload", "--scenario", str(scenario.source),
+                            "--connect", sitl.gcs_url, "--vehicle", "1", "--state-dir",
+                            str(state), "--wait", "60"], name="upload", within_s=120)
     agent_argv = [_bin("onboard"), "run", "--connect", sitl.companion_url, "--scenario",
                   str(scenario.source), "--plain"]
     if replanning:
@@ -75,17 +75,18 @@ def fly(sitl: Sitl, scenario: Scenario, group: ProcessGroup, *, replanning: bool
     agent = group.start("agent", agent_argv)
     wait_for_line(agent, r"event=agent_ready", timeout_s=60)
     # ... and AUTO until its EKF has an absolute position (about 25 s after boot).
-    _until_it_works([_bin("gcs"), "start", "--connect", sitl.spare_url, "--vehicle", "1"],
-                    name="start", log_dir=logs, within_s=120)
+    _until_it_works(group, [_bin("gcs"), "start", "--connect", sitl.spare_url, "--vehicle",
+                            "1"], name="start", within_s=120)
     watch = _watch(sitl, scenario, state, speedup=speedup, wall_limit_s=wall_limit_s)
     return _record(scenario, watch, agent.log_path, replanning=replanning)
 
 
-def _until_it_works(argv: list[str], *, name: str, log_dir: Path, within_s: float) -> None:
+def _until_it_works(group: ProcessGroup, argv: list[str], *, name: str,
+                    within_s: float) -> None:
     deadline = time.monotonic() + within_s
     while True:
         try:
-            run_checked(argv, name=name, log_dir=log_dir, timeout_s=within_s)
+            group.run(name, argv, timeout_s=within_s)
             return
         except DemoError:
             if time.monotonic() > deadline:
