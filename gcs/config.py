@@ -18,6 +18,7 @@ from pathlib import Path
 import yaml
 
 from gcs.link.connection import check_url, split_urls
+from missions.bounded import read_bounded, yaml_load
 from missions.errors import MissionsError
 from missions.items import Flavour
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id
@@ -133,9 +134,11 @@ def load_config(path: Path | None = None, environ: Mapping[str, str] | None = No
     settings: dict[str, object] = {}
     if path is not None:
         try:
-            raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+            raw = yaml_load(read_bounded(path).decode("utf-8"), file=str(path))
         except OSError as exc:
             raise ConfigError(f"{path}: cannot read: {exc.strerror}") from exc
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
         except yaml.YAMLError as exc:
             raise ConfigError(f"{path}: not YAML: {exc}") from exc
         if isinstance(raw, dict) and isinstance(raw.get("gcs"), dict):

@@ -14,6 +14,7 @@ from pathlib import Path
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from missions.bounded import read_bounded
 from missions.commands import GLOBAL_FRAMES, MavFrame
 from missions.errors import MissionFormatError
 from missions.formats import EXTENSIONS, Format, convert_file, guess_format, problems, read_file
@@ -106,7 +107,7 @@ def _scenario_target(name: str, src_format: str | None) -> bool:
     if not path.exists():
         return path.suffix.lower() not in EXTENSIONS
     if path.suffix.lower() in (".yaml", ".yml"):
-        return top_level_kind(path.read_bytes()) in SCENARIO_KINDS
+        return top_level_kind(read_bounded(path)) in SCENARIO_KINDS
     return False
 
 

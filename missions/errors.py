@@ -36,3 +36,8 @@ class MissionFormatError(MissionsError):
         where = f"{file}:{line}" if line is not None else file
         shown = "" if value is None else f" (got {value!r})"
         super().__init__(f"{where}: {field}: {problem}{shown}")
+
+
+class InputBoundError(MissionFormatError):
+    """A file refused before it is interpreted: not a regular file, larger than the reading
+    bound, nested too deeply, or holding an integer with too many digits (missions.bounded)."""

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from missions.bounded import read_bounded, yaml_load
 from missions.environment import Building, Environment, Site, check_footprint
 from missions.errors import ScenarioError
 from missions.fields import Fields
@@ -26,14 +27,15 @@ DATA_DIR = Path(__file__).resolve().parent / "data"
 
 
 def read_yaml(path: Path) -> object:
+    """A scenario or environment document, read within missions.bounded's bounds."""
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_bounded(path).decode("utf-8")
     except OSError as exc:
         raise ScenarioError(file=str(path), field="<file>", problem=f"cannot read: {exc.strerror}")
     except UnicodeDecodeError:
         raise ScenarioError(file=str(path), field="<file>", problem="is not UTF-8 text")
     try:
-        return yaml.safe_load(text)
+        return yaml_load(text, file=str(path))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "<yaml>"

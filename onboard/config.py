@@ -20,6 +20,8 @@ from typing import Any
 
 import yaml
 
+from missions.bounded import read_bounded, yaml_load
+from missions.errors import MissionsError
 from missions.mavlink.identity import (
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id,
 )
@@ -105,9 +107,11 @@ def load_config(path: Path | None = None, env: Mapping[str, str] | None = None) 
     raw: dict[str, Any] = {}
     if path is not None:
         try:
-            loaded = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-        except (OSError, yaml.YAMLError) as exc:
+            loaded = yaml_load(read_bounded(path).decode("utf-8"), file=str(path)) or {}
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
             raise ConfigError(f"{path}: cannot read config: {exc}") from exc
+        except MissionsError as exc:
+            raise ConfigError(str(exc)) from exc
         if not isinstance(loaded, dict):
             raise ConfigError(f"{path}: the config must be a mapping")
         raw = loaded
@@ -120,7 +124,12 @@ def load_config(path: Path | None = None, env: Mapping[str, str] | None = None) 
             target = target.setdefault(part, {})
             if not isinstance(target, dict):
                 raise ConfigError(f"{key}: {part} is not a section")
-        target[parts[-1]] = yaml.safe_load(value)
+        try:
+            target[parts[-1]] = yaml_load(value, file=key)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{key}: not a YAML value: {exc}") from exc
+        except MissionsError as exc:
+            raise ConfigError(str(exc)) from exc
     return _build(AgentConfig, raw, "")
 
 

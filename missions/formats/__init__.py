@@ -10,6 +10,7 @@ import dataclasses
 from enum import StrEnum
 from pathlib import Path
 
+from missions.bounded import read_bounded
 from missions.errors import MissionFormatError
 from missions.formats import geojson, qgc_plan, wpl110, yaml_mission
 from missions.formats.atomic import write_text_atomic
@@ -63,8 +64,10 @@ def dumps(doc: PlanDocument, fmt: Format | str) -> str:
 
 def read_file(path: Path | str, fmt: Format | str | None = None,
               flavour: Flavour | str | None = None) -> PlanDocument:
+    """Read a mission file (a regular file of at most missions.bounded.MAX_FILE_BYTES)."""
     path = Path(path)
-    return loads(path.read_bytes(), fmt or guess_format(path), file=str(path), flavour=flavour)
+    fmt = fmt or guess_format(path)
+    return loads(read_bounded(path), fmt, file=str(path), flavour=flavour)
 
 
 def prepare(doc: PlanDocument, target: Format | str, *, file: str, origin: GeoPoint | None = None,

@@ -12,6 +12,7 @@ import json.decoder
 import json.scanner
 from collections.abc import Sequence
 
+from missions.bounded import json_loads
 from missions.errors import MissionFormatError
 
 Path = Sequence[str | int]
@@ -41,16 +42,13 @@ def decode_text(data: bytes | str, *, file: str) -> str:
 
 
 def loads(text: str, *, file: str) -> object:
+    """The JSON value, within missions.bounded's nesting and integer bounds."""
     try:
-        return json.loads(text, parse_constant=BadConstant)
+        return json_loads(text, file=file, parse_constant=BadConstant)
     except json.JSONDecodeError as exc:
         raise MissionFormatError(
             file=file, line=exc.lineno, field="json", problem=exc.msg,
             value=text[exc.pos : exc.pos + 12] or None,
-        ) from None
-    except RecursionError:
-        raise MissionFormatError(
-            file=file, line=1, field="json", problem="nested too deeply"
         ) from None
 
 

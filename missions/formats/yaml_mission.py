@@ -14,8 +14,9 @@ from collections.abc import Hashable
 
 import yaml
 
+from missions.bounded import MAX_INT_DIGITS, BoundedLoader, yaml_load
 from missions.commands import GLOBAL_FRAMES, MavCmd, MavFrame
-from missions.errors import MissionFormatError
+from missions.errors import MissionFormatError, MissionsError
 from missions.formats.document import Fence, FenceCircle, FencePolygon, PlanDocument, RallyPoint
 from missions.formats.jsonloc import decode_text
 from missions.items import Flavour
@@ -27,7 +28,6 @@ _TOP_KEYS = frozenset({"kind", "version", "flavour", "home", "cruise_speed_m_s",
 _GLOBAL_XYZ = ("lat_deg", "lon_deg", "alt_m")
 _OTHER_XYZ = ("x", "y", "z")
 
-_Loader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _Dumper: type = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
@@ -43,8 +43,8 @@ class _Seq(list):  # type: ignore[type-arg]
     item_lines: list[int]
 
 
-class _LineLoader(_Loader):  # type: ignore[misc, valid-type]
-    pass
+class _LineLoader(BoundedLoader):
+    """The bounded safe loader (YAML 1.2 floats included), recording lines."""
 
 
 def _construct_map(loader: yaml.SafeLoader, node: yaml.MappingNode) -> _Map:
@@ -70,11 +70,6 @@ def _construct_seq(loader: yaml.SafeLoader, node: yaml.SequenceNode) -> _Seq:
     return out
 
 
-# YAML 1.1 reads 1e-5 (no dot) as a string; people write it, so read it as YAML 1.2 does.
-_LineLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
 _LineLoader.add_constructor("tag:yaml.org,2002:map", _construct_map)
 _LineLoader.add_constructor("tag:yaml.org,2002:seq", _construct_seq)
 
@@ -136,7 +131,9 @@ class _Reader:
 
 
 _ITEMS_LINE = "items:"
-_FAST_SCALAR = re.compile(r"-?[0-9]+\.[0-9]+(?:e[-+][0-9]+)?|-?(?:0|[1-9][0-9]*)|\.nan|true|false|[A-Z][A-Z0-9_]*")
+# Integers longer than the bound fall back to PyYAML, whose bounded loader refuses them.
+_FAST_SCALAR = re.compile(r"-?[0-9]+\.[0-9]+(?:e[-+][0-9]+)?|-?(?:0|[1-9][0-9]{0,%d})|\.nan|true|false|[A-Z][A-Z0-9_]*"
+                          % (MAX_INT_DIGITS - 1))
 _FAST_KEY = re.compile(r"(- |  )([a-z_]+): (.*)")
 _BOOL_WORDS = frozenset({"Y", "N", "YES", "NO", "ON", "OFF", "TRUE", "FALSE", "NULL"})
 
@@ -208,7 +205,9 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None,
     text = decode_text(data, file=file)
     text, fast_items = _split_items(text) if fast else (text, None)
     try:
-        root = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+        root = yaml_load(text, file=file, loader=_LineLoader)
+    except MissionsError:
+        raise
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else 1
@@ -250,8 +249,8 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None,
 def top_level_kind(data: bytes | str) -> str | None:
     """The ``kind`` of a YAML document (mission, scenario, environment), or None if unreadable."""
     try:
-        root = yaml.load(data, Loader=_Loader)  # noqa: S506 - a SafeLoader
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError, RecursionError):
+        root = yaml_load(data, file="<kind>")
+    except (yaml.YAMLError, MissionsError, ValueError, TypeError, OverflowError, RecursionError):
         return None
     kind = root.get("kind") if isinstance(root, dict) else None
     return kind if isinstance(kind, str) else None

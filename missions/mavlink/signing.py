@@ -34,6 +34,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from missions.bounded import read_bounded
 from missions.mavlink import uav_replan_dialect as mavlink
 
 log = logging.getLogger(__name__)
@@ -41,6 +42,7 @@ log = logging.getLogger(__name__)
 ENV_KEY = "UAV_REPLAN_SIGNING_KEY"
 ENV_KEY_FILE = "UAV_REPLAN_SIGNING_KEY_FILE"
 KEY_LEN = 32
+MAX_KEY_FILE_BYTES = 4096  # a hex key or a passphrase; a larger file is not a key file
 _EPOCH_2015_S = 1420070400  # MAVLink signing timestamps count from 2015-01-01 00:00 UTC
 _TICKS_PER_S = 100_000  # in units of 10 us
 _NEW_STREAM_WINDOW_TICKS = 60 * _TICKS_PER_S  # pymavlink's (and the spec's) one minute
@@ -112,7 +114,7 @@ class SigningKey:
         """Read a key file; ``fmt`` is auto, raw, hex or passphrase (see the module docstring)."""
         path = Path(path)
         source = f"file {path}"
-        data = path.read_bytes()
+        data = read_bounded(path, limit=MAX_KEY_FILE_BYTES)
         mode = path.stat().st_mode
         if mode & (stat.S_IRWXG | stat.S_IRWXO):
             log.warning("signing key file %s is readable by group or others (mode %03o)",

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from gcs.config import ConfigError, GcsConfig, load_config
+from missions.errors import MissionsError
 
 
 def test_defaults_match_design() -> None:
@@ -54,3 +55,9 @@ def test_flavour_must_be_known() -> None:
     """px4 or ardupilot."""
     with pytest.raises(ConfigError, match="flavour"):
         GcsConfig(flavour="inav")
+
+
+def test_a_config_that_is_a_device_is_refused() -> None:
+    """``gcs serve --config /dev/zero`` is refused at once (exit 2), not read forever."""
+    with pytest.raises(MissionsError, match="not a regular file"):
+        load_config(Path("/dev/zero"), {})

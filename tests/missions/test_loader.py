@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from missions.errors import ScenarioError
+from missions.errors import InputBoundError, MissionsError, ScenarioError
 from missions.loader import DATA_DIR, load_environment, load_scenario, scenario_names
 
 ENV = DATA_DIR / "environments" / "urban.yaml"
@@ -147,3 +147,27 @@ def test_a_pack_without_a_cutoff_gets_the_cells_floor(tmp_path: Path) -> None:
     """Leaving cell_cutoff_v out gives 2.5 V, the floor the shipped scenarios state."""
     path = _write_scenario(tmp_path, {"vehicle.battery.cell_cutoff_v": ...})
     assert load_scenario(str(path)).vehicle.battery.cell_cutoff_v == 2.5
+
+
+def test_an_environment_that_is_a_device_is_refused(tmp_path: Path) -> None:
+    """``environment: /dev/zero`` is refused at once instead of read until memory runs out."""
+    path = _write_scenario(tmp_path, {"environment": "/dev/zero"})
+    with pytest.raises(MissionsError, match="/dev/zero.*not a regular file"):
+        load_scenario(path)
+
+
+def test_a_scenario_integer_past_the_digit_bound_names_line_and_field(tmp_path: Path) -> None:
+    """A 401-digit integer is refused before it is converted (no OverflowError)."""
+    path = _write_scenario(tmp_path, {})
+    text = path.read_text().replace("past_flights: 65", "past_flights: " + "1" * 401)
+    path.write_text(text)
+    with pytest.raises(InputBoundError, match=r"vehicle\.past_flights: an integer may have"):
+        load_scenario(path)
+
+
+def test_a_scenario_nested_ten_thousand_deep_is_refused(tmp_path: Path) -> None:
+    """Deep nesting is refused without a RecursionError."""
+    path = _write_scenario(tmp_path, {})
+    path.write_text(path.read_text() + "extra: " + "[" * 10_000 + "]" * 10_000 + "\n")
+    with pytest.raises(InputBoundError, match="nested deeper than 64"):
+        load_scenario(path)

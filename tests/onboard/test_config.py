@@ -56,3 +56,23 @@ def test_the_agent_trusts_the_gcs_daemon_by_default() -> None:
     """255/195, the GCS daemon's default identity (not QGroundControl's 255/190); itself 191."""
     link = AgentConfig().link
     assert (link.gcs_system_id, link.gcs_component_id, link.component_id) == (255, 195, 191)
+
+
+def test_a_config_that_is_a_device_is_refused() -> None:
+    """``--config /dev/zero`` is a ConfigError at once, not a read until memory runs out."""
+    with pytest.raises(ConfigError, match="not a regular file"):
+        load_config(Path("/dev/zero"))
+
+
+def test_a_config_nested_ten_thousand_deep_is_refused(tmp_path: Path) -> None:
+    """Deep nesting is a ConfigError, not a RecursionError."""
+    path = tmp_path / "agent.yaml"
+    path.write_text("policy: " + "[" * 10_000 + "]" * 10_000 + "\n")
+    with pytest.raises(ConfigError, match="nested deeper than 64"):
+        load_config(path)
+
+
+def test_an_override_past_the_digit_bound_is_refused() -> None:
+    """A 5,001-digit UAV_* value is refused naming the variable (no int str-limit ValueError)."""
+    with pytest.raises(ConfigError, match="UAV_SEED.*at most 30 digits"):
+        load_config(None, env={"UAV_SEED": "1" * 5001})

@@ -98,3 +98,13 @@ def test_unusual_layout_falls_back_to_pyyaml() -> None:
     """An items block with comments and flow mappings still reads (through PyYAML)."""
     text = "items:\n  # first\n  - {command: 16, lat_deg: 1.5, lon_deg: 2, alt_m: 3}  # note\n"
     assert loads(text, Format.YAML, file="u.yaml").items[0].x == 1.5
+
+
+def test_fast_items_reader_leaves_long_integers_to_the_bounded_loader() -> None:
+    """A 401-digit command in our own layout is refused with its line, not an OverflowError."""
+    text = dumps(read_file(DATA / "sample.yaml"), Format.YAML)
+    lines = text.split("\n")
+    at = next(i for i, ln in enumerate(lines) if ln.startswith("  alt_m: "))
+    lines[at] = "  alt_m: " + "1" * 401
+    with pytest.raises(MissionFormatError, match=rf"f\.yaml:{at + 1}: .*at most 30 digits"):
+        yaml_mission.read("\n".join(lines), file="f.yaml")
