@@ -96,9 +96,13 @@ class Environment:
 
 def check_footprint(points: list[list[float]]) -> tuple[NDArray[np.float64] | None, str | None]:
     """A validated CCW convex footprint, or the reason it is not one."""
+    pairs = "must be a list of at least 3 [east_m, north_m] pairs"
+    if not isinstance(points, list) or len(points) < 3 or not all(
+        isinstance(p, list) and len(p) == 2
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in p) for p in points
+    ):
+        return None, pairs
     poly = np.asarray(points, dtype=np.float64)
-    if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
-        return None, "must be a list of at least 3 [east_m, north_m] pairs"
     if not np.all(np.isfinite(poly)):
         return None, "coordinates must be finite"
     if signed_area(poly) < 0:

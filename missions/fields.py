@@ -45,27 +45,25 @@ class Fields:
         value = self.raw(key, default)
         return Fields(value, file=self.file, path=self.where(key))
 
-    def number(self, key: str, default: object = _MISSING, *, min_value: float | None = None,
-               max_value: float | None = None, exclusive_min: bool = False) -> float:
+    def number(self, key: str, default: object = _MISSING, *, min_value: float, max_value: float,
+               exclusive_min: bool = False) -> float:
+        """A finite number within the field's physical range (both ends are required)."""
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
             raise self.error(key, "must be a finite number", _short(value))
-        if min_value is not None and (value < min_value or (exclusive_min and value == min_value)):
-            op = ">" if exclusive_min else ">="
-            raise self.error(key, f"must be {op} {min_value}", value)
-        if max_value is not None and value > max_value:
-            raise self.error(key, f"must be <= {max_value}", value)
+        too_low = value <= min_value if exclusive_min else value < min_value
+        if too_low or value > max_value:
+            raise self.error(key, _range_text(min_value, max_value, exclusive_min), value)
         return float(value)
 
-    def integer(self, key: str, default: object = _MISSING, *, min_value: int | None = None,
-                max_value: int | None = None) -> int:
+    def integer(self, key: str, default: object = _MISSING, *, min_value: int, max_value: int
+                ) -> int:
+        """An integer within the field's range (both ends are required)."""
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, "must be an integer", _short(value))
-        if min_value is not None and value < min_value:
-            raise self.error(key, f"must be >= {min_value}", value)
-        if max_value is not None and value > max_value:
-            raise self.error(key, f"must be <= {max_value}", value)
+        if not min_value <= value <= max_value:
+            raise self.error(key, _range_text(min_value, max_value, False), value)
         return value
 
     def string(self, key: str, default: object = _MISSING, *, choices: tuple[str, ...] | None = None
@@ -89,9 +87,15 @@ class Fields:
 
     def reject_unknown(self) -> None:
         """Refuse keys nobody read: a typo must not silently fall back to a default."""
-        unknown = sorted(set(self.data) - self._read)
+        unknown = sorted(set(self.data) - self._read, key=str)
         if unknown:
-            raise self.error(unknown[0], "is not a known field", self.data[unknown[0]])
+            raise self.error(str(unknown[0]), "is not a known field", _short(self.data[unknown[0]]))
+
+
+def _range_text(lo: float, hi: float, exclusive_min: bool) -> str:
+    if exclusive_min:
+        return f"must be > {lo:g} and <= {hi:g}"
+    return f"must be within {lo:g}..{hi:g}"
 
 
 def _short(value: object) -> object:

@@ -25,6 +25,40 @@ from missions.scenario import (
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
+# The physical bounds every number is checked against (docs/reliability.md lists them); the
+# shipped scenarios and environment sit well inside each.
+COORD_LIMIT_M = 50_000.0  # |east|, |north| of the area: the reach of the flat local ENU model
+OUTSIDE_AREA_M = 200.0  # how far outside the area a replan point or building corner may lie
+MAX_ALT_M = 500.0  # above the origin
+MAX_DWELL_S = 3600.0
+MAX_TIME_S = 86_400.0  # onsets, elapsed time, time limits: one day
+MAX_DISTANCE_M = 1_000_000.0  # distance limit: 1,000 km
+MAX_ENERGY_WH = 30_000.0  # more than the largest pack the schema admits (14S10P of 50 Ah cells)
+MAX_REWARD = 1000.0
+MAX_CUTOFF_M = 10_000.0
+MAX_KEEP_MINUS = 1000
+# Counts: the graph build grows as (sites + corners)^2 x obstacles; at these caps (100
+# waypoints, 40 octagonal buildings) one build takes 1.7 s of CPU, the shipped 53/18/4 0.16 s.
+MAX_WAYPOINTS = 100
+MAX_BUILDINGS = 40
+MAX_FOOTPRINT_VERTICES = 8
+# The performance model's envelope, per parameter (a multirotor's: kg, W, m/s, m^2).
+PERFORMANCE_BOUNDS: dict[str, tuple[float, float]] = {
+    "mass_kg": (0.05, 50.0),
+    "blade_profile_power_w": (0.0, 10_000.0),
+    "induced_power_w": (0.0, 10_000.0),
+    "tip_speed_m_s": (10.0, 400.0),
+    "hover_induced_velocity_m_s": (0.1, 50.0),
+    "parasite_coefficient_w_s3_m3": (0.0, 10.0),
+    "climb_efficiency": (0.01, 1.0),
+    "avionics_power_w": (0.0, 1000.0),
+    "cruise_speed_m_s": (0.1, 40.0),
+    "max_speed_m_s": (0.1, 50.0),
+    "climb_speed_m_s": (0.1, 20.0),
+    "descent_speed_m_s": (0.1, 20.0),
+    "drag_area_m2": (0.001, 10.0),
+}
+
 
 def read_yaml(path: Path) -> object:
     """A scenario or environment document, read within missions.bounded's bounds."""
@@ -45,22 +79,30 @@ def read_yaml(path: Path) -> object:
 def _site(f: Fields, default_alt_m: float) -> Site:
     site = Site(
         id=f.string("id"),
-        east_m=f.number("east_m"),
-        north_m=f.number("north_m"),
-        alt_m=f.number("alt_m", default_alt_m, min_value=0.0, max_value=500.0),
-        dwell_s=(f.number("dwell_s", min_value=0.0, max_value=3600.0) if f.has("dwell_s")
+        east_m=f.number("east_m", min_value=-COORD_LIMIT_M, max_value=COORD_LIMIT_M),
+        north_m=f.number("north_m", min_value=-COORD_LIMIT_M, max_value=COORD_LIMIT_M),
+        alt_m=f.number("alt_m", default_alt_m, min_value=0.0, max_value=MAX_ALT_M),
+        dwell_s=(f.number("dwell_s", min_value=0.0, max_value=MAX_DWELL_S) if f.has("dwell_s")
                  else None),
     )
     f.reject_unknown()
     return site
 
 
-def _building(f: Fields) -> Building:
+def _building(f: Fields, area: tuple[float, float, float, float]) -> Building:
     bid = f.string("id")
     height = f.number("height_m", min_value=0.0, exclusive_min=True, max_value=1000.0)
-    poly, problem = check_footprint(f.raw("footprint_enu_m"))
+    corners = f.raw("footprint_enu_m")
+    if isinstance(corners, list) and len(corners) > MAX_FOOTPRINT_VERTICES:
+        raise f.error("footprint_enu_m", f"may have at most {MAX_FOOTPRINT_VERTICES} corners",
+                      len(corners))
+    poly, problem = check_footprint(corners)
     if poly is None:
-        raise f.error("footprint_enu_m", problem or "invalid", f.raw("footprint_enu_m"))
+        raise f.error("footprint_enu_m", problem or "invalid", _short(corners))
+    far = _outside_area(area, poly)
+    if far is not None:
+        raise f.error("footprint_enu_m", f"has a corner more than {OUTSIDE_AREA_M:g} m outside "
+                      "the area", far)
     f.reject_unknown()
     return Building(id=bid, height_m=height, footprint_enu_m=poly)
 
@@ -79,16 +121,18 @@ def load_environment(path: Path) -> Environment:
     )
     o.reject_unknown()
     a = f.sub("area")
-    area = (a.number("east_min_m"), a.number("east_max_m"),
-            a.number("north_min_m"), a.number("north_max_m"))
+    area = tuple(a.number(k, min_value=-COORD_LIMIT_M, max_value=COORD_LIMIT_M)
+                 for k in ("east_min_m", "east_max_m", "north_min_m", "north_max_m"))
     a.reject_unknown()
     if area[1] <= area[0] or area[3] <= area[2]:
         raise f.error("area", "max must exceed min", list(area))
-    cruise_alt = f.number("cruise_alt_m", min_value=1.0, max_value=500.0)
+    cruise_alt = f.number("cruise_alt_m", min_value=1.0, max_value=MAX_ALT_M)
     margin = f.number("obstacle_margin_m", min_value=0.0, max_value=100.0)
     clearance = f.number("vertical_clearance_m", 5.0, min_value=0.0, max_value=100.0)
     base = _site(f.sub("base"), 0.0)
-    buildings = f.each("buildings", _building)
+    _at_most(f, "buildings", MAX_BUILDINGS)
+    buildings = f.each("buildings", lambda b: _building(b, area))  # type: ignore[arg-type]
+    _at_most(f, "waypoints", MAX_WAYPOINTS)
     waypoints = f.each("waypoints", lambda s: _site(s, cruise_alt))
     if not waypoints:
         raise f.error("waypoints", "must list at least one waypoint")
@@ -108,10 +152,12 @@ def load_environment(path: Path) -> Environment:
     known = set(w.id for w in waypoints)
     trajectories: dict[str, tuple[str, ...]] = {}
     for tname in list(t.data):
+        if not isinstance(tname, str) or not tname:
+            raise t.error(str(tname), "a trajectory name must be a non-empty string", tname)
         seq = t.items(tname)
         for k, wp in enumerate(seq):
-            if wp not in known:
-                raise t.error(f"{tname}[{k}]", "is not a waypoint id", wp)
+            if not isinstance(wp, str) or wp not in known:
+                raise t.error(f"{tname}[{k}]", "is not a waypoint id", _short(wp))
         if len(set(seq)) != len(seq):
             raise t.error(tname, "repeats a waypoint", seq)
         if not seq:
@@ -119,7 +165,8 @@ def load_environment(path: Path) -> Environment:
         trajectories[tname] = tuple(seq)
     f.reject_unknown()
     env = Environment(
-        name=name, source=str(path), origin=origin, area_enu_m=area, cruise_alt_m=cruise_alt,
+        name=name, source=str(path), origin=origin, area_enu_m=area,  # type: ignore[arg-type]
+        cruise_alt_m=cruise_alt,
         obstacle_margin_m=margin, vertical_clearance_m=clearance, base=base,
         buildings=tuple(buildings), waypoints=tuple(waypoints), trajectories=trajectories,
     )
@@ -158,7 +205,8 @@ def _performance(f: Fields, key: str, base: PerformanceParams) -> PerformancePar
     for name in list(sub.data):
         if name not in PerformanceParams.__dataclass_fields__ or name == "name":
             raise sub.error(name, "is not a performance parameter", sub.data[name])
-        changes[name] = sub.number(name)
+        lo, hi = PERFORMANCE_BOUNDS[name]
+        changes[name] = sub.number(name, min_value=lo, max_value=hi)
     try:
         return replace(base, **changes)
     except ValueError as exc:
@@ -167,7 +215,7 @@ def _performance(f: Fields, key: str, base: PerformanceParams) -> PerformancePar
 
 def _fault(f: Fields) -> Fault:
     ftype = FaultType(f.string("type", choices=tuple(t.value for t in FaultType)))
-    onset = f.number("onset_s", min_value=0.0)
+    onset = f.number("onset_s", min_value=0.0, max_value=MAX_TIME_S)
     if ftype is FaultType.CELL_LOSS:
         magnitude = float(f.integer("magnitude", 1, min_value=1, max_value=2))
         arrangement = f.string("arrangement", "series", choices=("series", "parallel"))
@@ -186,9 +234,9 @@ def _fault(f: Fields) -> Fault:
 
 
 def _limits(f: Fields) -> Resources:
-    limits = Resources(distance_m=f.number("distance_m", min_value=0.0),
-                       time_s=f.number("time_s", min_value=0.0),
-                       energy_wh=f.number("energy_wh", min_value=0.0))
+    limits = Resources(distance_m=f.number("distance_m", min_value=0.0, max_value=MAX_DISTANCE_M),
+                       time_s=f.number("time_s", min_value=0.0, max_value=MAX_TIME_S),
+                       energy_wh=f.number("energy_wh", min_value=0.0, max_value=MAX_ENERGY_WH))
     f.reject_unknown()
     return limits
 
@@ -235,14 +283,16 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 
     r = f.sub("replanning", {})
     keep = r.raw("keep_originals_minus", 1)
-    if keep is not None and (isinstance(keep, bool) or not isinstance(keep, int) or keep < 0):
-        raise r.error("keep_originals_minus", "must be a non-negative integer or null", keep)
+    if keep is not None and (isinstance(keep, bool) or not isinstance(keep, int)
+                             or not 0 <= keep <= MAX_KEEP_MINUS):
+        raise r.error("keep_originals_minus", f"must be an integer within 0..{MAX_KEEP_MINUS} or null",
+                      _short(keep))
     settings = ReplanSettings(
-        reward_original=r.number("reward_original", 5.0, min_value=0.0),
-        reward_alternate=r.number("reward_alternate", 1.0, min_value=0.0),
-        cutoff_m=r.number("cutoff_m", 60.0, min_value=0.0),
+        reward_original=r.number("reward_original", 5.0, min_value=0.0, max_value=MAX_REWARD),
+        reward_alternate=r.number("reward_alternate", 1.0, min_value=0.0, max_value=MAX_REWARD),
+        cutoff_m=r.number("cutoff_m", 60.0, min_value=0.0, max_value=MAX_CUTOFF_M),
         keep_originals_minus=keep,
-        dwell_s=r.number("dwell_s", 90.0, min_value=0.0, max_value=3600.0),
+        dwell_s=r.number("dwell_s", 90.0, min_value=0.0, max_value=MAX_DWELL_S),
         agent_margin_frac=r.number("agent_margin_frac", 0.05, min_value=0.0, max_value=0.5),
         gcs_margin_frac=r.number("gcs_margin_frac", 0.08, min_value=0.0, max_value=0.5),
         round_trip_s=r.number("round_trip_s", 2.0, min_value=0.0, max_value=60.0),
@@ -258,10 +308,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if f.raw("replan_point", None) is not None:
         p = f.sub("replan_point")
         point = ReplanPoint(
-            east_m=p.number("east_m"), north_m=p.number("north_m"),
-            alt_m=p.number("alt_m", env.cruise_alt_m, min_value=0.0),
+            east_m=_near_area(p, "east_m", env.area_enu_m[:2]),
+            north_m=_near_area(p, "north_m", env.area_enu_m[2:]),
+            alt_m=p.number("alt_m", env.cruise_alt_m, min_value=0.0, max_value=MAX_ALT_M),
             next_index=p.integer("next_index", min_value=0, max_value=len(ids)),
-            elapsed_s=p.number("elapsed_s", 0.0, min_value=0.0),
+            elapsed_s=p.number("elapsed_s", 0.0, min_value=0.0, max_value=MAX_TIME_S),
             limits=_limits(p.sub("limits")),
         )
         p.reject_unknown()
@@ -275,6 +326,37 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                     vehicle=vehicle, trajectory_name=traj_name, waypoint_ids=ids,
                     direction=direction, wind=wind, fault=fault, replanning=settings,
                     replan_point=point)
+
+
+def _near_area(f: Fields, key: str, span: tuple[float, float]) -> float:
+    """A coordinate at most OUTSIDE_AREA_M outside the area's span along its axis."""
+    lo, hi = span[0] - OUTSIDE_AREA_M, span[1] + OUTSIDE_AREA_M
+    value = f.number(key, min_value=-COORD_LIMIT_M - OUTSIDE_AREA_M,
+                     max_value=COORD_LIMIT_M + OUTSIDE_AREA_M)
+    if not lo <= value <= hi:
+        raise f.error(key, f"lies more than {OUTSIDE_AREA_M:g} m outside the area "
+                      f"(within {lo:g}..{hi:g} m)", value)
+    return value
+
+
+def _at_most(f: Fields, key: str, most: int) -> None:
+    value = f.data.get(key)
+    if isinstance(value, list) and len(value) > most:
+        raise f.error(key, f"may list at most {most}", len(value))
+
+
+def _outside_area(area: tuple[float, float, float, float], points: np.ndarray) -> list[float] | None:
+    """The first point more than OUTSIDE_AREA_M outside the area, or None."""
+    e0, e1, n0, n1 = area
+    m = OUTSIDE_AREA_M
+    far = ((points[:, 0] < e0 - m) | (points[:, 0] > e1 + m)
+           | (points[:, 1] < n0 - m) | (points[:, 1] > n1 + m))
+    return None if not far.any() else [float(v) for v in points[int(np.flatnonzero(far)[0])]]
+
+
+def _short(value: object) -> object:
+    text = repr(value)
+    return value if len(text) <= 60 else text[:57] + "..."
 
 
 def _is_ccw(env: Environment, ids: tuple[str, ...]) -> bool:

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from missions.environment import Environment
+from missions.errors import MissionsError
 from missions.geometry import point_segment_distance
 from missions.graph import LegResources, Paths, build_paths, leg_resources
 from missions.performance import FlightCondition, PerformanceParams, dwell_resources
@@ -16,6 +17,7 @@ from missions.scenario import Scenario
 
 MAX_SPACING_M = 40.0
 MIN_SPACING_M = 5.0
+MAX_PATH_POINTS = 1_000_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -116,7 +118,15 @@ def route_polyline(nodes: NodeSet, route_ids: list[str]) -> NDArray[np.float64]:
 
 
 def resample_path(points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Path points at most 40 m apart along straights; bends kept unless closer than 5 m."""
+    """Path points at most 40 m apart along straights; bends kept unless closer than 5 m.
+
+    Refuses (MissionsError) a path that would need more than MAX_PATH_POINTS: the loader's
+    bounds keep real paths far below it, and a path of 1e12 m must not be resampled point by point.
+    """
+    total_m = float(np.sum(np.linalg.norm(np.diff(points[:, :2], axis=0), axis=1)))
+    if not np.isfinite(total_m) or total_m / MAX_SPACING_M > MAX_PATH_POINTS:
+        raise MissionsError(f"a path of {total_m:.6g} m would need more than {MAX_PATH_POINTS} "
+                            f"points {MAX_SPACING_M:g} m apart")
     out = [points[0]]
     for p in points[1:]:
         seg = p - out[-1]

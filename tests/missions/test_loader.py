@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -69,7 +70,21 @@ BAD_SCENARIOS = [
     ({"replanning.cutof_m": 20}, "replanning.cutof_m"),
     ({"replan_point.limits.energy_wh": ...}, "replan_point.limits.energy_wh"),
     ({"replan_point.east_m": 200.0, "replan_point.north_m": 165.0}, "replan_point.east_m"),
-    ({"vehicle.planner.cruise_speed_m_s": 0.0}, "vehicle.planner"),
+    ({"vehicle.planner.cruise_speed_m_s": 0.0}, "vehicle.planner.cruise_speed_m_s"),
+    ({"vehicle.planner.cruise_speed_m_s": 14.0}, "vehicle.planner"),  # above max_speed_m_s
+    ({"vehicle.planner.cruise_speed_m_s": -1e308}, "vehicle.planner.cruise_speed_m_s"),
+    ({"vehicle.battery.cell_capacity_ah": 1e308}, "vehicle.battery.cell_capacity_ah"),
+    ({"fault.onset_s": 1e9}, "fault.onset_s"),
+    ({"replanning.reward_original": 1e308}, "replanning.reward_original"),
+    ({"replanning.cutoff_m": 1e12}, "replanning.cutoff_m"),
+    ({"replanning.keep_originals_minus": 10**20}, "replanning.keep_originals_minus"),
+    ({"replan_point.alt_m": 1e308}, "replan_point.alt_m"),
+    ({"replan_point.elapsed_s": 1e300}, "replan_point.elapsed_s"),
+    ({"replan_point.east_m": 1e12}, "replan_point.east_m"),
+    ({"replan_point.north_m": -201.0}, "replan_point.north_m"),
+    ({"replan_point.limits.distance_m": 1e308}, "replan_point.limits.distance_m"),
+    ({"replan_point.limits.time_s": 1e9}, "replan_point.limits.time_s"),
+    ({"replan_point.limits.energy_wh": 1e308}, "replan_point.limits.energy_wh"),
     ({"environment": "nowhere.yaml"}, "environment"),
 ]
 
@@ -104,6 +119,18 @@ BAD_ENVS = [
     (lambda d: d["trajectories"].update(loop_a=["W01", "W99"]), "trajectories.loop_a[1]"),
     (lambda d: d["origin"].update(lat_deg=123.0), "origin.lat_deg"),
     (lambda d: d.pop("base"), "base"),
+    (lambda d: d["area"].update(east_max_m=1e12), "area.east_max_m"),
+    (lambda d: d["waypoints"][0].update(alt_m=1e308), "waypoints[0].alt_m"),
+    (lambda d: d["waypoints"][0].update(dwell_s=-1.0), "waypoints[0].dwell_s"),
+    (lambda d: d["buildings"][0].update(footprint_enu_m=[[1e12, 0], [1e12 + 5, 0], [1e12, 5]]),
+     "buildings[0].footprint_enu_m"),
+    (lambda d: d["buildings"][0].update(footprint_enu_m=[[0, 0], [5, "x"], [0, 5]]),
+     "buildings[0].footprint_enu_m"),
+    (lambda d: d.update(waypoints=d["waypoints"] * 2), "waypoints"),
+    (lambda d: d.update(buildings=d["buildings"] * 3), "buildings"),
+    (lambda d: d["buildings"][0].update(footprint_enu_m=[[30 + 5 * math.cos(k / 1.6), 30 + 5 * math.sin(k / 1.6)] for k in range(10)]),
+     "buildings[0].footprint_enu_m"),
+    (lambda d: d["trajectories"].update(loop_a=[["W01"]]), "trajectories.loop_a[0]"),
 ]
 
 

@@ -34,3 +34,11 @@ def test_projection_orders_points_along_t() -> None:
     pts = np.array([[50, 5, 0], [95, 60, 0], [10, -3, 0.0]])
     assert np.argsort(t.arc_position_m(pts)).tolist() == [2, 0, 1]
     assert t.distance_m(pts) == pytest.approx([5.0, 5.0, 3.0])
+
+
+def test_resampling_a_path_too_long_to_sample_is_refused() -> None:
+    """A 1e12 m leg is refused at once instead of built 40 m at a time (2.5e10 points)."""
+    from missions.errors import MissionsError
+
+    with pytest.raises(MissionsError, match="more than 1000000 points"):
+        resample_path(np.array([[0.0, 0.0, 30.0], [1e12, 0.0, 30.0]]))
