@@ -53,10 +53,14 @@ def _parser() -> argparse.ArgumentParser:
                       help="autopilot flavour (default: from the input, else px4)")
     conv.add_argument("--lossy", action="store_true",
                       help="allow dropping a geofence and rally points the output cannot carry")
+    conv.add_argument("--allow-empty", action="store_true",
+                      help="accept a mission with no items (refused by default)")
     val = sub.add_parser("validate", help="check a mission file (or a scenario)")
     val.add_argument("file")
     val.add_argument("--from", dest="src_format", choices=fmts)
     val.add_argument("--flavour", choices=[f.value for f in Flavour])
+    val.add_argument("--allow-empty", action="store_true",
+                     help="accept a mission with no items (a problem by default)")
     show = sub.add_parser("show", help="list a mission's items, distance, time and energy (or a scenario)")
     show.add_argument("file")
     show.add_argument("--from", dest="src_format", choices=fmts)
@@ -92,7 +96,8 @@ def _fail(err: Console, message: str) -> None:
 
 def _convert(args: argparse.Namespace, out: Console) -> int:
     doc = convert_file(args.input, args.output, src_format=args.src_format, dst_format=args.dst_format,
-                       origin=args.origin, flavour=args.flavour, lossy=args.lossy)
+                       origin=args.origin, flavour=args.flavour, lossy=args.lossy,
+                       allow_empty=args.allow_empty)
     target = args.dst_format or guess_format(args.output).value
     out.print(f"wrote {args.output} ({len(doc.items)} items, {target}, {doc.flavour.value})",
               markup=False, soft_wrap=True)
@@ -129,7 +134,7 @@ def _validate(args: argparse.Namespace, out: Console) -> int:
         lines = list(found)
     else:
         doc = read_file(args.file, args.src_format, args.flavour)
-        lines = [str(p) for p in problems(doc, file=args.file)]
+        lines = [str(p) for p in problems(doc, file=args.file, allow_empty=args.allow_empty)]
         if not lines:
             out.print(f"{args.file}: valid ({len(doc.items)} items)", markup=False, soft_wrap=True)
     for line in lines:

@@ -16,9 +16,11 @@ import numpy as np
 
 from missions.commands import MavCmd, MavFrame
 from missions.environment import Environment
-from missions.formats import read_file
+from missions.errors import MissionFormatError
+from missions.formats import PlanDocument, problems, read_file
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour, ItemRow, mission_to_rows, row_to_item
+from missions.loader import OUTSIDE_AREA_M
 from missions.performance import dwell_resources, segment_resources
 from missions.plan_items import PlannedItems, home_of, plan_to_mission
 from missions.scenario import Scenario
@@ -63,9 +65,17 @@ def row_position_enu_m(row: ItemRow, env: Environment) -> np.ndarray | None:
 
 
 def mission_from_file(path: Path | str, env: Environment) -> PlannedItems:
-    """A mission file's items; each NAV_WAYPOINT on an environment waypoint is that waypoint."""
+    """A mission file's items; each NAV_WAYPOINT on an environment waypoint is that waypoint.
+
+    The file's problems (missions.formats.check) are refused, and so is an item more than
+    OUTSIDE_AREA_M outside the environment's area: budgets are costed in that environment.
+    """
     doc = read_file(path)
+    found = problems(doc, file=str(path))
+    if found:
+        raise found[0]
     rows = mission_to_rows(doc.mission, Flavour.PX4)
+    _refuse_far_rows(rows, env, file=str(path), doc=doc)
     owners: list[str | None] = []
     for row in rows:
         pos = row_position_enu_m(row, env) if row.command == MavCmd.NAV_WAYPOINT else None
@@ -80,6 +90,20 @@ def mission_from_file(path: Path | str, env: Environment) -> PlannedItems:
     mission = doc.mission if doc.mission.home is not None else dataclasses.replace(
         doc.mission, home=home_of(env))
     return PlannedItems(mission=mission, waypoint_of_item=tuple(owners))
+
+
+def _refuse_far_rows(rows: list[ItemRow], env: Environment, *, file: str, doc: PlanDocument
+                     ) -> None:
+    e0, e1, n0, n1 = env.area_enu_m
+    m = OUTSIDE_AREA_M
+    for k, row in enumerate(rows):
+        pos = row_position_enu_m(row, env)
+        if pos is not None and not (e0 - m <= pos[0] <= e1 + m and n0 - m <= pos[1] <= n1 + m):
+            raise MissionFormatError(
+                file=file, line=doc.line_of(k), field=f"items[{k}]",
+                problem=f"lies more than {m:g} m outside the environment's area "
+                        f"(east {e0:g}..{e1:g} m, north {n0:g}..{n1:g} m)",
+                value=[round(float(pos[0]), 1), round(float(pos[1]), 1)])
 
 
 def leg_budgets(rows: tuple[ItemRow, ...] | list[ItemRow], scenario: Scenario

@@ -71,15 +71,17 @@ def read_file(path: Path | str, fmt: Format | str | None = None,
 
 
 def prepare(doc: PlanDocument, target: Format | str, *, file: str, origin: GeoPoint | None = None,
-            flavour: Flavour | str | None = None, lossy: bool = False) -> PlanDocument:
+            flavour: Flavour | str | None = None, lossy: bool = False,
+            allow_empty: bool = False) -> PlanDocument:
     """The document as it will be written to ``target``, or MissionFormatError saying why not.
 
     ``origin`` supplies a home only when the document has none. ``lossy`` allows dropping a
     geofence and rally points that the target cannot carry; complex items are always refused,
-    because dropping them would silently shorten the mission.
+    because dropping them would silently shorten the mission. An empty mission is refused
+    unless ``allow_empty``.
     """
     target = Format(target)
-    found = problems(doc, file=file)
+    found = problems(doc, file=file, allow_empty=allow_empty)
     if found:
         raise found[0]
     changes: dict[str, object] = {}
@@ -113,12 +115,14 @@ def prepare(doc: PlanDocument, target: Format | str, *, file: str, origin: GeoPo
 
 def convert_file(src: Path | str, dst: Path | str, *, src_format: Format | str | None = None,
                  dst_format: Format | str | None = None, origin: GeoPoint | None = None,
-                 flavour: Flavour | str | None = None, lossy: bool = False) -> PlanDocument:
+                 flavour: Flavour | str | None = None, lossy: bool = False,
+                 allow_empty: bool = False) -> PlanDocument:
     """Read, check, and atomically write; on any refusal ``dst`` is left as it was."""
     src, dst = Path(src), Path(dst)
     target = Format(dst_format) if dst_format else guess_format(dst)
     doc = read_file(src, src_format, flavour)
-    ready = prepare(doc, target, file=str(src), origin=origin, flavour=flavour, lossy=lossy)
+    ready = prepare(doc, target, file=str(src), origin=origin, flavour=flavour, lossy=lossy,
+                    allow_empty=allow_empty)
     write_text_atomic(dst, dumps(ready, target))
     return ready
 

@@ -136,3 +136,35 @@ def test_formats_listed_in_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["convert", "--help"]) == 0
     out = capsys.readouterr().out
     assert all(f.value in out for f in Format)
+
+
+@pytest.fixture
+def empty(tmp_path: Path) -> Path:
+    path = tmp_path / "polygon.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [
+            [[8.5, 47.3], [8.6, 47.3], [8.6, 47.4], [8.5, 47.3]]]}}]}))
+    return path
+
+
+def test_validate_refuses_an_empty_mission(empty: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A GeoJSON of only a Polygon is not 'valid (0 items)': exit 1 naming --allow-empty."""
+    assert main(["validate", str(empty)]) == 1
+    assert "--allow-empty" in capsys.readouterr().out
+
+
+def test_validate_allow_empty_accepts_it(empty: Path) -> None:
+    assert main(["validate", str(empty), "--allow-empty"]) == 0
+
+
+def test_convert_refuses_an_empty_mission(empty: Path) -> None:
+    """No empty .plan is written from it (exit 2, nothing at the output)."""
+    out = empty.with_suffix(".plan")
+    assert main(["convert", str(empty), str(out), "--origin", "47.1,8.2,410"]) == 2
+    assert not out.exists()
+
+
+def test_convert_allow_empty_writes_it(empty: Path) -> None:
+    out = empty.with_suffix(".plan")
+    assert main(["convert", str(empty), str(out), "--origin", "47.1,8.2,410", "--allow-empty"]) == 0
+    assert json.loads(out.read_text())["mission"]["items"] == []

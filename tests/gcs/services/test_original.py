@@ -49,3 +49,37 @@ def test_a_mission_file_maps_its_items_to_waypoints(default_scenario: Scenario,
     path.write_text(dumps(PlanDocument(mission=planned.mission), Format.PLAN), encoding="utf-8")
     back = mission_from_file(path, default_scenario.environment)
     assert back.waypoint_of_item == planned.waypoint_of_item
+
+
+def test_a_mission_file_far_outside_the_area_is_refused(default_scenario: Scenario,
+                                                        tmp_path: Path) -> None:
+    """An item 1 km beyond the environment's area cannot be costed there: refused naming it."""
+    import dataclasses
+
+    from missions.errors import MissionFormatError
+
+    planned = original_mission(default_scenario)
+    items = list(planned.mission.items)
+    items[1] = dataclasses.replace(items[1], x=items[1].x + 0.01)  # ~1.1 km north
+    path = tmp_path / "far.plan"
+    mission = dataclasses.replace(planned.mission, items=tuple(items))
+    path.write_text(dumps(PlanDocument(mission=mission), Format.PLAN), encoding="utf-8")
+    with pytest.raises(MissionFormatError, match=r"items\[1\]: lies more than 200 m outside"):
+        mission_from_file(path, default_scenario.environment)
+
+
+def test_a_mission_file_with_problems_is_refused(default_scenario: Scenario,
+                                                 tmp_path: Path) -> None:
+    """An altitude of 1e308 m is the file's problem, refused before any row is built."""
+    import dataclasses
+
+    from missions.errors import MissionFormatError
+
+    planned = original_mission(default_scenario)
+    items = list(planned.mission.items)
+    items[1] = dataclasses.replace(items[1], z=1e308)
+    path = tmp_path / "high.plan"
+    mission = dataclasses.replace(planned.mission, items=tuple(items))
+    path.write_text(dumps(PlanDocument(mission=mission), Format.PLAN), encoding="utf-8")
+    with pytest.raises(MissionFormatError, match="altitude must be within"):
+        mission_from_file(path, default_scenario.environment)

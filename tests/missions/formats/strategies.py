@@ -15,15 +15,18 @@ lat = st.floats(-89.9, 89.9, allow_nan=False)
 lon = st.floats(-179.9, 179.9, allow_nan=False)
 alt = st.floats(-100.0, 5000.0, allow_nan=False)
 param = st.one_of(st.just(math.nan), st.floats(-1e6, 1e6, allow_nan=False), st.integers(-5, 100).map(float))
+hold = st.one_of(st.just(math.nan), st.floats(0.0, 3600.0), st.integers(0, 100).map(float))
 
 
 @st.composite
 def positional_item(draw: st.DrawFn) -> MissionItem:
+    command = draw(st.sampled_from([MavCmd.NAV_WAYPOINT, MavCmd.NAV_TAKEOFF, MavCmd.NAV_LAND,
+                                    MavCmd.NAV_LOITER_TIME]))
+    holds = command in (MavCmd.NAV_WAYPOINT, MavCmd.NAV_LOITER_TIME)  # param1 is a hold time
     return MissionItem(
-        command=draw(st.sampled_from([MavCmd.NAV_WAYPOINT, MavCmd.NAV_TAKEOFF, MavCmd.NAV_LAND,
-                                      MavCmd.NAV_LOITER_TIME])),
+        command=command,
         frame=draw(st.sampled_from([MavFrame.GLOBAL_RELATIVE_ALT, MavFrame.GLOBAL, MavFrame.GLOBAL_TERRAIN_ALT])),
-        param1=draw(param), param2=draw(param), param3=draw(param), param4=draw(param),
+        param1=draw(hold if holds else param), param2=draw(param), param3=draw(param), param4=draw(param),
         x=draw(lat), y=draw(lon), z=draw(alt), autocontinue=draw(st.booleans()),
     )
 
