@@ -5,6 +5,8 @@ the simulator, which ``onboard`` may not import) and is loaded from that package
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
 then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs`` and
 ``--gcs-system-id``/``--gcs-component-id`` (the one GCS whose replan messages it trusts).
+``onboard run --check`` builds all of that (and reads the signing key) and exits without
+opening a link: 0 when the settings are usable, 2 when not.
 Exit codes: 0 stopped (SIGTERM/Ctrl-C included); 2 bad arguments or configuration, the message
 naming the field and value; 4 no vehicle (heartbeat, clock and home) within ``--wait``.
 """
@@ -66,6 +68,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--signing-key-file", metavar="FILE",
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
                           "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+    run.add_argument("--check", action="store_true",
+                     help="check the settings (config, scenario, signing key, link URLs) and "
+                          "exit, 0 if usable and 2 if not, without opening a link")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
     run.add_argument("-v", "--verbose", action="store_true")
     bench = sub.add_parser("bench", help="fly the simulator in process through each fault and "
@@ -195,6 +200,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ConfigError, MissionsError, ValueError, OSError) as exc:
         print(f"onboard: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if args.check:
+        print(f"onboard: settings ok: connect={config.link.connect} gcs={config.link.gcs or '-'} "
+              f"period_s={config.period_s:g} pack={config.battery.series_cells}S"
+              f"{config.battery.parallel_cells}P signing={'on' if key is not None else 'off'}")
+        return EXIT_OK
     live = sys.stderr.isatty() and not args.plain
     console = None
     if live:

@@ -30,6 +30,30 @@ from onboard.policy import PolicyConfig
 
 ENV_PREFIX = "UAV_"
 
+# The physical range of every number a config file or UAV_* variable may set, by dotted name.
+# Programmatic callers (tests, benchmarks) may go beyond them, e.g. to switch a limit off.
+FILE_BOUNDS: dict[str, tuple[float, float]] = {
+    "period_s": (0.1, 3600.0),
+    "seed": (0, 2**63 - 1),
+    "link.system_id": (1, 255),
+    "link.component_id": (1, 255),
+    "link.gcs_system_id": (1, 255),
+    "link.gcs_component_id": (1, 255),
+    "battery.series_cells": (1, 14),
+    "battery.parallel_cells": (1, 10),
+    "battery.cell_capacity_ah": (0.1, 50.0),
+    "battery.cell_cutoff_v": (2.0, 4.0),
+    "battery.voltage_noise_v": (1e-4, 1.0),
+    "battery.current_noise_a": (1e-3, 50.0),
+    "policy.margin_frac": (0.0, 0.5),
+    "policy.hysteresis_frac": (0.0, 0.5),
+    "policy.max_replans": (0, 20),
+    "policy.plan_timeout_s": (0.1, 3600.0),
+    "policy.min_replan_interval_s": (0.0, 3600.0),
+    "policy.home_margin_frac": (0.0, 1.0),
+    "policy.resume_seq": (0, 65535),
+}
+
 
 class ConfigError(ValueError):
     """A bad configuration value, naming where it came from."""
@@ -159,10 +183,22 @@ def _coerce(value: Any, default: Any, where: str) -> Any:
             return value
     elif isinstance(default, int):
         if isinstance(value, int) and not isinstance(value, bool):
-            return value
+            return _in_range(value, where)
     elif isinstance(default, float):
         if isinstance(value, int | float) and not isinstance(value, bool):
-            return float(value)
+            return _in_range(float(value), where)
     elif isinstance(default, str):
         return str(value)
-    raise ConfigError(f"{where}: expected {type(default).__name__}, got {value!r}")
+    raise ConfigError(f"{where}: expected {type(default).__name__}, got {_short(value)!r}")
+
+
+def _in_range(value: float, where: str) -> Any:
+    lo, hi = FILE_BOUNDS[where]
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise ConfigError(f"{where}: must be within {lo:g}..{hi:g}, got {value!r}")
+    return value
+
+
+def _short(value: object) -> object:
+    text = repr(value)
+    return value if len(text) <= 60 else text[:57] + "..."

@@ -157,3 +157,18 @@ def test_the_service_holds_and_returns_against_the_simulator() -> None:
     assert "event=decision action=hold_and_request_replan" in text
     assert "event=replan_request_sent" in text and "event=decision action=rtl" in text
     assert agent.returncode == 0
+
+
+def test_check_accepts_good_settings_without_opening_a_link(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """--check exits 0 and says what it would run with (no link is opened)."""
+    assert main(["run", "--check", "--scenario", "default", "--connect", "udpin:127.0.0.1:1"]) == 0
+    assert "settings ok" in capsys.readouterr().out
+
+
+def test_check_refuses_a_bad_config_with_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                            ) -> None:
+    path = tmp_path / "agent.yaml"
+    path.write_text("policy: {plan_timeout_s: -1}\n")
+    assert main(["run", "--check", "--config", str(path)]) == 2
+    assert "policy.plan_timeout_s" in capsys.readouterr().err

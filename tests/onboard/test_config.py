@@ -76,3 +76,45 @@ def test_an_override_past_the_digit_bound_is_refused() -> None:
     """A 5,001-digit UAV_* value is refused naming the variable (no int str-limit ValueError)."""
     with pytest.raises(ConfigError, match="UAV_SEED.*at most 30 digits"):
         load_config(None, env={"UAV_SEED": "1" * 5001})
+
+
+def _numeric_settings(cls: type, prefix: str = "") -> list[str]:
+    import dataclasses
+
+    out: list[str] = []
+    for f in dataclasses.fields(cls):
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        if dataclasses.is_dataclass(default):
+            out += _numeric_settings(type(default), f"{prefix}{f.name}.")
+        elif isinstance(default, int | float) and not isinstance(default, bool):
+            out.append(f"{prefix}{f.name}")
+    return out
+
+
+def test_every_numeric_setting_has_a_file_range() -> None:
+    """No number a file can set escapes a range check."""
+    from onboard.config import FILE_BOUNDS
+
+    assert sorted(_numeric_settings(AgentConfig)) == sorted(FILE_BOUNDS)
+
+
+def test_the_defaults_are_inside_the_file_ranges(tmp_path: Path) -> None:
+    """Writing every default to a file reads back the defaults."""
+    import dataclasses
+
+    import yaml
+
+    path = tmp_path / "agent.yaml"
+    path.write_text(yaml.safe_dump(dataclasses.asdict(AgentConfig())))
+    assert load_config(path) == AgentConfig()
+
+
+@pytest.mark.parametrize("text", ["period_s: 1.0e+308\n", "seed: -1\n",
+                                  "policy: {plan_timeout_s: 1.0e+300}\n",
+                                  "battery: {cell_capacity_ah: 1.0e+308}\n",
+                                  "policy: {max_replans: 100000000000}\n"])
+def test_a_setting_outside_its_range_is_refused_naming_it(tmp_path: Path, text: str) -> None:
+    path = tmp_path / "agent.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match="must be within"):
+        load_config(path)
