@@ -85,6 +85,7 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 REGISTRARS: list[Callable[[argparse._SubParsersAction], None]] = [_add_plan]
+BUILTIN_COMMANDS = frozenset({"plan"})  # registered by REGISTRARS, here
 
 
 def _optional_registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
@@ -104,17 +105,20 @@ def _optional_registrars() -> list[Callable[[argparse._SubParsersAction], None]]
     return found
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; for a built-in command (``gcs plan``) the other subcommands' modules, whose
+    imports (the daemon, the MAVLink dialect, dask) cost seconds, are not loaded."""
     parser = _Parser(prog="gcs", description="uav-replan ground station: plan, serve, benchmark")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for register in REGISTRARS + _optional_registrars():
+    builtin = bool(argv) and argv[0] in BUILTIN_COMMANDS  # type: ignore[index]
+    for register in REGISTRARS + ([] if builtin else _optional_registrars()):
         register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(sys.argv[1:] if argv is None else argv).parse_args(argv)
         return int(args.handler(args))
     except ArgumentError as exc:
         print(str(exc), file=sys.stderr)
