@@ -252,6 +252,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     env_path = (path.parent / env_ref) if not Path(env_ref).is_absolute() else Path(env_ref)
     if not env_path.exists():
         raise f.error("environment", "file not found", str(env_path))
+    if not env_path.is_file():
+        raise f.error("environment", "is not a regular file (a device, FIFO or directory)",
+                      str(env_path))
     env = load_environment(env_path)
 
     v = f.sub("vehicle")

@@ -102,6 +102,11 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None) -> Pla
     if root.get("type") != "FeatureCollection":
         raise src.error(["type"], 'must be "FeatureCollection"', root.get("type"))
     meta = src.obj(root.get(MEMBER, {}), [MEMBER])
+    if meta.get("kind", "mission") != "mission":
+        raise src.error([MEMBER, "kind"], 'must be "mission"', meta.get("kind"))
+    version = meta.get("version", 1)
+    if isinstance(version, bool) or version != 1:
+        raise src.error([MEMBER, "version"], "must be 1", version)
     if flavour is None:
         raw = meta.get("flavour", Flavour.PX4.value)
         if not isinstance(raw, str) or raw not in {f.value for f in Flavour}:

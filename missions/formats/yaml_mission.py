@@ -222,7 +222,7 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None,
     kind = top.get("kind", KIND)
     if kind != KIND:
         raise r.error(top, "kind", "kind", f'must be "{KIND}"', kind)
-    if top.get("version", 1) != 1:
+    if isinstance(top.get("version", 1), bool) or top.get("version", 1) != 1:
         raise r.error(top, "version", "version", "must be 1", top.get("version"))
     if flavour is None:
         raw = top.get("flavour", Flavour.PX4.value)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from missions.errors import InputBoundError, MissionsError, ScenarioError
+from missions.errors import InputBoundError, ScenarioError
 from missions.loader import DATA_DIR, load_environment, load_scenario, scenario_names
 
 ENV = DATA_DIR / "environments" / "urban.yaml"
@@ -179,7 +179,7 @@ def test_a_pack_without_a_cutoff_gets_the_cells_floor(tmp_path: Path) -> None:
 def test_an_environment_that_is_a_device_is_refused(tmp_path: Path) -> None:
     """``environment: /dev/zero`` is refused at once instead of read until memory runs out."""
     path = _write_scenario(tmp_path, {"environment": "/dev/zero"})
-    with pytest.raises(MissionsError, match="/dev/zero.*not a regular file"):
+    with pytest.raises(ScenarioError, match=r"environment: is not a regular file.*/dev/zero"):
         load_scenario(path)
 
 

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from missions.commands import MavCmd
+from missions.errors import MissionFormatError
 from missions.formats import Format, dumps, loads, read_file
 from tests.missions.formats.helpers import DATA, assert_same_document
 
@@ -33,3 +36,12 @@ def test_foreign_line_reads_as_waypoints() -> None:
     assert [it.command for it in doc.items] == [MavCmd.NAV_WAYPOINT] * 3
     assert (doc.items[1].x, doc.items[1].y, doc.items[1].z) == (47.398, 8.546, 25.0)
     assert doc.items[2].z == 0.0 and doc.home is None
+
+
+@pytest.mark.parametrize(("key", "value"), [("kind", "scenario"), ("version", 2), ("version", True)])
+def test_our_member_must_say_mission_version_1(key: str, value: object) -> None:
+    """uav_replan.kind and .version are checked, as the YAML mission's are."""
+    body = json.loads(dumps(read_file(DATA / "sample.plan"), Format.GEOJSON))
+    body["uav_replan"][key] = value
+    with pytest.raises(MissionFormatError, match=rf"uav_replan\.{key}"):
+        loads(json.dumps(body), Format.GEOJSON, file="g.geojson")
