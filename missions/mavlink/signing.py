@@ -37,6 +37,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from missions.bounded import read_bounded
 from missions.mavlink import uav_replan_dialect as mavlink
 
 log = logging.getLogger(__name__)
@@ -44,6 +45,7 @@ log = logging.getLogger(__name__)
 ENV_KEY = "UAV_REPLAN_SIGNING_KEY"
 ENV_KEY_FILE = "UAV_REPLAN_SIGNING_KEY_FILE"
 KEY_LEN = 32
+MAX_KEY_FILE_BYTES = 4096  # a hex key or a passphrase; a larger file is not a key file
 _EPOCH_2015_S = 1420070400  # MAVLink signing timestamps count from 2015-01-01 00:00 UTC
 _TICKS_PER_S = 100_000  # in units of 10 us
 _NEW_STREAM_WINDOW_TICKS = 60 * _TICKS_PER_S  # pymavlink's (and the spec's) one minute
@@ -139,7 +141,7 @@ class SigningKey:
         path = Path(path)
         source = f"file {path}"
         _check_key_file_mode(path, allow_insecure=allow_insecure)  # before a byte is read
-        data = path.read_bytes()
+        data = read_bounded(path, limit=MAX_KEY_FILE_BYTES)
         if fmt == "raw" or (fmt == "auto" and len(data) == KEY_LEN and not _is_text(data)):
             return cls(data, source=source)
         try:

@@ -106,7 +106,7 @@ def test_a_gcs_id_out_of_range_in_the_config_names_the_field(
     bad.write_text("link:\n  gcs_component_id: 300\n")
     assert main(["run", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "link: gcs_component_id" in err and "300" in err
+    assert "link.gcs_component_id" in err and "300" in err
 
 
 def test_no_vehicle_exits_4(capsys: pytest.CaptureFixture[str]) -> None:
@@ -209,3 +209,18 @@ def test_allow_insecure_key_lets_the_agent_start(tmp_path: Path,
     assert f"{path} has mode 0644" in caplog.text
     err = capsys.readouterr().err
     assert "signing=on" in err and "running unsigned" not in err
+
+
+def test_check_accepts_good_settings_without_opening_a_link(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """--check exits 0 and says what it would run with (no link is opened)."""
+    assert main(["run", "--check", "--scenario", "default", "--connect", "udpin:127.0.0.1:1"]) == 0
+    assert "settings ok" in capsys.readouterr().out
+
+
+def test_check_refuses_a_bad_config_with_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                            ) -> None:
+    path = tmp_path / "agent.yaml"
+    path.write_text("policy: {plan_timeout_s: -1}\n")
+    assert main(["run", "--check", "--config", str(path)]) == 2
+    assert "policy.plan_timeout_s" in capsys.readouterr().err

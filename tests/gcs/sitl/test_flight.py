@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from gcs.sitl.flight import Watch, _record
+from gcs.sitl.flight import _record
+from gcs.sitl.link import Watch
 from missions.loader import load_scenario
 
 AGENT_LOG = """\
