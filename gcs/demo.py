@@ -3,6 +3,8 @@
 Starts the simulator, the onboard agent and the GCS daemon as separate processes on loopback with
 the `default` scenario (the paper's Figure 4 fault), sped up; flies it twice at once, without and
 with replanning; prints a side-by-side table, writes JSON and a three-panel figure like Figure 4.
+Every link is signed with a key made for the run. Exit 128 + N when stopped by signal N (SIGINT,
+SIGTERM, SIGHUP), every process it started stopped first.
 ``--one-shot`` instead replans the scenario once in process (no simulator), in about a second.
 """
 

@@ -4,6 +4,7 @@ key made for the run."""
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import stat
 import subprocess
@@ -59,6 +60,7 @@ def _demo(out: Path) -> Iterator[tuple[subprocess.Popen[bytes], dict[int, int]]]
                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 start_new_session=True)
     tree: dict[int, int] = {}
+    key_dirs: set[Path] = set()
     try:
         deadline = time.monotonic() + 240
         while FLYING not in stdout.read_text(errors="replace"):
@@ -66,7 +68,9 @@ def _demo(out: Path) -> Iterator[tuple[subprocess.Popen[bytes], dict[int, int]]]
             assert time.monotonic() < deadline, stdout.read_text(errors="replace")
             time.sleep(0.2)
         tree = descendants(demo.pid)
-        commands = [" ".join(cmdline(pid)) for pid in tree]
+        argvs = [cmdline(pid) for pid in tree]
+        key_dirs = {Path(a).parent for argv in argvs for a in argv if a.endswith("signing.key")}
+        commands = [" ".join(argv) for argv in argvs]
         assert all(any(e in c for c in commands) for e in EXPECTED), commands
         yield demo, tree
     finally:
@@ -76,6 +80,8 @@ def _demo(out: Path) -> Iterator[tuple[subprocess.Popen[bytes], dict[int, int]]]
         if demo.poll() is None:
             demo.kill()
         demo.wait(10)
+        for directory in key_dirs:  # a SIGKILLed demo cannot delete its key; the test does
+            shutil.rmtree(directory, ignore_errors=True)
 
 
 def _survivors(tree: dict[int, int], within_s: float) -> list[str]:
@@ -128,10 +134,10 @@ def test_every_process_of_the_demo_signs_with_the_runs_key(tmp_path: Path) -> No
         assert stat.S_IMODE(Path(key).stat().st_mode) == 0o600
         demo.send_signal(signal.SIGTERM)
         demo.wait(30)
+        assert not Path(key).exists()  # checked before the test's own clean-up
     logs = sorted((tmp_path / "logs").glob("*.log"))
     assert {p.stem for p in logs} >= {"sim_without", "sim_with", "onboard_agent", "gcs_upload",
                                       "gcs_serve", "gcs_start"}
     for log in logs:
         text = log.read_text(errors="replace")
         assert "running unsigned" not in text and f"key from file {key}" in text, log.name
-    assert not Path(key).exists()
