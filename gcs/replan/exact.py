@@ -128,9 +128,12 @@ def _usable_arcs(problem: ReplanProblem, order: Order, flow: int) -> _Model:
     arcs = arcs[ends_ok]
     i, j = arcs[:, 0], arcs[:, 1]
     costs = np.stack([mat[i, j] for mat in mats])
-    lower = np.stack([sp[s, i] + mat[i, j] for mat, sp in zip(mats, sps)])
+    # Both flow bounds get a tolerance: a route whose flow sat exactly on its lower bound was
+    # refuted by HiGHS's presolve (floating error), and the optimum was lost.
+    slack = _TOL * (1 + limits[:, None])
+    lower = np.stack([sp[s, i] + mat[i, j] for mat, sp in zip(mats, sps)]) - slack
     upper = np.stack([limit - sp[j, g] for sp, limit in zip(sps, limits)])
-    upper = np.maximum(upper + _TOL * (1 + limits[:, None]), lower)
+    upper = np.maximum(upper + slack, lower)
     return _Model(
         arcs=arcs, cands=used, costs=costs, lower=lower, upper=upper, flowed=(flow,)
     )

@@ -61,6 +61,14 @@ def test_every_route_is_feasible_from_scratch_and_optimal(
     assert result.optimal and result.reward == pytest.approx(best)
 
 
+def test_a_route_whose_flow_sits_on_its_lower_bound_is_found() -> None:
+    """Route (2, 3), reward 7, uses exactly the shortest time to each of its arcs: HiGHS's
+    presolve once refuted it against a cutoff of 6 and [3, 4] was returned as optimal."""
+    problem = random_problem(np.random.default_rng(1420), n=5, slack=0.96875, n_originals=0)
+    result = solve_exact(problem, order="ordered", time_limit_s=30)
+    assert result.optimal and result.reward == brute_force(problem, ordered=True) == 7.0
+
+
 def test_direct_flight_over_the_limits_is_infeasible() -> None:
     """Limits below every route, even start->goal: status infeasible, no route."""
     problem = random_problem(np.random.default_rng(1), n=6)
