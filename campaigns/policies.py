@@ -10,13 +10,8 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from campaigns.policy_names import CampaignPolicy as CampaignPolicy  # re-exported
 from onboard.policy import ActionKind
-
-
-class CampaignPolicy(StrEnum):
-    NONE = "none"
-    RTL = "rtl"
-    REPLAN = "replan"
 
 
 class Response(StrEnum):

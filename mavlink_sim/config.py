@@ -10,9 +10,8 @@ from missions.items import Flavour
 from missions.scenario import Scenario
 from missions.mavlink.signing import SigningKey
 from mavlink_sim.endpoint_links import LinkSpec
-
-GCS_PORT = 14550
-COMPANION_PORT = 14540
+from mavlink_sim.ports import COMPANION_PORT as COMPANION_PORT  # re-exported
+from mavlink_sim.ports import GCS_PORT as GCS_PORT  # re-exported
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -12,20 +12,15 @@ import struct
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
-from enum import StrEnum
 
 import numpy as np
 
 from missions.commands import GLOBAL_FRAMES, LOCAL_FRAMES, MavCmd, MavFrame, MissionType
+from missions.flavour import Flavour as Flavour  # re-exported: callers import it from here
 from missions.mission import GeoPoint, Mission, MissionItem
 from missions.stored import ARDUPILOT_LOCATION_COMMANDS, ardupilot_altitude, canonical_rows
 
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
-
-
-class Flavour(StrEnum):
-    PX4 = "px4"
-    ARDUPILOT = "ardupilot"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

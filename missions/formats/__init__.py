@@ -7,10 +7,11 @@ document can go to a target format (refusing what it cannot carry rather than dr
 from __future__ import annotations
 
 import dataclasses
-from enum import StrEnum
 from pathlib import Path
 
 from missions.errors import MissionFormatError
+from missions.file_formats import EXTENSIONS as EXTENSIONS
+from missions.file_formats import Format as Format
 from missions.formats import geojson, qgc_plan, wpl110, yaml_mission
 from missions.formats.atomic import write_text_atomic
 from missions.formats.check import problems
@@ -26,17 +27,6 @@ from missions.items import Flavour
 from missions.mission import GeoPoint
 
 
-class Format(StrEnum):
-    PLAN = "plan"
-    WAYPOINTS = "waypoints"
-    YAML = "yaml"
-    GEOJSON = "geojson"
-
-
-EXTENSIONS = {
-    ".plan": Format.PLAN, ".waypoints": Format.WAYPOINTS, ".txt": Format.WAYPOINTS,
-    ".yaml": Format.YAML, ".yml": Format.YAML, ".geojson": Format.GEOJSON,
-}
 _MODULES = {Format.PLAN: qgc_plan, Format.WAYPOINTS: wpl110, Format.YAML: yaml_mission,
             Format.GEOJSON: geojson}
 NEEDS_HOME = frozenset({Format.PLAN, Format.WAYPOINTS})
