@@ -18,11 +18,11 @@ from pathlib import Path
 import yaml
 
 from gcs.link.connection import check_url, split_urls
+from gcs.solvers import SOLVERS
 from missions.errors import MissionsError
 from missions.items import Flavour
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id
 
-SOLVERS = ("ga", "exact", "greedy")
 EXECUTORS = ("process", "thread")
 
 

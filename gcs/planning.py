@@ -16,9 +16,8 @@ from gcs.replan.ga import GAParams, Mods, solve_ga
 from gcs.replan.greedy import solve_greedy
 from gcs.replan.polish import polish_route
 from gcs.replan.problem import ReplanProblem
+from gcs.solvers import SOLVERS as SOLVERS  # re-exported: the names plan() accepts
 from missions.resources import Resources
-
-SOLVERS = ("ga", "ga+ls", "exact", "greedy")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from gcs.config import ConfigError, GcsConfig, load_config
+from gcs.solvers import SOLVERS
 
 
 def test_defaults_match_design() -> None:
@@ -54,3 +55,9 @@ def test_flavour_must_be_known() -> None:
     """px4 or ardupilot."""
     with pytest.raises(ConfigError, match="flavour"):
         GcsConfig(flavour="inav")
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_every_solver_gcs_plan_offers_is_a_valid_setting(solver: str) -> None:
+    """`solver: ga+ls` (and UAV_SOLVER=ga+ls) are accepted: the daemon takes gcs.solvers'."""
+    assert load_config(None, {"UAV_SOLVER": solver}).solver == solver

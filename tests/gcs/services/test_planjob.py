@@ -116,6 +116,18 @@ def test_run_job_keeps_to_the_stop_time_it_is_given(default_scenario: Scenario) 
     assert (result.system_id, result.request_id) == (3, 7)
 
 
+@pytest.mark.parametrize("solver", ["ga+ls", "greedy"])
+def test_run_job_plans_with_the_other_solvers_gcs_plan_offers(default_scenario: Scenario,
+                                                               solver: str) -> None:
+    """The daemon's jobs take any solver of gcs.solvers, not only the GA (gcs serve --solver)."""
+    job = PlanJob(system_id=1, request_id=1, scenario=default_scenario,
+                  situation=situation_from_scenario(default_scenario),
+                  settings=PlanSettings(solver=solver), flavour=Flavour.PX4, reached=(),
+                  deadline_at_s=time.monotonic() + 1.5)
+    result = run_job(job, time.monotonic() + 0.5)
+    assert result.feasible and result.rows
+
+
 def test_warming_a_worker_with_the_environment_caches_its_visibility_graph(
         default_scenario: Scenario) -> None:
     """A worker warmed with the scenario's environment already holds its static graph, so the
