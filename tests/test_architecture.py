@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import functools
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -21,16 +22,74 @@ def _tree(path: Path) -> ast.Module:
     return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
 
 
+@dataclass(frozen=True)
+class ImportSite:
+    """One module a source file imports, and whether it does so at import time (module level)."""
+
+    name: str
+    module_level: bool
+
+
+DYNAMIC_IMPORTERS = frozenset({"__import__", "import_module"})
+
+
+def _import_sites(tree: ast.Module) -> frozenset[ImportSite]:
+    """Every import: statements, and ``__import__``/``importlib.import_module`` calls (a string
+    import is an import too). A call whose argument is not a literal counts every dotted string
+    in the file that names a module of ours, so a loop over names is seen as well."""
+    sites: set[ImportSite] = set()
+    ours = _our_module_names(tree)
+    for node, module_level in _walk_with_scope(tree):
+        if isinstance(node, ast.Import):
+            sites.update(ImportSite(a.name, module_level) for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            sites.add(ImportSite(node.module, module_level))
+            sites.update(ImportSite(f"{node.module}.{a.name}", module_level) for a in node.names)
+        elif isinstance(node, ast.Call) and _called_name(node) in DYNAMIC_IMPORTERS and node.args:
+            arg = node.args[0]
+            if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+                sites.add(ImportSite(arg.value, module_level))
+            else:
+                sites.update(ImportSite(name, module_level) for name in ours)
+    return frozenset(sites)
+
+
+def _walk_with_scope(tree: ast.Module) -> list[tuple[ast.AST, bool]]:
+    """Every node, with True where it runs at import time (outside any function body)."""
+    out: list[tuple[ast.AST, bool]] = []
+
+    def visit(node: ast.AST, module_level: bool) -> None:
+        out.append((node, module_level))
+        inner = module_level and not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef,
+                                                       ast.Lambda))
+        for child in ast.iter_child_nodes(node):
+            visit(child, inner)
+
+    visit(tree, True)
+    return out
+
+
+def _called_name(call: ast.Call) -> str | None:
+    f = call.func
+    return f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+
+
+def _our_module_names(tree: ast.Module) -> set[str]:
+    """Dotted names of our modules among the file's strings ("gcs.demo"; a bare "gcs" is too
+    often a plain word, a dict key or a log name, to count)."""
+    return {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
+            and isinstance(n.value, str) and "." in n.value and _top(n.value) in PACKAGES
+            and all(part.isidentifier() for part in n.value.split("."))}
+
+
+@functools.cache
+def _sites(path: Path) -> frozenset[ImportSite]:
+    return _import_sites(_tree(path))
+
+
 @functools.cache
 def _imports(path: Path) -> frozenset[str]:
-    tree = _tree(path)
-    names: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.add(node.module)
-    return frozenset(names)
+    return frozenset(site.name for site in _sites(path))
 
 
 def _top(name: str) -> str:
@@ -99,24 +158,61 @@ def test_pure_cores_import_no_io_frameworks(path: Path) -> None:
     assert not (banned & {_top(n) for n in _imports(path)}), _rel(path)
 
 
+# campaigns is the in-process composition root (sim + agent + planner): it may import every
+# part, and no part imports it, except for one hook each in the gcs and onboard command lines:
+# `gcs campaign` and `onboard bench` import one campaigns module, inside a function, so that
+# building either parser (and --help) never loads it.
+CAMPAIGN_HOOKS = {"gcs/cli.py": "campaigns.cli", "onboard/cli.py": "campaigns.onboard_bench"}
+
+
+def _is_hook(rel: str, site: ImportSite) -> bool:
+    hook = CAMPAIGN_HOOKS.get(rel)
+    return hook is not None and not site.module_level and _names_hook(site.name, hook)
+
+
+def _names_hook(name: str, hook: str) -> bool:
+    """``from campaigns import onboard_bench`` and ``from campaigns.cli import register`` name
+    their hook too (as ``campaigns`` and ``campaigns.cli.register``)."""
+    return name in (hook, hook.rpartition(".")[0]) or name.startswith(f"{hook}.")
+
+
 @pytest.mark.parametrize("path", MODULES, ids=_rel)
 def test_part_boundaries(path: Path) -> None:
     """gcs and onboard never import each other; missions imports no part; the sim only missions."""
     rel = _rel(path)
-    tops = {_top(n) for n in _imports(path)}
+    tops = {_top(s.name) for s in _sites(path) if not _is_hook(rel, s)}
     part = rel.split("/")[0]
     forbidden = {
         "gcs": {"onboard", "mavlink_sim"},
         "onboard": {"gcs", "mavlink_sim"},
         "mavlink_sim": {"gcs", "onboard"},
         "missions": {"gcs", "onboard", "mavlink_sim", "campaigns"},
-        # campaigns is the in-process composition root (sim + agent + planner): it may import
-        # every part, and no part imports it.
         "campaigns": set(),
     }[part]
     if part != "campaigns":
         forbidden = forbidden | {"campaigns"}
     assert not (tops & forbidden), f"{rel} imports {tops & forbidden}"
+
+
+@pytest.mark.parametrize("rel", sorted(CAMPAIGN_HOOKS))
+def test_each_campaign_hook_imports_its_module_lazily(rel: str) -> None:
+    """The gcs and onboard hooks import their campaigns module, and only inside a function."""
+    sites = {s for s in _sites(ROOT / rel) if _top(s.name) == "campaigns"}
+    assert sites and all(not s.module_level for s in sites), (rel, sites)
+    assert all(_names_hook(s.name, CAMPAIGN_HOOKS[rel]) for s in sites), sites
+
+
+def test_a_string_import_is_an_import() -> None:
+    """importlib.import_module("onboard.agent") is seen, as a plain import would be."""
+    tree = ast.parse("import importlib\n"
+                     "def f():\n    return importlib.import_module('onboard.agent')\n")
+    assert ImportSite("onboard.agent", module_level=False) in _import_sites(tree)
+
+
+def test_a_dynamic_import_counts_the_module_names_in_the_file() -> None:
+    """__import__(name) over a tuple of names: every name of ours in the file is an import."""
+    tree = ast.parse("for m in ('gcs.demo', 'campaigns.cli'):\n    __import__(m)\n")
+    assert {s.name for s in _import_sites(tree)} >= {"gcs.demo", "campaigns.cli"}
 
 
 @pytest.mark.parametrize("path", [p for p in MODULES if _rel(p).startswith("onboard/")], ids=_rel)
