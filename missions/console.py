@@ -9,7 +9,7 @@ import numpy as np
 from rich.table import Table
 
 from missions.loader import load_scenario
-from missions.report import plot_scenario, trajectory_reports
+from missions.report import dwell_summary, plot_scenario, trajectory_reports
 
 
 def show_scenario(name_or_path: str, *, plot_path: Path | None, console: Any) -> int:
@@ -22,10 +22,12 @@ def show_scenario(name_or_path: str, *, plot_path: Path | None, console: Any) ->
                   f"waypoints, base {env.base.id}; origin {env.origin.lat_deg:.6f}, "
                   f"{env.origin.lon_deg:.6f}, {env.origin.alt_amsl_m:.1f} m AMSL")
     east, north = scenario.wind.velocity_en_m_s(scenario.vehicle.planner_params)
+    # Each waypoint holds its own dwell (the scenario's dwell_s only fills in where a waypoint
+    # names none), so the line sums them rather than quoting the default.
     console.print(f"wind {scenario.wind.force_n} N from {scenario.wind.from_deg} deg "
                   f"({np.hypot(east, north):.2f} m/s); cruise "
-                  f"{scenario.vehicle.planner_params.cruise_speed_m_s} m/s ground speed; dwell "
-                  f"{scenario.replanning.dwell_s} s per waypoint")
+                  f"{scenario.vehicle.planner_params.cruise_speed_m_s} m/s ground speed; "
+                  f"{dwell_summary(scenario).describe()}")
     table = Table(title="trajectories (planner's estimate)")
     for col in ("trajectory", "waypoints", "distance m", "flight time", "energy Wh"):
         table.add_column(col)

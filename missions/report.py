@@ -93,6 +93,39 @@ def plot_scenario(scenario: Scenario, path: Path) -> Path:
     return save(fig, path)
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DwellSummary:
+    """The holds of a scenario's mission waypoints: each waypoint's own, else the default."""
+
+    waypoints: int
+    total_s: float
+    min_s: float
+    max_s: float
+    default_s: float  # the scenario's replanning.dwell_s
+    defaulted: int  # waypoints that name no dwell of their own
+
+    def describe(self) -> str:
+        """E.g. "dwell 1045 s over 12 waypoints (15-145 s each)", naming any defaulted ones."""
+        each = f"{self.min_s:g} s each" if self.min_s == self.max_s else (
+            f"{self.min_s:g}-{self.max_s:g} s each")
+        text = f"dwell {self.total_s:g} s over {self.waypoints} waypoints ({each}"
+        if self.defaulted:
+            text += f"; {self.defaulted} at the default {self.default_s:g} s"
+        return text + ")"
+
+
+def dwell_summary(scenario: Scenario) -> DwellSummary:
+    """The dwell the original mission holds at its waypoints (per waypoint, with the default
+    where a waypoint names none); an empty mission holds nothing."""
+    env, default = scenario.environment, scenario.replanning.dwell_s
+    ids = scenario.waypoint_ids
+    dwells = [env.dwell_s(w, default) for w in ids]
+    return DwellSummary(
+        waypoints=len(ids), total_s=float(sum(dwells)), min_s=min(dwells, default=0.0),
+        max_s=max(dwells, default=0.0), default_s=default,
+        defaulted=sum(1 for w in ids if env.waypoint(w).dwell_s is None))
+
+
 def show_scenario(name_or_path: str, *, plot_path: Path | None, console: Any) -> int:
     """See missions.console.show_scenario (rich lives there)."""
     from missions.console import show_scenario as show

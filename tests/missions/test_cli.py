@@ -136,3 +136,12 @@ def test_formats_listed_in_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["convert", "--help"]) == 0
     out = capsys.readouterr().out
     assert all(f.value in out for f in Format)
+
+
+def test_show_scenario_sums_the_waypoints_own_dwells(capsys: pytest.CaptureFixture[str]) -> None:
+    """Each waypoint has its own dwell: the line gives their total and range, not the 85 s
+    default that no waypoint of `default` uses."""
+    assert main(["show", "default"]) == 0
+    out = capsys.readouterr().out
+    assert "dwell 1050 s over 12 waypoints (20-145 s each)" in out
+    assert "s per waypoint" not in out
