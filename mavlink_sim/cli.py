@@ -7,29 +7,33 @@ At exit every vehicle's outcome is printed as one JSON line and written to --out
 from __future__ import annotations
 
 import argparse
-import asyncio
 import json
 import logging
 import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from missions.errors import MissionsError
-from missions.items import Flavour
-from missions.loader import load_scenario
-from missions.mavlink.signing import load_signing_key
-from mavlink_sim.config import COMPANION_PORT, GCS_PORT, SimConfig
-from mavlink_sim.server import build, serve
-from mavlink_sim.vehicle_records import Outcome
+# Only light modules at import time, so `mavlink-sim --help` answers before the physics, the
+# battery and the MAVLink dialect load; the handler imports them.
+from missions.cli_common import CliParser, fail
+from missions.flavour import Flavour
+from mavlink_sim.ports import COMPANION_PORT, GCS_PORT
+
+if TYPE_CHECKING:
+    from mavlink_sim.config import SimConfig
+    from mavlink_sim.vehicle_records import Outcome
 
 log = logging.getLogger("mavlink_sim")
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="mavlink-sim", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="serve a simulated vehicle over MAVLink 2 / UDP")
+def build_parser() -> argparse.ArgumentParser:
+    p = CliParser(prog="mavlink-sim", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run = sub.add_parser("run", help="serve a simulated vehicle over MAVLink 2 / UDP",
+                         description="Serve simulated vehicles over MAVLink 2 / UDP; at exit "
+                                     "each one's outcome is one JSON line on stdout.")
     run.add_argument("--scenario", default="default", help="scenario name or YAML file")
     run.add_argument("--speedup", type=float, default=1.0,
                      help="vehicle clock / wall clock (real time while holding)")
@@ -38,13 +42,18 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--stagger", type=float, default=0.0, metavar="S",
                      help="with --vehicles and --start-at: vehicle N starts (N-1)*S s earlier "
                           "in its flight, so a scripted fault reaches them S s apart")
-    run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--flavour", choices=[f.value for f in Flavour], default="px4")
+    run.add_argument("--seed", type=int, default=0, metavar="N",
+                     help="seed of the gusts (vehicle N uses seed + N - 1)")
+    run.add_argument("--flavour", choices=[f.value for f in Flavour], default="px4",
+                     help="which autopilot to behave as (mission numbering, modes)")
     run.add_argument("--autostart", action="store_true",
                      help="upload the scenario's mission to itself, arm, take off and fly it")
-    run.add_argument("--vehicles", type=int, default=1, help="sysids 1..N in one process")
-    run.add_argument("--gcs-port", type=int, default=GCS_PORT)
-    run.add_argument("--companion-port", type=int, default=COMPANION_PORT)
+    run.add_argument("--vehicles", type=int, default=1, metavar="N",
+                     help="sysids 1..N in one process")
+    run.add_argument("--gcs-port", type=int, default=GCS_PORT, metavar="PORT",
+                     help=f"UDP port of the ground-station link (default {GCS_PORT})")
+    run.add_argument("--companion-port", type=int, default=COMPANION_PORT, metavar="PORT",
+                     help=f"UDP port of the onboard agent's link (default {COMPANION_PORT})")
     run.add_argument("--link", action="append", default=[], metavar="URL",
                      help="udpout:HOST:PORT or udpin:HOST:PORT, optionally ,policy="
                           "require_signed|accept_unsigned (with a signing key); replaces the "
@@ -52,18 +61,25 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--signing-key-file", default=None, metavar="FILE",
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
                           "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
-    run.add_argument("--log", type=Path, default=None, help="truth log (JSON lines)")
-    run.add_argument("--outcome", type=Path, default=None, help="outcome record (JSON)")
+    run.add_argument("--log", type=Path, default=None, metavar="FILE",
+                     help="truth log (JSON lines)")
+    run.add_argument("--outcome", type=Path, default=None, metavar="FILE",
+                     help="outcome record (JSON lines, as printed on stdout)")
     run.add_argument("--until", type=float, default=None, metavar="S",
                      help="stop at this vehicle time")
     run.add_argument("--exit-on-end", action="store_true",
                      help="stop once every vehicle has landed or failed")
-    run.add_argument("--gust-sigma", type=float, default=0.3, help="gust strength, m/s")
-    run.add_argument("-v", "--verbose", action="store_true")
+    run.add_argument("--gust-sigma", type=float, default=0.3, metavar="M/S",
+                     help="gust strength, m/s")
+    run.add_argument("-v", "--verbose", action="store_true", help="debug log lines too")
     return p
 
 
 def config_from(args: argparse.Namespace) -> SimConfig:
+    from missions.loader import load_scenario
+    from missions.mavlink.signing import load_signing_key
+    from mavlink_sim.config import SimConfig
+
     scenario = load_scenario(args.scenario)
     return SimConfig(
         scenario=scenario, seed=args.seed, speedup=args.speedup, start_at_s=args.start_at,
@@ -77,6 +93,10 @@ def config_from(args: argparse.Namespace) -> SimConfig:
 
 
 async def _run(config: SimConfig) -> list[Outcome]:
+    import asyncio  # here, not at the top: --help need not pay for it
+
+    from mavlink_sim.server import build, serve
+
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGTERM, signal.SIGINT):
@@ -90,18 +110,21 @@ async def _run(config: SimConfig) -> list[Outcome]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = _parser()
+    parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else 2
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(name)s: %(message)s", stream=sys.stderr)
+    import asyncio  # here, not at the top: --help need not pay for it
+
+    from missions.errors import MissionsError
+
     try:
         config = config_from(args)
     except (MissionsError, ValueError, OSError) as exc:
-        print(f"mavlink-sim: {exc}", file=sys.stderr)
-        return 2
+        return fail("mavlink-sim run", str(exc))
     outcomes = asyncio.run(_run(config))
     lines = [json.dumps({"system_id": k + 1, **o.as_json()}) for k, o in enumerate(outcomes)]
     for line in lines:

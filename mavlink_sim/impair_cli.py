@@ -15,10 +15,16 @@ import sys
 from collections.abc import Sequence
 
 from mavlink_sim.impair import Address, Impairment, ImpairmentProxy
+from missions.cli_common import CliParser
 
 _OPTIONS = {  # flag -> Impairment field
     "loss": "drop_p", "duplicate": "duplicate_p", "reorder": "reorder_p",
     "corrupt": "corrupt_p", "delay-ms": "delay_ms", "jitter-ms": "jitter_ms",
+}
+_HELP = {  # flag -> what its value means
+    "loss": "probability a datagram is dropped", "duplicate": "probability it is sent twice",
+    "reorder": "probability it is held until after the next one", "corrupt": "probability one byte "
+    "of it is XOR-ed", "delay-ms": "added latency, ms", "jitter-ms": "uniform 0..J extra latency, ms",
 }
 
 
@@ -41,14 +47,19 @@ def _pair(text: str) -> tuple[float, float]:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m mavlink_sim.impair", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--listen", type=_address, required=True, help="where clients write")
-    p.add_argument("--forward", type=_address, required=True, help="the target endpoint")
+    p = CliParser(prog="python -m mavlink_sim.impair", description=__doc__,
+                  formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--listen", type=_address, required=True, metavar="HOST:PORT",
+                   help="where clients write")
+    p.add_argument("--forward", type=_address, required=True, metavar="HOST:PORT",
+                   help="the target endpoint")
     for flag in _OPTIONS:
-        p.add_argument(f"--{flag}", type=_pair, default=(0.0, 0.0))
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--duration-s", type=float, default=0.0, help="0: until Ctrl-C")
+        p.add_argument(f"--{flag}", type=_pair, default=(0.0, 0.0), metavar="X[,Y]",
+                       help=f"{_HELP[flag]} (X both ways, or TO_TARGET,TO_CLIENT; default 0)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of the impairments' random draws")
+    p.add_argument("--duration-s", type=float, default=0.0, metavar="S",
+                   help="how long to run, seconds (default 0: until Ctrl-C)")
     return p
 
 

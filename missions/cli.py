@@ -10,27 +10,29 @@ import argparse
 import io
 import math
 import sys
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from missions.commands import GLOBAL_FRAMES, MavFrame
+# Only light modules at import time: the parser is built, and --help answers, before numpy,
+# yaml or the format readers load; each handler imports what it needs.
+from missions.cli_common import CliParser, error_line
 from missions.errors import MissionFormatError
-from missions.formats import EXTENSIONS, Format, convert_file, guess_format, problems, read_file
-from missions.formats.atomic import write_atomic
-from missions.formats.document import PlanDocument, command_name
-from missions.formats.summary import path_length_m, path_points
-from missions.formats.yaml_mission import top_level_kind
-from missions.items import Flavour
-from missions.mission import GeoPoint
+from missions.file_formats import EXTENSIONS, Format
+from missions.flavour import Flavour
 
 if TYPE_CHECKING:
     from rich.console import Console
+
+    from missions.formats.document import PlanDocument
+    from missions.mission import GeoPoint
 
 SCENARIO_KINDS = frozenset({"scenario", "environment"})
 
 
 def _origin(text: str) -> GeoPoint:
+    from missions.mission import GeoPoint
+
     try:
         lat, lon, alt = (float(v) for v in text.split(","))
         return GeoPoint(lat_deg=lat, lon_deg=lon, alt_amsl_m=alt)
@@ -38,68 +40,86 @@ def _origin(text: str) -> GeoPoint:
         raise argparse.ArgumentTypeError(f"expected LAT,LON,ALT in degrees and metres AMSL ({exc})") from None
 
 
-def _parser() -> argparse.ArgumentParser:
-    fmts = [f.value for f in Format]
-    parser = argparse.ArgumentParser(prog="missions", description="Mission files: convert, validate, show.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    conv = sub.add_parser("convert", help="convert between .plan, .waypoints, .yaml and .geojson")
-    conv.add_argument("input", type=Path)
-    conv.add_argument("output", type=Path)
-    conv.add_argument("--from", dest="src_format", choices=fmts, help="input format (default: from the extension)")
-    conv.add_argument("--to", dest="dst_format", choices=fmts, help="output format (default: from the extension)")
-    conv.add_argument("--origin", type=_origin, help="home LAT,LON,ALT(AMSL) for inputs that have none")
-    conv.add_argument("--flavour", choices=[f.value for f in Flavour],
-                      help="autopilot flavour (default: from the input, else px4)")
+def build_parser() -> argparse.ArgumentParser:
+    parser = CliParser(prog="missions", description="Mission files: convert, validate, show.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    conv = sub.add_parser("convert", help="convert between .plan, .waypoints, .yaml and .geojson",
+                          description="Convert a mission file; the formats follow the extensions.")
+    conv.add_argument("input", type=Path, help="the mission file to read")
+    conv.add_argument("output", type=Path, help="the mission file to write (atomically)")
+    _add_format(conv, "--from", "src_format", "input format (default: from the extension)")
+    _add_format(conv, "--to", "dst_format", "output format (default: from the extension)")
+    conv.add_argument("--origin", type=_origin, metavar="LAT,LON,ALT",
+                      help="home LAT,LON,ALT(AMSL) for inputs that have none")
+    _add_flavour(conv, "autopilot flavour (default: from the input, else px4)")
     conv.add_argument("--lossy", action="store_true",
                       help="allow dropping a geofence and rally points the output cannot carry")
-    val = sub.add_parser("validate", help="check a mission file (or a scenario)")
-    val.add_argument("file")
-    val.add_argument("--from", dest="src_format", choices=fmts)
-    val.add_argument("--flavour", choices=[f.value for f in Flavour])
-    show = sub.add_parser("show", help="list a mission's items, distance, time and energy (or a scenario)")
-    show.add_argument("file")
-    show.add_argument("--from", dest="src_format", choices=fmts)
-    show.add_argument("--flavour", choices=[f.value for f in Flavour])
+    val = sub.add_parser("validate", help="check a mission file (or a scenario)",
+                         description="Check a mission file or a scenario; exit 1 on problems.")
+    val.add_argument("file", help="mission file, scenario YAML or shipped scenario name")
+    _add_format(val, "--from", "src_format", "input format (default: from the extension)")
+    _add_flavour(val, "autopilot flavour (default: from the file, else px4)")
+    show = sub.add_parser("show", help="list a mission's items, distance, time and energy (or a scenario)",
+                          description="List a mission's items with distance, time and energy.")
+    show.add_argument("file", help="mission file, scenario YAML or shipped scenario name")
+    _add_format(show, "--from", "src_format", "input format (default: from the extension)")
+    _add_flavour(show, "autopilot flavour (default: from the file, else px4)")
     show.add_argument("--plot", type=Path, metavar="PNG", help="also draw the path to this PNG")
     return parser
 
 
+def _add_format(p: argparse.ArgumentParser, flag: str, dest: str, help: str) -> None:
+    p.add_argument(flag, dest=dest, choices=[f.value for f in Format], help=help)
+
+
+def _add_flavour(p: argparse.ArgumentParser, help: str) -> None:
+    p.add_argument("--flavour", choices=[f.value for f in Flavour], help=help)
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
-        args = _parser().parse_args(argv)
-    except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help and --version
         return int(exc.code or 0)
     from rich.console import Console
 
     # Piped output would be cut at rich's default 80 columns; a mission table needs more.
     width = None if sys.stdout.isatty() else 140
-    out, err = Console(highlight=False, width=width), Console(stderr=True, highlight=False, width=width)
+    out = Console(highlight=False, width=width)
     handlers = {"convert": _convert, "validate": _validate, "show": _show}
     try:
         return handlers[args.command](args, out)
     except MissionFormatError as exc:
-        _fail(err, str(exc))
+        _fail(str(exc))
         return 1 if args.command == "validate" else 2
     except (OSError, ValueError) as exc:
-        _fail(err, str(exc))
+        _fail(str(exc))
         return 2
 
 
-def _fail(err: Console, message: str) -> None:
-    err.print(message, markup=False, soft_wrap=True)
+def _fail(message: str) -> None:
+    print(error_line("missions", message), file=sys.stderr)
+
+
+def _notice(message: str) -> None:
+    """What was written where: a diagnostic, so stderr (stdout keeps the data)."""
+    print(message, file=sys.stderr)
 
 
 def _convert(args: argparse.Namespace, out: Console) -> int:
+    from missions.formats import convert_file, guess_format
+
     doc = convert_file(args.input, args.output, src_format=args.src_format, dst_format=args.dst_format,
                        origin=args.origin, flavour=args.flavour, lossy=args.lossy)
     target = args.dst_format or guess_format(args.output).value
-    out.print(f"wrote {args.output} ({len(doc.items)} items, {target}, {doc.flavour.value})",
-              markup=False, soft_wrap=True)
+    _notice(f"wrote {args.output} ({len(doc.items)} items, {target}, {doc.flavour.value})")
     return 0
 
 
 def _scenario_target(name: str, src_format: str | None) -> bool:
     """True when FILE names a scenario (a bare name or a kind: scenario/environment YAML file)."""
+    from missions.formats.yaml_mission import top_level_kind
+
     if src_format is not None:
         return False
     path = Path(name)
@@ -127,6 +147,8 @@ def _validate(args: argparse.Namespace, out: Console) -> int:
         found = validate_scenario(args.file)
         lines = list(found)
     else:
+        from missions.formats import problems, read_file
+
         doc = read_file(args.file, args.src_format, args.flavour)
         lines = [str(p) for p in problems(doc, file=args.file)]
         if not lines:
@@ -140,12 +162,14 @@ def _show(args: argparse.Namespace, out: Console) -> int:
     if _scenario_target(args.file, args.src_format):
         show_scenario = _report("show_scenario")
         return int(show_scenario(args.file, plot_path=args.plot, console=out))
+    from missions.formats import read_file
+
     doc = read_file(args.file, args.src_format, args.flavour)
     out.print(_table(doc, args.file))
     _print_summary(doc, out)
     if args.plot is not None:
         _plot(doc, args.plot, title=args.file)
-        out.print(f"plot: {args.plot}", markup=False)
+        _notice(f"plot: {args.plot}")
     return 0
 
 
@@ -155,6 +179,9 @@ def _fmt(value: float) -> str:
 
 def _table(doc: PlanDocument, title: str) -> object:
     from rich.table import Table
+
+    from missions.commands import GLOBAL_FRAMES, MavFrame
+    from missions.formats.document import command_name
 
     table = Table(title=f"{title} ({doc.flavour.value}, {len(doc.items)} items)")
     for name in ("#", "command", "frame", "p1", "p2", "p3", "p4", "lat / x", "lon / y", "alt / z"):
@@ -175,6 +202,8 @@ def _table(doc: PlanDocument, title: str) -> object:
 
 
 def _print_summary(doc: PlanDocument, out: Console) -> None:
+    from missions.formats.summary import path_length_m
+
     extras = []
     if doc.fence:
         extras.append(f"geofence: {len(doc.fence.polygons)} polygons, {len(doc.fence.circles)} circles")
@@ -204,6 +233,9 @@ def _plot(doc: PlanDocument, path: Path, *, title: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from missions.formats.atomic import write_atomic
+    from missions.formats.summary import path_points
 
     fig, ax = plt.subplots(figsize=(7, 6))
     try:

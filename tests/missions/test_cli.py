@@ -21,11 +21,13 @@ def plan(tmp_path: Path) -> Path:
 
 
 def test_convert_plan_to_yaml(plan: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """convert writes the output, guessing both formats from the extensions, and exits 0."""
+    """convert writes the output, guessing both formats from the extensions, and exits 0; the
+    "wrote" notice is a diagnostic, on stderr."""
     out = plan.with_suffix(".yaml")
     assert main(["convert", str(plan), str(out)]) == 0
     assert_same_items(read_file(out), read_file(plan))
-    assert "wrote" in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert "wrote" in printed.err and printed.out == ""
 
 
 def test_convert_with_explicit_formats_and_lossy(plan: Path) -> None:
