@@ -1,4 +1,4 @@
-"""The onboard benchmark's flight driver: ``onboard bench`` loads it by name.
+"""The onboard benchmark's flight driver: ``onboard bench`` imports it lazily.
 
     onboard bench                                   # summary JSON on stdout, flights on stderr
     onboard bench --json out/bench_onboard.json --seeds 6
@@ -25,7 +25,6 @@ import statistics
 import sys
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -35,6 +34,7 @@ from mavlink_sim.battery import (
 )
 from mavlink_sim.battery.cell import CellParams
 from mavlink_sim.vehicle_world import pack_spec_for
+from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
 from missions.loader import load_scenario
 from missions.performance import (
     GRAVITY_M_S2, PLANNER_ESTIMATE, TRUTH, FlightCondition, level_power_w, segment_resources,
@@ -524,28 +524,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, default=4, metavar="N", help="flights per fault type")
     parser.add_argument("--fault-free", type=int, default=20, metavar="N",
                         help="fault-free flights (80 past flights, 3.5 N wind)")
-    parser.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
+    add_json_option(parser, "the summary")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Fly the benchmark and print its JSON (and write it to ``--json``); the exit code."""
+    """Fly the benchmark; its summary (indented JSON, the report) on stdout, or as ``--json``
+    says (one line on stdout, or FILE); the flights on stderr. The exit code."""
     if args.seeds < 1 or args.fault_free < 0:
-        print(f"onboard bench: --seeds must be >= 1 and --fault-free >= 0, got {args.seeds} and "
-              f"{args.fault_free}", file=sys.stderr)
-        return 2
+        return fail("onboard bench", f"--seeds must be >= 1 and --fault-free >= 0, got "
+                                     f"{args.seeds} and {args.fault_free}")
     summary = run_bench(seeds=args.seeds, fault_free=args.fault_free)
-    text = json.dumps(summary, indent=2)
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n", encoding="utf-8")
-    print(text)
+    if args.json is not None:
+        write_json(summary, args.json)
+    if not json_on_stdout(args):
+        print(json.dumps(summary, indent=2))
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="onboard benchmark; fit-cell re-derives the "
                                                  "agent's cell model")
-    parser.add_argument("command", nargs="?", default="run", choices=("run", "fit-cell"))
+    parser.add_argument("command", nargs="?", default="run", choices=("run", "fit-cell"),
+                        help="run: the benchmark (default); fit-cell: re-derive the cell model")
     add_arguments(parser)
     args = parser.parse_args(argv)
     if args.command == "fit-cell":

@@ -1,6 +1,7 @@
 """``onboard run``: the agent's composition root (arguments -> AgentConfig -> link -> agent);
-``onboard bench``: the estimator and fault-detection benchmark, whose flight driver lives in ``campaigns`` (it flies
-the simulator, which ``onboard`` may not import) and is loaded from that package by name.
+``onboard bench``: the estimator and fault-detection benchmark, whose flight driver lives in
+``campaigns`` (it flies the simulator, which ``onboard`` may not import) and is imported from
+there lazily, by the bench handler alone.
 
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
 then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs`` and
@@ -12,42 +13,40 @@ naming the field and value; 4 no vehicle (heartbeat, clock and home) within ``--
 from __future__ import annotations
 
 import argparse
-import asyncio
 import dataclasses
-import importlib
 import logging
 import os
 import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from missions.errors import MissionsError
-from missions.loader import load_scenario
+# Only light modules at import time, so `onboard --help` answers before the agent, the
+# estimators or the MAVLink dialect load; the handlers import them.
+from missions.cli_common import CliParser, add_json_option, fail
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
-from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
-from missions.performance import PLANNER_ESTIMATE, PerformanceParams
-from onboard.agent import OnboardAgent
-from onboard.config import AgentConfig, ConfigError, load_config
-from onboard.link.connection import LinkError, check_url
-from onboard.link.vehicle import MavlinkVehicleLink
+
+if TYPE_CHECKING:
+    from missions.performance import PerformanceParams
+    from onboard.agent import OnboardAgent
+    from onboard.config import AgentConfig
 
 log = logging.getLogger("onboard")
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_VEHICLE = 0, 2, 4
-BENCH_MODULE = "campaigns.onboard_bench"
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.print_usage(sys.stderr)
-        print(f"onboard: {message}", file=sys.stderr)
-        raise SystemExit(EXIT_BAD_INPUT)
+def build_parser() -> argparse.ArgumentParser:
+    p = CliParser(prog="onboard", description="uav-replan onboard agent")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_run(sub)
+    _add_bench(sub)
+    return p
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="onboard", description="uav-replan onboard agent")
-    sub = p.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="serve one vehicle: estimate, detect, hold, replan, resume")
+def _add_run(sub: argparse._SubParsersAction) -> None:
+    run = sub.add_parser("run", help="serve one vehicle: estimate, detect, hold, replan, resume",
+                         description="Serve one vehicle: estimate, detect, hold, replan, resume.")
     run.add_argument("--connect", metavar="URL",
                      help="vehicle link (default udpin:0.0.0.0:14540; serial: /dev/ttyACM0,921600)")
     run.add_argument("--gcs", metavar="URL", help="a direct GCS link for the replan messages")
@@ -67,31 +66,42 @@ def _parser() -> argparse.ArgumentParser:
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
                           "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
-    run.add_argument("-v", "--verbose", action="store_true")
+    run.add_argument("-v", "--verbose", action="store_true", help="debug log lines too")
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
     bench = sub.add_parser("bench", help="fly the simulator in process through each fault and "
-                                         "fault-free; print the JSON summary")
+                                         "fault-free; print the JSON summary",
+                           description="Fly the simulator in process through each fault and "
+                                       "fault-free; the summary on stdout, flights on stderr.")
     bench.add_argument("--seeds", type=int, default=4, metavar="N", help="flights per fault type")
     bench.add_argument("--fault-free", type=int, default=20, metavar="N",
                        help="fault-free flights (80 past flights, 3.5 N wind)")
-    bench.add_argument("--json", type=Path, metavar="FILE", help="also write the JSON here")
-    return p
+    add_json_option(bench, "the summary")
 
 
 def _bench(args: argparse.Namespace) -> int:
     """``onboard bench``: the driver from the campaigns package, or a clear error without it."""
+    # campaigns flies the simulator, which onboard may not import; this lazy import is the one
+    # onboard module allowed to reach it (tests/test_architecture.py).
     try:
-        module = importlib.import_module(BENCH_MODULE)
+        from campaigns import onboard_bench
     except ModuleNotFoundError as exc:
         if exc.name is None or not BENCH_MODULE.startswith(exc.name):
             raise
-        print(f"onboard: bench needs the {BENCH_MODULE} module (the in-process composition "
-              f"root, installed with uav-replan); it is not importable: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    return int(module.run(args))
+        return fail("onboard bench", f"needs the {BENCH_MODULE} module (the in-process "
+                                     f"composition root, installed with uav-replan); it is not "
+                                     f"importable: {exc}")
+    return int(onboard_bench.run(args))
+
+
+BENCH_MODULE = "campaigns.onboard_bench"  # named in the error above
 
 
 def _overlay_scenario(config: AgentConfig, scenario_config: AgentConfig) -> AgentConfig:
     """The scenario's values wherever the file and environment left a default."""
+    from onboard.config import AgentConfig
+
     base = AgentConfig()
 
     def merge(mine: object, theirs: object, default: object) -> object:
@@ -107,6 +117,11 @@ def _overlay_scenario(config: AgentConfig, scenario_config: AgentConfig) -> Agen
 
 def build_config(args: argparse.Namespace, env: dict[str, str]
                  ) -> tuple[AgentConfig, PerformanceParams]:
+    from missions.loader import load_scenario
+    from missions.performance import PLANNER_ESTIMATE
+    from onboard.config import AgentConfig, ConfigError, load_config
+    from onboard.link.connection import check_url
+
     config = load_config(args.config, env=env)
     params = PLANNER_ESTIMATE
     if args.scenario:
@@ -149,6 +164,8 @@ def _logging(verbose: bool, rich_console: object | None) -> None:
 
 async def serve(agent: OnboardAgent, *, live: bool, console: object | None = None) -> int:
     """Run until the agent fails or a signal arrives; 0 on a signal."""
+    import asyncio  # here, not at the top: --help need not pay for it
+
     loop = asyncio.get_running_loop()
     stop = asyncio.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
@@ -182,19 +199,32 @@ def _leaves(group: BaseExceptionGroup) -> list[BaseException]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     try:
-        args = _parser().parse_args(argv)
-    except SystemExit as exc:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: 2 on bad arguments, 0 on --help and --version
         return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
     if args.command == "bench":
         return _bench(args)
+    return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """``onboard run``: configuration, link and agent built, then served until a signal."""
+    import asyncio  # here, not at the top: --help need not pay for it
+
+    from missions.errors import MissionsError
+    from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
+    from onboard.agent import OnboardAgent
+    from onboard.config import ConfigError
+    from onboard.link.connection import LinkError
+    from onboard.link.vehicle import MavlinkVehicleLink
+
     try:
         # The signing variables belong to missions.mavlink.signing, not to AgentConfig.
         env = {k: v for k, v in os.environ.items() if k not in (ENV_KEY, ENV_KEY_FILE)}
         config, params = build_config(args, env)
         key = load_signing_key(args.signing_key_file)
     except (ConfigError, MissionsError, ValueError, OSError) as exc:
-        print(f"onboard: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return fail("onboard run", str(exc), EXIT_BAD_INPUT)
     live = sys.stderr.isatty() and not args.plain
     console = None
     if live:
@@ -206,8 +236,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells,
                                   signing_key=key)
     except OSError as exc:
-        print(f"onboard: link.connect {config.link.connect!r}: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return fail("onboard run", f"link.connect {config.link.connect!r}: {exc}", EXIT_BAD_INPUT)
     agent = OnboardAgent(link, config, params=params, ready_timeout_s=args.wait)
     log.info("event=starting connect=%s gcs=%s sysid=%d compid=%d gcs_ids=%d/%d signing=%s",
              config.link.connect, config.link.gcs or "-", config.link.system_id,

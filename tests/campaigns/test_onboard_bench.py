@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from campaigns import onboard_bench
 from campaigns.onboard_bench import run, run_bench
 
 
@@ -24,6 +25,15 @@ def test_a_small_run_writes_the_issue_summary(tmp_path: Path,
         "cell_loss": 1, "parasitic_load": 1, "speed_loss": 1}
     assert printed["fault_free"]["flights"] == 1
     assert printed["cycle_ms_median"] > 0
+
+
+def test_json_alone_prints_the_summary_as_one_line(monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """`onboard bench --json`: one JSON object on stdout, as every command's --json."""
+    monkeypatch.setattr(onboard_bench, "run_bench", lambda **kw: {"faults": {}, "kw": kw})
+    assert run(argparse.Namespace(seeds=1, fault_free=0, json="-")) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1 and json.loads(out)["kw"] == {"seeds": 1, "fault_free": 0}
 
 
 def test_bad_sizes_exit_2() -> None:

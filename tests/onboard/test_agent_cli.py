@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from onboard.cli import _parser, build_config, main
+from onboard.cli import build_config, build_parser, main
 from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
 
 pytestmark = pytest.mark.timeout(60)
@@ -34,7 +34,7 @@ def test_a_bad_url_exits_2_naming_the_field(capsys: pytest.CaptureFixture[str]) 
 
 def test_serial_devices_are_accepted_for_connect_and_gcs() -> None:
     """DEVICE,BAUD (pymavlink's serial spelling) or a bare DEVICE, for either link."""
-    args = _parser().parse_args(["run", "--connect", "/dev/ttyACM0,921600",
+    args = build_parser().parse_args(["run", "--connect", "/dev/ttyACM0,921600",
                                  "--gcs", "/dev/ttyUSB1"])
     config, _ = build_config(args, {})
     assert (config.link.connect, config.link.gcs) == ("/dev/ttyACM0,921600", "/dev/ttyUSB1")
@@ -91,7 +91,7 @@ def test_a_gcs_id_out_of_range_exits_2_naming_flag_and_value(
 
 def test_the_gcs_identity_comes_from_the_environment_then_the_flags() -> None:
     """UAV_LINK__GCS_SYSTEM_ID sets the system id; --gcs-component-id the component id."""
-    args = _parser().parse_args(["run", "--gcs-component-id", "200"])
+    args = build_parser().parse_args(["run", "--gcs-component-id", "200"])
     config, _ = build_config(args, {"UAV_LINK__GCS_SYSTEM_ID": "250",
                                     "UAV_LINK__GCS_COMPONENT_ID": "150"})
     assert (config.link.gcs_system_id, config.link.gcs_component_id) == (250, 200)

@@ -1,14 +1,15 @@
-"""``onboard bench``: the driver loaded from campaigns by name, a clear error without it."""
+"""``onboard bench``: the driver imported from campaigns, a clear error without it."""
 
 from __future__ import annotations
 
 import argparse
-import importlib
+import sys
 import types
 from pathlib import Path
 
 import pytest
 
+import campaigns
 from onboard import cli
 
 
@@ -18,19 +19,17 @@ def test_bench_runs_the_campaigns_driver_with_the_options(
     seen: list[argparse.Namespace] = []
     fake = types.ModuleType(cli.BENCH_MODULE)
     fake.run = lambda args: seen.append(args) or 0  # type: ignore[attr-defined]
-    monkeypatch.setattr(importlib, "import_module",
-                        lambda name: fake if name == cli.BENCH_MODULE else None)
+    monkeypatch.setitem(sys.modules, cli.BENCH_MODULE, fake)
+    monkeypatch.setattr(campaigns, "onboard_bench", fake, raising=False)
     out = tmp_path / "bench.json"
     assert cli.main(["bench", "--seeds", "2", "--fault-free", "3", "--json", str(out)]) == 0
-    assert [(a.seeds, a.fault_free, a.json) for a in seen] == [(2, 3, out)]
+    assert [(a.seeds, a.fault_free, a.json) for a in seen] == [(2, 3, str(out))]
 
 
 def test_bench_without_the_driver_exits_2_naming_it(
         monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     """An install without the campaigns package says which module is missing."""
-    def missing(name: str) -> types.ModuleType:
-        raise ModuleNotFoundError(f"No module named {name.split('.')[0]!r}",
-                                  name=name.split(".")[0])
-    monkeypatch.setattr(importlib, "import_module", missing)
+    monkeypatch.setitem(sys.modules, "campaigns", None)  # import campaigns: ModuleNotFoundError
     assert cli.main(["bench"]) == 2
-    assert cli.BENCH_MODULE in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("onboard bench: error: ") and cli.BENCH_MODULE in err
