@@ -1,47 +1,59 @@
 """`gcs`: the composition root. Arguments in, objects built, exit codes out (DESIGN.md).
 
 Exit codes: 0 done; 2 bad arguments or malformed input; 3 no feasible plan.
-Subcommands register themselves from their own modules (plan here; serve/upload, bench, demo,
-campaign in theirs) so each stays small.
+Subcommands register themselves from their own modules (plan here; serve/upload, start, bench,
+demo, campaign in theirs) so each stays small. Building the parser imports only light modules
+(argparse, the solver names, the flag helpers): each handler imports its implementation, so
+``gcs --help`` does not load the daemon, the planner or the MAVLink dialect.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from gcs.solvers import SOLVER_HELP, SOLVERS
+from missions.cli_common import CliParser, add_json_option, fail, json_on_stdout, write_json
 from missions.errors import MissionsError
 
 EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_NO_PLAN = 0, 1, 2, 3
 
 Handler = Callable[[argparse.Namespace], int]
+Registrar = Callable[[argparse._SubParsersAction], None]
 
 
 class ArgumentError(Exception):
-    """Bad arguments: exit 2 with the message."""
+    """Bad arguments: exit 2 with ``prog: error: message`` (``prog``: the (sub)command's)."""
+
+    def __init__(self, message: str, *, prog: str | None = None, usage: str | None = None) -> None:
+        super().__init__(message)
+        self.message, self.prog, self.usage = message, prog, usage
 
 
-class _Parser(argparse.ArgumentParser):
+class _Parser(CliParser):
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise ArgumentError(f"{self.prog}: {message}")
+        # Raised, not exited, so main() returns the code (tests call main(argv) in process).
+        raise ArgumentError(message, prog=self.prog, usage=self.format_usage())
 
 
 def _add_plan(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("plan", help="replan one scenario once and report the plan")
+    p = sub.add_parser("plan", help="replan one scenario once and report the plan",
+                       description="Replan one scenario once, in process, and report the plan.")
     p.add_argument("--scenario", default="default", help="shipped scenario name or YAML file")
-    p.add_argument("--solver", choices=("ga", "ga+ls", "exact", "greedy"), default="ga",
-                   help="ga: the paper's GA; ga+ls: GA then our local search; exact: HiGHS MILP")
+    p.add_argument("--solver", choices=SOLVERS, default="ga", help=SOLVER_HELP)
     p.add_argument("--mods", default="ABCD", help="GA modifications: ABCDE, AB, ..., or vanilla")
-    p.add_argument("--order", choices=("ordered", "free"), default="ordered")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--order", choices=("ordered", "free"), default="ordered",
+                   help="ordered: keep the original waypoints' order (default); free: any order")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="the GA's random seed")
     p.add_argument("--deadline", type=float, default=None, metavar="S",
                    help="wall-clock limit (GA: anytime; exact: time limit, default 60 s)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
-    p.add_argument("--export-problem", type=Path, default=None, metavar="FILE.json")
+    add_json_option(p, "the plan")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                   help="also draw the plan to this PNG")
+    p.add_argument("--export-problem", type=Path, default=None, metavar="FILE.json",
+                   help="also write the problem (for gcs bench op --problem)")
     p.set_defaults(handler=_plan)
 
 
@@ -73,41 +85,33 @@ def _plan(args: argparse.Namespace) -> int:
         from gcs.plots import plot_plan
 
         plot_plan(scenario, built, result, args.plot)
-    if args.json:
-        out = result.to_json()
-        out["scenario"] = scenario.name
-        print(json.dumps(out))
-    else:
+    if args.json is not None:
+        write_json({**result.to_json(), "scenario": scenario.name}, args.json)
+    if not json_on_stdout(args):
         from gcs.console import print_plan
 
         print_plan(scenario, result, plot=args.plot)
     return EXIT_OK if result.feasible else EXIT_NO_PLAN
 
 
-REGISTRARS: list[Callable[[argparse._SubParsersAction], None]] = [_add_plan]
+def _registrars() -> list[Registrar]:
+    """Every subcommand's registrar, in the order `gcs --help` lists them."""
+    from gcs.bench.cli import register as bench
+    from gcs.daemon_args import register as serve_and_upload
+    from gcs.demo import register as demo
+    from gcs.operator_cli import register as start
 
+    # campaigns is the in-process composition root (simulator, agent and planner): no gcs module
+    # imports it but this one, lazily, to offer `gcs campaign` (tests/test_architecture.py).
+    from campaigns.cli import register as campaign
 
-def _optional_registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
-    """Subcommands that live in their own modules (imported lazily to keep start-up quick)."""
-    found = []
-    # campaigns compose the simulator, the agent and the planner in process; the gcs package
-    # itself never imports onboard, so `gcs campaign` is loaded from that package by name.
-    for module in ("gcs.bench.cli", "gcs.daemon_cli", "gcs.operator_cli", "gcs.demo",
-                   "campaigns.cli"):
-        try:
-            mod = __import__(module, fromlist=["register"])
-        except ModuleNotFoundError as exc:
-            if exc.name and module.startswith(exc.name):
-                continue
-            raise
-        found.append(mod.register)
-    return found
+    return [_add_plan, bench, serve_and_upload, start, demo, campaign]
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="gcs", description="uav-replan ground station: plan, serve, benchmark")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for register in REGISTRARS + _optional_registrars():
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for register in _registrars():
         register(sub)
     return parser
 
@@ -115,15 +119,24 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
+    except ArgumentError as exc:
+        return _bad_arguments(exc, "gcs")
+    prog = f"gcs {args.command}"
+    try:
         return int(args.handler(args))
     except ArgumentError as exc:
-        print(str(exc), file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _bad_arguments(exc, prog)
     except MissionsError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return fail(prog, str(exc), EXIT_BAD_INPUT)
     except KeyboardInterrupt:
         return 130
+
+
+def _bad_arguments(exc: ArgumentError, prog: str) -> int:
+    """argparse's spelling: the usage (when the parser gave one), then ``prog: error: ...``."""
+    if exc.usage:
+        print(exc.usage, end="", file=sys.stderr)
+    return fail(exc.prog or prog, exc.message, EXIT_BAD_INPUT)
 
 
 if __name__ == "__main__":

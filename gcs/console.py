@@ -45,9 +45,10 @@ def print_plan(scenario: Scenario, result: PlanOutcome, *, plot: Path | None = N
         console.print(f"figure: {plot}")
 
 
-def new_console() -> Console:
-    """The console other gcs modules print through (so only this module imports rich)."""
-    return Console()
+def new_console(*, stderr: bool = False, quiet: bool = False) -> Console:
+    """The console other gcs modules print through (so only this module imports rich): stdout
+    for data, ``stderr`` for progress and notices; ``quiet`` prints nothing (stdout is JSON's)."""
+    return Console(stderr=stderr, quiet=quiet)
 
 
 def print_demo(scenario: Scenario, runs: list[dict[str, object]], *,

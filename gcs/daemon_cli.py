@@ -1,4 +1,5 @@
-"""`gcs serve` and `gcs upload`: arguments and config in, link, planner pool and daemon built.
+"""`gcs serve` and `gcs upload`: arguments and config in, link, planner pool and daemon built
+(their arguments are in gcs.daemon_args, which imports none of this).
 
 Exit codes: 0 done; 2 bad arguments, config or mission file; 4 the vehicle did not answer or the
 upload could not be verified.
@@ -9,7 +10,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
-import json
 import logging
 import multiprocessing
 import os
@@ -30,9 +30,9 @@ from gcs.services.situation import PlanSettings
 from gcs.services.store import MissionStore
 from gcs.services.vehicles import VehicleRegistry
 from gcs.services.watchdog import Watchdog
+from missions.cli_common import fail, json_on_stdout, write_json
 from missions.items import Flavour
 from missions.loader import load_scenario
-from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 from missions.mavlink.signing import SigningKey, load_signing_key
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
@@ -40,38 +40,6 @@ from missions.scenario import Scenario
 log = logging.getLogger(__name__)
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_LINK = 0, 2, 4
-
-
-def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", type=Path, default=None, metavar="FILE",
-                   help="YAML settings (UAV_* env vars and these flags override it)")
-    p.add_argument("--connect", action="append", default=None, metavar="URL",
-                   help="udpin:0.0.0.0:14550 (default), udpout:HOST:PORT, tcp:HOST:PORT or a "
-                        "serial DEVICE[,BAUD] (/dev/ttyUSB0,57600); repeat for several links")
-    p.add_argument("--scenario", default=None, help="environment and vehicle to plan for "
-                                                    "(shipped name or YAML file)")
-    p.add_argument("--flavour", choices=("px4", "ardupilot"), default=None,
-                   help="mission numbering; default: from the vehicle's heartbeat")
-    p.add_argument("--state-dir", default=None, metavar="DIR",
-                   help="where the uploaded missions are recorded (default out/gcs)")
-    add_identity_flags(p)
-    add_signing_flag(p)
-
-
-def add_identity_flags(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--system-id", type=parse_id, default=None, metavar="N",
-                   help=f"the MAVLink system id this GCS sends as, 1..255 (default "
-                        f"{GCS_SYSTEM_ID}; config system_id, UAV_SYSTEM_ID)")
-    p.add_argument("--component-id", type=parse_id, default=None, metavar="N",
-                   help=f"the MAVLink component id this GCS sends as, 1..255 (default "
-                        f"{GCS_COMPONENT_ID}, MAV_COMP_ID_PATHPLANNER: not QGroundControl's 190; "
-                        f"config component_id, UAV_COMPONENT_ID); the agents must trust it")
-
-
-def add_signing_flag(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--signing-key-file", default=None, metavar="FILE",
-                   help="MAVLink 2 signing key (raw, hex or passphrase; default: "
-                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
 
 
 def signing_key(args: argparse.Namespace) -> SigningKey | None:
@@ -85,34 +53,6 @@ def signing_key(args: argparse.Namespace) -> SigningKey | None:
     if key is None:
         log.info("no signing key configured: links run unsigned")
     return key
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    s = sub.add_parser("serve", help="answer replan requests from vehicles (the GCS daemon)")
-    _common(s)
-    s.add_argument("--solver", choices=("ga", "ga+ls", "exact", "greedy"), default=None)
-    s.add_argument("--mods", default=None, help="GA modifications (default ABCD)")
-    s.add_argument("--seed", type=int, default=None)
-    s.add_argument("--deadline", type=float, default=None, metavar="S", dest="deadline_s",
-                   help="planning deadline, wall seconds (default the scenario's, 1.5)")
-    s.add_argument("--margin", type=float, default=None, metavar="FRAC", dest="margin_frac",
-                   help="safety margin (at least the agent's; default the scenario's)")
-    s.add_argument("--workers", type=int, default=None, help="planner processes (default 2)")
-    s.add_argument("--plain", action="store_true",
-                   help="log lines only, even on a terminal (no live view)")
-    s.set_defaults(handler=serve)
-
-    u = sub.add_parser("upload", help="pre-departure: put the original mission on a vehicle and "
-                                      "send the agent its leg budgets")
-    _common(u)
-    u.add_argument("--mission", type=Path, default=None, metavar="FILE",
-                   help="mission file (.plan, .waypoints, .yaml); default: the scenario's "
-                        "original trajectory")
-    u.add_argument("--vehicle", type=int, default=1, metavar="N", help="sysid (default 1)")
-    u.add_argument("--wait", type=float, default=10.0, metavar="S",
-                   help="how long to wait for the vehicle's heartbeat")
-    u.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    u.set_defaults(handler=upload)
 
 
 def _config(args: argparse.Namespace) -> GcsConfig:
@@ -273,11 +213,9 @@ def upload(args: argparse.Namespace) -> int:
     except (VehicleNotFound, UploadError, ExceptionGroup) as exc:
         err = _leaf(exc)
         if isinstance(err, VehicleNotFound):
-            print(f"error: {err}", file=sys.stderr)
-            return EXIT_LINK
+            return fail("gcs upload", str(err), EXIT_LINK)
         if isinstance(err, UploadError):
-            print(f"error: upload to vehicle {args.vehicle} failed: {err}", file=sys.stderr)
-            return EXIT_LINK
+            return fail("gcs upload", f"upload to vehicle {args.vehicle} failed: {err}", EXIT_LINK)
         raise
     finally:
         router.close()
@@ -287,9 +225,9 @@ def upload(args: argparse.Namespace) -> int:
            "crc32": f"{up.crc32:08x}", "attempts": up.attempts, "upload_s": up.upload_s,
            "readback_s": up.readback_s, "legs": result.legs,
            "leg_budgets_acked": result.legs_acked}
-    if args.json:
-        print(json.dumps(out))
-    else:
+    if args.json is not None:
+        write_json(out, args.json)
+    if not json_on_stdout(args):
         acked = "acknowledged" if result.legs_acked else "NOT acknowledged (no agent answered)"
         print(f"vehicle {args.vehicle}: {len(up.rows)} items uploaded and verified "
               f"(crc32 {up.crc32:08x}, {flavour.value}); {result.legs} leg budgets {acked}")

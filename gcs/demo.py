@@ -12,18 +12,42 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any
+
+from missions.cli_common import add_json_option, json_on_stdout, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="fly the default scenario without and with replanning")
-    p.add_argument("--scenario", default="default")
-    p.add_argument("--speedup", type=float, default=25.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("out/demo"))
-    p.add_argument("--json", type=Path, default=None, metavar="FILE")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE")
+    p = sub.add_parser("demo", help="fly the default scenario without and with replanning",
+                       description="Fly a scenario twice at once on loopback, without and with "
+                                   "replanning; or, with --one-shot, replan it once in process.")
+    p.add_argument("--scenario", default="default", help="shipped scenario name or YAML file")
+    p.add_argument("--speedup", type=float, default=25.0, metavar="X",
+                   help="simulator clock / wall clock (default 25)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of the simulator and the GA")
+    p.add_argument("--out", type=Path, default=Path("out/demo"), metavar="DIR",
+                   help="logs, figures and demo.json (or demo_one_shot.json) go here")
+    add_json_option(p, "the demo's record (also written under --out)")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="the figure's path (default under --out)")
     p.add_argument("--one-shot", action="store_true", help="plan once in process, no flight")
     p.set_defaults(handler=run)
+
+
+def _consoles(args: argparse.Namespace) -> tuple[Any, Any]:
+    """(report, diagnostics): the report on stdout, silent when stdout carries the JSON;
+    progress and notices on stderr."""
+    from gcs.console import new_console
+
+    return new_console(quiet=json_on_stdout(args)), new_console(stderr=True)
+
+
+def _write_record(doc: dict[str, object], path: Path, args: argparse.Namespace) -> None:
+    """The record under --out always (the figure and logs are there); --json too if given."""
+    path.write_text(json.dumps(doc, indent=1))
+    if args.json is not None:
+        write_json(doc, args.json)
 
 
 def _reward(scenario: object, waypoints: list[str]) -> float:
@@ -66,16 +90,34 @@ def _planned_waypoints(state_dir: Path) -> list[str] | None:
 def run(args: argparse.Namespace) -> int:
     if args.one_shot:
         return _one_shot(args)
-    from gcs.console import new_console, print_demo
-    from gcs.demo_figure import figure4, read_flight
-    from gcs.demo_run import (
-        DemoError, processes, read_outcome, replan_latencies, wait_exit, with_replanning,
-        without_replanning,
-    )
+    from gcs.console import print_demo
+    from gcs.demo_run import DemoError
     from missions.loader import load_scenario
 
-    console = new_console()
+    report, diag = _consoles(args)
     scenario = load_scenario(args.scenario)
+    try:
+        doc = _fly(args, scenario, diag)
+    except DemoError as exc:
+        diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
+        return 1
+    except KeyboardInterrupt:
+        diag.print("interrupted: every process stopped")
+        return 130
+    path = args.out / "demo.json"
+    _write_record(doc, path, args)
+    print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
+    diag.print(f"wrote {path} and {doc['figure']} ({doc['wall_s']:.0f} s)", markup=False)
+    return 0
+
+
+def _fly(args: argparse.Namespace, scenario: Any, diag: Any) -> dict[str, object]:
+    """Both flights, as processes on loopback; the demo's record. Raises DemoError."""
+    from gcs.demo_figure import figure4, read_flight
+    from gcs.demo_run import (
+        processes, read_outcome, replan_latencies, wait_exit, with_replanning, without_replanning,
+    )
+
     out: Path = args.out
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
@@ -83,23 +125,16 @@ def run(args: argparse.Namespace) -> int:
         (out / stale).unlink(missing_ok=True)
     budget_s = 1500.0 / args.speedup + 90.0
     t0 = time.monotonic()
-    try:
-        with processes(logs) as group:
-            console.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
-                          f"{args.speedup:g}x, logs in {logs})")
-            sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
-                                                speedup=args.speedup, seed=args.seed)
-            sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
-                                             speedup=args.speedup, seed=args.seed, log_dir=logs)
-            console.print("both vehicles flying; waiting for them to land or fail")
-            wait_exit(sim_a, budget_s)
-            wait_exit(sim_b, budget_s)
-    except DemoError as exc:
-        console.print(f"[red]demo failed[/red]: {exc}")
-        return 1
-    except KeyboardInterrupt:
-        console.print("interrupted: every process stopped")
-        return 130
+    with processes(logs) as group:
+        diag.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
+                   f"{args.speedup:g}x, logs in {logs})", markup=False)
+        sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
+                                            speedup=args.speedup, seed=args.seed)
+        sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
+                                         speedup=args.speedup, seed=args.seed, log_dir=logs)
+        diag.print("both vehicles flying; waiting for them to land or fail")
+        wait_exit(sim_a, budget_s)
+        wait_exit(sim_b, budget_s)
     runs = [
         _run_record(scenario, read_outcome(files_a.outcome), replanning=False, latency=[]),
         _run_record(scenario, read_outcome(files_b.outcome), replanning=True,
@@ -109,28 +144,23 @@ def run(args: argparse.Namespace) -> int:
     figure = figure4(scenario, without=read_flight(files_a.truth_log),
                      with_replan=read_flight(files_b.truth_log), plan_waypoints=plan,
                      path=args.plot or out / "figure4.png")
-    doc = {"scenario": scenario.name, "speedup": args.speedup, "seed": args.seed,
-           "wall_s": time.monotonic() - t0, "planned_waypoints": plan, "runs": runs,
-           "figure": str(figure)}
-    path = args.json or out / "demo.json"
-    path.write_text(json.dumps(doc, indent=1))
-    print_demo(scenario, runs, console=console)
-    console.print(f"wrote {path} and {figure} ({doc['wall_s']:.0f} s)")
-    return 0
+    return {"scenario": scenario.name, "speedup": args.speedup, "seed": args.seed,
+            "wall_s": time.monotonic() - t0, "planned_waypoints": plan, "runs": runs,
+            "figure": str(figure)}
 
 
 def _one_shot(args: argparse.Namespace) -> int:
-    from gcs.console import new_console, print_plan
+    from gcs.console import print_plan
     from gcs.planning import plan
     from gcs.plots import plot_plan
     from gcs.replan.build import build_problem, situation_from_scenario
     from missions.console import show_scenario
     from missions.loader import load_scenario
 
-    console = new_console()
+    report, diag = _consoles(args)
     args.out.mkdir(parents=True, exist_ok=True)
     show_scenario(args.scenario, plot_path=args.out / f"{args.scenario}_scenario.png",
-                  console=console)
+                  console=report)
     scenario = load_scenario(args.scenario)
     built = build_problem(scenario, situation_from_scenario(scenario))
     cutoff = scenario.replanning.cutoff_m
@@ -138,12 +168,12 @@ def _one_shot(args: argparse.Namespace) -> int:
               deadline_s=scenario.replanning.deadline_s, cutoff_m=cutoff)
     exact = plan(built.problem, solver="exact", mods="ABCD", cutoff_m=cutoff, deadline_s=60.0)
     figure = plot_plan(scenario, built, ga, args.plot or args.out / f"{args.scenario}_replan.png")
-    print_plan(scenario, ga, plot=figure, console=console)
-    console.print(f"proven optimum over the same nodes: {exact.reward:g} "
-                  f"(GA reaches {ga.reward / exact.reward:.1%} in {ga.runtime_s:.2f} s)")
+    print_plan(scenario, ga, plot=figure, console=report)
+    report.print(f"proven optimum over the same nodes: {exact.reward:g} "
+                 f"(GA reaches {ga.reward / exact.reward:.1%} in {ga.runtime_s:.2f} s)")
     doc = {"scenario": scenario.name, "ga": ga.to_json(), "exact": exact.to_json(),
            "figures": [str(args.out / f"{args.scenario}_scenario.png"), str(figure)]}
-    path = args.json or args.out / "demo_one_shot.json"
-    path.write_text(json.dumps(doc, indent=1))
-    console.print(f"wrote {path}")
+    path = args.out / "demo_one_shot.json"
+    _write_record(doc, path, args)
+    diag.print(f"wrote {path}", markup=False)
     return 0 if ga.feasible else 3

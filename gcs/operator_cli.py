@@ -4,13 +4,16 @@ implied by an upload or a replan)."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from pathlib import Path
 
+from gcs.daemon_args import add_identity_flags, add_signing_flag
+from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("start", help="arm the vehicle and start its mission (operator action)")
+    p = sub.add_parser("start", help="arm the vehicle and start its mission (operator action)",
+                       description="Arm the vehicle and start its uploaded mission.")
     p.add_argument("--config", type=Path, default=None, metavar="FILE",
                    help="YAML settings, as for serve (UAV_* env vars and these flags override it)")
     p.add_argument("--connect", default=None, metavar="URL",
@@ -19,9 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vehicle", type=int, default=1, metavar="N", help="sysid (default 1)")
     p.add_argument("--wait", type=float, default=10.0, metavar="S",
                    help="how long to wait for the vehicle's heartbeat")
-    p.add_argument("--json", action="store_true")
-    from gcs.daemon_cli import add_identity_flags, add_signing_flag
-
+    add_json_option(p, "the start's record")
     add_identity_flags(p)
     add_signing_flag(p)
     p.set_defaults(handler=_start)
@@ -46,11 +47,12 @@ def _start(args: argparse.Namespace) -> int:
                             source_component=config.component_id,
                             signing_key=signing_key(args))
     except OperatorError as exc:
-        print(f"error: {exc}")
-        return 4
+        return fail("gcs start", str(exc), 4)
     except OSError as exc:  # the link could not be opened (a missing serial device)
         raise ArgumentError(f"connect {url!r}: {exc}") from exc
     out = {"system_id": res.system_id, "armed_s": res.armed_s, "started_s": res.started_s}
-    print(json.dumps(out) if args.json else f"vehicle {res.system_id} armed and started "
-          f"({res.started_s:.2f} s)")
+    if args.json is not None:
+        write_json(out, args.json)
+    if not json_on_stdout(args):
+        print(f"vehicle {res.system_id} armed and started ({res.started_s:.2f} s)")
     return 0

@@ -1,43 +1,63 @@
-"""`gcs bench ...`: the planner benchmarks (ablation, anytime, op). Tables on screen, JSON on disk."""
+"""`gcs bench ...`: the planner benchmarks' arguments (ablation, anytime, sweep, op).
+
+Light: rich, the process pool and the benchmarks load in the handlers, from
+gcs.bench.commands. Tables on stdout, progress and notices on stderr, JSON on disk.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict
 from pathlib import Path
 
-from rich.console import Console
-from rich.progress import Progress
-from rich.table import Table
+OUT_HELP = "directory for the JSON and figures (default out)"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    bench = sub.add_parser("bench", help="planner benchmarks")
-    kinds = bench.add_subparsers(dest="bench", required=True, parser_class=type(bench))
+    bench = sub.add_parser("bench", help="planner benchmarks",
+                           description="Planner benchmarks: tables on stdout, JSON under --out.")
+    kinds = bench.add_subparsers(dest="bench", required=True, metavar="BENCHMARK",
+                                 parser_class=type(bench))
+    _add_ablation(kinds)
+    _add_anytime(kinds)
+    _add_sweep(kinds)
+    _add_op(kinds)
+
+
+def _add_ablation(kinds: argparse._SubParsersAction) -> None:
     a = kinds.add_parser("ablation", help="Table 2: trials vanilla..ABCDE against the optimum")
     a.add_argument("--scenario", action="append", default=None,
                    help="scenario name (repeatable; default figure5)")
-    a.add_argument("--runs", type=int, default=30)
+    a.add_argument("--runs", type=int, default=30, metavar="N", help="seeds per trial (default 30)")
     a.add_argument("--trials", default=None, help="comma-separated mods (default: trials 1-10)")
     a.add_argument("--budget", action="append", default=None, metavar="POPxGEN",
                    help="population x generations (repeatable, same run; default 1000x100)")
-    a.add_argument("--out", type=Path, default=Path("out"))
+    a.add_argument("--out", type=Path, default=Path("out"), help=OUT_HELP)
     a.set_defaults(handler=_ablation)
+
+
+def _add_anytime(kinds: argparse._SubParsersAction) -> None:
     t = kinds.add_parser("anytime", help="Figure 3: reward against runtime, all cores vs one")
-    t.add_argument("--scenario", default="default")
-    t.add_argument("--mods", default="ABC")
-    t.add_argument("--seeds", type=int, default=5)
-    t.add_argument("--horizon", type=float, default=30.0, metavar="S")
-    t.add_argument("--out", type=Path, default=Path("out"))
+    t.add_argument("--scenario", default="default", help="scenario name or YAML file")
+    t.add_argument("--mods", default="ABC", help="GA modifications (default ABC)")
+    t.add_argument("--seeds", type=int, default=5, metavar="N",
+                   help="seeds per curve; the median is plotted (default 5)")
+    t.add_argument("--horizon", type=float, default=30.0, metavar="S",
+                   help="longest runtime measured, seconds (default 30)")
+    t.add_argument("--out", type=Path, default=Path("out"), help=OUT_HELP)
     t.set_defaults(handler=_anytime)
+
+
+def _add_sweep(kinds: argparse._SubParsersAction) -> None:
     w = kinds.add_parser("sweep", help="Tables 3-4, Figures 7-9: population x generations, cutoff")
-    w.add_argument("--scenario", default="default")
-    w.add_argument("--repeats", type=int, default=10)
+    w.add_argument("--scenario", default="default", help="scenario name or YAML file")
+    w.add_argument("--repeats", type=int, default=10, metavar="N",
+                   help="runs per (population, generations) cell (default 10)")
     w.add_argument("--pinned", action="store_true", help="also rerun on one pinned core (Table 4)")
-    w.add_argument("--out", type=Path, default=Path("out"))
+    w.add_argument("--out", type=Path, default=Path("out"), help=OUT_HELP)
     w.set_defaults(handler=_sweep)
+
+
+def _add_op(kinds: argparse._SubParsersAction) -> None:
     o = kinds.add_parser("op", help="classic OP instances and our exports: GA, exact, OR-Tools, PyVRP")
     o.add_argument("--solvers", default=None, help="comma-separated: ga, exact, ortools, pyvrp")
     o.add_argument("--time-limits", default="1,5", help="seconds, comma-separated")
@@ -47,169 +67,29 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "these instead of the classic instances")
     o.add_argument("--reference-limit", type=float, default=120.0, metavar="S",
                    help="exact solver's time limit for the reference on exported problems")
-    o.add_argument("--out", type=Path, default=Path("out"))
+    o.add_argument("--out", type=Path, default=Path("out"), help=OUT_HELP)
     o.set_defaults(handler=_op)
 
 
 def _ablation(args: argparse.Namespace) -> int:
-    from gcs.bench.ablation import TABLE_1, TRIALS, markdown, parse_budget, run_ablation, write
+    from gcs.bench.commands import ablation
 
-    console = Console()
-    trials = TRIALS if not args.trials else tuple(t for t in args.trials.split(",") if t)
-    try:
-        budgets = tuple(parse_budget(b) for b in args.budget) if args.budget else (TABLE_1,)
-    except ValueError as exc:
-        console.print(f"[red]{exc}[/red]")
-        return 2
-    for name in args.scenario or ["figure5"]:
-        with Progress(console=console, transient=True) as progress:
-            task = progress.add_task(f"ablation {name}",
-                                     total=len(trials) * len(budgets) * args.runs)
-            result = run_ablation(name, runs=args.runs, trials=trials, budgets=budgets,
-                                  progress=lambda mods, seed: progress.advance(task))
-        # A scenario given as a file is written under its stem, beside the named ones.
-        j, m = write(result, args.out, f"ablation_{Path(name).stem}")
-        console.print(markdown(result))
-        console.print(f"wrote {j} and {m}")
-    return 0
-
-
-def _curve_job(scenario: str, mods: str, seeds: int, horizon: float, core: int | None
-               ) -> tuple[dict[str, object], float]:
-    from gcs.bench.anytime import anytime_curve, pin_to_core
-
-    if core is not None:
-        pin_to_core(core)
-    curve, optimum = anytime_curve(scenario, mods=mods, seeds=seeds, horizon_s=horizon,
-                                   pinned_core=core)
-    return asdict(curve), optimum
+    return ablation(args)
 
 
 def _anytime(args: argparse.Namespace) -> int:
-    console = Console()
-    curves = []
-    optimum = 0.0
-    # One worker at a time, so the two curves never compete for a core.
-    for core in (None, 0):
-        with ProcessPoolExecutor(max_workers=1) as pool:
-            curve, optimum = pool.submit(_curve_job, args.scenario, args.mods, args.seeds,
-                                         args.horizon, core).result()
-        curves.append(curve)
-    table = Table(title=f"anytime on {args.scenario} [{args.mods}], median of {args.seeds} seeds; "
-                        f"optimum {optimum:g}")
-    table.add_column("runtime s")
-    for c in curves:
-        table.add_column("one core pinned" if c["pinned_core"] is not None else "unpinned")
-    for k, t in enumerate(curves[0]["checkpoints_s"]):
-        table.add_row(f"{t:g}", *(f"{c['median_reward'][k]:g}" for c in curves))
-    console.print(table)
-    args.out.mkdir(parents=True, exist_ok=True)
-    doc = {"scenario": args.scenario, "mods": args.mods, "seeds": args.seeds,
-           "optimum": optimum, "curves": curves}
-    (args.out / "anytime.json").write_text(json.dumps(doc, indent=1))
-    _plot_anytime(doc, args.out / "anytime.png")
-    console.print(f"wrote {args.out / 'anytime.json'} and {args.out / 'anytime.png'}")
-    return 0
+    from gcs.bench.commands import anytime
 
-
-def _plot_anytime(doc: dict[str, object], path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    from missions.plotting import save
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for c in doc["curves"]:  # type: ignore[union-attr]
-        label = "one core pinned" if c["pinned_core"] is not None else "unpinned"
-        ax.step(c["checkpoints_s"], c["median_reward"], where="post", label=label)
-    ax.axhline(doc["optimum"], color="k", ls="--", lw=1, label="proven optimum")  # type: ignore[arg-type]
-    ax.set_xscale("log")
-    ax.set_xlabel("runtime (s)")
-    ax.set_ylabel("reward (median over seeds)")
-    ax.legend()
-    save(fig, path)
-
-
-def _sweep_job(scenario: str, repeats: int, core: int | None) -> dict[str, object]:
-    from gcs.bench.anytime import pin_to_core
-    from gcs.bench.sweep import sweep
-
-    if core is not None:
-        pin_to_core(core)
-    result = sweep(scenario, repeats=repeats)
-    result["pinned_core"] = core
-    return result
+    return anytime(args)
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from gcs.bench.sweep import best_under, cutoff_sensitivity
+    from gcs.bench.commands import sweep
 
-    console = Console()
-    args.out.mkdir(parents=True, exist_ok=True)
-    results = []
-    for core in (None, 0) if args.pinned else (None,):
-        with ProcessPoolExecutor(max_workers=1) as pool:
-            results.append(pool.submit(_sweep_job, args.scenario, args.repeats, core).result())
-    for res in results:
-        where = "one pinned core" if res["pinned_core"] is not None else "unpinned"
-        table = Table(title=f"best settings under 5 s ({where}; optimum {res['optimum']:g})")
-        for col in ("n gen", "pop size", "avg time s", "avg reward"):
-            table.add_column(col)
-        for c in best_under(res, time_limit_s=5.0):
-            table.add_row(str(c["generations"]), str(c["population"]), f"{c['mean_time_s']:.2f}",
-                          f"{c['mean_reward']:.2f}")
-        console.print(table)
-        cells = {(c["population"], c["generations"]): c for c in res["cells"]}
-        for pop, gens in ((500, 100), (2000, 200)):
-            c = cells.get((pop, gens))
-            if c:
-                console.print(f"Figure 7 pair ({where}): {pop} x {gens}: reward "
-                              f"{c['mean_reward']:.2f} in {c['mean_time_s']:.2f} s")
-    cut = cutoff_sensitivity(args.scenario, repeats=min(args.repeats, 5))
-    table = Table(title="reward against the cutoff c (ABCD)")
-    for col in ("c m", "candidates", "mean reward", "optimum over that set", "mean time s"):
-        table.add_column(col)
-    for r in cut:
-        table.add_row(f"{r['cutoff_m']:g}", str(r["candidates"]), f"{r['mean_reward']:.2f}",
-                      f"{r['optimum']:g}", f"{r['mean_time_s']:.3f}")
-    console.print(table)
-    doc = {"sweeps": results, "cutoff": cut}
-    (args.out / "sweep.json").write_text(json.dumps(doc, indent=1))
-    _plot_sweep(results, args.out / "sweep.png")
-    console.print(f"wrote {args.out / 'sweep.json'} and {args.out / 'sweep.png'}")
-    return 0
-
-
-def _plot_sweep(results: list[dict[str, object]], path: Path) -> None:
-    """Figures 8/9: runtime over (generations, population), coloured by reward."""
-    import matplotlib.pyplot as plt
-
-    from missions.plotting import save
-
-    fig = plt.figure(figsize=(6 * len(results), 4.5))
-    for k, res in enumerate(results, start=1):
-        ax = fig.add_subplot(1, len(results), k, projection="3d")
-        cells = res["cells"]
-        g = [c["generations"] for c in cells]
-        p = [c["population"] for c in cells]
-        t = [c["mean_time_s"] for c in cells]
-        r = [c["mean_reward"] for c in cells]
-        sc = ax.scatter(g, p, t, c=r, cmap="viridis")
-        ax.set_xlabel("generations")
-        ax.set_ylabel("population")
-        ax.set_zlabel("time (s)")
-        ax.set_title("one pinned core" if res["pinned_core"] is not None else "unpinned")
-        fig.colorbar(sc, ax=ax, shrink=0.6, label="mean reward")
-    save(fig, path)
+    return sweep(args)
 
 
 def _op(args: argparse.Namespace) -> int:
-    from gcs.bench.op import main as op_main
+    from gcs.bench.commands import op
 
-    argv = ["--time-limits", args.time_limits, "--instances", args.instances,
-            "--out", str(args.out)]
-    if args.solvers:
-        argv += ["--solvers", args.solvers]
-    for path in args.problem or []:
-        argv += ["--problem", str(path)]
-    argv += ["--reference-limit", str(args.reference_limit)]
-    return int(op_main(argv))
+    return op(args)

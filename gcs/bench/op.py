@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -250,7 +251,7 @@ def main(argv: Sequence[str] | None = None, solvers: dict[str, Solver] | None = 
         out = args.out / "bench_op_exports.json"
         out.write_text(json.dumps({"references": refs, "rows": rows, "summary": summary},
                                   indent=1))
-        print(f"wrote {out}")
+        print(f"wrote {out}", file=sys.stderr)  # a notice: stdout keeps the tables
         return 0
     paths = [p for p in instance_paths() if p.match(f"{args.instances}.txt")]
     if not paths:
@@ -260,7 +261,7 @@ def main(argv: Sequence[str] | None = None, solvers: dict[str, Solver] | None = 
     _print_table(summary)
     out = args.out / "bench_op.json"
     out.write_text(json.dumps({"rows": rows, "summary": summary}, indent=1))
-    print(f"wrote {out}")
+    print(f"wrote {out}", file=sys.stderr)
     return 0
 
 
