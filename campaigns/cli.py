@@ -84,6 +84,10 @@ def _settings(args: argparse.Namespace) -> CosimSettings:
     from campaigns.planner import PlannerSettings
     from gcs.cli import ArgumentError
 
+    if args.json in ("run", "risk"):
+        # `--json risk` reads "risk" as --json's FILE (nargs='?'), then runs the default study.
+        raise ArgumentError(f"--json took {args.json!r} as its FILE; write the study first "
+                            f"(gcs campaign {args.json} --json), or --json=./{args.json}")
     if args.scenarios < 1:
         raise ArgumentError(f"--scenarios must be >= 1, got {args.scenarios}")
     if args.workers is not None and args.workers < 1:

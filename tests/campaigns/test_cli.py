@@ -50,6 +50,13 @@ def test_a_bad_count_is_an_error_line_on_stderr(capsys: pytest.CaptureFixture[st
     assert printed.err.strip() == "gcs campaign: error: --scenarios must be >= 1, got 0"
 
 
+def test_json_before_the_study_is_refused_not_taken_as_a_file(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """`gcs campaign --json risk` would write a file named risk and run the default study."""
+    assert main(["campaign", "--json", "risk", "--scenarios", "1"]) == 2
+    assert "write the study first" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_one_real_draw_writes_the_summary_it_prints(tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
