@@ -1,10 +1,12 @@
-"""`gcs`: the composition root. Arguments in, objects built, exit codes out (DESIGN.md).
+"""`gcs`: the composition root. Arguments in, objects built, exit codes out.
 
-Exit codes: 0 done; 2 bad arguments or malformed input; 3 no feasible plan.
+Exit codes: 0 done; 2 bad arguments, malformed input or a listening port another process holds;
+3 no feasible plan.
 Subcommands register themselves from their own modules (plan here; serve/upload, start, bench,
 demo, campaign in theirs) so each stays small. Building the parser imports only light modules
 (argparse, the solver names, the flag helpers): each handler imports its implementation, so
-``gcs --help`` does not load the daemon, the planner or the MAVLink dialect.
+``gcs --help`` does not load the daemon, the planner or the MAVLink dialect, and ``gcs plan``
+does not even load the other subcommands' parser modules.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 from gcs.solvers import SOLVER_HELP, SOLVERS
 from missions.cli_common import CliParser, add_json_option, fail, json_on_stdout, write_json
 from missions.errors import MissionsError
+from missions.mavlink.ports import PortInUseError
 
 EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_NO_PLAN = 0, 1, 2, 3
 
@@ -94,6 +97,9 @@ def _plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.feasible else EXIT_NO_PLAN
 
 
+BUILTIN_COMMANDS = frozenset({"plan"})  # registered here: no other module needed to parse them
+
+
 def _registrars() -> list[Registrar]:
     """Every subcommand's registrar, in the order `gcs --help` lists them."""
     from gcs.bench.cli import register as bench
@@ -108,17 +114,20 @@ def _registrars() -> list[Registrar]:
     return [_add_plan, bench, serve_and_upload, start, demo, campaign]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; for a built-in command (``gcs plan``) the other subcommands' modules, whose
+    imports (the daemon, the MAVLink dialect, dask) cost seconds, are not loaded."""
     parser = _Parser(prog="gcs", description="uav-replan ground station: plan, serve, benchmark")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for register in _registrars():
+    builtin = bool(argv) and argv[0] in BUILTIN_COMMANDS  # type: ignore[index]
+    for register in [_add_plan] if builtin else _registrars():
         register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(sys.argv[1:] if argv is None else argv).parse_args(argv)
     except ArgumentError as exc:
         return _bad_arguments(exc, "gcs")
     prog = f"gcs {args.command}"
@@ -127,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     except ArgumentError as exc:
         return _bad_arguments(exc, prog)
     except MissionsError as exc:
+        return fail(prog, str(exc), EXIT_BAD_INPUT)
+    except PortInUseError as exc:
         return fail(prog, str(exc), EXIT_BAD_INPUT)
     except KeyboardInterrupt:
         return 130

@@ -95,6 +95,10 @@ def add_identity_flags(p: argparse.ArgumentParser) -> None:
 def add_signing_flag(p: argparse.ArgumentParser) -> None:
     p.add_argument("--signing-key-file", default=None, metavar="FILE",
                    help="MAVLink 2 signing key (raw, hex or passphrase; default: "
-                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, "
+                        "with a warning)")
+    p.add_argument("--allow-insecure-key", action="store_true",
+                   help="accept a signing key file that group or others may read or change "
+                        "(a warning instead of exit 2)")
 
 

@@ -3,6 +3,8 @@
 Starts the simulator, the onboard agent and the GCS daemon as separate processes on loopback with
 the `default` scenario (the paper's Figure 4 fault), sped up; flies it twice at once, without and
 with replanning; prints a side-by-side table, writes JSON and a three-panel figure like Figure 4.
+Every link is signed with a key made for the run. Exit 128 + N when stopped by signal N (SIGINT,
+SIGTERM, SIGHUP), every process it started stopped first.
 ``--one-shot`` instead replans the scenario once in process (no simulator), in about a second.
 """
 
@@ -10,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import time
 from pathlib import Path
 from typing import Any
@@ -20,18 +23,24 @@ from missions.cli_common import add_json_option, json_on_stdout, write_json
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="fly the default scenario without and with replanning",
                        description="Fly a scenario twice at once on loopback, without and with "
-                                   "replanning; or, with --one-shot, replan it once in process.")
+                                   "replanning; with --sitl, beside ArduPilot SITL instead; or, "
+                                   "with --one-shot, replan it once in process.")
     p.add_argument("--scenario", default="default", help="shipped scenario name or YAML file")
     p.add_argument("--speedup", type=float, default=25.0, metavar="X",
                    help="simulator clock / wall clock (default 25)")
     p.add_argument("--seed", type=int, default=0, metavar="N",
                    help="seed of the simulator and the GA")
     p.add_argument("--out", type=Path, default=Path("out/demo"), metavar="DIR",
-                   help="logs, figures and demo.json (or demo_one_shot.json) go here")
+                   help="logs, figures and demo.json (demo_one_shot.json, demo_sitl.json) "
+                        "go here")
     add_json_option(p, "the demo's record (also written under --out)")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE",
                    help="the figure's path (default under --out)")
     p.add_argument("--one-shot", action="store_true", help="plan once in process, no flight")
+    p.add_argument("--sitl", choices=("ardupilot",), default=None,
+                   help="fly beside a real autopilot in SITL instead of the loopback simulator")
+    p.add_argument("--sitl-binary", type=Path, default=None, metavar="PATH",
+                   help="the SITL binary (default $ARDUPILOT_SITL)")
     p.set_defaults(handler=run)
 
 
@@ -90,8 +99,10 @@ def _planned_waypoints(state_dir: Path) -> list[str] | None:
 def run(args: argparse.Namespace) -> int:
     if args.one_shot:
         return _one_shot(args)
+    if args.sitl is not None:
+        return _sitl(args)
     from gcs.console import print_demo
-    from gcs.demo_run import DemoError
+    from gcs.demo_run import DemoError, Stopped
     from missions.loader import load_scenario
 
     report, diag = _consoles(args)
@@ -101,9 +112,10 @@ def run(args: argparse.Namespace) -> int:
     except DemoError as exc:
         diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
         return 1
-    except KeyboardInterrupt:
-        diag.print("interrupted: every process stopped")
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Stopped) else int(signal.SIGINT)
+        diag.print(f"stopped by {signal.Signals(signum).name}: every process stopped")
+        return 128 + signum
     path = args.out / "demo.json"
     _write_record(doc, path, args)
     print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
@@ -115,7 +127,8 @@ def _fly(args: argparse.Namespace, scenario: Any, diag: Any) -> dict[str, object
     """Both flights, as processes on loopback; the demo's record. Raises DemoError."""
     from gcs.demo_figure import figure4, read_flight
     from gcs.demo_run import (
-        processes, read_outcome, replan_latencies, wait_exit, with_replanning, without_replanning,
+        processes, read_outcome, replan_latencies, run_key, wait_exit, with_replanning,
+        without_replanning,
     )
 
     out: Path = args.out
@@ -125,13 +138,15 @@ def _fly(args: argparse.Namespace, scenario: Any, diag: Any) -> dict[str, object
         (out / stale).unlink(missing_ok=True)
     budget_s = 1500.0 / args.speedup + 90.0
     t0 = time.monotonic()
-    with processes(logs) as group:
+    with run_key() as key, processes(logs) as group:
         diag.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
-                   f"{args.speedup:g}x, logs in {logs})", markup=False)
+                   f"{args.speedup:g}x, signed with a key made for this run, logs in {logs})",
+                   markup=False)
         sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
-                                            speedup=args.speedup, seed=args.seed)
+                                            speedup=args.speedup, seed=args.seed, key=key)
         sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
-                                         speedup=args.speedup, seed=args.seed, log_dir=logs)
+                                         speedup=args.speedup, seed=args.seed, log_dir=logs,
+                                         key=key)
         diag.print("both vehicles flying; waiting for them to land or fail")
         wait_exit(sim_a, budget_s)
         wait_exit(sim_b, budget_s)
@@ -147,6 +162,35 @@ def _fly(args: argparse.Namespace, scenario: Any, diag: Any) -> dict[str, object
     return {"scenario": scenario.name, "speedup": args.speedup, "seed": args.seed,
             "wall_s": time.monotonic() - t0, "planned_waypoints": plan, "runs": runs,
             "figure": str(figure)}
+
+
+def _sitl(args: argparse.Namespace) -> int:
+    from gcs.console import print_demo
+    from gcs.sitl.demo import DemoError, SitlError, run_sitl_demo, write
+    from missions.cli_common import fail
+    from missions.loader import load_scenario
+
+    report, diag = _consoles(args)
+    scenario = load_scenario(args.scenario)
+    speedup = args.speedup if args.speedup <= 10 else 5.0  # SITL keeps real-time physics
+    try:
+        doc = run_sitl_demo(scenario, autopilot=args.sitl, binary=args.sitl_binary,
+                            speedup=speedup, out=args.out, console=diag)
+    except SitlError as exc:
+        return fail("gcs demo", str(exc), 2)
+    except DemoError as exc:
+        diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
+        return 1
+    except KeyboardInterrupt:
+        diag.print("interrupted: every process stopped")
+        return 130
+    path = args.out / "demo_sitl.json"
+    write(doc, path)
+    if args.json is not None:
+        write_json(doc, args.json)
+    print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
+    diag.print(f"wrote {path} ({doc['wall_s']:.0f} s)", markup=False)
+    return 0
 
 
 def _one_shot(args: argparse.Namespace) -> int:

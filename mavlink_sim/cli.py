@@ -1,6 +1,7 @@
 """``mavlink-sim run``: the composition root (arguments -> SimConfig -> service -> outcome).
 
-Exit codes: 0 done (SIGTERM/Ctrl-C included), 2 bad arguments or a malformed scenario.
+Exit codes: 0 done (SIGTERM/Ctrl-C included), 2 bad arguments, a malformed scenario or a
+``udpin`` port another process holds.
 At exit every vehicle's outcome is printed as one JSON line and written to --outcome.
 """
 
@@ -60,7 +61,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "default links")
     run.add_argument("--signing-key-file", default=None, metavar="FILE",
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
-                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, with a warning)")
+    run.add_argument("--allow-insecure-key", action="store_true",
+                     help="accept a signing key file that group or others may read or change "
+                          "(a warning instead of exit 2)")
     run.add_argument("--log", type=Path, default=None, metavar="FILE",
                      help="truth log (JSON lines)")
     run.add_argument("--outcome", type=Path, default=None, metavar="FILE",
@@ -88,7 +92,8 @@ def config_from(args: argparse.Namespace) -> SimConfig:
         gcs_port=args.gcs_port, companion_port=args.companion_port, links=tuple(args.link),
         log_path=args.log, outcome_path=args.outcome, until_s=args.until,
         exit_on_end=args.exit_on_end, gust_sigma_m_s=args.gust_sigma,
-        signing_key=load_signing_key(args.signing_key_file),
+        signing_key=load_signing_key(args.signing_key_file,
+                                     allow_insecure=args.allow_insecure_key),
     )
 
 
@@ -116,16 +121,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else 2
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
-                        format="%(name)s: %(message)s", stream=sys.stderr)
+                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
     import asyncio  # here, not at the top: --help need not pay for it
 
     from missions.errors import MissionsError
+    from missions.mavlink.ports import PortInUseError
+    from missions.mavlink.signing import InsecureKeyFile
 
     try:
         config = config_from(args)
+    except InsecureKeyFile as exc:
+        return fail("mavlink-sim run", str(exc))
     except (MissionsError, ValueError, OSError) as exc:
         return fail("mavlink-sim run", str(exc))
-    outcomes = asyncio.run(_run(config))
+    try:
+        outcomes = asyncio.run(_run(config))
+    except PortInUseError as exc:
+        return fail("mavlink-sim run", str(exc))
     lines = [json.dumps({"system_id": k + 1, **o.as_json()}) for k, o in enumerate(outcomes)]
     for line in lines:
         print(line, flush=True)

@@ -1,6 +1,6 @@
 """``missions``: convert, validate and show mission files (the only module here that uses rich).
 
-Exit codes follow DESIGN.md: 0 done, 1 ``validate`` found problems, 2 bad arguments or
+Exit codes: 0 done, 1 ``validate`` found problems, 2 bad arguments or
 malformed input (the message names FILE:LINE, the field and the value).
 """
 
@@ -54,11 +54,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_flavour(conv, "autopilot flavour (default: from the input, else px4)")
     conv.add_argument("--lossy", action="store_true",
                       help="allow dropping a geofence and rally points the output cannot carry")
+    conv.add_argument("--allow-empty", action="store_true",
+                      help="accept a mission with no items (refused by default)")
     val = sub.add_parser("validate", help="check a mission file (or a scenario)",
                          description="Check a mission file or a scenario; exit 1 on problems.")
     val.add_argument("file", help="mission file, scenario YAML or shipped scenario name")
     _add_format(val, "--from", "src_format", "input format (default: from the extension)")
     _add_flavour(val, "autopilot flavour (default: from the file, else px4)")
+    val.add_argument("--allow-empty", action="store_true",
+                     help="accept a mission with no items (a problem by default)")
     show = sub.add_parser("show", help="list a mission's items, distance, time and energy (or a scenario)",
                           description="List a mission's items with distance, time and energy.")
     show.add_argument("file", help="mission file, scenario YAML or shipped scenario name")
@@ -110,7 +114,8 @@ def _convert(args: argparse.Namespace, out: Console) -> int:
     from missions.formats import convert_file, guess_format
 
     doc = convert_file(args.input, args.output, src_format=args.src_format, dst_format=args.dst_format,
-                       origin=args.origin, flavour=args.flavour, lossy=args.lossy)
+                       origin=args.origin, flavour=args.flavour, lossy=args.lossy,
+                       allow_empty=args.allow_empty)
     target = args.dst_format or guess_format(args.output).value
     _notice(f"wrote {args.output} ({len(doc.items)} items, {target}, {doc.flavour.value})")
     return 0
@@ -118,6 +123,7 @@ def _convert(args: argparse.Namespace, out: Console) -> int:
 
 def _scenario_target(name: str, src_format: str | None) -> bool:
     """True when FILE names a scenario (a bare name or a kind: scenario/environment YAML file)."""
+    from missions.bounded import read_bounded
     from missions.formats.yaml_mission import top_level_kind
 
     if src_format is not None:
@@ -126,12 +132,12 @@ def _scenario_target(name: str, src_format: str | None) -> bool:
     if not path.exists():
         return path.suffix.lower() not in EXTENSIONS
     if path.suffix.lower() in (".yaml", ".yml"):
-        return top_level_kind(path.read_bytes()) in SCENARIO_KINDS
+        return top_level_kind(read_bounded(path)) in SCENARIO_KINDS
     return False
 
 
 def _report(name: str) -> Callable[..., Any]:
-    """A scenario entry point of missions.report (owned by the lead), imported only when needed."""
+    """A scenario entry point of missions.report, imported only when needed."""
     try:
         import missions.report as report
     except ImportError as exc:
@@ -150,7 +156,7 @@ def _validate(args: argparse.Namespace, out: Console) -> int:
         from missions.formats import problems, read_file
 
         doc = read_file(args.file, args.src_format, args.flavour)
-        lines = [str(p) for p in problems(doc, file=args.file)]
+        lines = [str(p) for p in problems(doc, file=args.file, allow_empty=args.allow_empty)]
         if not lines:
             out.print(f"{args.file}: valid ({len(doc.items)} items)", markup=False, soft_wrap=True)
     for line in lines:
@@ -214,7 +220,7 @@ def _print_summary(doc: PlanDocument, out: Console) -> None:
     for line in extras:
         out.print(line, markup=False)
     try:
-        from missions.report import mission_summary  # the shared performance model, via the lead
+        from missions.report import mission_summary  # the shared performance model
     except ImportError:
         out.print(f"distance: {path_length_m(doc):.1f} m (horizontal, along positional items); "
                   "flight time and energy: estimate unavailable", markup=False)

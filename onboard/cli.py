@@ -6,8 +6,11 @@ there lazily, by the bench handler alone.
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
 then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs`` and
 ``--gcs-system-id``/``--gcs-component-id`` (the one GCS whose replan messages it trusts).
+``onboard run --check`` builds all of that (and reads the signing key) and exits without
+opening a link: 0 when the settings are usable, 2 when not.
 Exit codes: 0 stopped (SIGTERM/Ctrl-C included); 2 bad arguments or configuration, the message
-naming the field and value; 4 no vehicle (heartbeat, clock and home) within ``--wait``.
+naming the field and value (a listening port another process holds included); 4 no vehicle
+(heartbeat, clock and home) within ``--wait``.
 """
 
 from __future__ import annotations
@@ -64,7 +67,13 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                      help="how long to wait for the vehicle (wall s)")
     run.add_argument("--signing-key-file", metavar="FILE",
                      help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
-                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned)")
+                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, with a warning)")
+    run.add_argument("--allow-insecure-key", action="store_true",
+                     help="accept a signing key file that group or others may read or change "
+                          "(a warning instead of exit 2)")
+    run.add_argument("--check", action="store_true",
+                     help="check the settings (config, scenario, signing key, link URLs) and "
+                          "exit, 0 if usable and 2 if not, without opening a link")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
     run.add_argument("-v", "--verbose", action="store_true", help="debug log lines too")
 
@@ -212,7 +221,8 @@ def _run(args: argparse.Namespace) -> int:
     import asyncio  # here, not at the top: --help need not pay for it
 
     from missions.errors import MissionsError
-    from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, load_signing_key
+    from missions.mavlink.ports import PortInUseError
+    from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, InsecureKeyFile, load_signing_key
     from onboard.agent import OnboardAgent
     from onboard.config import ConfigError
     from onboard.link.connection import LinkError
@@ -222,9 +232,16 @@ def _run(args: argparse.Namespace) -> int:
         # The signing variables belong to missions.mavlink.signing, not to AgentConfig.
         env = {k: v for k, v in os.environ.items() if k not in (ENV_KEY, ENV_KEY_FILE)}
         config, params = build_config(args, env)
-        key = load_signing_key(args.signing_key_file)
+        key = load_signing_key(args.signing_key_file, allow_insecure=args.allow_insecure_key)
+    except InsecureKeyFile as exc:
+        return fail("onboard run", str(exc), EXIT_BAD_INPUT)
     except (ConfigError, MissionsError, ValueError, OSError) as exc:
         return fail("onboard run", str(exc), EXIT_BAD_INPUT)
+    if args.check:
+        print(f"onboard: settings ok: connect={config.link.connect} gcs={config.link.gcs or '-'} "
+              f"period_s={config.period_s:g} pack={config.battery.series_cells}S"
+              f"{config.battery.parallel_cells}P signing={'on' if key is not None else 'off'}")
+        return EXIT_OK
     live = sys.stderr.isatty() and not args.plain
     console = None
     if live:
@@ -235,6 +252,9 @@ def _run(args: argparse.Namespace) -> int:
     try:
         link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells,
                                   signing_key=key)
+    except PortInUseError as exc:
+        field = "link.gcs" if exc.url == config.link.gcs else "link.connect"
+        return fail("onboard run", f"{field}: {exc}", EXIT_BAD_INPUT)
     except OSError as exc:
         return fail("onboard run", f"link.connect {config.link.connect!r}: {exc}", EXIT_BAD_INPUT)
     agent = OnboardAgent(link, config, params=params, ready_timeout_s=args.wait)

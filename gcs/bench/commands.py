@@ -15,6 +15,8 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from gcs.procs import pool_kwargs
+
 
 def _consoles() -> tuple[Console, Console]:
     """(data, diagnostics): tables go to stdout, progress and notices to stderr."""
@@ -61,7 +63,7 @@ def anytime(args: argparse.Namespace) -> int:
     optimum = 0.0
     # One worker at a time, so the two curves never compete for a core.
     for core in (None, 0):
-        with ProcessPoolExecutor(max_workers=1) as pool:
+        with ProcessPoolExecutor(max_workers=1, **pool_kwargs()) as pool:
             curve, optimum = pool.submit(_curve_job, args.scenario, args.mods, args.seeds,
                                          args.horizon, core).result()
         curves.append(curve)
@@ -117,7 +119,7 @@ def sweep(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     results = []
     for core in (None, 0) if args.pinned else (None,):
-        with ProcessPoolExecutor(max_workers=1) as pool:
+        with ProcessPoolExecutor(max_workers=1, **pool_kwargs()) as pool:
             results.append(pool.submit(_sweep_job, args.scenario, args.repeats, core).result())
     for res in results:
         where = "one pinned core" if res["pinned_core"] is not None else "unpinned"

@@ -1,9 +1,12 @@
-"""`gcs`: --json alone or with a file, errors on stderr, and one list of solver names."""
+"""`gcs`: --json alone or with a file, errors on stderr, one list of solver names, and which
+modules a command loads."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,6 +17,7 @@ from gcs.daemon_cli import _config
 from gcs.solvers import SOLVERS
 from missions.cli_common import walk_parsers
 
+ROOT = Path(__file__).resolve().parents[2]
 FAST = ["plan", "--deadline", "0.3"]  # the default scenario, a short GA search
 
 
@@ -75,3 +79,20 @@ def test_plan_serve_and_campaign_offer_the_one_solver_list() -> None:
 def test_serve_accepts_every_solver(solver: str) -> None:
     """`gcs serve --solver ga+ls` (and every other) reaches the daemon's config."""
     assert _config(build_parser().parse_args(["serve", "--solver", solver])).solver == solver
+
+
+def test_plan_does_not_load_the_other_subcommands() -> None:
+    """``gcs plan`` skips the daemon, bench and campaign modules (seconds of imports)."""
+    code = ("import sys; from gcs.cli import build_parser; "
+            "build_parser(['plan']).parse_args(['plan', '--solver', 'greedy']); "
+            "print(sorted(m for m in ('gcs.daemon_cli', 'gcs.bench.cli', 'campaigns.cli') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         timeout=60, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_without_a_command_every_subcommand_is_registered() -> None:
+    help_text = build_parser([]).format_help()
+    assert all(name in help_text for name in ("plan", "serve", "upload", "start", "bench", "demo",
+                                              "campaign"))

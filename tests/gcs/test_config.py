@@ -8,6 +8,7 @@ import pytest
 
 from gcs.config import ConfigError, GcsConfig, load_config
 from gcs.solvers import SOLVERS
+from missions.errors import MissionsError
 
 
 def test_defaults_match_design() -> None:
@@ -61,3 +62,9 @@ def test_flavour_must_be_known() -> None:
 def test_every_solver_gcs_plan_offers_is_a_valid_setting(solver: str) -> None:
     """`solver: ga+ls` (and UAV_SOLVER=ga+ls) are accepted: the daemon takes gcs.solvers'."""
     assert load_config(None, {"UAV_SOLVER": solver}).solver == solver
+
+
+def test_a_config_that_is_a_device_is_refused() -> None:
+    """``gcs serve --config /dev/zero`` is refused at once (exit 2), not read forever."""
+    with pytest.raises(MissionsError, match="not a regular file"):
+        load_config(Path("/dev/zero"), {})

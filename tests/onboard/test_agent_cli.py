@@ -1,4 +1,5 @@
-"""``onboard run``: exit codes, messages naming the bad field, clean stop on SIGTERM."""
+"""``onboard run``: exit codes, messages naming the bad field (a port another process holds
+included), signing at start-up, clean stop on SIGTERM."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import pytest
 
 from onboard.cli import build_config, build_parser, main
 from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
+from tests.services import held_udp_port, key_file, refused_port, run_service, warned_unsigned
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -104,7 +106,7 @@ def test_a_gcs_id_out_of_range_in_the_config_names_the_field(
     bad.write_text("link:\n  gcs_component_id: 300\n")
     assert main(["run", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "link: gcs_component_id" in err and "300" in err
+    assert "link.gcs_component_id" in err and "300" in err
 
 
 def test_no_vehicle_exits_4(capsys: pytest.CaptureFixture[str]) -> None:
@@ -123,10 +125,17 @@ def _agent(args: list[str], **extra_env: str) -> subprocess.Popen[str]:
 def test_sigterm_stops_cleanly() -> None:
     """SIGTERM while waiting for a vehicle: exit 0 and a last event=stopped line."""
     proc = _agent(["--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--wait", "30"])
-    time.sleep(1.5)
+    assert proc.stderr is not None
+    # Its imports take seconds on a loaded machine: signal once it is up, not after a fixed wait.
+    first = ""
+    for line in proc.stderr:
+        first += line
+        if "event=starting" in line:
+            break
+    time.sleep(0.5)  # from its start line to its signal handlers is a few statements
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=10)
-    assert proc.returncode == 0, err
+    assert proc.returncode == 0, first + err
     assert "event=stopped" in err.splitlines()[-1]
 
 
@@ -157,3 +166,61 @@ def test_the_service_holds_and_returns_against_the_simulator() -> None:
     assert "event=decision action=hold_and_request_replan" in text
     assert "event=replan_request_sent" in text and "event=decision action=rtl" in text
     assert agent.returncode == 0
+
+
+def test_a_vehicle_port_another_process_holds_exits_2_naming_field_and_port() -> None:
+    with held_udp_port() as port:
+        res = run_service("onboard.cli", ["run", "--connect", f"udpin:127.0.0.1:{port}",
+                                          "--wait", "1", "--plain"])
+    assert refused_port(res, port, "onboard run") and "link.connect" in res.stderr, res.stderr
+
+
+def test_a_gcs_port_another_process_holds_exits_2_naming_field_and_port() -> None:
+    with held_udp_port() as port:
+        res = run_service("onboard.cli", ["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}",
+                                          "--gcs", f"udpin:127.0.0.1:{port}", "--wait", "1",
+                                          "--plain"])
+    assert refused_port(res, port, "onboard run") and "link.gcs" in res.stderr, res.stderr
+
+
+def test_the_agent_warns_that_its_links_run_unsigned(capsys: pytest.CaptureFixture[str]) -> None:
+    """No key: a WARNING for the vehicle link and one for the --gcs link, on stderr."""
+    connect, gcs = (f"udpin:127.0.0.1:{free_udp_port()}" for _ in range(2))
+    assert main(["run", "--connect", connect, "--gcs", gcs, "--wait", "0.5", "--plain"]) == 4
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if warned_unsigned(ln)]
+    assert len(lines) == 2 and connect in lines[0] and gcs in lines[1]
+
+
+def test_a_key_file_others_may_read_exits_2_naming_file_and_mode(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = key_file(tmp_path, mode=0o604)
+    assert main(["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--signing-key-file",
+                 str(path), "--wait", "0.5", "--plain"]) == 2
+    assert f"onboard run: error: signing key file {path} has mode 0604" in capsys.readouterr().err
+
+
+def test_allow_insecure_key_lets_the_agent_start(tmp_path: Path,
+                                                 caplog: pytest.LogCaptureFixture,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """Past the key (then no vehicle: exit 4); its warning comes before logging is set up."""
+    path = key_file(tmp_path, mode=0o644)
+    assert main(["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--signing-key-file",
+                 str(path), "--allow-insecure-key", "--wait", "0.5", "--plain"]) == 4
+    assert f"{path} has mode 0644" in caplog.text
+    err = capsys.readouterr().err
+    assert "signing=on" in err and "running unsigned" not in err
+
+
+def test_check_accepts_good_settings_without_opening_a_link(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """--check exits 0 and says what it would run with (no link is opened)."""
+    assert main(["run", "--check", "--scenario", "default", "--connect", "udpin:127.0.0.1:1"]) == 0
+    assert "settings ok" in capsys.readouterr().out
+
+
+def test_check_refuses_a_bad_config_with_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                            ) -> None:
+    path = tmp_path / "agent.yaml"
+    path.write_text("policy: {plan_timeout_s: -1}\n")
+    assert main(["run", "--check", "--config", str(path)]) == 2
+    assert "policy.plan_timeout_s" in capsys.readouterr().err

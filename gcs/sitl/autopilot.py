@@ -1,0 +1,197 @@
+"""The user's ArduCopter SITL, started for one flight at the scenario's base.
+
+ArduCopter's default SITL frame has an unlimited battery, so the vehicle is described to it in a
+frame file (``--model +:frame.json``): the scenario vehicle's mass, a reference draw, and the
+scenario's pack (series cells at 4.2 V full, capacity, resistance). A
+parameter file sets the cruise speed and acceleration the scenario's performance model assumes.
+TCP 5760 (SERIAL0) is the GCS port, 5762 (SERIAL1) the companion's, 5763 (SERIAL2) a spare one
+the flight uses to start the vehicle, watch it and inject the fault.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from missions.performance import wind_speed_from_force
+from missions.scenario import Scenario
+
+ARDUPILOT_ENV = "ARDUPILOT_SITL"
+GCS_URL = "tcp:127.0.0.1:5760"
+COMPANION_URL = "tcp:127.0.0.1:5762"
+SPARE_URL = "tcp:127.0.0.1:5763"
+FULL_CELL_V = 4.2
+NOMINAL_CELL_V = 3.8
+CELL_R0_OHM = 0.07  # the agent's cell model's series resistance, rounded
+
+
+# ArduCopter SITL's multicopter, flying this frame, measured from its own dataflash log (BAT
+# against EKF velocity): 188 W hovering, 191 W at 6 m/s, 205-210 W climbing at 2.5 m/s. Its
+# motor model has no translational lift, so forward flight costs about what hovering does; the
+# shipped model's shape (223 W hovering, 188 W at 6 m/s) would make every cruise leg after a
+# dwell look like an extra load to the agent. The fit keeps the shipped mass, profile power,
+# tip speed and avionics; a large induced velocity flattens the induced term. Climbing, the SITL
+# spends less than any physical efficiency allows (m g v / 3.2): the model keeps 1.0, the
+# largest the scenario schema takes, and so over-states climbs (the safe side).
+FRAME_REFERENCE_DRAW_W = 185.4  # refVoltage x refCurrent of the frame the model was fitted on
+ARDUCOPTER_SITL_MODEL = {
+    "induced_power_w": 89.0,
+    "hover_induced_velocity_m_s": 30.0,
+    "parasite_coefficient_w_s3_m3": 0.015,
+    "climb_efficiency": 1.0,
+}
+
+
+def sitl_scenario(scenario: Scenario, path: Path) -> Path:
+    """The scenario with the vehicle model of ArduCopter SITL, written to ``path`` for the tools
+    (planner and agent then model the vehicle that actually flies)."""
+    source = Path(scenario.source)
+    doc = yaml.safe_load(source.read_text(encoding="utf-8"))
+    doc["environment"] = str((source.parent / doc["environment"]).resolve())
+    doc["name"] = f"{scenario.name}-arducopter-sitl"
+    vehicle = doc.setdefault("vehicle", {})
+    for key in ("planner", "truth"):
+        vehicle[key] = {**vehicle.get(key, {}), **ARDUCOPTER_SITL_MODEL}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return path
+
+
+class SitlError(Exception):
+    """The SITL could not be found or started; the message says what to do."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Sitl:
+    gcs_url: str
+    companion_url: str
+    spare_url: str
+    workdir: Path
+    log: Path
+
+
+def find_binary(flag: Path | None, *, env: dict[str, str] | None = None) -> Path:
+    """``--sitl-binary`` or ``$ARDUPILOT_SITL``: an executable file, or SitlError naming both."""
+    value = str(flag) if flag is not None else (env if env is not None else os.environ).get(
+        ARDUPILOT_ENV, "")
+    if not value:
+        raise SitlError(f"no ArduCopter SITL binary: give --sitl-binary PATH or set "
+                        f"{ARDUPILOT_ENV} (build/sitl/bin/arducopter of your ardupilot build)")
+    path = Path(value)
+    if not path.is_file() or not os.access(path, os.X_OK):
+        raise SitlError(f"{value}: not an executable file (--sitl-binary / {ARDUPILOT_ENV})")
+    return path
+
+
+def base_lla(scenario: Scenario) -> tuple[float, float, float]:
+    """Where the vehicle starts: the scenario's base, in degrees and metres AMSL."""
+    env = scenario.environment
+    lat, lon, alt = env.to_geodetic((env.base.east_m, env.base.north_m, env.base.alt_m))
+    return float(lat), float(lon), float(alt)
+
+
+def default_params_file(binary: Path) -> Path:
+    """The checkout's copter defaults, three folders above ``build/sitl/bin/arducopter``."""
+    return binary.parents[3] / "Tools" / "autotest" / "default_params" / "copter.parm"
+
+
+def frame_model(scenario: Scenario) -> dict[str, float]:
+    """ArduPilot's multicopter frame parameters for the scenario's vehicle mass and pack, with
+    the reference draw ``ARDUCOPTER_SITL_MODEL`` was measured on."""
+    params = scenario.vehicle.planner_params
+    pack = scenario.vehicle.battery
+    nominal_v = NOMINAL_CELL_V * pack.series_cells
+    return {
+        "mass": params.mass_kg,
+        "refVoltage": nominal_v,
+        "refCurrent": FRAME_REFERENCE_DRAW_W / nominal_v,
+        "maxVoltage": FULL_CELL_V * pack.series_cells,
+        "battCapacityAh": pack.cell_capacity_ah * pack.parallel_cells,
+        "refBatRes": CELL_R0_OHM * pack.series_cells / pack.parallel_cells,
+    }
+
+
+def vehicle_params(scenario: Scenario) -> str:
+    """A parameter file: waypoint speed and acceleration as the performance model has them."""
+    params = scenario.vehicle.planner_params
+    pack = scenario.vehicle.battery
+    lines = {
+        "WPNAV_SPEED": round(params.cruise_speed_m_s * 100),  # cm/s
+        "WPNAV_ACCEL": 250,  # cm/s/s: the simulator's 2.5 m/s2
+        "WPNAV_JERK": 20,  # m/s3: ramps as short as the model's (it has no jerk limit)
+        "BATT_CAPACITY": round(pack.cell_capacity_ah * pack.parallel_cells * 1000),  # mAh
+        # The scenario's wind; ArduPilot's SIM_WIND_DIR is where it blows from, as ours.
+        "SIM_WIND_SPD": round(wind_speed_from_force(scenario.wind.force_n, params), 2),
+        "SIM_WIND_DIR": round(scenario.wind.from_deg),
+    }
+    return "".join(f"{name} {value}\n" for name, value in lines.items())
+
+
+@contextlib.contextmanager
+def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
+              defaults: Path | None = None, ready_timeout_s: float = 120.0) -> Iterator[Sitl]:
+    """ArduCopter SITL in its own process group, ready to take a mission; stopped on exit."""
+    defaults = defaults or default_params_file(binary)
+    if not defaults.is_file():
+        raise SitlError(f"{defaults}: no ArduCopter parameter defaults there")
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "frame.json").write_text(json.dumps(frame_model(scenario), indent=1))
+    (workdir / "vehicle.parm").write_text(vehicle_params(scenario))
+    lat, lon, alt = base_lla(scenario)
+    log = workdir / "arducopter.log"
+    if _port_taken(5760):
+        raise SitlError("TCP port 5760 is in use: another SITL or client holds it")
+    with log.open("wb") as out:
+        # The frame file is named relative to the working folder: ArduPilot's model string
+        # takes it after a colon and does not accept an absolute path there.
+        proc = subprocess.Popen(
+            [str(binary), "--model", "+:frame.json", "--speedup", f"{speedup:g}",
+             "--defaults", f"{defaults},vehicle.parm",
+             "--home", f"{lat:.7f},{lon:.7f},{alt:.2f},0", "-I0"],
+            cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            start_new_session=True)
+    try:
+        _wait_for_text(log, "Waiting for connection", proc, timeout_s=ready_timeout_s)
+        yield Sitl(gcs_url=GCS_URL, companion_url=COMPANION_URL, spare_url=SPARE_URL,
+                   workdir=workdir, log=log)
+    finally:
+        stop_group(proc)
+
+
+def stop_group(proc: subprocess.Popen[bytes]) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+
+
+def _port_taken(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def _wait_for_text(log: Path, text: str, proc: subprocess.Popen[bytes], *,
+                   timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise SitlError(f"ArduCopter SITL exited ({proc.returncode}): "
+                            f"{log.read_text(errors='replace')[-600:]}")
+        if text in log.read_text(errors="replace"):
+            return
+        time.sleep(0.2)
+    raise SitlError(f"ArduCopter SITL printed no {text!r} within {timeout_s:g} s (log {log})")
