@@ -15,22 +15,48 @@ import json
 import signal
 import time
 from pathlib import Path
+from typing import Any
+
+from missions.cli_common import add_json_option, json_on_stdout, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="fly the default scenario without and with replanning")
-    p.add_argument("--scenario", default="default")
-    p.add_argument("--speedup", type=float, default=25.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("out/demo"))
-    p.add_argument("--json", type=Path, default=None, metavar="FILE")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE")
+    p = sub.add_parser("demo", help="fly the default scenario without and with replanning",
+                       description="Fly a scenario twice at once on loopback, without and with "
+                                   "replanning; with --sitl, beside ArduPilot SITL instead; or, "
+                                   "with --one-shot, replan it once in process.")
+    p.add_argument("--scenario", default="default", help="shipped scenario name or YAML file")
+    p.add_argument("--speedup", type=float, default=25.0, metavar="X",
+                   help="simulator clock / wall clock (default 25)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of the simulator and the GA")
+    p.add_argument("--out", type=Path, default=Path("out/demo"), metavar="DIR",
+                   help="logs, figures and demo.json (demo_one_shot.json, demo_sitl.json) "
+                        "go here")
+    add_json_option(p, "the demo's record (also written under --out)")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="the figure's path (default under --out)")
     p.add_argument("--one-shot", action="store_true", help="plan once in process, no flight")
     p.add_argument("--sitl", choices=("ardupilot",), default=None,
                    help="fly beside a real autopilot in SITL instead of the loopback simulator")
     p.add_argument("--sitl-binary", type=Path, default=None, metavar="PATH",
                    help="the SITL binary (default $ARDUPILOT_SITL)")
     p.set_defaults(handler=run)
+
+
+def _consoles(args: argparse.Namespace) -> tuple[Any, Any]:
+    """(report, diagnostics): the report on stdout, silent when stdout carries the JSON;
+    progress and notices on stderr."""
+    from gcs.console import new_console
+
+    return new_console(quiet=json_on_stdout(args)), new_console(stderr=True)
+
+
+def _write_record(doc: dict[str, object], path: Path, args: argparse.Namespace) -> None:
+    """The record under --out always (the figure and logs are there); --json too if given."""
+    path.write_text(json.dumps(doc, indent=1))
+    if args.json is not None:
+        write_json(doc, args.json)
 
 
 def _reward(scenario: object, waypoints: list[str]) -> float:
@@ -75,16 +101,36 @@ def run(args: argparse.Namespace) -> int:
         return _one_shot(args)
     if args.sitl is not None:
         return _sitl(args)
-    from gcs.console import new_console, print_demo
-    from gcs.demo_figure import figure4, read_flight
-    from gcs.demo_run import (
-        DemoError, Stopped, processes, read_outcome, replan_latencies, run_key, wait_exit,
-        with_replanning, without_replanning,
-    )
+    from gcs.console import print_demo
+    from gcs.demo_run import DemoError, Stopped
     from missions.loader import load_scenario
 
-    console = new_console()
+    report, diag = _consoles(args)
     scenario = load_scenario(args.scenario)
+    try:
+        doc = _fly(args, scenario, diag)
+    except DemoError as exc:
+        diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
+        return 1
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Stopped) else int(signal.SIGINT)
+        diag.print(f"stopped by {signal.Signals(signum).name}: every process stopped")
+        return 128 + signum
+    path = args.out / "demo.json"
+    _write_record(doc, path, args)
+    print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
+    diag.print(f"wrote {path} and {doc['figure']} ({doc['wall_s']:.0f} s)", markup=False)
+    return 0
+
+
+def _fly(args: argparse.Namespace, scenario: Any, diag: Any) -> dict[str, object]:
+    """Both flights, as processes on loopback; the demo's record. Raises DemoError."""
+    from gcs.demo_figure import figure4, read_flight
+    from gcs.demo_run import (
+        processes, read_outcome, replan_latencies, run_key, wait_exit, with_replanning,
+        without_replanning,
+    )
+
     out: Path = args.out
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
@@ -92,26 +138,18 @@ def run(args: argparse.Namespace) -> int:
         (out / stale).unlink(missing_ok=True)
     budget_s = 1500.0 / args.speedup + 90.0
     t0 = time.monotonic()
-    try:
-        with run_key() as key, processes(logs) as group:
-            console.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
-                          f"{args.speedup:g}x, signed with a key made for this run, logs in "
-                          f"{logs})")
-            sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
-                                                speedup=args.speedup, seed=args.seed, key=key)
-            sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
-                                             speedup=args.speedup, seed=args.seed, log_dir=logs,
-                                             key=key)
-            console.print("both vehicles flying; waiting for them to land or fail")
-            wait_exit(sim_a, budget_s)
-            wait_exit(sim_b, budget_s)
-    except DemoError as exc:
-        console.print(f"[red]demo failed[/red]: {exc}")
-        return 1
-    except KeyboardInterrupt as exc:
-        signum = exc.signum if isinstance(exc, Stopped) else int(signal.SIGINT)
-        console.print(f"stopped by {signal.Signals(signum).name}: every process stopped")
-        return 128 + signum
+    with run_key() as key, processes(logs) as group:
+        diag.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
+                   f"{args.speedup:g}x, signed with a key made for this run, logs in {logs})",
+                   markup=False)
+        sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
+                                            speedup=args.speedup, seed=args.seed, key=key)
+        sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
+                                         speedup=args.speedup, seed=args.seed, log_dir=logs,
+                                         key=key)
+        diag.print("both vehicles flying; waiting for them to land or fail")
+        wait_exit(sim_a, budget_s)
+        wait_exit(sim_b, budget_s)
     runs = [
         _run_record(scenario, read_outcome(files_a.outcome), replanning=False, latency=[]),
         _run_record(scenario, read_outcome(files_b.outcome), replanning=True,
@@ -121,57 +159,52 @@ def run(args: argparse.Namespace) -> int:
     figure = figure4(scenario, without=read_flight(files_a.truth_log),
                      with_replan=read_flight(files_b.truth_log), plan_waypoints=plan,
                      path=args.plot or out / "figure4.png")
-    doc = {"scenario": scenario.name, "speedup": args.speedup, "seed": args.seed,
-           "wall_s": time.monotonic() - t0, "planned_waypoints": plan, "runs": runs,
-           "figure": str(figure)}
-    path = args.json or out / "demo.json"
-    path.write_text(json.dumps(doc, indent=1))
-    print_demo(scenario, runs, console=console)
-    console.print(f"wrote {path} and {figure} ({doc['wall_s']:.0f} s)")
-    return 0
+    return {"scenario": scenario.name, "speedup": args.speedup, "seed": args.seed,
+            "wall_s": time.monotonic() - t0, "planned_waypoints": plan, "runs": runs,
+            "figure": str(figure)}
 
 
 def _sitl(args: argparse.Namespace) -> int:
-    import sys
-
-    from gcs.console import new_console, print_demo
+    from gcs.console import print_demo
     from gcs.sitl.demo import DemoError, SitlError, run_sitl_demo, write
+    from missions.cli_common import fail
     from missions.loader import load_scenario
 
-    console = new_console()
+    report, diag = _consoles(args)
     scenario = load_scenario(args.scenario)
     speedup = args.speedup if args.speedup <= 10 else 5.0  # SITL keeps real-time physics
     try:
         doc = run_sitl_demo(scenario, autopilot=args.sitl, binary=args.sitl_binary,
-                            speedup=speedup, out=args.out, console=console)
+                            speedup=speedup, out=args.out, console=diag)
     except SitlError as exc:
-        print(f"gcs demo: error: {exc}", file=sys.stderr)
-        return 2
+        return fail("gcs demo", str(exc), 2)
     except DemoError as exc:
-        console.print(f"[red]demo failed[/red]: {exc}")
+        diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
         return 1
     except KeyboardInterrupt:
-        console.print("interrupted: every process stopped")
+        diag.print("interrupted: every process stopped")
         return 130
-    path = args.json or args.out / "demo_sitl.json"
+    path = args.out / "demo_sitl.json"
     write(doc, path)
-    print_demo(scenario, doc["runs"], console=console)  # type: ignore[arg-type]
-    console.print(f"wrote {path} ({doc['wall_s']:.0f} s)")
+    if args.json is not None:
+        write_json(doc, args.json)
+    print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
+    diag.print(f"wrote {path} ({doc['wall_s']:.0f} s)", markup=False)
     return 0
 
 
 def _one_shot(args: argparse.Namespace) -> int:
-    from gcs.console import new_console, print_plan
+    from gcs.console import print_plan
     from gcs.planning import plan
     from gcs.plots import plot_plan
     from gcs.replan.build import build_problem, situation_from_scenario
     from missions.console import show_scenario
     from missions.loader import load_scenario
 
-    console = new_console()
+    report, diag = _consoles(args)
     args.out.mkdir(parents=True, exist_ok=True)
     show_scenario(args.scenario, plot_path=args.out / f"{args.scenario}_scenario.png",
-                  console=console)
+                  console=report)
     scenario = load_scenario(args.scenario)
     built = build_problem(scenario, situation_from_scenario(scenario))
     cutoff = scenario.replanning.cutoff_m
@@ -179,12 +212,12 @@ def _one_shot(args: argparse.Namespace) -> int:
               deadline_s=scenario.replanning.deadline_s, cutoff_m=cutoff)
     exact = plan(built.problem, solver="exact", mods="ABCD", cutoff_m=cutoff, deadline_s=60.0)
     figure = plot_plan(scenario, built, ga, args.plot or args.out / f"{args.scenario}_replan.png")
-    print_plan(scenario, ga, plot=figure, console=console)
-    console.print(f"proven optimum over the same nodes: {exact.reward:g} "
-                  f"(GA reaches {ga.reward / exact.reward:.1%} in {ga.runtime_s:.2f} s)")
+    print_plan(scenario, ga, plot=figure, console=report)
+    report.print(f"proven optimum over the same nodes: {exact.reward:g} "
+                 f"(GA reaches {ga.reward / exact.reward:.1%} in {ga.runtime_s:.2f} s)")
     doc = {"scenario": scenario.name, "ga": ga.to_json(), "exact": exact.to_json(),
            "figures": [str(args.out / f"{args.scenario}_scenario.png"), str(figure)]}
-    path = args.json or args.out / "demo_one_shot.json"
-    path.write_text(json.dumps(doc, indent=1))
-    console.print(f"wrote {path}")
+    path = args.out / "demo_one_shot.json"
+    _write_record(doc, path, args)
+    diag.print(f"wrote {path}", markup=False)
     return 0 if ga.feasible else 3

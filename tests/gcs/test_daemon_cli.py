@@ -104,7 +104,7 @@ def test_serve_on_a_port_another_process_holds_exits_2_naming_it(reuse_address: 
     with held_udp_port(reuse_address=reuse_address) as port:
         res = run_service("gcs", ["serve", "--connect", f"udpin:127.0.0.1:{port}", "--plain",
                                   "--state-dir", str(tmp_path)])
-    assert refused_port(res, port, "gcs"), res.stderr
+    assert refused_port(res, port, "gcs serve"), res.stderr
 
 
 def test_upload_on_a_port_another_process_holds_exits_2_naming_it(tmp_path: Path) -> None:
@@ -112,7 +112,7 @@ def test_upload_on_a_port_another_process_holds_exits_2_naming_it(tmp_path: Path
         res = run_service("gcs", ["upload", "--scenario", "default", "--connect",
                                   f"udpin:127.0.0.1:{port}", "--state-dir", str(tmp_path),
                                   "--wait", "1"])
-    assert refused_port(res, port, "gcs"), res.stderr
+    assert refused_port(res, port, "gcs upload"), res.stderr
 
 
 def test_serve_warns_at_start_that_its_links_run_unsigned(tmp_path: Path) -> None:
@@ -153,7 +153,7 @@ def test_a_key_file_others_may_read_exits_2_naming_file_and_mode(
     assert main([command, "--connect", f"udpin:127.0.0.1:{free_port()}", "--signing-key-file",
                  str(path), *state]) == 2
     err = capsys.readouterr().err
-    assert f"gcs: error: signing key file {path} has mode 0644" in err and "Traceback" not in err
+    assert f"gcs {command}: error: signing key file {path} has mode 0644" in err and "Traceback" not in err
 
 
 def test_allow_insecure_key_accepts_it_with_a_warning(tmp_path: Path,

@@ -89,7 +89,7 @@ def test_a_udpin_link_on_a_port_another_process_holds_exits_2_naming_it() -> Non
     """One error line naming the port, not the traceback of asyncio's bind."""
     with held_udp_port(reuse_address=True) as port:
         res = run_service("mavlink_sim", ["run", "--link", f"udpin:127.0.0.1:{port}"])
-    assert refused_port(res, port, "mavlink-sim"), res.stderr
+    assert refused_port(res, port, "mavlink-sim run"), res.stderr
 
 
 def _short_run(*extra: str) -> list[str]:
@@ -109,7 +109,7 @@ def test_a_key_file_others_may_read_exits_2_naming_file_and_mode(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     path = key_file(tmp_path, mode=0o644)
     assert main(_short_run("--signing-key-file", str(path))) == 2
-    assert f"mavlink-sim: error: signing key file {path} has mode 0644" in capsys.readouterr().err
+    assert f"mavlink-sim run: error: signing key file {path} has mode 0644" in capsys.readouterr().err
 
 
 def test_allow_insecure_key_lets_the_simulator_start(tmp_path: Path,

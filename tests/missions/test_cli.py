@@ -21,11 +21,13 @@ def plan(tmp_path: Path) -> Path:
 
 
 def test_convert_plan_to_yaml(plan: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """convert writes the output, guessing both formats from the extensions, and exits 0."""
+    """convert writes the output, guessing both formats from the extensions, and exits 0; the
+    "wrote" notice is a diagnostic, on stderr."""
     out = plan.with_suffix(".yaml")
     assert main(["convert", str(plan), str(out)]) == 0
     assert_same_items(read_file(out), read_file(plan))
-    assert "wrote" in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert "wrote" in printed.err and printed.out == ""
 
 
 def test_convert_with_explicit_formats_and_lossy(plan: Path) -> None:
@@ -136,6 +138,15 @@ def test_formats_listed_in_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["convert", "--help"]) == 0
     out = capsys.readouterr().out
     assert all(f.value in out for f in Format)
+
+
+def test_show_scenario_sums_the_waypoints_own_dwells(capsys: pytest.CaptureFixture[str]) -> None:
+    """Each waypoint has its own dwell: the line gives their total and range, not the 85 s
+    default that no waypoint of `default` uses."""
+    assert main(["show", "default"]) == 0
+    out = capsys.readouterr().out
+    assert "dwell 1050 s over 12 waypoints (20-145 s each)" in out
+    assert "s per waypoint" not in out
 
 
 @pytest.fixture

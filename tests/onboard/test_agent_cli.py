@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from onboard.cli import _parser, build_config, main
+from onboard.cli import build_config, build_parser, main
 from tests.onboard.integration.wire import ROOT, free_udp_port, simulator, stop
 from tests.services import held_udp_port, key_file, refused_port, run_service, warned_unsigned
 
@@ -36,7 +36,7 @@ def test_a_bad_url_exits_2_naming_the_field(capsys: pytest.CaptureFixture[str]) 
 
 def test_serial_devices_are_accepted_for_connect_and_gcs() -> None:
     """DEVICE,BAUD (pymavlink's serial spelling) or a bare DEVICE, for either link."""
-    args = _parser().parse_args(["run", "--connect", "/dev/ttyACM0,921600",
+    args = build_parser().parse_args(["run", "--connect", "/dev/ttyACM0,921600",
                                  "--gcs", "/dev/ttyUSB1"])
     config, _ = build_config(args, {})
     assert (config.link.connect, config.link.gcs) == ("/dev/ttyACM0,921600", "/dev/ttyUSB1")
@@ -93,7 +93,7 @@ def test_a_gcs_id_out_of_range_exits_2_naming_flag_and_value(
 
 def test_the_gcs_identity_comes_from_the_environment_then_the_flags() -> None:
     """UAV_LINK__GCS_SYSTEM_ID sets the system id; --gcs-component-id the component id."""
-    args = _parser().parse_args(["run", "--gcs-component-id", "200"])
+    args = build_parser().parse_args(["run", "--gcs-component-id", "200"])
     config, _ = build_config(args, {"UAV_LINK__GCS_SYSTEM_ID": "250",
                                     "UAV_LINK__GCS_COMPONENT_ID": "150"})
     assert (config.link.gcs_system_id, config.link.gcs_component_id) == (250, 200)
@@ -172,7 +172,7 @@ def test_a_vehicle_port_another_process_holds_exits_2_naming_field_and_port() ->
     with held_udp_port() as port:
         res = run_service("onboard.cli", ["run", "--connect", f"udpin:127.0.0.1:{port}",
                                           "--wait", "1", "--plain"])
-    assert refused_port(res, port, "onboard") and "link.connect" in res.stderr, res.stderr
+    assert refused_port(res, port, "onboard run") and "link.connect" in res.stderr, res.stderr
 
 
 def test_a_gcs_port_another_process_holds_exits_2_naming_field_and_port() -> None:
@@ -180,7 +180,7 @@ def test_a_gcs_port_another_process_holds_exits_2_naming_field_and_port() -> Non
         res = run_service("onboard.cli", ["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}",
                                           "--gcs", f"udpin:127.0.0.1:{port}", "--wait", "1",
                                           "--plain"])
-    assert refused_port(res, port, "onboard") and "link.gcs" in res.stderr, res.stderr
+    assert refused_port(res, port, "onboard run") and "link.gcs" in res.stderr, res.stderr
 
 
 def test_the_agent_warns_that_its_links_run_unsigned(capsys: pytest.CaptureFixture[str]) -> None:
@@ -196,7 +196,7 @@ def test_a_key_file_others_may_read_exits_2_naming_file_and_mode(
     path = key_file(tmp_path, mode=0o604)
     assert main(["run", "--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--signing-key-file",
                  str(path), "--wait", "0.5", "--plain"]) == 2
-    assert f"onboard: error: signing key file {path} has mode 0604" in capsys.readouterr().err
+    assert f"onboard run: error: signing key file {path} has mode 0604" in capsys.readouterr().err
 
 
 def test_allow_insecure_key_lets_the_agent_start(tmp_path: Path,
