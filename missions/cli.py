@@ -1,7 +1,8 @@
 """``missions``: convert, validate and show mission files (the only module here that uses rich).
 
-Exit codes follow DESIGN.md: 0 done, 1 ``validate`` found problems, 2 bad arguments or
-malformed input (the message names FILE:LINE, the field and the value).
+Exit codes follow DESIGN.md: 0 done, 1 ``validate`` (or ``show``, which then gives no
+estimate) found problems, 2 bad arguments or malformed input (the message names FILE:LINE, the
+field and the value).
 """
 
 from __future__ import annotations
@@ -66,6 +67,8 @@ def _parser() -> argparse.ArgumentParser:
     show.add_argument("--from", dest="src_format", choices=fmts)
     show.add_argument("--flavour", choices=[f.value for f in Flavour])
     show.add_argument("--plot", type=Path, metavar="PNG", help="also draw the path to this PNG")
+    show.add_argument("--allow-empty", action="store_true",
+                      help="show a mission with no items (a problem by default)")
     return parser
 
 
@@ -148,6 +151,11 @@ def _show(args: argparse.Namespace, out: Console) -> int:
         return int(show_scenario(args.file, plot_path=args.plot, console=out))
     doc = read_file(args.file, args.src_format, args.flavour)
     out.print(_table(doc, args.file))
+    found = problems(doc, file=args.file, allow_empty=args.allow_empty)
+    if found:  # no estimate from numbers out of range: list what validate would
+        for p in found:
+            out.print(f"problem: {p}", markup=False, soft_wrap=True)
+        return 1
     _print_summary(doc, out)
     if args.plot is not None:
         _plot(doc, args.plot, title=args.file)

@@ -168,3 +168,19 @@ def test_convert_allow_empty_writes_it(empty: Path) -> None:
     out = empty.with_suffix(".plan")
     assert main(["convert", str(empty), str(out), "--origin", "47.1,8.2,410", "--allow-empty"]) == 0
     assert json.loads(out.read_text())["mission"]["items"] == []
+
+
+def test_show_lists_problems_instead_of_an_estimate(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """An altitude of 1e308 m gives exit 1 and the problem, not an estimate of inf Wh."""
+    bad = tmp_path / "high.plan"
+    bad.write_text((DATA / "sample.plan").read_text().replace(
+        "47.3977419, 8.5455938, 20]", "47.3977419, 8.5455938, 1e308]"))
+    assert main(["show", str(bad)]) == 1
+    out = capsys.readouterr().out
+    assert "altitude must be within" in out and "energy" not in out
+
+
+def test_show_refuses_an_empty_mission_unless_asked(empty: Path) -> None:
+    assert main(["show", str(empty)]) == 1
+    assert main(["show", str(empty), "--allow-empty"]) == 0

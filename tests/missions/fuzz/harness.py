@@ -51,6 +51,10 @@ TOOLS: tuple[Tool, ...] = (
     Tool(name="missions validate", script="missions", main="missions.cli:main",
          kinds=frozenset({"mission", "scenario"}), accept=frozenset({0}),
          refuse=frozenset({1, 2}), args=lambda p, o: ["validate", str(p)]),
+    # show: 1 = problems listed instead of an estimate, 2 = unreadable input.
+    Tool(name="missions show", script="missions", main="missions.cli:main",
+         kinds=frozenset({"mission"}), accept=frozenset({0}), refuse=frozenset({1, 2}),
+         args=lambda p, o: ["show", str(p)]),
     Tool(name="missions convert", script="missions", main="missions.cli:main",
          kinds=frozenset({"mission"}), accept=frozenset({0}), refuse=frozenset({2}),
          args=_convert_args),

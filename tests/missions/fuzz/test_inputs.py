@@ -16,9 +16,10 @@ from tests.missions.fuzz.mutate import CORPUS, SCENARIO, FuzzInput, corpus, fiel
 
 pytestmark = pytest.mark.timeout(300)
 SEED = 20_250_601
-# Mutations drawn per field: the scenario's (which plan) cost ~10x a mission file's.
-PER_FIELD = {"scenario": 1, "environment": 1, "plan": 2, "geojson": 2, "mission_yaml": 2,
-             "agent": 2}
+# Mutations drawn per field (one keeps the run near a minute on two shared cores; the agent's
+# config is cheap); bench/bench_inputs.py draws all of them.
+PER_FIELD = {"scenario": 1, "environment": 1, "plan": 1, "geojson": 1, "mission_yaml": 1,
+             "agent": 3}
 
 
 def _tool(name: str):  # type: ignore[no-untyped-def]
