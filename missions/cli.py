@@ -1,7 +1,7 @@
 """``missions``: convert, validate and show mission files (the only module here that uses rich).
 
-Exit codes: 0 done, 1 ``validate`` found problems, 2 bad arguments or
-malformed input (the message names FILE:LINE, the field and the value).
+Exit codes: 0 done, 1 ``validate`` (or ``show``, which then gives no estimate) found problems,
+2 bad arguments or malformed input (the message names FILE:LINE, the field and the value).
 """
 
 from __future__ import annotations
@@ -69,6 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_format(show, "--from", "src_format", "input format (default: from the extension)")
     _add_flavour(show, "autopilot flavour (default: from the file, else px4)")
     show.add_argument("--plot", type=Path, metavar="PNG", help="also draw the path to this PNG")
+    show.add_argument("--allow-empty", action="store_true",
+                      help="show a mission with no items (a problem by default)")
     return parser
 
 
@@ -168,10 +170,15 @@ def _show(args: argparse.Namespace, out: Console) -> int:
     if _scenario_target(args.file, args.src_format):
         show_scenario = _report("show_scenario")
         return int(show_scenario(args.file, plot_path=args.plot, console=out))
-    from missions.formats import read_file
+    from missions.formats import problems, read_file
 
     doc = read_file(args.file, args.src_format, args.flavour)
     out.print(_table(doc, args.file))
+    found = problems(doc, file=args.file, allow_empty=args.allow_empty)
+    if found:  # no estimate from numbers out of range: list what validate would
+        for p in found:
+            out.print(f"problem: {p}", markup=False, soft_wrap=True)
+        return 1
     _print_summary(doc, out)
     if args.plot is not None:
         _plot(doc, args.plot, title=args.file)
