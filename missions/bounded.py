@@ -61,7 +61,8 @@ def read_bounded(path: Path | str, *, limit: int = MAX_FILE_BYTES) -> bytes:
     if size > limit:
         raise InputBoundError(file=name, line=None, field="<file>",
                               problem=f"is larger than the {_mib(limit)} a file may be",
-                              value=f"{size} bytes" if size > limit + 1 else f"more than {limit} bytes")
+                              value=f"{size} bytes" if size > limit + 1
+                              else f"more than {limit} bytes")
     return b"".join(chunks)
 
 
@@ -70,7 +71,9 @@ def _mib(n: int) -> str:
 
 
 def _int_digits(text: str) -> int:
-    return sum(ch.isalnum() for ch in text) - (2 if text.lstrip("+-")[:2].lower() in ("0x", "0o", "0b") else 0)
+    """Digits of a YAML int literal, the 0x/0o/0b prefix not counted (signs, _ and : are not)."""
+    prefixed = text.lstrip("+-")[:2].lower() in ("0x", "0o", "0b")
+    return sum(ch.isalnum() for ch in text) - (2 if prefixed else 0)
 
 
 def _too_long(file: str, line: int | None, field: str, text: str) -> InputBoundError:
@@ -125,8 +128,11 @@ def json_depth_path(root: object) -> list[str | int] | None:
         node, depth, path = stack.pop()
         if depth > MAX_DEPTH:
             return path
-        items = node.items() if isinstance(node, dict) else enumerate(node)  # type: ignore[call-overload]
-        for key, child in items:
+        if isinstance(node, dict):
+            keyed: list[tuple[str | int, object]] = list(node.items())
+        else:
+            keyed = list(enumerate(node))  # type: ignore[arg-type]
+        for key, child in keyed:
             if isinstance(child, dict | list):
                 stack.append((child, depth + 1, [*path, key]))
     return None

@@ -5,6 +5,7 @@ Every problem is reported as ``FILE: FIELD: problem (got VALUE)``; nothing half-
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -288,8 +289,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     keep = r.raw("keep_originals_minus", 1)
     if keep is not None and (isinstance(keep, bool) or not isinstance(keep, int)
                              or not 0 <= keep <= MAX_KEEP_MINUS):
-        raise r.error("keep_originals_minus", f"must be an integer within 0..{MAX_KEEP_MINUS} or null",
-                      _short(keep))
+        raise r.error("keep_originals_minus",
+                      f"must be an integer within 0..{MAX_KEEP_MINUS} or null", _short(keep))
     settings = ReplanSettings(
         reward_original=r.number("reward_original", 5.0, min_value=0.0, max_value=MAX_REWARD),
         reward_alternate=r.number("reward_alternate", 1.0, min_value=0.0, max_value=MAX_REWARD),
@@ -334,8 +335,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 def _near_area(f: Fields, key: str, span: tuple[float, float]) -> float:
     """A coordinate at most OUTSIDE_AREA_M outside the area's span along its axis."""
     lo, hi = span[0] - OUTSIDE_AREA_M, span[1] + OUTSIDE_AREA_M
-    value = f.number(key, min_value=-COORD_LIMIT_M - OUTSIDE_AREA_M,
-                     max_value=COORD_LIMIT_M + OUTSIDE_AREA_M)
+    value = f.number(key, min_value=-math.inf, max_value=math.inf)  # finite; the area bounds it
     if not lo <= value <= hi:
         raise f.error(key, f"lies more than {OUTSIDE_AREA_M:g} m outside the area "
                       f"(within {lo:g}..{hi:g} m)", value)
@@ -348,7 +348,8 @@ def _at_most(f: Fields, key: str, most: int) -> None:
         raise f.error(key, f"may list at most {most}", len(value))
 
 
-def _outside_area(area: tuple[float, float, float, float], points: np.ndarray) -> list[float] | None:
+def _outside_area(area: tuple[float, float, float, float], points: np.ndarray
+                  ) -> list[float] | None:
     """The first point more than OUTSIDE_AREA_M outside the area, or None."""
     e0, e1, n0, n1 = area
     m = OUTSIDE_AREA_M

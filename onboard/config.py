@@ -195,7 +195,8 @@ def _coerce(value: Any, default: Any, where: str) -> Any:
 def _in_range(value: float, where: str) -> Any:
     lo, hi = FILE_BOUNDS[where]
     if not (math.isfinite(value) and lo <= value <= hi):
-        raise ConfigError(f"{where}: must be within {lo:g}..{hi:g}, got {value!r}")
+        shown = f"{lo}..{hi}" if isinstance(lo, int) else f"{lo:g}..{hi:g}"
+        raise ConfigError(f"{where}: must be within {shown}, got {value!r}")
     return value
 
 

@@ -95,8 +95,9 @@ def problems(doc: PlanDocument, *, file: str, allow_empty: bool = False
             speed = item.param2
             if math.isfinite(speed) and (speed > MAX_SPEED_M_S
                                          or (speed < 0 and speed not in (-1.0, -2.0))):
-                add(doc.line_of(i), f"{f}.param2", f"speed must be within 0..{MAX_SPEED_M_S:g} m/s, "
-                    "or -1 (no change) or -2 (default)", speed)
+                add(doc.line_of(i), f"{f}.param2",
+                    f"speed must be within 0..{MAX_SPEED_M_S:g} m/s, or -1 (no change) or -2 "
+                    "(default)", speed)
     for i, p in enumerate(doc.fence.polygons):
         if len(p.vertices_deg) < 3:
             add(None, f"fence.polygons[{i}]", "a polygon needs at least 3 vertices", len(p.vertices_deg))
@@ -107,8 +108,8 @@ def problems(doc: PlanDocument, *, file: str, allow_empty: bool = False
         if msg := _latlon_problem(c.lat_deg, c.lon_deg):
             add(None, f"fence.circles[{i}]", msg, (c.lat_deg, c.lon_deg))
         if not 0 < c.radius_m <= MAX_FENCE_RADIUS_M:
-            add(None, f"fence.circles[{i}].radius_m", f"must be > 0 and <= {MAX_FENCE_RADIUS_M:g} m",
-                c.radius_m)
+            add(None, f"fence.circles[{i}].radius_m",
+                f"must be > 0 and <= {MAX_FENCE_RADIUS_M:g} m", c.radius_m)
     for i, r in enumerate(doc.rally):
         if msg := _latlon_problem(r.lat_deg, r.lon_deg):
             add(None, f"rally[{i}]", msg, (r.lat_deg, r.lon_deg))

@@ -132,8 +132,9 @@ class _Reader:
 
 _ITEMS_LINE = "items:"
 # Integers longer than the bound fall back to PyYAML, whose bounded loader refuses them.
-_FAST_SCALAR = re.compile(r"-?[0-9]+\.[0-9]+(?:e[-+][0-9]+)?|-?(?:0|[1-9][0-9]{0,%d})|\.nan|true|false|[A-Z][A-Z0-9_]*"
-                          % (MAX_INT_DIGITS - 1))
+_FAST_SCALAR = re.compile(
+    r"-?[0-9]+\.[0-9]+(?:e[-+][0-9]+)?|-?(?:0|[1-9][0-9]{0,%d})|\.nan|true|false|[A-Z][A-Z0-9_]*"
+    % (MAX_INT_DIGITS - 1))
 _FAST_KEY = re.compile(r"(- |  )([a-z_]+): (.*)")
 _BOOL_WORDS = frozenset({"Y", "N", "YES", "NO", "ON", "OFF", "TRUE", "FALSE", "NULL"})
 

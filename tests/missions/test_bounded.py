@@ -106,7 +106,8 @@ def test_yaml_integer_at_the_digit_bound_is_read(loader: type[BoundedLoader]) ->
 
 
 @pytest.mark.parametrize("loader", LOADERS)
-def test_yaml_integer_past_the_digit_bound_names_line_and_field(loader: type[BoundedLoader]) -> None:
+def test_yaml_integer_past_the_digit_bound_names_line_and_field(loader: type[BoundedLoader]
+                                                                ) -> None:
     text = "a:\n  b: " + "1" * 401 + "\n"
     with pytest.raises(InputBoundError, match=r"f\.yaml:2: a\.b: an integer may have at most 30"):
         yaml_load(text, file="f.yaml", loader=loader)
@@ -144,7 +145,8 @@ def test_yaml_recursive_alias_is_refused(loader: type[BoundedLoader]) -> None:
 @pytest.mark.parametrize("loader", LOADERS)
 def test_yaml_shared_aliases_are_checked_once(loader: type[BoundedLoader]) -> None:
     """A 'billion laughs' document: 9 levels of 9 aliases each stay one node per level."""
-    lines = ["l0: &l0 [x]"] + [f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]" for k in range(1, 10)]
+    lines = ["l0: &l0 [x]"] + [f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]"
+                               for k in range(1, 10)]
     assert len(yaml_load("\n".join(lines), file="f", loader=loader)["l9"]) == 9
 
 

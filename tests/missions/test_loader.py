@@ -128,7 +128,8 @@ BAD_ENVS = [
      "buildings[0].footprint_enu_m"),
     (lambda d: d.update(waypoints=d["waypoints"] * 2), "waypoints"),
     (lambda d: d.update(buildings=d["buildings"] * 3), "buildings"),
-    (lambda d: d["buildings"][0].update(footprint_enu_m=[[30 + 5 * math.cos(k / 1.6), 30 + 5 * math.sin(k / 1.6)] for k in range(10)]),
+    (lambda d: d["buildings"][0].update(footprint_enu_m=[
+        [30 + 5 * math.cos(k / 1.6), 30 + 5 * math.sin(k / 1.6)] for k in range(10)]),
      "buildings[0].footprint_enu_m"),
     (lambda d: d["trajectories"].update(loop_a=[["W01"]]), "trajectories.loop_a[0]"),
 ]

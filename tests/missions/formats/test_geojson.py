@@ -38,7 +38,8 @@ def test_foreign_line_reads_as_waypoints() -> None:
     assert doc.items[2].z == 0.0 and doc.home is None
 
 
-@pytest.mark.parametrize(("key", "value"), [("kind", "scenario"), ("version", 2), ("version", True)])
+@pytest.mark.parametrize(("key", "value"),
+                         [("kind", "scenario"), ("version", 2), ("version", True)])
 def test_our_member_must_say_mission_version_1(key: str, value: object) -> None:
     """uav_replan.kind and .version are checked, as the YAML mission's are."""
     body = json.loads(dumps(read_file(DATA / "sample.plan"), Format.GEOJSON))

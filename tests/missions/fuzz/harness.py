@@ -135,8 +135,9 @@ def run_inprocess(tool: Tool, item: FuzzInput, work: Path, *, timeout_s: float =
     code = result.get("code")
     verdict, detail = _verdict(tool, code if isinstance(code, int) else None, out.getvalue(),
                                err.getvalue())
-    return Run(input=item.name, tool=tool.name, via="inprocess", code=code,  # type: ignore[arg-type]
-               seconds=seconds, verdict=verdict, detail=detail)
+    return Run(input=item.name, tool=tool.name, via="inprocess",
+               code=code if isinstance(code, int) else None, seconds=seconds, verdict=verdict,
+               detail=detail)
 
 
 def script(name: str) -> list[str]:

@@ -221,7 +221,7 @@ def corpus() -> list[FuzzInput]:
 
 
 def special_inputs(directory: Path) -> list[FuzzInput]:
-    """Files no mutation of text makes: past the size bound (sparse), devices, FIFOs, a directory."""
+    """Files no text mutation makes: past the size bound (sparse), devices, FIFOs, a directory."""
     directory.mkdir(parents=True, exist_ok=True)
     out = []
     for name, kind in (("big.plan", "mission"), ("big_scenario.yaml", "scenario"),

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from tests.missions.fuzz.harness import (
-    TOOLS, Run, run_inprocess, run_subprocess, tools_for,
+    TOOLS, Run, Tool, run_inprocess, run_subprocess, tools_for,
 )
 from tests.missions.fuzz.mutate import CORPUS, SCENARIO, FuzzInput, corpus, fields, generate, seeds
 
@@ -22,7 +22,7 @@ PER_FIELD = {"scenario": 1, "environment": 1, "plan": 1, "geojson": 1, "mission_
              "agent": 3}
 
 
-def _tool(name: str):  # type: ignore[no-untyped-def]
+def _tool(name: str) -> Tool:
     return next(t for t in TOOLS if t.name == name)
 
 
