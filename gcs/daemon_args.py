@@ -8,7 +8,7 @@ import argparse
 from pathlib import Path
 
 from gcs.solvers import SOLVER_HELP, SOLVERS
-from missions.cli_common import add_json_option
+from missions.cli_common import add_json_option, add_signing_flags
 from missions.flavour import Flavour
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 
@@ -79,7 +79,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--state-dir", default=None, metavar="DIR",
                    help="where the uploaded missions are recorded (default out/gcs)")
     add_identity_flags(p)
-    add_signing_flag(p)
+    add_signing_flags(p)
 
 
 def add_identity_flags(p: argparse.ArgumentParser) -> None:
@@ -90,15 +90,3 @@ def add_identity_flags(p: argparse.ArgumentParser) -> None:
                    help=f"the MAVLink component id this GCS sends as, 1..255 (default "
                         f"{GCS_COMPONENT_ID}, MAV_COMP_ID_PATHPLANNER: not QGroundControl's 190; "
                         f"config component_id, UAV_COMPONENT_ID); the agents must trust it")
-
-
-def add_signing_flag(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--signing-key-file", default=None, metavar="FILE",
-                   help="MAVLink 2 signing key (raw, hex or passphrase; default: "
-                        "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, "
-                        "with a warning)")
-    p.add_argument("--allow-insecure-key", action="store_true",
-                   help="accept a signing key file that group or others may read or change "
-                        "(a warning instead of exit 2)")
-
-

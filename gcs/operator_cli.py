@@ -7,8 +7,8 @@ import argparse
 import os
 from pathlib import Path
 
-from gcs.daemon_args import add_identity_flags, add_signing_flag
-from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
+from gcs.daemon_args import add_identity_flags
+from missions.cli_common import add_json_option, add_signing_flags, fail, json_on_stdout, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="how long to wait for the vehicle's heartbeat")
     add_json_option(p, "the start's record")
     add_identity_flags(p)
-    add_signing_flag(p)
+    add_signing_flags(p)
     p.set_defaults(handler=_start)
 
 

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 # Only light modules at import time, so `mavlink-sim --help` answers before the physics, the
 # battery and the MAVLink dialect load; the handler imports them.
-from missions.cli_common import CliParser, fail
+from missions.cli_common import CliParser, add_signing_flags, fail
 from missions.flavour import Flavour
 from mavlink_sim.ports import COMPANION_PORT, GCS_PORT
 
@@ -59,12 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="udpout:HOST:PORT or udpin:HOST:PORT, optionally ,policy="
                           "require_signed|accept_unsigned (with a signing key); replaces the "
                           "default links")
-    run.add_argument("--signing-key-file", default=None, metavar="FILE",
-                     help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
-                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, with a warning)")
-    run.add_argument("--allow-insecure-key", action="store_true",
-                     help="accept a signing key file that group or others may read or change "
-                          "(a warning instead of exit 2)")
+    add_signing_flags(run)
     run.add_argument("--log", type=Path, default=None, metavar="FILE",
                      help="truth log (JSON lines)")
     run.add_argument("--outcome", type=Path, default=None, metavar="FILE",

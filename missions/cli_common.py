@@ -70,6 +70,17 @@ class CliParser(argparse.ArgumentParser):
                               help=f"print the program's name and {DISTRIBUTION} version, then exit")
 
 
+def add_signing_flags(parser: argparse.ArgumentParser) -> None:
+    """``--signing-key-file`` and ``--allow-insecure-key``, the same on every service."""
+    parser.add_argument("--signing-key-file", default=None, metavar="FILE",
+                        help="MAVLink 2 signing key (raw, hex or passphrase; default: "
+                             "UAV_REPLAN_SIGNING_KEY / UAV_REPLAN_SIGNING_KEY_FILE; none: "
+                             "unsigned, with a warning)")
+    parser.add_argument("--allow-insecure-key", action="store_true",
+                        help="accept a signing key file that group or others may read or "
+                             "change (a warning instead of exit 2)")
+
+
 def add_json_option(parser: argparse.ArgumentParser, what: str) -> None:
     """``--json``: ``what`` as one JSON object on stdout; ``--json FILE``: written to FILE."""
     parser.add_argument("--json", nargs="?", const=STDOUT, default=None, metavar="FILE",

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 
 # Only light modules at import time, so `onboard --help` answers before the agent, the
 # estimators or the MAVLink dialect load; the handlers import them.
-from missions.cli_common import CliParser, add_json_option, fail
+from missions.cli_common import CliParser, add_json_option, add_signing_flags, fail
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 
 if TYPE_CHECKING:
@@ -65,12 +65,7 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--scenario", metavar="NAME", help="scenario name or file (pack, margins)")
     run.add_argument("--wait", type=float, default=15.0, metavar="S",
                      help="how long to wait for the vehicle (wall s)")
-    run.add_argument("--signing-key-file", metavar="FILE",
-                     help="MAVLink 2 signing key (default: UAV_REPLAN_SIGNING_KEY / "
-                          "UAV_REPLAN_SIGNING_KEY_FILE; none: unsigned, with a warning)")
-    run.add_argument("--allow-insecure-key", action="store_true",
-                     help="accept a signing key file that group or others may read or change "
-                          "(a warning instead of exit 2)")
+    add_signing_flags(run)
     run.add_argument("--check", action="store_true",
                      help="check the settings (config, scenario, signing key, link URLs) and "
                           "exit, 0 if usable and 2 if not, without opening a link")

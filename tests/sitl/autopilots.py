@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import subprocess
 import time
 from collections.abc import Iterator
@@ -24,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+
+from gcs.sitl.autopilot import stop_group
 
 ORIGIN_LAT_DEG, ORIGIN_LON_DEG, ORIGIN_ALT_M = 47.397742, 8.545594, 488.0
 ARDUPILOT_GCS_URL = "tcp:127.0.0.1:5760"  # SERIAL0: SITL waits for this client before it runs
@@ -51,17 +52,6 @@ def _binary(variable: str, what: str) -> Path:
     return path
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(proc.pid, signal.SIGTERM)
-    try:
-        proc.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
-
-
 @contextlib.contextmanager
 def ardupilot(workdir: Path, *, speedup: float = 1.0) -> Iterator[Autopilot]:
     binary = _binary("ARDUPILOT_SITL", "ArduCopter's SITL binary (build/sitl/bin/arducopter)")
@@ -84,7 +74,7 @@ def ardupilot(workdir: Path, *, speedup: float = 1.0) -> Iterator[Autopilot]:
         yield Autopilot(name="ardupilot", gcs_url=ARDUPILOT_GCS_URL,
                         companion_url=ARDUPILOT_COMPANION_URL, workdir=workdir, log=log)
     finally:
-        _stop(proc)
+        stop_group(proc)
 
 
 @contextlib.contextmanager
@@ -111,7 +101,7 @@ def px4(workdir: Path) -> Iterator[Autopilot]:
         yield Autopilot(name="px4", gcs_url=PX4_GCS_URL, companion_url=PX4_COMPANION_URL,
                         workdir=workdir, log=log)
     finally:
-        _stop(proc)
+        stop_group(proc)
         with contextlib.suppress(FileNotFoundError):
             os.unlink("/tmp/px4-sock-0")
 
