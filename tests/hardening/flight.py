@@ -24,7 +24,10 @@ from tests.hardening.procs import Proc, Procs
 from tests.hardening.signed import KEY, client, key_file
 from tests.mavlink_sim.live import free_udp_port
 
-PLAN_TIMEOUT_S = 3.0
+# Vehicle seconds. The simulator drops to real time only once HOLD is in; until then, an agent
+# that lags its telemetry by 0.15 s wall at speed-up 20 is 3 vehicle seconds behind, and a
+# 3 s timeout expired before the hold began. 8 s leaves 0.4 s wall of lag.
+PLAN_TIMEOUT_S = 8.0
 
 
 @dataclass
