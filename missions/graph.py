@@ -1,25 +1,20 @@
 """The obstacle-aware resource graph: shortest obstacle-free paths between nodes and their costs.
 
-Paths come from a visibility graph over the inflated obstacle polygons (vertices pushed out by a
-few centimetres so a path may run along an inflated edge without entering it). Path geometry is
-the shortest by distance, which wind does not change; the resources along it (time, energy) are
-directed, because wind makes r_ij != r_ji. Altitude varies linearly with distance along a leg
-between two waypoints; a leg into the base (a ground node) is flown as NAV_LAND is, at the start's
-altitude and then straight down, and a leg out of it as NAV_TAKEOFF is, straight up and then at the
-destination's altitude, so the costs carry the whole climb and descent the vehicle flies.
+Paths come from the environment's visibility graph (``missions.visibility``) plus the request's
+own points. Path geometry is the shortest by distance, which wind does not change; the resources
+along it (time, energy) are directed, because wind makes r_ij != r_ji. Altitude varies linearly
+with distance along a leg between two waypoints; a leg into the base (a ground node) is flown as
+NAV_LAND is, at the start's altitude and then straight down, and a leg out of it as NAV_TAKEOFF
+is, straight up and then at the destination's altitude, so the costs carry the whole climb and
+descent the vehicle flies.
 
-Every replan in one environment shares the obstacles, the corners and the blocked tests between
-the environment's own sites and corners; these are kept in a small per-process cache keyed by a
-digest of the environment's content (so an edited environment is never served stale data), and
-only the segments touching other points (the hover point) are tested per build.
+Only what touches the request's own points is computed per build: their segments to the
+environment's vertices and one Dijkstra from each. Leg costs between nodes at one altitude are
+sums over visibility edges, each edge costed once per build.
 """
 
 from __future__ import annotations
 
-import hashlib
-import os
-import threading
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -29,10 +24,19 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from missions.environment import Environment
-from missions.geometry import points_inside, segments_blocked
+from missions.geometry import points_inside
 from missions.performance import FlightCondition, PerformanceParams, segment_resources
+from missions.visibility import (
+    STATIC_CACHE_MAX, VERTEX_CLEARANCE_M, StaticGraph, blocked_segments, clear_static_cache,
+    static_cache_len, static_graph, xy_key,
+)
 
-VERTEX_CLEARANCE_M = 0.05
+__all__ = [
+    "STATIC_CACHE_MAX", "VERTEX_CLEARANCE_M", "LegResources", "Paths", "UnreachableError",
+    "build_paths", "clear_static_cache", "ground_nodes", "leg_resources", "static_cache_len",
+]
+
+NO_VERTEX = -9999  # scipy's predecessor mark for the source itself and unreachable vertices
 
 
 class UnreachableError(ValueError):
@@ -43,25 +47,54 @@ class UnreachableError(ValueError):
 class Paths:
     """Shortest obstacle-free paths between every ordered pair of nodes.
 
-    ``path(i, j)`` is a (k, 3) polyline from node i to node j including both ends; ``ground``
-    marks the nodes the vehicle lands at and takes off from (the base). The segments, pair-major
-    in flying order, are what the costs are summed over: a ground leg's vertical part is its own
-    segment at the ground node.
+    Node i sits at vertex ``node_vertex[i]`` of ``vertices_2d``; ``predecessors[i, v]`` is the
+    vertex before v on the shortest path from node i, ``vertex_dist_m[i, v]`` its length.
+    ``path(i, j)`` is the (k, 3) polyline from
+    node i to node j including both ends; ``ground`` marks the nodes the vehicle lands at and
+    takes off from (the base).
     """
 
     node_ids: tuple[str, ...]
     positions_enu_m: NDArray[np.float64]
     vertices_2d: NDArray[np.float64]
+    node_vertex: NDArray[np.int64]
     predecessors: NDArray[np.int32]
+    vertex_dist_m: NDArray[np.float64]
     horizontal_m: NDArray[np.float64]
-    segment_start_m: NDArray[np.float64]
-    segment_end_m: NDArray[np.float64]
-    segment_pair: NDArray[np.int64]
     ground: NDArray[np.bool_]
 
     def path(self, i: int, j: int) -> NDArray[np.float64]:
-        return _path(self.vertices_2d, self.predecessors, self.positions_enu_m, self.node_ids, i, j,
-                     ground=self.ground)
+        chain = self._chain(i, j)
+        xy = self.vertices_2d[chain]
+        seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+        frac = np.concatenate([[0.0], np.cumsum(seg)]) / max(seg.sum(), 1e-12)
+        pos, ground = self.positions_enu_m, self.ground
+        z = _flight_altitude(frac[None, :], pos[[i], 2], pos[[j], 2], ground[[j]],
+                             ground[[i]] & ~ground[[j]])[0]
+        # The ground node itself keeps its own altitude: the polyline ends (or starts) on it.
+        z[0], z[-1] = pos[i, 2], pos[j, 2]
+        return np.column_stack([xy, z])
+
+    def segments(self, src: NDArray[np.int64] | None = None, dst: NDArray[np.int64] | None = None
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+        """The straight segments (starts, ends, pair i*n+j) of the paths src[k]->dst[k] (every
+        ordered pair by default), pair-major, each path's in flying order; a ground leg's
+        vertical part is its own segment at the ground node."""
+        if src is None or dst is None:
+            src, dst = np.nonzero(~np.eye(len(self.node_ids), dtype=bool))
+        return _pair_segments(self, np.asarray(src, dtype=np.int64),
+                              np.asarray(dst, dtype=np.int64))
+
+    def _chain(self, i: int, j: int) -> list[int]:
+        source = int(self.node_vertex[i])
+        chain = [int(self.node_vertex[j])]
+        while chain[-1] != source:
+            prev = int(self.predecessors[i, chain[-1]])
+            if prev < 0:
+                raise UnreachableError(f"no path from {self.node_ids[i]} to {self.node_ids[j]}")
+            chain.append(prev)
+        chain.reverse()
+        return chain
 
 
 def _flight_altitude(frac: NDArray[np.float64], z0: NDArray[np.float64], z1: NDArray[np.float64],
@@ -74,198 +107,36 @@ def _flight_altitude(frac: NDArray[np.float64], z0: NDArray[np.float64], z1: NDA
                     np.where(out_of_ground[:, None], z1[:, None], linear))
 
 
-def _path(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.int32],
-          positions_enu_m: NDArray[np.float64], node_ids: tuple[str, ...], i: int, j: int,
-          *, ground: NDArray[np.bool_]) -> NDArray[np.float64]:
-        chain = [j]
-        while chain[-1] != i:
-            prev = int(predecessors[i, chain[-1]])
-            if prev < 0:
-                raise UnreachableError(f"no path from {node_ids[i]} to {node_ids[j]}")
-            chain.append(prev)
-        chain.reverse()
-        xy = vertices_2d[chain]
-        seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-        frac = np.concatenate([[0.0], np.cumsum(seg)]) / max(seg.sum(), 1e-12)
-        z = _flight_altitude(frac[None, :], positions_enu_m[[i], 2], positions_enu_m[[j], 2],
-                             ground[[j]], ground[[i]] & ~ground[[j]])[0]
-        # The ground node itself keeps its own altitude: the polyline ends (or starts) on it.
-        z[0], z[-1] = positions_enu_m[i, 2], positions_enu_m[j, 2]
-        return np.column_stack([xy, z])
-
-
-def _blocked_segments(a: NDArray[np.float64], b: NDArray[np.float64],
-                      polygons: Sequence[NDArray[np.float64]]) -> NDArray[np.bool_]:
-    """Which segments a->b (each (k, 2)) enter some polygon's interior."""
-    blocked = np.zeros(len(a), dtype=bool)
-    for poly in polygons:
-        # A cheap bounding-box reject first: most segment/polygon pairs are far apart.
-        lo, hi = poly.min(axis=0), poly.max(axis=0)
-        near = ~((np.maximum(a, b) < lo).any(axis=1) | (np.minimum(a, b) > hi).any(axis=1))
-        near &= ~blocked
-        if near.any():
-            blocked[near] |= segments_blocked(a[near], b[near], poly)
-    return blocked
-
-
-def _visibility_edges(points: NDArray[np.float64], polygons: Sequence[NDArray[np.float64]],
-                      static: _StaticGraph | None = None,
-                      static_index: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
-    """Symmetric k x k weights of the unblocked straight segments between points (0: no edge).
-
-    Pairs whose both ends are vertices of ``static`` (``static_index`` >= 0) take their blocked
-    flag from its table; the others are tested against the polygons.
-    """
-    k = len(points)
-    ii, jj = np.triu_indices(k, 1)
-    a, b = points[ii], points[jj]
-    if static is None or static_index is None:
-        blocked = _blocked_segments(a, b, polygons)
-    else:
-        si, sj = static_index[ii], static_index[jj]
-        known = (si >= 0) & (sj >= 0)
-        blocked = np.zeros(len(ii), dtype=bool)
-        blocked[known] = static.blocked[si[known], sj[known]]
-        fresh = ~known
-        if fresh.any():
-            blocked[fresh] = _blocked_segments(a[fresh], b[fresh], polygons)
-    w = np.full((k, k), 0.0)
-    length = np.linalg.norm(b - a, axis=1)
-    ok = ~blocked
-    w[ii[ok], jj[ok]] = np.maximum(length[ok], 1e-9)
-    w[jj[ok], ii[ok]] = np.maximum(length[ok], 1e-9)
-    return w
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class _StaticGraph:
-    """What every request in one environment shares: the obstacles, the usable corners, and
-    which straight segments between the environment's sites and corners are blocked.
-
-    Vertices are the sites (base, then the waypoints) followed by the corners; ``blocked[p, q]``
-    is the test of the segment from vertex p to vertex q (both directions are stored, so a
-    request sees exactly the floating-point test it would have made itself).
-    """
-
-    obstacles: tuple[NDArray[np.float64], ...]
-    corners: NDArray[np.float64]
-    n_sites: int
-    site_index: dict[bytes, int]
-    blocked: NDArray[np.bool_]
-
-
-STATIC_CACHE_MAX = 8
-_static_cache: OrderedDict[bytes, _StaticGraph] = OrderedDict()
-_static_lock = threading.Lock()
-
-
-def _new_lock_in_child() -> None:
-    # A process forked while another thread held the lock must not inherit it held.
-    global _static_lock
-    _static_lock = threading.Lock()
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_new_lock_in_child)
-
-
-def _environment_key(env: Environment) -> bytes:
-    """A digest of everything the static graph depends on (content, not identity: never stale)."""
-    h = hashlib.blake2b(digest_size=20)
-    h.update(np.array([env.obstacle_margin_m, env.vertical_clearance_m, env.cruise_alt_m,
-                       VERTEX_CLEARANCE_M], dtype=np.float64).tobytes())
-    for bld in env.buildings:
-        fp = np.ascontiguousarray(bld.footprint_enu_m, dtype=np.float64)
-        h.update(np.array([bld.height_m, *fp.shape], dtype=np.float64).tobytes())
-        h.update(fp.tobytes())
-    sites = [env.base, *env.waypoints]
-    h.update(np.array([[s.east_m, s.north_m, s.alt_m] for s in sites], dtype=np.float64).tobytes())
-    return h.digest()
-
-
-def _xy_key(xy: NDArray[np.float64]) -> bytes:
-    return np.ascontiguousarray(xy, dtype=np.float64).tobytes()
-
-
-def _make_static_graph(env: Environment) -> _StaticGraph:
-    obstacles = env.inflated_obstacles()
-    corners = env.inflated_obstacles(extra_m=VERTEX_CLEARANCE_M)
-    corner_pts = np.concatenate(corners) if corners else np.zeros((0, 2))
-    if len(corner_pts):
-        # Corners that fall inside a neighbouring obstacle are unusable.
-        inside = np.zeros(len(corner_pts), dtype=bool)
-        for poly in obstacles:
-            inside |= points_inside(corner_pts, poly)
-        corner_pts = corner_pts[~inside]
-    sites = np.array([[s.east_m, s.north_m] for s in (env.base, *env.waypoints)],
-                     dtype=np.float64)
-    vertices = np.concatenate([sites, corner_pts])
-    k = len(vertices)
-    pp, qq = np.nonzero(~np.eye(k, dtype=bool))
-    blocked = np.zeros((k, k), dtype=bool)
-    blocked[pp, qq] = _blocked_segments(vertices[pp], vertices[qq], obstacles)
-    blocked.setflags(write=False)
-    corner_pts.setflags(write=False)
-    site_index: dict[bytes, int] = {}
-    for idx, xy in enumerate(sites):
-        site_index.setdefault(_xy_key(xy), idx)
-    return _StaticGraph(obstacles=tuple(obstacles), corners=corner_pts, n_sites=len(sites),
-                        site_index=site_index, blocked=blocked)
-
-
-def _static_graph(env: Environment) -> _StaticGraph:
-    """The environment's static graph from a small per-process LRU cache keyed by content."""
-    key = _environment_key(env)
-    with _static_lock:
-        hit = _static_cache.get(key)
-        if hit is not None:
-            _static_cache.move_to_end(key)
-            return hit
-    made = _make_static_graph(env)
-    with _static_lock:
-        _static_cache[key] = made
-        _static_cache.move_to_end(key)
-        while len(_static_cache) > STATIC_CACHE_MAX:
-            _static_cache.popitem(last=False)
-    return made
-
-
-def clear_static_cache() -> None:
-    """Forget every cached environment graph (the next build of each recomputes it)."""
-    with _static_lock:
-        _static_cache.clear()
-
-
-def static_cache_len() -> int:
-    """How many environments' static graphs this process holds (at most STATIC_CACHE_MAX)."""
-    with _static_lock:
-        return len(_static_cache)
-
-
-def _pair_segments(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.int32],
-                   pos: NDArray[np.float64], node_ids: tuple[str, ...], ground: NDArray[np.bool_]
-                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
-    """The segments of every path i->j (i != j), pair-major in (i, j) order, each path's in
-    flying order: the same arithmetic as ``_path`` per pair, done for all pairs of a length at
-    once, plus the vertical segment at the ground end of a landing or take-off leg."""
-    n = len(pos)
-    src, dst = np.nonzero(~np.eye(n, dtype=bool))
-    if not len(src):
-        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-    steps = [dst]
-    cur = dst
+def _back_chains(paths: Paths, src: NDArray[np.int64], dst: NDArray[np.int64]
+                 ) -> NDArray[np.int64]:
+    """Each path's vertices from its end back to its start, padded with the start: (pairs, L)."""
+    source = paths.node_vertex[src]
+    cur = paths.node_vertex[dst]
+    steps = [cur]
     while True:
-        active = cur != src
+        active = cur != source
         if not active.any():
             break
-        prev = np.where(active, predecessors[src, cur], cur)
+        prev = np.where(active, paths.predecessors[src, cur], cur)
         if (prev < 0).any():
             bad = int(np.flatnonzero(prev < 0)[0])
-            raise UnreachableError(f"no path from {node_ids[src[bad]]} to {node_ids[dst[bad]]}")
+            raise UnreachableError(f"no path from {paths.node_ids[src[bad]]} to "
+                                   f"{paths.node_ids[dst[bad]]}")
         steps.append(prev)
         cur = prev
-    back = np.stack(steps, axis=1)  # j, ..., i, then i repeated
-    n_points = 1 + (back != src[:, None]).sum(axis=1)
+    return np.stack(steps, axis=1)
+
+
+def _pair_segments(paths: Paths, src: NDArray[np.int64], dst: NDArray[np.int64]
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """The same arithmetic as ``Paths.path`` per pair, done for all pairs of a length at once,
+    plus the vertical segment at the ground end of a landing or take-off leg."""
+    n = len(paths.node_ids)
+    if not len(src):
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    pos, ground, vertices_2d = paths.positions_enu_m, paths.ground, paths.vertices_2d
+    back = _back_chains(paths, src, dst)  # end, ..., start, then start repeated
+    n_points = 1 + (back != paths.node_vertex[src][:, None]).sum(axis=1)
     into_ground = ground[dst]
     out_of_ground = ground[src] & ~into_ground
     vertical = into_ground | out_of_ground
@@ -297,45 +168,124 @@ def _pair_segments(vertices_2d: NDArray[np.float64], predecessors: NDArray[np.in
             at = (first[rows][:, None] + np.arange(k)).ravel()
             starts[at] = pts[:, :-1].reshape(-1, 3)
             ends[at] = pts[:, 1:].reshape(-1, 3)
-    owner = np.repeat(src.astype(np.int64) * n + dst, n_segs)
+    owner = np.repeat(src * n + dst, n_segs)
     return starts, ends, owner
+
+
+def _node_vertices(static: StaticGraph, node_ids: Sequence[str], pos: NDArray[np.float64]
+                   ) -> tuple[NDArray[np.int64], list[int]]:
+    """Each node's vertex: a site of the environment is its own static vertex; every other point
+    (a hover point) gets a new vertex after the static ones. Also the nodes that are new."""
+    by_id = {sid: v for v, sid in enumerate(static.site_ids)}
+    node_vertex = np.empty(len(node_ids), dtype=np.int64)
+    extras: list[int] = []
+    for i, nid in enumerate(node_ids):
+        v = by_id.get(nid)
+        if v is not None and np.array_equal(static.vertices[v], pos[i, :2]):
+            node_vertex[i] = v
+        else:
+            node_vertex[i] = len(static.vertices) + len(extras)
+            extras.append(i)
+    return node_vertex, extras
+
+
+def _extra_edges(static: StaticGraph, points: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """The unblocked segments from new points (vertices k, k+1, ...) to every static vertex and to
+    each other, each tested from its lower-numbered end (a point over a site reuses its tests)."""
+    k, n_sites = len(static.vertices), static.n_sites
+    rows, cols, lengths = [], [], []
+    for e, xy in enumerate(points):
+        over_site = static.site_index.get(xy_key(xy))
+        if over_site is not None:
+            blocked = static.blocked[over_site].copy()
+            blocked[over_site] = False
+        else:
+            a = np.repeat(xy[None], k, axis=0)
+            sites, corners = static.vertices[:n_sites], static.vertices[n_sites:]
+            blocked = np.concatenate([
+                blocked_segments(sites, a[:n_sites], static.obstacles),
+                blocked_segments(a[n_sites:], corners, static.obstacles)])
+        others = points[:e]
+        if len(others):
+            blocked = np.concatenate([blocked, blocked_segments(
+                others, np.repeat(xy[None], len(others), axis=0), static.obstacles)])
+        targets = np.flatnonzero(~blocked)
+        ends = np.concatenate([static.vertices, others])[targets]
+        rows.append(np.full(len(targets), k + e))
+        cols.append(targets)
+        lengths.append(np.maximum(np.linalg.norm(ends - xy, axis=1), 1e-9))
+    if not rows:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0)
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(lengths)
+
+
+def _first_hops(pred: NDArray[np.int32], source: int) -> NDArray[np.int64]:
+    """For every vertex v, the vertex after ``source`` on the shortest path source -> v."""
+    hop = np.arange(len(pred), dtype=np.int64)
+    while True:
+        prev = pred[hop].astype(np.int64)
+        step = (prev != source) & (prev >= 0)
+        if not step.any():
+            return hop
+        hop = np.where(step, prev, hop)
 
 
 def build_paths(env: Environment, node_ids: tuple[str, ...],
                 positions_enu_m: NDArray[np.float64]) -> Paths:
     """Shortest obstacle-free paths between all ordered pairs of the given nodes.
 
-    The obstacles, corners and the blocked tests between the environment's own sites and corners
-    come from a per-process cache keyed by the environment's content; only segments touching
-    other points (a hover point) are tested per call. Dijkstra runs on the same graph as an
-    uncached build, so the paths are the same.
+    The environment's own sites take their paths from its static graph (cached per process);
+    each other point is joined to the graph and searched from once.
     """
     pos = np.asarray(positions_enu_m, dtype=np.float64)
-    static = _static_graph(env)
-    blocked = np.zeros(len(pos), dtype=bool)
+    static = static_graph(env)
+    inside = np.zeros(len(pos), dtype=bool)
     for poly in static.obstacles:
-        blocked |= points_inside(pos[:, :2], poly)
-    if blocked.any():
-        bad = [node_ids[i] for i in np.flatnonzero(blocked)]
+        inside |= points_inside(pos[:, :2], poly)
+    if inside.any():
+        bad = [node_ids[i] for i in np.flatnonzero(inside)]
         raise UnreachableError(f"nodes inside an inflated obstacle: {', '.join(bad)}")
-    vertices = np.concatenate([pos[:, :2], static.corners])
-    node_index = [static.site_index.get(_xy_key(xy), -1) for xy in pos[:, :2]]
-    static_index = np.concatenate([np.array(node_index, dtype=np.int64),
-                                   static.n_sites + np.arange(len(static.corners))])
-    weights = _visibility_edges(vertices, static.obstacles, static, static_index)
-    dist, pred = shortest_path(csr_matrix(weights), method="D", directed=False,
-                               return_predecessors=True, indices=np.arange(len(pos)))
+    node_vertex, extras = _node_vertices(static, node_ids, pos)
+    k_static = len(static.vertices)
+    vertices = np.concatenate([static.vertices, pos[extras, :2]])
+    k = len(vertices)
     n = len(pos)
-    horizontal = dist[:, :n]
+    dist_rows = np.full((n, k), np.inf)
+    pred_rows = np.full((n, k), NO_VERTEX, dtype=np.int32)
+    sites = np.flatnonzero(node_vertex < k_static)
+    dist_rows[sites, :k_static] = static.site_dist_m[node_vertex[sites]]
+    pred_rows[sites, :k_static] = static.site_pred[node_vertex[sites]]
+    if extras:
+        er, ec, ew = _extra_edges(static, pos[extras, :2])
+        rows = np.concatenate([static.edge_rows, er, ec])
+        cols = np.concatenate([static.edge_cols, ec, er])
+        weights = np.concatenate([static.edge_m, ew, ew])
+        graph = csr_matrix((weights, (rows, cols)), shape=(k, k))
+        sources = k_static + np.arange(len(extras))
+        dist, pred = shortest_path(graph, method="D", directed=True, return_predecessors=True,
+                                   indices=sources)
+        pred = pred.astype(np.int32)
+        dist_rows[extras] = dist
+        pred_rows[extras] = pred
+        for e, v in enumerate(sources):
+            # Into a new point: the reverse of the search from it, so the last hop before it
+            # is the first hop out of it, and the rest is the site's own shortest path.
+            dist_rows[sites, v] = dist[e, node_vertex[sites]]
+            hops = _first_hops(pred[e], int(v))[node_vertex[sites]]
+            pred_rows[sites, v] = np.where(np.isfinite(dist[e, node_vertex[sites]]), hops,
+                                           NO_VERTEX)
+    horizontal = dist_rows[:, node_vertex]
+    np.fill_diagonal(horizontal, 0.0)
     if not np.all(np.isfinite(horizontal)):
         i, j = np.argwhere(~np.isfinite(horizontal))[0]
         raise UnreachableError(f"no obstacle-free path from {node_ids[i]} to {node_ids[j]}")
-    pred = pred.astype(np.int32)
-    ground = ground_nodes(env, node_ids)
-    starts, ends, owner = _pair_segments(vertices, pred, pos, tuple(node_ids), ground)
+    for a in (pos, vertices, node_vertex, pred_rows, dist_rows, horizontal):
+        a.setflags(write=False)
     return Paths(node_ids=tuple(node_ids), positions_enu_m=pos, vertices_2d=vertices,
-                 predecessors=pred, horizontal_m=horizontal, segment_start_m=starts,
-                 segment_end_m=ends, segment_pair=owner, ground=ground)
+                 node_vertex=node_vertex, predecessors=pred_rows, vertex_dist_m=dist_rows,
+                 horizontal_m=horizontal,
+                 ground=ground_nodes(env, node_ids))
 
 
 def ground_nodes(env: Environment, node_ids: Sequence[str]) -> NDArray[np.bool_]:
@@ -354,13 +304,77 @@ class LegResources:
     energy_wh: NDArray[np.float64]
 
 
+def _edge_costs(paths: Paths, keys: NDArray[np.int64], params: PerformanceParams,
+                condition: FlightCondition) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Level-flight (distance, time, energy) of each distinct visibility edge p*k+q among
+    ``keys``, as columns of one array, and each key's row in it."""
+    k = len(paths.vertices_2d)
+    used = np.zeros(k * k, dtype=bool)
+    used[keys] = True
+    edges = np.flatnonzero(used)
+    index = np.zeros(k * k, dtype=np.int64)
+    index[edges] = np.arange(len(edges))
+    zero = np.zeros((len(edges), 1))
+    a = np.hstack([paths.vertices_2d[edges // k], zero])
+    b = np.hstack([paths.vertices_2d[edges % k], zero])
+    return np.column_stack(segment_resources(a, b, params, condition)), index[keys]
+
+
+def _level_tree_sums(paths: Paths, params: PerformanceParams, condition: FlightCondition
+                     ) -> NDArray[np.float64]:
+    """Resources (n, k, 3) of flying at one altitude from each node to every vertex along its
+    shortest-path tree: a vertex's is its parent's plus its own edge's, so each is the sum of its
+    edges in flying order (the same additions as summing its segments). Vertices are taken a
+    tree depth at a time, all rows at once."""
+    pred = paths.predecessors.astype(np.int64)
+    n, k = pred.shape
+    has_pred = pred >= 0
+    flat = np.arange(n)[:, None] * k
+    live = has_pred.ravel()
+    parent = np.where(has_pred, flat + pred, flat + np.arange(k)[None, :]).ravel()
+    # Tree depth by pointer jumping: log2(depth) passes instead of one per level.
+    depth = live.astype(np.int64)
+    ancestor = parent
+    while True:
+        beyond = ancestor[ancestor]
+        if np.array_equal(beyond, ancestor):
+            break
+        depth = depth + depth[ancestor]
+        ancestor = beyond
+    keys = pred * k + np.arange(k)[None, :]
+    costs, at = _edge_costs(paths, keys[has_pred], params, condition)
+    edge_at = np.zeros(n * k, dtype=np.int64)
+    edge_at[live] = at
+    by_depth = np.argsort(depth.astype(np.int16), kind="stable")  # a radix sort
+    bounds = np.searchsorted(depth[by_depth], np.arange(1, int(depth.max()) + 2))
+    total = np.zeros((n * k, 3))
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        at_depth = by_depth[lo:hi]
+        total[at_depth] = total[parent[at_depth]] + costs[edge_at[at_depth]]
+    return total.reshape(n, k, 3)
+
+
+def _level_sums(paths: Paths, src: NDArray[np.int64], dst: NDArray[np.int64],
+                params: PerformanceParams, condition: FlightCondition) -> NDArray[np.float64]:
+    """Resources (pairs, 3) of the paths src -> dst flown at one altitude."""
+    if not len(src):
+        return np.zeros((0, 3))
+    return _level_tree_sums(paths, params, condition)[src, paths.node_vertex[dst]]
+
+
 def leg_resources(paths: Paths, params: PerformanceParams, condition: FlightCondition
                   ) -> LegResources:
-    """Resources of flying every path i->j under a flight condition (vectorised over segments)."""
+    """Resources of flying every path i->j under a flight condition (vectorised)."""
     n = len(paths.node_ids)
-    sd, st, se = segment_resources(paths.segment_start_m, paths.segment_end_m, params, condition)
-    d = np.bincount(paths.segment_pair, weights=sd, minlength=n * n)
-    t = np.bincount(paths.segment_pair, weights=st, minlength=n * n)
-    e = np.bincount(paths.segment_pair, weights=se, minlength=n * n)
-    return LegResources(distance_m=d.reshape(n, n), time_s=t.reshape(n, n),
-                        energy_wh=e.reshape(n, n))
+    src, dst = np.nonzero(~np.eye(n, dtype=bool))
+    z, ground = paths.positions_enu_m[:, 2], paths.ground
+    level = ~ground[src] & ~ground[dst] & (z[src] == z[dst])
+    out = [np.zeros(n * n) for _ in range(3)]
+    sums = _level_sums(paths, src[level], dst[level], params, condition)
+    for column, total in enumerate(out):
+        total[src[level] * n + dst[level]] = sums[:, column]
+    starts, ends, owner = paths.segments(src[~level], dst[~level])
+    for total, part in zip(out, segment_resources(starts, ends, params, condition), strict=True):
+        total += np.bincount(owner, weights=part, minlength=n * n)
+    return LegResources(distance_m=out[0].reshape(n, n), time_s=out[1].reshape(n, n),
+                        energy_wh=out[2].reshape(n, n))

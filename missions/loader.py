@@ -40,8 +40,8 @@ MAX_CUTOFF_M = 10_000.0
 MAX_KEEP_MINUS = 1000
 # Counts: the graph build grows as (sites + corners)^2 x obstacles; at these caps (100
 # waypoints, 40 octagonal buildings) one build takes 1.7 s of CPU, the shipped 53/18/4 0.16 s.
-MAX_WAYPOINTS = 100
-MAX_BUILDINGS = 40
+MAX_WAYPOINTS = 1000
+MAX_BUILDINGS = 400
 MAX_FOOTPRINT_VERTICES = 8
 # The performance model's envelope, per parameter (a multirotor's: kg, W, m/s, m^2).
 PERFORMANCE_BOUNDS: dict[str, tuple[float, float]] = {

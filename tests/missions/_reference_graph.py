@@ -15,7 +15,8 @@ from scipy.sparse.csgraph import shortest_path
 import missions.trajectory
 from missions.environment import Environment
 from missions.geometry import points_inside, segments_blocked
-from missions.graph import VERTEX_CLEARANCE_M, Paths, UnreachableError, _path, ground_nodes
+from missions.graph import VERTEX_CLEARANCE_M, LegResources, Paths, UnreachableError, ground_nodes
+from missions.performance import FlightCondition, PerformanceParams, segment_resources
 
 
 def _visibility_edges(points: NDArray[np.float64], polygons: list[NDArray[np.float64]]
@@ -74,25 +75,37 @@ def reference_build_paths(env: Environment, node_ids: tuple[str, ...],
     if not np.all(np.isfinite(horizontal)):
         i, j = np.argwhere(~np.isfinite(horizontal))[0]
         raise UnreachableError(f"no obstacle-free path from {node_ids[i]} to {node_ids[j]}")
-    pred = pred.astype(np.int32)
-    ground = ground_nodes(env, node_ids)
+    return Paths(node_ids=tuple(node_ids), positions_enu_m=pos, vertices_2d=vertices,
+                 node_vertex=np.arange(n), predecessors=pred.astype(np.int32), vertex_dist_m=dist,
+                 horizontal_m=horizontal, ground=ground_nodes(env, node_ids))
+
+
+def reference_segments(paths: Paths) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                               NDArray[np.int64]]:
+    """Every pair's flown segments, built pair by pair from ``Paths.path``."""
+    n = len(paths.node_ids)
     starts, ends, owner = [], [], []
     for i in range(n):
         for j in range(n):
             if i != j:
-                pts = _flown_points(_path(vertices, pred, pos, tuple(node_ids), i, j,
-                                         ground=ground),
-                                   into_ground=bool(ground[j]), out_of_ground=bool(ground[i]))
+                pts = _flown_points(paths.path(i, j), into_ground=bool(paths.ground[j]),
+                                    out_of_ground=bool(paths.ground[i]))
                 starts.append(pts[:-1])
                 ends.append(pts[1:])
                 owner.append(np.full(len(pts) - 1, i * n + j, dtype=np.int64))
-    empty = np.zeros((0, 3))
-    return Paths(node_ids=tuple(node_ids), positions_enu_m=pos, vertices_2d=vertices,
-                 predecessors=pred, horizontal_m=horizontal,
-                 segment_start_m=np.concatenate(starts) if starts else empty,
-                 segment_end_m=np.concatenate(ends) if ends else empty,
-                 segment_pair=np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64),
-                 ground=ground)
+    if not starts:
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    return np.concatenate(starts), np.concatenate(ends), np.concatenate(owner)
+
+
+def reference_leg_resources(paths: Paths, params: PerformanceParams, condition: FlightCondition
+                            ) -> LegResources:
+    """Every pair's resources as the plain sum of its segments' (the definition)."""
+    n = len(paths.node_ids)
+    starts, ends, owner = reference_segments(paths)
+    d, t, e = (np.bincount(owner, weights=w, minlength=n * n).reshape(n, n)
+               for w in segment_resources(starts, ends, params, condition))
+    return LegResources(distance_m=d, time_s=t, energy_wh=e)
 
 
 @contextmanager

@@ -19,7 +19,8 @@ def nodes(urban_env: Environment):  # type: ignore[no-untyped-def]
 
 def test_every_leg_is_clear_of_every_inflated_obstacle(urban_env: Environment, nodes) -> None:  # type: ignore[no-untyped-def]
     """No segment of any shortest path between any two nodes enters an inflated obstacle."""
-    a, b = nodes.paths.segment_start_m[:, :2], nodes.paths.segment_end_m[:, :2]
+    starts, ends, _ = nodes.paths.segments()
+    a, b = starts[:, :2], ends[:, :2]
     for poly in urban_env.inflated_obstacles():
         assert not segments_blocked(a, b, poly).any()
 

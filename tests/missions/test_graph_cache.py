@@ -9,26 +9,41 @@ import pytest
 
 from missions.environment import Environment
 from missions.graph import (
-    STATIC_CACHE_MAX, Paths, UnreachableError, build_paths, clear_static_cache, static_cache_len,
+    STATIC_CACHE_MAX, Paths, UnreachableError, build_paths, clear_static_cache, leg_resources,
+    static_cache_len,
 )
+from missions.performance import PLANNER_ESTIMATE, FlightCondition
 from missions.loader import load_scenario
 from missions.trajectory import environment_nodes
 from tests.missions._reference_graph import (
-    free_points, random_environment, reference_build_paths, reference_paths,
+    free_points, random_environment, reference_build_paths, reference_leg_resources,
+    reference_paths, reference_segments,
 )
 
 SCENARIOS = ("default", "figure5", "harder")
 
 
 def _assert_same_paths(new: Paths, ref: Paths) -> None:
+    """Same nodes, distances, polylines, flown segments and leg costs (wind included)."""
     assert new.node_ids == ref.node_ids
-    for field in ("predecessors", "segment_pair"):
-        np.testing.assert_array_equal(getattr(new, field), getattr(ref, field))
-    for field in ("positions_enu_m", "vertices_2d", "horizontal_m", "segment_start_m",
-                  "segment_end_m"):
-        a, b = getattr(new, field), getattr(ref, field)
-        assert a.shape == b.shape, field
-        np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-9, err_msg=field)
+    np.testing.assert_array_equal(new.positions_enu_m, ref.positions_enu_m)
+    np.testing.assert_allclose(new.horizontal_m, ref.horizontal_m, rtol=0.0, atol=1e-9)
+    n = len(new.node_ids)
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                a, b = new.path(i, j), ref.path(i, j)
+                assert a.shape == b.shape, (new.node_ids[i], new.node_ids[j])
+                np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-9)
+    for a, b in zip(new.segments(), reference_segments(ref), strict=True):
+        assert a.shape == b.shape
+        np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-9)
+    condition = FlightCondition(wind_east_m_s=2.0, wind_north_m_s=-1.5)
+    got = leg_resources(new, PLANNER_ESTIMATE, condition)
+    want = reference_leg_resources(ref, PLANNER_ESTIMATE, condition)
+    for field in ("distance_m", "time_s", "energy_wh"):
+        np.testing.assert_allclose(getattr(got, field), getattr(want, field), rtol=1e-12,
+                                   atol=1e-9, err_msg=field)
 
 
 def _nodes_both_ways(env: Environment, hover: np.ndarray, exclude: frozenset[str]

@@ -1,0 +1,220 @@
+"""The visibility graph every request in one environment shares, built once per process.
+
+Vertices are the environment's sites (base, then the waypoints) followed by the usable corners of
+the inflated obstacles (pushed out by a few centimetres so a path may run along an inflated edge
+without entering it). The graph holds which straight segments between them are blocked, the
+unblocked ones as weighted edges, and the shortest paths from every site over it. A request adds
+only its own points (a hover point): sites are free points, so a path between two sites never
+gets shorter through one of them, and the shortest paths between sites are the environment's.
+
+The graphs live in a small per-process cache keyed by a digest of the environment's content, so
+an edited environment is never served stale data.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import threading
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from missions.environment import Environment
+from missions.geometry import points_inside, segments_blocked
+
+VERTEX_CLEARANCE_M = 0.05
+STATIC_CACHE_MAX = 8
+
+
+def blocked_segments(a: NDArray[np.float64], b: NDArray[np.float64],
+                     polygons: Sequence[NDArray[np.float64]]) -> NDArray[np.bool_]:
+    """Which segments a->b (each (k, 2)) enter some polygon's interior.
+
+    Each polygon runs the exact test only on the segments not yet known blocked that come near
+    it: their bounding box meets the polygon's, and their line passes within the polygon's
+    circumradius of its centre. The open list shrinks as polygons block segments, so a city of
+    long segments costs little more than a block of short ones.
+    """
+    blocked = np.zeros(len(a), dtype=bool)
+    open_idx = np.arange(len(a))
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    d = b - a
+    length = np.hypot(d[:, 0], d[:, 1])
+    unit = np.where(length > 0, length, 1.0)
+    # The line's unit normal and offset; a degenerate segment gets a zero normal (never filtered).
+    nx, ny = -d[:, 1] / unit, d[:, 0] / unit
+    cols = [lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1], nx, ny, nx * a[:, 0] + ny * a[:, 1]]
+    lo_x, lo_y, hi_x, hi_y, nx, ny, off = (np.ascontiguousarray(c) for c in cols)
+    for poly in polygons:
+        p_lo, p_hi = poly.min(axis=0), poly.max(axis=0)
+        centre = poly.mean(axis=0)
+        radius = float(np.max(np.hypot(*(poly - centre).T))) + 1e-6
+        near = (hi_x >= p_lo[0]) & (lo_x <= p_hi[0]) & (hi_y >= p_lo[1]) & (lo_y <= p_hi[1])
+        near &= np.abs(nx * centre[0] + ny * centre[1] - off) <= radius
+        rows = np.flatnonzero(near)
+        if not len(rows):
+            continue
+        idx = open_idx[rows]
+        hit = segments_blocked(a[idx], b[idx], poly)
+        if not hit.any():
+            continue
+        blocked[idx[hit]] = True
+        keep = np.ones(len(open_idx), dtype=bool)
+        keep[rows[hit]] = False
+        open_idx = open_idx[keep]
+        lo_x, lo_y, hi_x, hi_y = lo_x[keep], lo_y[keep], hi_x[keep], hi_y[keep]
+        nx, ny, off = nx[keep], ny[keep], off[keep]
+    return blocked
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class StaticGraph:
+    """An environment's shared visibility graph.
+
+    - ``vertices``: (k, 2), the sites (base, then the waypoints) and then the usable corners;
+    - ``site_ids``: the sites' ids, in vertex order; ``site_index``: a site's vertex by position;
+    - ``blocked[p, q]``: the segment between vertices p and q enters an obstacle (tested from the
+      lower-numbered end, stored both ways);
+    - ``edge_rows``/``edge_cols``/``edge_m``: the unblocked segments, both directions;
+    - ``site_dist_m[s, v]`` / ``site_pred[s, v]``: shortest distance from site s to vertex v and
+      v's predecessor on that path (-9999 where unreachable or at s).
+    """
+
+    obstacles: tuple[NDArray[np.float64], ...]
+    vertices: NDArray[np.float64]
+    site_ids: tuple[str, ...]
+    site_index: dict[bytes, int]
+    blocked: NDArray[np.bool_]
+    edge_rows: NDArray[np.int64]
+    edge_cols: NDArray[np.int64]
+    edge_m: NDArray[np.float64]
+    site_dist_m: NDArray[np.float64]
+    site_pred: NDArray[np.int32]
+
+    @property
+    def n_sites(self) -> int:
+        return len(self.site_ids)
+
+    @property
+    def corners(self) -> NDArray[np.float64]:
+        return self.vertices[self.n_sites:]
+
+    @property
+    def nbytes(self) -> int:
+        arrays = (self.vertices, self.blocked, self.edge_rows, self.edge_cols, self.edge_m,
+                  self.site_dist_m, self.site_pred, *self.obstacles)
+        return int(sum(a.nbytes for a in arrays))
+
+
+def xy_key(xy: NDArray[np.float64]) -> bytes:
+    return np.ascontiguousarray(xy, dtype=np.float64).tobytes()
+
+
+def _usable_corners(obstacles: Sequence[NDArray[np.float64]], env: Environment
+                    ) -> NDArray[np.float64]:
+    corners = env.inflated_obstacles(extra_m=VERTEX_CLEARANCE_M)
+    corner_pts = np.concatenate(corners) if corners else np.zeros((0, 2))
+    if len(corner_pts):
+        # Corners that fall inside a neighbouring obstacle are unusable.
+        inside = np.zeros(len(corner_pts), dtype=bool)
+        for poly in obstacles:
+            inside |= points_inside(corner_pts, poly)
+        corner_pts = corner_pts[~inside]
+    return corner_pts
+
+
+def make_static_graph(env: Environment) -> StaticGraph:
+    obstacles = tuple(env.inflated_obstacles())
+    sites = (env.base, *env.waypoints)
+    site_xy = np.array([[s.east_m, s.north_m] for s in sites], dtype=np.float64)
+    vertices = np.concatenate([site_xy, _usable_corners(obstacles, env)])
+    k = len(vertices)
+    # A request tests a segment from its lower-numbered end and keeps this vertex order (sites,
+    # then corners), so the upper triangle is every test a request would make.
+    pp, qq = np.triu_indices(k, 1)
+    hit = blocked_segments(vertices[pp], vertices[qq], obstacles)
+    blocked = np.zeros((k, k), dtype=bool)
+    blocked[pp, qq] = hit
+    blocked[qq, pp] = hit
+    free = ~hit
+    length = np.maximum(np.linalg.norm(vertices[qq[free]] - vertices[pp[free]], axis=1), 1e-9)
+    rows = np.concatenate([pp[free], qq[free]])
+    cols = np.concatenate([qq[free], pp[free]])
+    weights = np.concatenate([length, length])
+    graph = csr_matrix((weights, (rows, cols)), shape=(k, k))
+    dist, pred = shortest_path(graph, method="D", directed=True, return_predecessors=True,
+                               indices=np.arange(len(sites)))
+    site_index: dict[bytes, int] = {}
+    for idx, xy in enumerate(site_xy):
+        site_index.setdefault(xy_key(xy), idx)
+    arrays = (vertices, blocked, rows, cols, weights, dist, pred)
+    for a in arrays:
+        a.setflags(write=False)
+    return StaticGraph(obstacles=obstacles, vertices=vertices,
+                       site_ids=tuple(s.id for s in sites), site_index=site_index,
+                       blocked=blocked, edge_rows=rows, edge_cols=cols, edge_m=weights,
+                       site_dist_m=dist, site_pred=pred.astype(np.int32))
+
+
+_static_cache: OrderedDict[bytes, StaticGraph] = OrderedDict()
+_static_lock = threading.Lock()
+
+
+def _new_lock_in_child() -> None:
+    # A process forked while another thread held the lock must not inherit it held.
+    global _static_lock
+    _static_lock = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_new_lock_in_child)
+
+
+def _environment_key(env: Environment) -> bytes:
+    """A digest of everything the static graph depends on (content, not identity: never stale)."""
+    h = hashlib.blake2b(digest_size=20)
+    h.update(np.array([env.obstacle_margin_m, env.vertical_clearance_m, env.cruise_alt_m,
+                       VERTEX_CLEARANCE_M], dtype=np.float64).tobytes())
+    for bld in env.buildings:
+        fp = np.ascontiguousarray(bld.footprint_enu_m, dtype=np.float64)
+        h.update(np.array([bld.height_m, *fp.shape], dtype=np.float64).tobytes())
+        h.update(fp.tobytes())
+    sites = [env.base, *env.waypoints]
+    h.update("\0".join(s.id for s in sites).encode())
+    h.update(np.array([[s.east_m, s.north_m, s.alt_m] for s in sites], dtype=np.float64).tobytes())
+    return h.digest()
+
+
+def static_graph(env: Environment) -> StaticGraph:
+    """The environment's static graph from a small per-process LRU cache keyed by content."""
+    key = _environment_key(env)
+    with _static_lock:
+        hit = _static_cache.get(key)
+        if hit is not None:
+            _static_cache.move_to_end(key)
+            return hit
+    made = make_static_graph(env)
+    with _static_lock:
+        _static_cache[key] = made
+        _static_cache.move_to_end(key)
+        while len(_static_cache) > STATIC_CACHE_MAX:
+            _static_cache.popitem(last=False)
+    return made
+
+
+def clear_static_cache() -> None:
+    """Forget every cached environment graph (the next build of each recomputes it)."""
+    with _static_lock:
+        _static_cache.clear()
+
+
+def static_cache_len() -> int:
+    """How many environments' static graphs this process holds (at most STATIC_CACHE_MAX)."""
+    with _static_lock:
+        return len(_static_cache)
