@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 from campaigns.policy_names import CampaignPolicy
 from gcs.solvers import SOLVERS
 from missions.cli_common import add_json_option, json_on_stdout, write_json
+from missions.exit_codes import ExitCode
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -75,7 +76,7 @@ def _handle(args: argparse.Namespace) -> int:
         write_json(doc, args.json)
     if not json_on_stdout(args):
         (_report_risk if args.study == "risk" else _report_run)(doc)
-    return 0
+    return ExitCode.OK
 
 
 def _settings(args: argparse.Namespace) -> CosimSettings:

@@ -1,7 +1,8 @@
 """`gcs`: the composition root. Arguments in, objects built, exit codes out.
 
-Exit codes: 0 done; 2 bad arguments, malformed input or a listening port another process holds;
-3 no feasible plan.
+Exit codes (missions.exit_codes.ExitCode): OK when done; BAD_INPUT on bad arguments, malformed
+input or a listening port another process holds; NO_PLAN when no plan is feasible; INTERRUPTED
+on Ctrl-C.
 Subcommands register themselves from their own modules (plan here; serve/upload, start, bench,
 demo, campaign in theirs) so each stays small. Building the parser imports only light modules
 (argparse, the solver names, the flag helpers): each handler imports its implementation, so
@@ -19,9 +20,8 @@ from pathlib import Path
 from gcs.solvers import SOLVER_HELP, SOLVERS
 from missions.cli_common import CliParser, add_json_option, fail, json_on_stdout, write_json
 from missions.errors import MissionsError
+from missions.exit_codes import ExitCode
 from missions.mavlink.ports import PortInUseError
-
-EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_NO_PLAN = 0, 1, 2, 3
 
 Handler = Callable[[argparse.Namespace], int]
 Registrar = Callable[[argparse._SubParsersAction], None]
@@ -94,7 +94,7 @@ def _plan(args: argparse.Namespace) -> int:
         from gcs.console import print_plan
 
         print_plan(scenario, result, plot=args.plot)
-    return EXIT_OK if result.feasible else EXIT_NO_PLAN
+    return ExitCode.OK if result.feasible else ExitCode.NO_PLAN
 
 
 BUILTIN_COMMANDS = frozenset({"plan"})  # registered here: no other module needed to parse them
@@ -136,18 +136,18 @@ def main(argv: list[str] | None = None) -> int:
     except ArgumentError as exc:
         return _bad_arguments(exc, prog)
     except MissionsError as exc:
-        return fail(prog, str(exc), EXIT_BAD_INPUT)
+        return fail(prog, str(exc), ExitCode.BAD_INPUT)
     except PortInUseError as exc:
-        return fail(prog, str(exc), EXIT_BAD_INPUT)
+        return fail(prog, str(exc), ExitCode.BAD_INPUT)
     except KeyboardInterrupt:
-        return 130
+        return ExitCode.INTERRUPTED
 
 
 def _bad_arguments(exc: ArgumentError, prog: str) -> int:
     """argparse's spelling: the usage (when the parser gave one), then ``prog: error: ...``."""
     if exc.usage:
         print(exc.usage, end="", file=sys.stderr)
-    return fail(exc.prog or prog, exc.message, EXIT_BAD_INPUT)
+    return fail(exc.prog or prog, exc.message, ExitCode.BAD_INPUT)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ from pathlib import Path
 from gcs.solvers import SOLVER_HELP, SOLVERS
 from missions.cli_common import add_json_option, add_signing_flags
 from missions.flavour import Flavour
+from missions.logs import add_log_format_flag
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 
 
@@ -23,7 +24,7 @@ def _add_serve(sub: argparse._SubParsersAction) -> None:
                        description="The GCS daemon: answer replan requests from vehicles.")
     _common(s)
     s.add_argument("--solver", choices=SOLVERS, default=None,
-                   help=f"planner (default ga; config solver, UAV_SOLVER): {SOLVER_HELP}")
+                   help=f"planner (default ga; config solver, UAV_GCS_SOLVER): {SOLVER_HELP}")
     s.add_argument("--mods", default=None, help="GA modifications (default ABCD)")
     s.add_argument("--seed", type=int, default=None, metavar="N",
                    help="the planner's random seed (default 0)")
@@ -68,7 +69,8 @@ def _upload(args: argparse.Namespace) -> int:
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, default=None, metavar="FILE",
-                   help="YAML settings (UAV_* env vars and these flags override it)")
+                   help="YAML settings (UAV_GCS_* env vars and these flags override it; every "
+                        "setting: gcs/data/gcs.example.yaml)")
     p.add_argument("--connect", action="append", default=None, metavar="URL",
                    help="udpin:0.0.0.0:14550 (default), udpout:HOST:PORT, tcp:HOST:PORT or a "
                         "serial DEVICE[,BAUD] (/dev/ttyUSB0,57600); repeat for several links")
@@ -77,16 +79,18 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--flavour", choices=[f.value for f in Flavour], default=None,
                    help="mission numbering; default: from the vehicle's heartbeat")
     p.add_argument("--state-dir", default=None, metavar="DIR",
-                   help="where the uploaded missions are recorded (default out/gcs)")
+                   help="where the uploaded missions are recorded (default "
+                        "$XDG_STATE_HOME/uav-replan/gcs, ~/.local/state/uav-replan/gcs)")
     add_identity_flags(p)
     add_signing_flags(p)
+    add_log_format_flag(p)
 
 
 def add_identity_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--system-id", type=parse_id, default=None, metavar="N",
                    help=f"the MAVLink system id this GCS sends as, 1..255 (default "
-                        f"{GCS_SYSTEM_ID}; config system_id, UAV_SYSTEM_ID)")
+                        f"{GCS_SYSTEM_ID}; config system_id, UAV_GCS_SYSTEM_ID)")
     p.add_argument("--component-id", type=parse_id, default=None, metavar="N",
                    help=f"the MAVLink component id this GCS sends as, 1..255 (default "
                         f"{GCS_COMPONENT_ID}, MAV_COMP_ID_PATHPLANNER: not QGroundControl's 190; "
-                        f"config component_id, UAV_COMPONENT_ID); the agents must trust it")
+                        f"config component_id, UAV_GCS_COMPONENT_ID); the agents must trust it")

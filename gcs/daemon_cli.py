@@ -1,8 +1,8 @@
 """`gcs serve` and `gcs upload`: arguments and config in, link, planner pool and daemon built
 (their arguments are in gcs.daemon_args, which imports none of this).
 
-Exit codes: 0 done; 2 bad arguments, config or mission file, or a listening port another process
-holds; 4 the vehicle did not answer or the
+Exit codes (missions.exit_codes): OK when done; BAD_INPUT on bad arguments, config or mission
+file, or a listening port another process holds; LINK when the vehicle did not answer or the
 upload could not be verified.
 """
 
@@ -18,7 +18,6 @@ import signal
 import sys
 from collections.abc import Awaitable, Callable
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
-from pathlib import Path
 
 from gcs.config import GcsConfig, load_config
 from gcs.daemon import DaemonSettings, GcsDaemon
@@ -33,6 +32,7 @@ from gcs.services.store import MissionStore
 from gcs.services.vehicles import VehicleRegistry
 from gcs.services.watchdog import Watchdog
 from missions.cli_common import fail, json_on_stdout, write_json
+from missions.exit_codes import ExitCode
 from missions.items import Flavour
 from missions.loader import load_scenario
 from missions.mavlink.ports import PortInUseError
@@ -42,7 +42,12 @@ from missions.scenario import Scenario
 
 log = logging.getLogger(__name__)
 
-EXIT_OK, EXIT_BAD_INPUT, EXIT_LINK = 0, 2, 4
+# setting -> the flag that sets it, for every flag of serve, upload and start that is a setting
+FLAGS = {"connect": "--connect", "scenario": "--scenario", "flavour": "--flavour",
+         "state_dir": "--state-dir", "system_id": "--system-id",
+         "component_id": "--component-id", "solver": "--solver", "mods": "--mods",
+         "seed": "--seed", "deadline_s": "--deadline", "margin_frac": "--margin",
+         "workers": "--workers", "log_format": "--log-format"}
 
 
 def signing_key(args: argparse.Namespace) -> SigningKey | None:
@@ -58,23 +63,22 @@ def signing_key(args: argparse.Namespace) -> SigningKey | None:
         raise ArgumentError(f"signing key: {exc}") from exc
 
 
-def _config(args: argparse.Namespace) -> GcsConfig:
-    base = load_config(args.config, os.environ)
-    return base.replace(
-        connect=tuple(args.connect) if args.connect else None, scenario=args.scenario,
-        flavour=args.flavour, state_dir=args.state_dir, system_id=args.system_id,
-        component_id=args.component_id,
-        **{k: getattr(args, k, None) for k in ("solver", "mods", "seed", "deadline_s",
-                                               "margin_frac", "workers")})
+def config_from(args: argparse.Namespace) -> GcsConfig:
+    """The settings: defaults < ``--config`` < ``UAV_GCS_*`` < the flags the command has."""
+    flags: dict[str, tuple[str, object]] = {}
+    for name, flag in FLAGS.items():
+        value = getattr(args, name, None)
+        if name == "connect" and isinstance(value, str):  # gcs start: one link
+            value = [value]
+        flags[name] = (flag, tuple(value) if isinstance(value, list) else value)
+    return load_config(args.config, os.environ, flags=flags)
 
 
-def setup_logging(handler: logging.Handler | None = None) -> None:
-    root = logging.getLogger()
-    if handler is None:
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
-    root.handlers[:] = [handler]
-    root.setLevel(logging.INFO)
+def setup_logging(handler: logging.Handler | None = None, log_format: str = "auto") -> None:
+    """stderr lines (``log_format``: text, journal or auto), or ``handler`` as it is."""
+    from missions.logs import setup_logging as setup
+
+    setup(log_format, handler=handler)
 
 
 def _router(config: GcsConfig, key: SigningKey | None = None) -> Router:
@@ -141,7 +145,7 @@ async def _until_cancelled(main: Awaitable[None]) -> None:
 
 
 def serve(args: argparse.Namespace) -> int:
-    config = _config(args)
+    config = config_from(args)
     scenario = load_scenario(config.scenario)
     settings = plan_settings(config, scenario)
     views: list[Callable[[GcsDaemon], Awaitable[None]]] = []
@@ -152,14 +156,14 @@ def serve(args: argparse.Namespace) -> int:
         setup_logging(handler)
         views.append(view)
     else:
-        setup_logging()
+        setup_logging(log_format=config.log_format)
     key = signing_key(args)
     router = _router(config, key)
     executor = make_executor(config, scenario)
     try:
         daemon = GcsDaemon(
             router=router, scenario=scenario, plan_settings=settings, executor=executor,
-            store=MissionStore(Path(config.state_dir)),
+            store=MissionStore(config.state_path()),
             settings=DaemonSettings(
                 system_id=config.system_id, component_id=config.component_id,
                 flavour=Flavour(config.flavour) if config.flavour else None,
@@ -169,7 +173,7 @@ def serve(args: argparse.Namespace) -> int:
     finally:
         router.close()
         executor.shutdown(wait=True, cancel_futures=True)
-    return EXIT_OK
+    return ExitCode.OK
 
 
 async def _upload(config: GcsConfig, args: argparse.Namespace, scenario: Scenario,
@@ -189,7 +193,7 @@ async def _upload(config: GcsConfig, args: argparse.Namespace, scenario: Scenari
                        if args.mission is not None else original_mission(scenario))
             settings = plan_settings(config, scenario)
             result = await preflight(
-                router, registry=registry, store=MissionStore(Path(config.state_dir)),
+                router, registry=registry, store=MissionStore(config.state_path()),
                 prepared=prepare(planned, scenario, flavour), scenario_name=scenario.name,
                 system_id=args.vehicle, flavour=flavour,
                 target=Target(system_id=args.vehicle, component_id=vehicle.autopilot_component,
@@ -211,18 +215,18 @@ def _leaf(exc: BaseException) -> BaseException:
 
 
 def upload(args: argparse.Namespace) -> int:
-    config = _config(args)
+    config = config_from(args)
     scenario = load_scenario(config.scenario)
-    setup_logging()
+    setup_logging(log_format=config.log_format)
     router = _router(config, signing_key(args))
     try:
         result, flavour = asyncio.run(_upload(config, args, scenario, router))
     except (VehicleNotFound, UploadError, ExceptionGroup) as exc:
         err = _leaf(exc)
         if isinstance(err, VehicleNotFound):
-            return fail("gcs upload", str(err), EXIT_LINK)
+            return fail("gcs upload", str(err), ExitCode.LINK)
         if isinstance(err, UploadError):
-            return fail("gcs upload", f"upload to vehicle {args.vehicle} failed: {err}", EXIT_LINK)
+            return fail("gcs upload", f"upload to vehicle {args.vehicle} failed: {err}", ExitCode.LINK)
         raise
     finally:
         router.close()
@@ -238,4 +242,4 @@ def upload(args: argparse.Namespace) -> int:
         acked = "acknowledged" if result.legs_acked else "NOT acknowledged (no agent answered)"
         print(f"vehicle {args.vehicle}: {len(up.rows)} items uploaded and verified "
               f"(crc32 {up.crc32:08x}, {flavour.value}); {result.legs} leg budgets {acked}")
-    return EXIT_OK
+    return ExitCode.OK

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from missions.cli_common import add_json_option, json_on_stdout, write_json
+from missions.exit_codes import ExitCode, killed_by
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -111,16 +112,16 @@ def run(args: argparse.Namespace) -> int:
         doc = _fly(args, scenario, diag)
     except DemoError as exc:
         diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
-        return 1
+        return ExitCode.INVALID
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Stopped) else int(signal.SIGINT)
         diag.print(f"stopped by {signal.Signals(signum).name}: every process stopped")
-        return 128 + signum
+        return killed_by(signum)
     path = args.out / "demo.json"
     _write_record(doc, path, args)
     print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
     diag.print(f"wrote {path} and {doc['figure']} ({doc['wall_s']:.0f} s)", markup=False)
-    return 0
+    return ExitCode.OK
 
 
 def _fly(args: argparse.Namespace, scenario: Any, diag: Any) -> dict[str, object]:
@@ -177,20 +178,20 @@ def _sitl(args: argparse.Namespace) -> int:
         doc = run_sitl_demo(scenario, autopilot=args.sitl, binary=args.sitl_binary,
                             speedup=speedup, out=args.out, console=diag)
     except SitlError as exc:
-        return fail("gcs demo", str(exc), 2)
+        return fail("gcs demo", str(exc), ExitCode.BAD_INPUT)
     except DemoError as exc:
         diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
-        return 1
+        return ExitCode.INVALID
     except KeyboardInterrupt:
         diag.print("interrupted: every process stopped")
-        return 130
+        return ExitCode.INTERRUPTED
     path = args.out / "demo_sitl.json"
     write(doc, path)
     if args.json is not None:
         write_json(doc, args.json)
     print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
     diag.print(f"wrote {path} ({doc['wall_s']:.0f} s)", markup=False)
-    return 0
+    return ExitCode.OK
 
 
 def _one_shot(args: argparse.Namespace) -> int:
@@ -220,4 +221,4 @@ def _one_shot(args: argparse.Namespace) -> int:
     path = args.out / "demo_one_shot.json"
     _write_record(doc, path, args)
     diag.print(f"wrote {path}", markup=False)
-    return 0 if ga.feasible else 3
+    return ExitCode.OK if ga.feasible else ExitCode.NO_PLAN

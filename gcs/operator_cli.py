@@ -4,18 +4,20 @@ implied by an upload or a replan)."""
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from gcs.daemon_args import add_identity_flags
 from missions.cli_common import add_json_option, add_signing_flags, fail, json_on_stdout, write_json
+from missions.exit_codes import ExitCode
+from missions.logs import add_log_format_flag
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("start", help="arm the vehicle and start its mission (operator action)",
                        description="Arm the vehicle and start its uploaded mission.")
     p.add_argument("--config", type=Path, default=None, metavar="FILE",
-                   help="YAML settings, as for serve (UAV_* env vars and these flags override it)")
+                   help="YAML settings, as for serve (UAV_GCS_* env vars and these flags override "
+                        "it)")
     p.add_argument("--connect", default=None, metavar="URL",
                    help="the link (default: the config's first, udpin:0.0.0.0:14550); also "
                         "udpout:HOST:PORT, tcp:HOST:PORT or a serial DEVICE[,BAUD]")
@@ -25,31 +27,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_json_option(p, "the start's record")
     add_identity_flags(p)
     add_signing_flags(p)
+    add_log_format_flag(p)
     p.set_defaults(handler=_start)
 
 
 def _start(args: argparse.Namespace) -> int:
-    from gcs.config import load_config
-    from gcs.daemon_cli import setup_logging, signing_key
+    from gcs.daemon_cli import config_from, setup_logging, signing_key
     from gcs.cli import ArgumentError
-    from gcs.link.connection import check_url
     from gcs.link.operator import OperatorError, arm_and_start
     from missions.mavlink.ports import PortInUseError
 
-    setup_logging()  # stderr, like serve and upload: the unsigned-link warning among others
-    config = load_config(args.config, os.environ).replace(
-        system_id=args.system_id, component_id=args.component_id)
-    try:
-        url = check_url(args.connect or config.connect[0])
-    except ValueError as exc:
-        raise ArgumentError(str(exc)) from exc
+    config = config_from(args)  # --connect checked there: exit 2 naming it
+    setup_logging(log_format=config.log_format)  # stderr, like serve and upload
+    url = config.connect[0]
     try:
         res = arm_and_start(url, system_id=args.vehicle, wait_s=args.wait,
                             source_system=config.system_id,
                             source_component=config.component_id,
                             signing_key=signing_key(args))
     except OperatorError as exc:
-        return fail("gcs start", str(exc), 4)
+        return fail("gcs start", str(exc), ExitCode.LINK)
     except PortInUseError:
         raise  # gcs.cli.main: exit 2 naming the port
     except OSError as exc:  # the link could not be opened (a missing serial device)
@@ -59,4 +56,4 @@ def _start(args: argparse.Namespace) -> int:
         write_json(out, args.json)
     if not json_on_stdout(args):
         print(f"vehicle {res.system_id} armed and started ({res.started_s:.2f} s)")
-    return 0
+    return ExitCode.OK

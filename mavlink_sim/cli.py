@@ -1,7 +1,8 @@
 """``mavlink-sim run``: the composition root (arguments -> SimConfig -> service -> outcome).
 
-Exit codes: 0 done (SIGTERM/Ctrl-C included), 2 bad arguments, a malformed scenario or a
-``udpin`` port another process holds.
+Exit codes (missions.exit_codes.ExitCode): OK when done (SIGTERM/Ctrl-C included), BAD_INPUT
+on bad arguments, a malformed scenario or a ``udpin`` port another process holds. It reads no
+environment variables (``UAV_SIM_`` is the prefix kept for it) but the signing key's.
 At exit every vehicle's outcome is printed as one JSON line and written to --outcome.
 """
 
@@ -11,7 +12,6 @@ import argparse
 import json
 import logging
 import signal
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 # Only light modules at import time, so `mavlink-sim --help` answers before the physics, the
 # battery and the MAVLink dialect load; the handler imports them.
 from missions.cli_common import CliParser, add_signing_flags, fail
+from missions.exit_codes import ExitCode
+from missions.logs import add_log_format_flag
 from missions.flavour import Flavour
 from mavlink_sim.ports import COMPANION_PORT, GCS_PORT
 
@@ -71,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gust-sigma", type=float, default=0.3, metavar="M/S",
                      help="gust strength, m/s")
     run.add_argument("-v", "--verbose", action="store_true", help="debug log lines too")
+    add_log_format_flag(run, default="auto")
     return p
 
 
@@ -114,9 +117,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
-        return int(exc.code) if isinstance(exc.code, int) else 2
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
-                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+        return int(exc.code) if isinstance(exc.code, int) else ExitCode.BAD_INPUT
+    from missions.logs import setup_logging
+
+    setup_logging(args.log_format, level=logging.DEBUG if args.verbose else logging.INFO)
     import asyncio  # here, not at the top: --help need not pay for it
 
     from missions.errors import MissionsError
@@ -139,4 +143,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     if config.outcome_path is not None:
         config.outcome_path.parent.mkdir(parents=True, exist_ok=True)
         config.outcome_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return 0
+    return ExitCode.OK

@@ -237,14 +237,46 @@ for _loader in (BoundedLoader, PureBoundedLoader):
 
 def yaml_load(text: str | bytes, *, file: str, loader: type[_Bounds] = BoundedLoader) -> Any:
     """One YAML document within the bounds; yaml.YAMLError for malformed YAML."""
+    return yaml_load_with_lines(text, file=file, loader=loader)[0]
+
+
+KeyLines = dict[tuple[str, ...], int]
+
+
+def yaml_load_with_lines(text: str | bytes, *, file: str,
+                         loader: type[_Bounds] = BoundedLoader) -> tuple[Any, KeyLines]:
+    """``yaml_load``, and the line (from 1) of every mapping key, by its path of keys (the
+    settings loader names ``FILE:LINE`` in its errors)."""
     instance = loader(text)
     instance.bounded_file = file
     try:
-        return instance.get_single_data()
+        node = instance.get_single_node()  # type: ignore[attr-defined]
+        if node is None:
+            return None, {}
+        check_yaml_nodes(node, file=file)
+        return instance.construct_document(node), _key_lines(node)  # type: ignore[attr-defined]
     except yaml.MarkedYAMLError as exc:
         if "nesting depth" not in str(exc.problem):
             raise
         mark = exc.problem_mark
         raise _too_deep(file, mark.line + 1 if mark is not None else None, "(document)") from None
     finally:
-        instance.dispose()
+        instance.dispose()  # type: ignore[attr-defined]
+
+
+def _key_lines(root: yaml.Node) -> KeyLines:
+    """Mapping keys that are scalars, nested in mappings from the root; iterative."""
+    lines: KeyLines = {}
+    stack: list[tuple[yaml.Node, tuple[str, ...]]] = [(root, ())]
+    seen: set[int] = set()
+    while stack:
+        node, path = stack.pop()
+        if not isinstance(node, yaml.MappingNode) or id(node) in seen:
+            continue
+        seen.add(id(node))
+        for key, value in node.value:
+            if isinstance(key, yaml.ScalarNode):
+                where = (*path, str(key.value))
+                lines.setdefault(where, key.start_mark.line + 1)
+                stack.append((value, where))
+    return lines

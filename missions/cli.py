@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 # yaml or the format readers load; each handler imports what it needs.
 from missions.cli_common import CliParser, error_line
 from missions.errors import MissionFormatError
+from missions.exit_codes import ExitCode
 from missions.file_formats import EXTENSIONS, Format
 from missions.flavour import Flavour
 
@@ -86,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help and --version
-        return int(exc.code or 0)
+        return int(exc.code or ExitCode.OK)
     from rich.console import Console
 
     # Piped output would be cut at rich's default 80 columns; a mission table needs more.
@@ -97,10 +98,10 @@ def main(argv: list[str] | None = None) -> int:
         return handlers[args.command](args, out)
     except MissionFormatError as exc:
         _fail(str(exc))
-        return 1 if args.command == "validate" else 2
+        return ExitCode.INVALID if args.command == "validate" else ExitCode.BAD_INPUT
     except (OSError, ValueError) as exc:
         _fail(str(exc))
-        return 2
+        return ExitCode.BAD_INPUT
 
 
 def _fail(message: str) -> None:
@@ -120,7 +121,7 @@ def _convert(args: argparse.Namespace, out: Console) -> int:
                        allow_empty=args.allow_empty)
     target = args.dst_format or guess_format(args.output).value
     _notice(f"wrote {args.output} ({len(doc.items)} items, {target}, {doc.flavour.value})")
-    return 0
+    return ExitCode.OK
 
 
 def _scenario_target(name: str, src_format: str | None) -> bool:
@@ -163,7 +164,7 @@ def _validate(args: argparse.Namespace, out: Console) -> int:
             out.print(f"{args.file}: valid ({len(doc.items)} items)", markup=False, soft_wrap=True)
     for line in lines:
         print(line)
-    return 1 if lines else 0
+    return ExitCode.INVALID if lines else ExitCode.OK
 
 
 def _show(args: argparse.Namespace, out: Console) -> int:
@@ -178,12 +179,12 @@ def _show(args: argparse.Namespace, out: Console) -> int:
     if found:  # no estimate from numbers out of range: list what validate would
         for p in found:
             out.print(f"problem: {p}", markup=False, soft_wrap=True)
-        return 1
+        return ExitCode.INVALID
     _print_summary(doc, out)
     if args.plot is not None:
         _plot(doc, args.plot, title=args.file)
         _notice(f"plot: {args.plot}")
-    return 0
+    return ExitCode.OK
 
 
 def _fmt(value: float) -> str:

@@ -20,6 +20,8 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from missions.exit_codes import ExitCode
+
 DISTRIBUTION = "uav-replan"
 PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
 STDOUT = "-"  # the const of --json: no FILE given
@@ -108,7 +110,7 @@ def error_line(prog: str, message: str) -> str:
     return f"{prog}: error: {message}"
 
 
-def fail(prog: str, message: str, code: int = 2) -> int:
+def fail(prog: str, message: str, code: int = ExitCode.BAD_INPUT) -> int:
     """Print the error line on stderr; return ``code`` for main() to exit with."""
     print(error_line(prog, message), file=sys.stderr)
     return code

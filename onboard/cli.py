@@ -4,19 +4,20 @@
 there lazily, by the bench handler alone.
 
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
-then ``--config FILE``, then ``UAV_*`` environment variables, then ``--connect``/``--gcs`` and
-``--gcs-system-id``/``--gcs-component-id`` (the one GCS whose replan messages it trusts).
+then ``--config FILE``, then ``UAV_AGENT_*`` environment variables, then ``--connect``/``--gcs``,
+``--gcs-system-id``/``--gcs-component-id`` (the one GCS whose replan messages it trusts) and
+``--log-format`` (missions/settings.py reads them all).
 ``onboard run --check`` builds all of that (and reads the signing key) and exits without
 opening a link: 0 when the settings are usable, 2 when not.
-Exit codes: 0 stopped (SIGTERM/Ctrl-C included); 2 bad arguments or configuration, the message
-naming the field and value (a listening port another process holds included); 4 no vehicle
-(heartbeat, clock and home) within ``--wait``.
+Exit codes (missions.exit_codes.ExitCode): OK when stopped (SIGTERM/Ctrl-C included);
+BAD_INPUT on bad arguments or configuration, the message naming where the value came from, the
+field and the value (a listening port another process holds included); LINK when no vehicle
+(heartbeat, clock and home) answered within ``--wait``.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import logging
 import os
 import signal
@@ -28,6 +29,8 @@ from typing import TYPE_CHECKING
 # Only light modules at import time, so `onboard --help` answers before the agent, the
 # estimators or the MAVLink dialect load; the handlers import them.
 from missions.cli_common import CliParser, add_json_option, add_signing_flags, fail
+from missions.exit_codes import ExitCode
+from missions.logs import add_log_format_flag
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, parse_id
 
 if TYPE_CHECKING:
@@ -36,7 +39,11 @@ if TYPE_CHECKING:
     from onboard.config import AgentConfig
 
 log = logging.getLogger("onboard")
-EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_VEHICLE = 0, 2, 4
+
+# setting -> the flag of `onboard run` that sets it
+FLAGS = {"link.connect": "--connect", "link.gcs": "--gcs",
+         "link.gcs_system_id": "--gcs-system-id", "link.gcs_component_id": "--gcs-component-id",
+         "log_format": "--log-format"}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,12 +63,15 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--gcs-system-id", type=parse_id, metavar="N",
                      help=f"the GCS's MAVLink system id, 1..255: replan requests go to it, "
                           f"statuses and leg budgets count only from it (default "
-                          f"{GCS_SYSTEM_ID}; link.gcs_system_id, UAV_LINK__GCS_SYSTEM_ID)")
+                          f"{GCS_SYSTEM_ID}; link.gcs_system_id, "
+                          f"UAV_AGENT_LINK__GCS_SYSTEM_ID)")
     run.add_argument("--gcs-component-id", type=parse_id, metavar="N",
                      help=f"the GCS's MAVLink component id, 1..255 (default {GCS_COMPONENT_ID}, "
                           f"the GCS daemon's; link.gcs_component_id, "
-                          f"UAV_LINK__GCS_COMPONENT_ID)")
-    run.add_argument("--config", type=Path, metavar="FILE", help="YAML settings")
+                          f"UAV_AGENT_LINK__GCS_COMPONENT_ID)")
+    run.add_argument("--config", type=Path, metavar="FILE",
+                     help="YAML settings (UAV_AGENT_* env vars and these flags override it; "
+                          "every setting: onboard/data/agent.example.yaml)")
     run.add_argument("--scenario", metavar="NAME", help="scenario name or file (pack, margins)")
     run.add_argument("--wait", type=float, default=15.0, metavar="S",
                      help="how long to wait for the vehicle (wall s)")
@@ -70,6 +80,7 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                      help="check the settings (config, scenario, signing key, link URLs) and "
                           "exit, 0 if usable and 2 if not, without opening a link")
     run.add_argument("--plain", action="store_true", help="log lines even on a terminal")
+    add_log_format_flag(run)
     run.add_argument("-v", "--verbose", action="store_true", help="debug log lines too")
 
 
@@ -102,68 +113,33 @@ def _bench(args: argparse.Namespace) -> int:
 BENCH_MODULE = "campaigns.onboard_bench"  # named in the error above
 
 
-def _overlay_scenario(config: AgentConfig, scenario_config: AgentConfig) -> AgentConfig:
-    """The scenario's values wherever the file and environment left a default."""
-    from onboard.config import AgentConfig
-
-    base = AgentConfig()
-
-    def merge(mine: object, theirs: object, default: object) -> object:
-        if not dataclasses.is_dataclass(mine):
-            return theirs if mine == default else mine
-        return dataclasses.replace(mine, **{  # type: ignore[type-var]
-            f.name: merge(getattr(mine, f.name), getattr(theirs, f.name), getattr(default, f.name))
-            for f in dataclasses.fields(mine)})
-    merged = merge(config, scenario_config, base)
-    assert isinstance(merged, AgentConfig)
-    return merged
-
-
 def build_config(args: argparse.Namespace, env: dict[str, str]
                  ) -> tuple[AgentConfig, PerformanceParams]:
+    """The settings (the scenario's defaults, then the file, the environment and the flags) and
+    the performance model the agent costs the mission with."""
     from missions.loader import load_scenario
     from missions.performance import PLANNER_ESTIMATE
-    from onboard.config import AgentConfig, ConfigError, load_config
-    from onboard.link.connection import check_url
+    from onboard.config import AgentConfig, load_config
 
-    config = load_config(args.config, env=env)
-    params = PLANNER_ESTIMATE
+    base, params = AgentConfig(), PLANNER_ESTIMATE
     if args.scenario:
         scenario = load_scenario(args.scenario)
-        config = _overlay_scenario(config, AgentConfig.from_scenario(scenario))
-        params = scenario.vehicle.planner_params
-    link = config.link
-    if args.connect:
-        link = dataclasses.replace(link, connect=args.connect)
-    if args.gcs:
-        link = dataclasses.replace(link, gcs=args.gcs)
-    for name in ("gcs_system_id", "gcs_component_id"):
-        if getattr(args, name) is not None:
-            link = dataclasses.replace(link, **{name: getattr(args, name)})
-    for name in ("connect", "gcs"):
-        url = getattr(link, name)
-        if url or name == "connect":
-            try:
-                check_url(url)
-            except ValueError as exc:
-                raise ConfigError(f"link.{name}: {exc}") from exc
-    return dataclasses.replace(config, link=link), params
+        base, params = AgentConfig.from_scenario(scenario), scenario.vehicle.planner_params
+    flags = {name: (flag, getattr(args, flag.lstrip("-").replace("-", "_"), None))
+             for name, flag in FLAGS.items()}
+    return load_config(args.config, env=env, flags=flags, base=base), params
 
 
-def _logging(verbose: bool, rich_console: object | None) -> None:
-    level = logging.DEBUG if verbose else logging.INFO
+def _logging(verbose: bool, rich_console: object | None, log_format: str) -> None:
+    from missions.logs import setup_logging
+
+    handler: logging.Handler | None = None
     if rich_console is not None:
         from rich.logging import RichHandler
 
-        handler: logging.Handler = RichHandler(console=rich_console, show_path=False)  # type: ignore[arg-type]
+        handler = RichHandler(console=rich_console, show_path=False)  # type: ignore[arg-type]
         handler.setFormatter(logging.Formatter("%(name)s %(message)s"))
-    else:
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter(
-            "%(asctime)s %(levelname)s %(name)s %(message)s"))
-    root = logging.getLogger()
-    root.handlers[:] = [handler]
-    root.setLevel(level)
+    setup_logging(log_format, level=logging.DEBUG if verbose else logging.INFO, handler=handler)
 
 
 async def serve(agent: OnboardAgent, *, live: bool, console: object | None = None) -> int:
@@ -191,7 +167,7 @@ async def serve(agent: OnboardAgent, *, live: bool, console: object | None = Non
         for sig in (signal.SIGTERM, signal.SIGINT):
             loop.remove_signal_handler(sig)
     log.info("event=stopped")
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def _leaves(group: BaseExceptionGroup) -> list[BaseException]:
@@ -205,7 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse: 2 on bad arguments, 0 on --help and --version
-        return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
+        return int(exc.code) if isinstance(exc.code, int) else ExitCode.BAD_INPUT
     if args.command == "bench":
         return _bench(args)
     return _run(args)
@@ -217,41 +193,39 @@ def _run(args: argparse.Namespace) -> int:
 
     from missions.errors import MissionsError
     from missions.mavlink.ports import PortInUseError
-    from missions.mavlink.signing import ENV_KEY, ENV_KEY_FILE, InsecureKeyFile, load_signing_key
+    from missions.mavlink.signing import InsecureKeyFile, load_signing_key
     from onboard.agent import OnboardAgent
-    from onboard.config import ConfigError
     from onboard.link.connection import LinkError
     from onboard.link.vehicle import MavlinkVehicleLink
 
     try:
-        # The signing variables belong to missions.mavlink.signing, not to AgentConfig.
-        env = {k: v for k, v in os.environ.items() if k not in (ENV_KEY, ENV_KEY_FILE)}
-        config, params = build_config(args, env)
+        config, params = build_config(args, dict(os.environ))
         key = load_signing_key(args.signing_key_file, allow_insecure=args.allow_insecure_key)
     except InsecureKeyFile as exc:
-        return fail("onboard run", str(exc), EXIT_BAD_INPUT)
-    except (ConfigError, MissionsError, ValueError, OSError) as exc:
-        return fail("onboard run", str(exc), EXIT_BAD_INPUT)
+        return fail("onboard run", str(exc), ExitCode.BAD_INPUT)
+    except (MissionsError, ValueError, OSError) as exc:  # ConfigError is a MissionsError
+        return fail("onboard run", str(exc), ExitCode.BAD_INPUT)
     if args.check:
         print(f"onboard: settings ok: connect={config.link.connect} gcs={config.link.gcs or '-'} "
               f"period_s={config.period_s:g} pack={config.battery.series_cells}S"
               f"{config.battery.parallel_cells}P signing={'on' if key is not None else 'off'}")
-        return EXIT_OK
+        return ExitCode.OK
     live = sys.stderr.isatty() and not args.plain
     console = None
     if live:
         from rich.console import Console
 
         console = Console(stderr=True)
-    _logging(args.verbose, console)
+    _logging(args.verbose, console, config.log_format)
     try:
         link = MavlinkVehicleLink(config.link, series_cells=config.battery.series_cells,
                                   signing_key=key)
     except PortInUseError as exc:
         field = "link.gcs" if exc.url == config.link.gcs else "link.connect"
-        return fail("onboard run", f"{field}: {exc}", EXIT_BAD_INPUT)
+        return fail("onboard run", f"{field}: {exc}", ExitCode.BAD_INPUT)
     except OSError as exc:
-        return fail("onboard run", f"link.connect {config.link.connect!r}: {exc}", EXIT_BAD_INPUT)
+        return fail("onboard run", f"link.connect {config.link.connect!r}: {exc}",
+                    ExitCode.BAD_INPUT)
     agent = OnboardAgent(link, config, params=params, ready_timeout_s=args.wait)
     log.info("event=starting connect=%s gcs=%s sysid=%d compid=%d gcs_ids=%d/%d signing=%s",
              config.link.connect, config.link.gcs or "-", config.link.system_id,
@@ -265,7 +239,7 @@ def _run(args: argparse.Namespace) -> int:
             raise
         for exc in _leaves(lost):
             log.error("event=no_vehicle error=%s", exc)
-        return EXIT_NO_VEHICLE
+        return ExitCode.LINK
 
 
 if __name__ == "__main__":

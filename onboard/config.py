@@ -1,8 +1,12 @@
-"""AgentConfig: the onboard agent's settings, from YAML with ``UAV_*`` environment overrides.
+"""AgentConfig: the onboard agent's settings, read the one way every service's are
+(missions/settings.py): defaults (or the ``--scenario``'s) < YAML file (``--config``) <
+``UAV_AGENT_*`` environment < flags.
 
-Sections nest (``policy``, ``battery``, ``link``); an override names the section and field in
-upper case joined by a double underscore, e.g. ``UAV_POLICY__MAX_REPLANS=3``,
-``UAV_LINK__CONNECT=udpin:0.0.0.0:14541``. Top-level fields have none: ``UAV_PERIOD_S``.
+Sections nest (``policy``, ``battery``, ``link``); a variable names the section and field in
+upper case joined by a double underscore, e.g. ``UAV_AGENT_POLICY__MAX_REPLANS=3``,
+``UAV_AGENT_LINK__CONNECT=udpin:0.0.0.0:14541``; top-level fields have none:
+``UAV_AGENT_PERIOD_S``. A file holds the fields at top level or under an ``agent:`` key.
+onboard/data/agent.example.yaml lists every setting with its default.
 
 ``link.gcs_system_id``/``link.gcs_component_id`` name the one GCS the agent trusts (255/195 by
 default, the GCS daemon's own default): replan statuses and leg budgets from any other sender are
@@ -18,19 +22,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from missions.bounded import read_bounded, yaml_load
-from missions.errors import MissionsError
+from missions.logs import LOG_FORMATS
+from missions.mavlink.connection import check_url
 from missions.mavlink.identity import (
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id,
 )
 from missions.scenario import DEFAULT_BATTERY, Scenario
+from missions.settings import ConfigError, load_settings
 from onboard.policy import PolicyConfig
 
-ENV_PREFIX = "UAV_"
+ENV_PREFIX = "UAV_AGENT_"
+SECTION = "agent"  # a shared YAML file's key for these settings
 
-# The physical range of every number a config file or UAV_* variable may set, by dotted name.
+__all__ = ["AgentConfig", "ConfigError", "FILE_BOUNDS", "load_config"]
+
+# The physical range of every number a config file, UAV_AGENT_* variable or flag may set, by
+# dotted name.
 # Programmatic callers (tests, benchmarks) may go beyond them, e.g. to switch a limit off.
 FILE_BOUNDS: dict[str, tuple[float, float]] = {
     "period_s": (0.1, 3600.0),
@@ -55,10 +62,6 @@ FILE_BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 
-class ConfigError(ValueError):
-    """A bad configuration value, naming where it came from."""
-
-
 @dataclass(frozen=True, slots=True, kw_only=True)
 class LinkConfig:
     connect: str = "udpin:0.0.0.0:14540"
@@ -73,7 +76,14 @@ class LinkConfig:
             try:
                 check_id(getattr(self, name))
             except ValueError as exc:
-                raise ConfigError(f"{name}: {exc}") from exc
+                raise ConfigError(str(exc), field=name) from exc
+        for name in ("connect", "gcs"):
+            url = getattr(self, name)
+            if url or name == "connect":
+                try:
+                    check_url(url)
+                except ValueError as exc:
+                    raise ConfigError(str(exc), field=name) from exc
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -88,25 +98,30 @@ class BatteryConfig:
     current_noise_a: float = 0.20
 
     def __post_init__(self) -> None:
-        if self.series_cells < 1 or self.parallel_cells < 1:
-            raise ConfigError("battery: series_cells and parallel_cells must be >= 1")
+        for name in ("series_cells", "parallel_cells"):
+            if getattr(self, name) < 1:
+                raise ConfigError("must be >= 1", field=name, value=getattr(self, name))
         for name in ("cell_capacity_ah", "cell_cutoff_v", "voltage_noise_v", "current_noise_a"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"battery.{name} must be positive, got {value!r}")
+                raise ConfigError("must be positive", field=name, value=value)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class AgentConfig:
     period_s: float = 10.0  # estimator and policy cadence, vehicle time
     seed: int = 0
+    log_format: str = "auto"  # text, journal (no timestamps) or auto (journal under systemd)
     link: LinkConfig = field(default_factory=LinkConfig)
     battery: BatteryConfig = field(default_factory=BatteryConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.period_s) and self.period_s > 0):
-            raise ConfigError(f"period_s must be positive, got {self.period_s!r}")
+            raise ConfigError("must be positive", field="period_s", value=self.period_s)
+        if self.log_format not in LOG_FORMATS:
+            raise ConfigError(f"one of {', '.join(LOG_FORMATS)}", field="log_format",
+                              value=self.log_format)
 
     @staticmethod
     def from_scenario(scenario: Scenario, **changes: Any) -> AgentConfig:
@@ -126,80 +141,11 @@ class AgentConfig:
         return dataclasses.replace(config, **changes)
 
 
-def load_config(path: Path | None = None, env: Mapping[str, str] | None = None) -> AgentConfig:
-    """Defaults, then the YAML file's values, then ``UAV_*`` overrides from ``env``."""
-    raw: dict[str, Any] = {}
-    if path is not None:
-        try:
-            loaded = yaml_load(read_bounded(path).decode("utf-8"), file=str(path)) or {}
-        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-            raise ConfigError(f"{path}: cannot read config: {exc}") from exc
-        except MissionsError as exc:
-            raise ConfigError(str(exc)) from exc
-        if not isinstance(loaded, dict):
-            raise ConfigError(f"{path}: the config must be a mapping")
-        raw = loaded
-    for key, value in (env or {}).items():
-        if not key.startswith(ENV_PREFIX):
-            continue
-        parts = key[len(ENV_PREFIX):].lower().split("__")
-        target = raw
-        for part in parts[:-1]:
-            target = target.setdefault(part, {})
-            if not isinstance(target, dict):
-                raise ConfigError(f"{key}: {part} is not a section")
-        try:
-            target[parts[-1]] = yaml_load(value, file=key)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{key}: not a YAML value: {exc}") from exc
-        except MissionsError as exc:
-            raise ConfigError(str(exc)) from exc
-    return _build(AgentConfig, raw, "")
-
-
-def _build(cls: type, raw: Mapping[str, Any], where: str) -> Any:
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    kwargs: dict[str, Any] = {}
-    for name, value in raw.items():
-        if name not in fields:
-            raise ConfigError(f"{where}{name}: unknown setting")
-        default = fields[name].default_factory() if fields[name].default_factory is not \
-            dataclasses.MISSING else fields[name].default
-        if dataclasses.is_dataclass(default):
-            if not isinstance(value, Mapping):
-                raise ConfigError(f"{where}{name}: must be a mapping, got {value!r}")
-            kwargs[name] = _build(type(default), value, f"{where}{name}.")
-        else:
-            kwargs[name] = _coerce(value, default, f"{where}{name}")
-    try:
-        return cls(**kwargs)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{where.rstrip('.') or 'config'}: {exc}") from exc
-
-
-def _coerce(value: Any, default: Any, where: str) -> Any:
-    if isinstance(default, bool):
-        if isinstance(value, bool):
-            return value
-    elif isinstance(default, int):
-        if isinstance(value, int) and not isinstance(value, bool):
-            return _in_range(value, where)
-    elif isinstance(default, float):
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            return _in_range(float(value), where)
-    elif isinstance(default, str):
-        return str(value)
-    raise ConfigError(f"{where}: expected {type(default).__name__}, got {_short(value)!r}")
-
-
-def _in_range(value: float, where: str) -> Any:
-    lo, hi = FILE_BOUNDS[where]
-    if not (math.isfinite(value) and lo <= value <= hi):
-        shown = f"{lo}..{hi}" if isinstance(lo, int) else f"{lo:g}..{hi:g}"
-        raise ConfigError(f"{where}: must be within {shown}, got {value!r}")
-    return value
-
-
-def _short(value: object) -> object:
-    text = repr(value)
-    return value if len(text) <= 60 else text[:57] + "..."
+def load_config(path: Path | None = None, env: Mapping[str, str] | None = None, *,
+                flags: Mapping[str, tuple[str, object]] | None = None,
+                base: AgentConfig | None = None) -> AgentConfig:
+    """``base`` (the defaults), then the YAML file's values, then ``UAV_AGENT_*`` variables from
+    ``env``, then ``flags`` (dotted setting -> (the flag's spelling, its value or None)); every
+    number a file, variable or flag sets within FILE_BOUNDS."""
+    return load_settings(AgentConfig, prefix=ENV_PREFIX, section=SECTION, path=path,
+                         environ=env, flags=flags, base=base, bounds=FILE_BOUNDS)

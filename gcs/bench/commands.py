@@ -16,6 +16,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from gcs.procs import pool_kwargs
+from missions.exit_codes import ExitCode
 
 
 def _consoles() -> tuple[Console, Console]:
@@ -32,7 +33,7 @@ def ablation(args: argparse.Namespace) -> int:
         budgets = tuple(parse_budget(b) for b in args.budget) if args.budget else (TABLE_1,)
     except ValueError as exc:
         err.print(f"gcs bench ablation: error: {exc}", markup=False)
-        return 2
+        return ExitCode.BAD_INPUT
     for name in args.scenario or ["figure5"]:
         with Progress(console=err, transient=True) as progress:
             task = progress.add_task(f"ablation {name}",
@@ -43,7 +44,7 @@ def ablation(args: argparse.Namespace) -> int:
         j, m = write(result, args.out, f"ablation_{Path(name).stem}")
         console.print(markdown(result))
         err.print(f"wrote {j} and {m}", markup=False)
-    return 0
+    return ExitCode.OK
 
 
 def _curve_job(scenario: str, mods: str, seeds: int, horizon: float, core: int | None
@@ -81,7 +82,7 @@ def anytime(args: argparse.Namespace) -> int:
     (args.out / "anytime.json").write_text(json.dumps(doc, indent=1))
     _plot_anytime(doc, args.out / "anytime.png")
     err.print(f"wrote {args.out / 'anytime.json'} and {args.out / 'anytime.png'}", markup=False)
-    return 0
+    return ExitCode.OK
 
 
 def _plot_anytime(doc: dict[str, object], path: Path) -> None:
@@ -148,7 +149,7 @@ def sweep(args: argparse.Namespace) -> int:
     (args.out / "sweep.json").write_text(json.dumps(doc, indent=1))
     _plot_sweep(results, args.out / "sweep.png")
     err.print(f"wrote {args.out / 'sweep.json'} and {args.out / 'sweep.png'}", markup=False)
-    return 0
+    return ExitCode.OK
 
 
 def _plot_sweep(results: list[dict[str, object]], path: Path) -> None:
