@@ -27,6 +27,7 @@ from missions.settings import ConfigError, load_settings, state_home
 
 ENV_PREFIX = "UAV_GCS_"
 SECTION = "gcs"  # a shared YAML file's key for these settings
+EXAMPLE = Path(__file__).resolve().parent / "data" / "gcs.example.yaml"  # every setting
 STATE_SUBDIR = "gcs"  # under state_home()
 
 __all__ = ["ConfigError", "GcsConfig", "load_config"]

@@ -226,7 +226,8 @@ def upload(args: argparse.Namespace) -> int:
         if isinstance(err, VehicleNotFound):
             return fail("gcs upload", str(err), ExitCode.LINK)
         if isinstance(err, UploadError):
-            return fail("gcs upload", f"upload to vehicle {args.vehicle} failed: {err}", ExitCode.LINK)
+            return fail("gcs upload", f"upload to vehicle {args.vehicle} failed: {err}",
+                        ExitCode.LINK)
         raise
     finally:
         router.close()

@@ -33,6 +33,7 @@ from onboard.policy import PolicyConfig
 
 ENV_PREFIX = "UAV_AGENT_"
 SECTION = "agent"  # a shared YAML file's key for these settings
+EXAMPLE = Path(__file__).resolve().parent / "data" / "agent.example.yaml"  # every setting
 
 __all__ = ["AgentConfig", "ConfigError", "FILE_BOUNDS", "load_config"]
 

@@ -13,7 +13,7 @@ import pytest
 
 from gcs import planning
 from gcs.cli import build_parser, main
-from gcs.daemon_cli import _config
+from gcs.daemon_cli import config_from
 from gcs.solvers import SOLVERS
 from missions.cli_common import walk_parsers
 
@@ -78,7 +78,8 @@ def test_plan_serve_and_campaign_offer_the_one_solver_list() -> None:
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_serve_accepts_every_solver(solver: str) -> None:
     """`gcs serve --solver ga+ls` (and every other) reaches the daemon's config."""
-    assert _config(build_parser().parse_args(["serve", "--solver", solver])).solver == solver
+    args = build_parser().parse_args(["serve", "--solver", solver])
+    assert config_from(args).solver == solver
 
 
 def test_plan_does_not_load_the_other_subcommands() -> None:

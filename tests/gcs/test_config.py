@@ -1,4 +1,4 @@
-"""GcsConfig: defaults < YAML < UAV_* env < flags, and clear errors."""
+"""GcsConfig: defaults < YAML < UAV_GCS_* env < flags, and clear errors."""
 
 from __future__ import annotations
 
@@ -23,15 +23,16 @@ def test_env_overrides_yaml_and_flags_override_env(tmp_path: Path) -> None:
     """A setting in all three places takes the flag's value; env beats the file."""
     f = tmp_path / "gcs.yaml"
     f.write_text("gcs:\n  deadline_s: 2.0\n  seed: 3\n  connect: [udpout:127.0.0.1:14551]\n")
-    c = load_config(f, {"UAV_SEED": "9", "UAV_CONNECT": "udpin:0.0.0.0:1,tcp:127.0.0.1:5760"})
+    c = load_config(f, {"UAV_GCS_SEED": "9",
+                        "UAV_GCS_CONNECT": "udpin:0.0.0.0:1,tcp:127.0.0.1:5760"})
     assert c.deadline_s == 2.0 and c.seed == 9
     assert c.connect == ("udpin:0.0.0.0:1", "tcp:127.0.0.1:5760")
     assert c.replace(seed=4, mods=None).seed == 4
 
 
 def test_a_serial_url_in_uav_connect_keeps_its_baud_rate() -> None:
-    """UAV_CONNECT separates URLs with commas; DEVICE,BAUD is one URL."""
-    c = load_config(None, {"UAV_CONNECT": "/dev/ttyACM0,921600,udpin:0.0.0.0:14550"})
+    """UAV_GCS_CONNECT separates URLs with commas; DEVICE,BAUD is one URL."""
+    c = load_config(None, {"UAV_GCS_CONNECT": "/dev/ttyACM0,921600,udpin:0.0.0.0:14550"})
     assert c.connect == ("/dev/ttyACM0,921600", "udpin:0.0.0.0:14550")
 
 
@@ -60,8 +61,8 @@ def test_flavour_must_be_known() -> None:
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_every_solver_gcs_plan_offers_is_a_valid_setting(solver: str) -> None:
-    """`solver: ga+ls` (and UAV_SOLVER=ga+ls) are accepted: the daemon takes gcs.solvers'."""
-    assert load_config(None, {"UAV_SOLVER": solver}).solver == solver
+    """`solver: ga+ls` (and UAV_GCS_SOLVER=ga+ls) are accepted: the daemon takes gcs.solvers'."""
+    assert load_config(None, {"UAV_GCS_SOLVER": solver}).solver == solver
 
 
 def test_a_config_that_is_a_device_is_refused() -> None:

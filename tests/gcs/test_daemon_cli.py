@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from gcs.cli import build_parser, main
-from gcs.daemon_cli import _config
+from gcs.daemon_cli import config_from
 from gcs.link import operator
 from gcs.link.operator import StartResult
 from tests.services import (
@@ -50,7 +50,7 @@ def pty_device() -> Iterator[str]:
 def test_serve_and_upload_take_a_serial_device(command: str) -> None:
     args = build_parser().parse_args([command, "--connect", SERIAL, "--connect",
                                       "udpin:0.0.0.0:14550"])
-    assert _config(args).connect == (SERIAL, "udpin:0.0.0.0:14550")
+    assert config_from(args).connect == (SERIAL, "udpin:0.0.0.0:14550")
 
 
 def test_start_takes_a_serial_device(monkeypatch: pytest.MonkeyPatch) -> None:

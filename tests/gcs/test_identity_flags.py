@@ -1,5 +1,5 @@
 """--system-id/--component-id on every gcs command that talks MAVLink, like the other settings
-(defaults < YAML < UAV_* env < flags), range-checked with exit 2."""
+(defaults < YAML < UAV_GCS_* env < flags), range-checked with exit 2."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 from gcs.cli import build_parser, main
 from gcs.config import ConfigError, GcsConfig, load_config
-from gcs.daemon_cli import _config, _router
+from gcs.daemon_cli import _router, config_from
 from tests.gcs.fakes import free_udp_port
 
 COMMANDS = ["serve", "upload", "start"]
@@ -29,15 +29,15 @@ def test_an_id_out_of_range_exits_2_naming_flag_and_value(
 @pytest.mark.parametrize("command", ["serve", "upload"])
 def test_the_flags_set_the_identity(command: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """serve and upload speak as the flags say, over the environment's setting."""
-    monkeypatch.setenv("UAV_COMPONENT_ID", "150")
+    monkeypatch.setenv("UAV_GCS_COMPONENT_ID", "150")
     args = build_parser().parse_args([command, "--system-id", "254", "--component-id", "200"])
-    config = _config(args)
+    config = config_from(args)
     assert (config.system_id, config.component_id) == (254, 200)
 
 
 def test_the_environment_sets_the_identity() -> None:
-    """UAV_SYSTEM_ID and UAV_COMPONENT_ID, like every other setting."""
-    config = load_config(None, {"UAV_SYSTEM_ID": "250", "UAV_COMPONENT_ID": "200"})
+    """UAV_GCS_SYSTEM_ID and UAV_GCS_COMPONENT_ID, like every other setting."""
+    config = load_config(None, {"UAV_GCS_SYSTEM_ID": "250", "UAV_GCS_COMPONENT_ID": "200"})
     assert (config.system_id, config.component_id) == (250, 200)
 
 
@@ -76,13 +76,13 @@ def _start_sources(argv: list[str], monkeypatch: pytest.MonkeyPatch) -> tuple[in
 
 def test_start_defaults_to_the_gcs_identity(monkeypatch: pytest.MonkeyPatch) -> None:
     """gcs start without flags arms and starts as 255/195."""
-    monkeypatch.delenv("UAV_SYSTEM_ID", raising=False)
-    monkeypatch.delenv("UAV_COMPONENT_ID", raising=False)
+    monkeypatch.delenv("UAV_GCS_SYSTEM_ID", raising=False)
+    monkeypatch.delenv("UAV_GCS_COMPONENT_ID", raising=False)
     assert _start_sources([], monkeypatch) == (255, 195)
 
 
 def test_start_takes_the_environment_then_the_flags(monkeypatch: pytest.MonkeyPatch) -> None:
-    """UAV_SYSTEM_ID applies to gcs start too; --component-id overrides UAV_COMPONENT_ID."""
-    monkeypatch.setenv("UAV_SYSTEM_ID", "250")
-    monkeypatch.setenv("UAV_COMPONENT_ID", "150")
+    """UAV_GCS_SYSTEM_ID applies to gcs start too; --component-id overrides UAV_GCS_COMPONENT_ID."""
+    monkeypatch.setenv("UAV_GCS_SYSTEM_ID", "250")
+    monkeypatch.setenv("UAV_GCS_COMPONENT_ID", "150")
     assert _start_sources(["--component-id", "200"], monkeypatch) == (250, 200)

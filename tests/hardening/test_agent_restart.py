@@ -17,7 +17,7 @@ from tests.hardening.procs import processes
 from tests.mavlink_sim.live import free_udp_port
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(120)]
-AGENT_ENV = {"UAV_POLICY__PLAN_TIMEOUT_S": "3"}
+AGENT_ENV = {"UAV_AGENT_POLICY__PLAN_TIMEOUT_S": "3"}
 
 
 def test_a_restarted_agent_rebuilds_its_state_and_keeps_deciding(tmp_path: Path) -> None:

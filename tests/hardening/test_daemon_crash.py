@@ -16,7 +16,7 @@ from tests.mavlink_sim.live import free_udp_port
 from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(150)]
-AGENT_ENV = {"UAV_POLICY__PLAN_TIMEOUT_S": "4"}
+AGENT_ENV = {"UAV_AGENT_POLICY__PLAN_TIMEOUT_S": "4"}
 
 
 def test_a_daemon_killed_mid_replan_leaves_rtl_and_a_restarted_one_serves(

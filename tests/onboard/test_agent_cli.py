@@ -92,10 +92,10 @@ def test_a_gcs_id_out_of_range_exits_2_naming_flag_and_value(
 
 
 def test_the_gcs_identity_comes_from_the_environment_then_the_flags() -> None:
-    """UAV_LINK__GCS_SYSTEM_ID sets the system id; --gcs-component-id the component id."""
+    """UAV_AGENT_LINK__GCS_SYSTEM_ID sets the system id; --gcs-component-id the component id."""
     args = build_parser().parse_args(["run", "--gcs-component-id", "200"])
-    config, _ = build_config(args, {"UAV_LINK__GCS_SYSTEM_ID": "250",
-                                    "UAV_LINK__GCS_COMPONENT_ID": "150"})
+    config, _ = build_config(args, {"UAV_AGENT_LINK__GCS_SYSTEM_ID": "250",
+                                    "UAV_AGENT_LINK__GCS_COMPONENT_ID": "150"})
     assert (config.link.gcs_system_id, config.link.gcs_component_id) == (250, 200)
 
 
@@ -142,12 +142,12 @@ def test_sigterm_stops_cleanly() -> None:
 @pytest.mark.integration
 def test_the_service_holds_and_returns_against_the_simulator() -> None:
     """onboard run against mavlink-sim, no GCS: structured lines for the fault, the hold and
-    request, and RTL after the timeout (UAV_POLICY__PLAN_TIMEOUT_S=3)."""
+    request, and RTL after the timeout (UAV_AGENT_POLICY__PLAN_TIMEOUT_S=3)."""
     gcs_port, companion_port = free_udp_port(), free_udp_port()
     sim = simulator(scenario="default", start_at_s=195.0, speedup=10.0, gcs_port=gcs_port,
                     companion_port=companion_port)
     agent = _agent(["--connect", f"udpin:127.0.0.1:{companion_port}", "--scenario", "default"],
-                   UAV_POLICY__PLAN_TIMEOUT_S="3")
+                   UAV_AGENT_POLICY__PLAN_TIMEOUT_S="3")
     try:
         deadline = time.monotonic() + 20
         lines: list[str] = []

@@ -1,4 +1,4 @@
-"""AgentConfig from YAML with UAV_* overrides."""
+"""AgentConfig from YAML with UAV_AGENT_* overrides."""
 
 from __future__ import annotations
 
@@ -16,11 +16,11 @@ def test_defaults_without_file() -> None:
 
 
 def test_yaml_then_env_override(tmp_path: Path) -> None:
-    """The file sets values; UAV_SECTION__FIELD overrides them."""
+    """The file sets values; UAV_AGENT_SECTION__FIELD overrides them."""
     path = tmp_path / "agent.yaml"
     path.write_text("period_s: 5\npolicy: {max_replans: 1, plan_timeout_s: 20}\n")
-    config = load_config(path, env={"UAV_POLICY__MAX_REPLANS": "3", "UAV_LINK__CONNECT": "udpin:x:1",
-                                    "HOME": "/x"})
+    config = load_config(path, env={"UAV_AGENT_POLICY__MAX_REPLANS": "3",
+                                    "UAV_AGENT_LINK__CONNECT": "udpin:x:1", "HOME": "/x"})
     assert config.period_s == 5.0 and config.policy.plan_timeout_s == 20.0
     assert config.policy.max_replans == 3 and config.link.connect == "udpin:x:1"
 
@@ -73,9 +73,10 @@ def test_a_config_nested_ten_thousand_deep_is_refused(tmp_path: Path) -> None:
 
 
 def test_an_override_past_the_digit_bound_is_refused() -> None:
-    """A 5,001-digit UAV_* value is refused naming the variable (no int str-limit ValueError)."""
-    with pytest.raises(ConfigError, match="UAV_SEED.*at most 30 digits"):
-        load_config(None, env={"UAV_SEED": "1" * 5001})
+    """A 5,001-digit UAV_AGENT_* value is refused naming the variable (no int str-limit
+    ValueError)."""
+    with pytest.raises(ConfigError, match="UAV_AGENT_SEED.*at most 30 digits"):
+        load_config(None, env={"UAV_AGENT_SEED": "1" * 5001})
 
 
 def _numeric_settings(cls: type, prefix: str = "") -> list[str]:

@@ -60,7 +60,7 @@ def test_malformed_serial_urls_raise_naming_the_value(url: str, named: str) -> N
 
 
 def test_a_url_list_keeps_each_serial_baud_with_its_device() -> None:
-    """UAV_CONNECT is comma-separated, and so is DEVICE,BAUD."""
+    """UAV_GCS_CONNECT is comma-separated, and so is DEVICE,BAUD."""
     assert split_urls("udpin:0.0.0.0:14550, /dev/ttyACM0,921600,/dev/ttyUSB1,tcp:h:5760") == (
         "udpin:0.0.0.0:14550", "/dev/ttyACM0,921600", "/dev/ttyUSB1", "tcp:h:5760")
 
