@@ -173,7 +173,8 @@ def _describe(tp: Any) -> str:
 
 def _known(names: Collection[str], within: str) -> str:
     depth = within.count(".") + 1 if within else 0
-    keys = sorted({n.split(".")[depth] for n in names if n.startswith(within)})
+    keys = sorted({n.split(".")[depth] for n in names
+                   if (not within or n.startswith(within + ".")) and n.count(".") >= depth})
     return ", ".join(keys)
 
 

@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 
 os.environ.setdefault("MAVLINK20", "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
+# The services' default state directory ($XDG_STATE_HOME/uav-replan/...) is a fresh one per
+# test run, so no test writes into the user's ~/.local/state; subprocesses inherit it.
+_STATE_HOME = tempfile.mkdtemp(prefix="uav-replan-test-state-")
+os.environ["XDG_STATE_HOME"] = _STATE_HOME
+atexit.register(shutil.rmtree, _STATE_HOME, ignore_errors=True)
 
 import pytest  # noqa: E402
 

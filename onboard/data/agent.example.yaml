@@ -18,8 +18,9 @@ link:
   gcs: ""                        # a direct GCS link; empty: through the vehicle's router
   system_id: 1                   # the vehicle's system id, which the agent shares, 1..255
   component_id: 191              # MAV_COMP_ID_ONBOARD_COMPUTER, 1..255
-  gcs_system_id: 255             # the one GCS the agent trusts and asks (the daemon's ids)
-  gcs_component_id: 195
+  gcs_system_id: 255             # the one GCS the agent trusts and asks: the daemon's
+                                 # system_id and component_id, 1..255
+  gcs_component_id: 195          # MAV_COMP_ID_PATHPLANNER, not QGroundControl's 190
 
 battery:                         # the pack (the shipped scenarios' by default)
   series_cells: 4                # 1..14
