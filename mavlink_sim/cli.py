@@ -120,7 +120,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else ExitCode.BAD_INPUT
     from missions.logs import setup_logging
 
-    setup_logging(args.log_format, level=logging.DEBUG if args.verbose else logging.INFO)
+    if not logging.getLogger().handlers:  # as logging.basicConfig: an embedding caller's stay
+        setup_logging(args.log_format, level=logging.DEBUG if args.verbose else logging.INFO)
     import asyncio  # here, not at the top: --help need not pay for it
 
     from missions.errors import MissionsError

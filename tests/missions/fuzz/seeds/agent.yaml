@@ -1,6 +1,7 @@
 # Every setting of the onboard agent at its default: the seed the input fuzzing mutates.
 period_s: 10.0
 seed: 0
+log_format: auto
 link:
   connect: udpin:0.0.0.0:14540
   gcs: ''
