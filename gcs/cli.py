@@ -51,7 +51,8 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
                    help="ordered: keep the original waypoints' order (default); free: any order")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="the GA's random seed")
     p.add_argument("--deadline", type=float, default=None, metavar="S",
-                   help="wall-clock limit (GA: anytime; exact: time limit, default 60 s)")
+                   help="wall-clock limit of the search (ga, ga+ls: anytime, default the "
+                        "scenario's service deadline, 1.5 s; exact: time limit, default 60 s)")
     add_json_option(p, "the plan")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
                    help="also draw the plan to this PNG")
@@ -78,9 +79,12 @@ def _plan(args: argparse.Namespace) -> int:
 
         export_problem(built.problem, args.export_problem, mods=args.mods,
                        cutoff_m=scenario.replanning.cutoff_m)
+    deadline_s = args.deadline
+    if deadline_s is None and args.solver in ("ga", "ga+ls"):
+        deadline_s = scenario.replanning.deadline_s  # what gcs serve gives the same scenario
     try:
         result = plan(built.problem, solver=args.solver, mods=args.mods, order=args.order,
-                      seed=args.seed, deadline_s=args.deadline,
+                      seed=args.seed, deadline_s=deadline_s,
                       cutoff_m=scenario.replanning.cutoff_m)
     except ValueError as exc:
         raise ArgumentError(str(exc)) from exc

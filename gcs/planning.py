@@ -19,6 +19,8 @@ from gcs.replan.problem import ReplanProblem
 from gcs.solvers import SOLVERS as SOLVERS  # re-exported: the names plan() accepts
 from missions.resources import Resources
 
+GA_SHARE_OF_GA_LS = 0.7  # of a deadline, what ga+ls gives the GA; the polish has the rest
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlanOutcome:
@@ -105,12 +107,16 @@ def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
     space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
     if solver in ("ga", "ga+ls"):
         rng = np.random.default_rng(seed)
-        res = solve_ga(problem, params=params, mods=parsed, rng=rng, deadline_s=deadline_s,
+        polishing = solver == "ga+ls" and order == "ordered"
+        ga_deadline_s = (deadline_s * GA_SHARE_OF_GA_LS if polishing and deadline_s is not None
+                         else deadline_s)
+        res = solve_ga(problem, params=params, mods=parsed, rng=rng, deadline_s=ga_deadline_s,
                        max_generations=max_generations, order=order)  # type: ignore[arg-type]
         route = res.route if res.feasible else None
         extra: dict[str, object] = {"stop_reason": res.stop_reason, "restarts": res.restarts}
-        if solver == "ga+ls" and route is not None and order == "ordered":
-            polished = polish_route(space, route)
+        if polishing and route is not None:
+            polished = polish_route(space, route, stop_at_s=(
+                None if deadline_s is None else t0 + deadline_s))
             extra["ga_reward"] = res.reward
             route = polished
         return outcome(problem, route, solver=solver, mods=str(parsed), order=order, seed=seed,

@@ -9,7 +9,7 @@ from gcs.replan.build import build_problem, situation_from_scenario
 from gcs.replan.exact import solve_exact
 from gcs.replan.ga import GAParams, Mods, solve_ga
 from gcs.replan.greedy import solve_greedy
-from gcs.replan.polish import neighbourhood, polish_route
+from gcs.replan.polish import PAIR_WINDOW, neighbourhood, polish_route
 from missions.loader import load_scenario
 
 
@@ -46,3 +46,20 @@ def test_polished_ga_reaches_the_optimum_where_the_ga_stalls(harder) -> None:  #
                   mods=Mods.parse("BCD"), rng=np.random.default_rng(1))
     assert ga.reward < best
     assert harder.route_reward(polish_route(harder, ga.route)) == best
+
+
+def test_one_for_two_exchanges_take_the_free_candidates_nearest_in_the_order() -> None:
+    """With more than 2 x PAIR_WINDOW free candidates, the pairs come from the nearest ones."""
+    m = 4 * PAIR_WINDOW
+    mask = np.zeros(m, dtype=bool)
+    mask[0] = True
+    two = [move for move in neighbourhood(mask) if move.sum() == 2 and not move[0]]
+    added = np.array([np.flatnonzero(move) for move in two])
+    assert len(two) == (2 * PAIR_WINDOW) * (2 * PAIR_WINDOW - 1) // 2
+    assert added.max() == 2 * PAIR_WINDOW
+
+
+def test_a_stop_time_already_past_returns_the_plan_it_was_given(harder) -> None:  # type: ignore[no-untyped-def]
+    """Polishing with no time left changes nothing: the service deadline bounds ga+ls."""
+    start = solve_greedy(harder)
+    assert polish_route(harder, start, stop_at_s=0.0) == start
