@@ -54,6 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="worker processes (default: one per core)")
     p.add_argument("--cluster", default=None, metavar="ADDRESS",
                    help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster")
+    p.add_argument("--base-scenario", default="default", metavar="NAME",
+                   help="the shipped scenario whose environment, vehicle and replanning settings "
+                        "every draw shares (default, district, city; default: default)")
     p.add_argument("--seed", type=int, default=0, help="first draw seed")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR",
                    help="CSV, JSON, markdown and figures go here (default out/campaign)")
@@ -98,7 +101,13 @@ def _settings(args: argparse.Namespace) -> CosimSettings:
                                   gcs_margin_frac=args.margin)
     except ValueError as exc:
         raise ArgumentError(str(exc)) from exc
-    return dataclasses.replace(CosimSettings(), planner=planner)
+    from missions.loader import scenario_names
+
+    if args.base_scenario not in scenario_names():
+        raise ArgumentError(f"--base-scenario: no shipped scenario {args.base_scenario!r} "
+                            f"(one of {', '.join(scenario_names())})")
+    return dataclasses.replace(CosimSettings(), planner=planner,
+                               base_scenario=args.base_scenario)
 
 
 @contextmanager

@@ -17,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 from campaigns.cosim import CosimSettings, FlightResult, fly, fly_all
-from campaigns.draws import draw
+from campaigns.draws import Draw, base_scenario, draw
 from campaigns.policies import CampaignPolicy
 from gcs.procs import pool_kwargs
 
@@ -32,8 +32,14 @@ class Task:
     settings: CosimSettings = field(default_factory=CosimSettings)
 
 
+def _draw(seed: int, settings: CosimSettings) -> Draw:
+    """The draw of ``seed`` over the loops of the campaign's base environment."""
+    loops = tuple(sorted(base_scenario(settings.base_scenario).environment.trajectories))
+    return draw(seed, trajectories=loops)
+
+
 def run_task(task: Task) -> FlightResult:
-    return fly(draw(task.seed), task.policy, task.settings)
+    return fly(_draw(task.seed, task.settings), task.policy, task.settings)
 
 
 def run_job(tasks: Sequence[Task]) -> list[FlightResult]:
@@ -41,7 +47,8 @@ def run_job(tasks: Sequence[Task]) -> list[FlightResult]:
     seeds = {t.seed for t in tasks}
     if len(seeds) != 1:
         raise ValueError(f"a job flies one draw, got seeds {sorted(seeds)}")
-    return fly_all(draw(tasks[0].seed), [(t.policy, t.settings) for t in tasks])
+    return fly_all(_draw(tasks[0].seed, tasks[0].settings),
+                   [(t.policy, t.settings) for t in tasks])
 
 
 def jobs_of(tasks: Sequence[Task]) -> list[list[int]]:

@@ -41,7 +41,7 @@ from missions.performance import (
     wind_speed_from_force,
 )
 from missions.scenario import BatterySpec, FaultType, Scenario
-from missions.trajectory import environment_nodes, original_route_ids
+from missions.trajectory import original_nodes, original_route_ids
 from onboard.bench import FlightOutcome, summarise
 from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
 from onboard.estimators.cell_model import NEW_CELL
@@ -102,7 +102,7 @@ def default_mission(scenario: Scenario | None = None) -> Mission:
     """The scenario's original loop as mission items: bends, waypoints with dwell, land at base."""
     scenario = scenario or load_scenario("default")
     env = scenario.environment
-    nodes = environment_nodes(env)
+    nodes = original_nodes(scenario)
     route = original_route_ids(scenario)
     items: list[MissionItemPlan] = []
     for k, (a, b) in enumerate(zip(route, route[1:])):

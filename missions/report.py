@@ -15,7 +15,7 @@ from missions.mission import Mission
 from missions.performance import PLANNER_ESTIMATE, FlightCondition, PerformanceParams, dwell_resources, polyline_resources
 from missions.scenario import Scenario
 from missions.trajectory import (
-    RouteEstimate, environment_nodes, mission_estimate, original_route_ids, route_polyline,
+    RouteEstimate, mission_estimate, original_nodes, original_route_ids, route_polyline,
 )
 
 
@@ -80,7 +80,7 @@ def plot_scenario(scenario: Scenario, path: Path) -> Path:
     from missions.plotting import draw_environment, draw_path, save
 
     env = scenario.environment
-    nodes = environment_nodes(env)
+    nodes = original_nodes(scenario)
     fig, ax = plt.subplots(figsize=(9, 6.5))
     draw_environment(ax, env, originals=scenario.waypoint_ids)
     draw_path(ax, route_polyline(nodes, original_route_ids(scenario)), color="tab:blue",

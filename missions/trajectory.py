@@ -173,10 +173,18 @@ def original_route_ids(scenario: Scenario) -> list[str]:
     return [base, *scenario.waypoint_ids, base]
 
 
+def original_nodes(scenario: Scenario) -> NodeSet:
+    """Base and the original mission's waypoints only: their paths are the same as among all the
+    environment's nodes, at a fraction of the cost on a large environment."""
+    keep = set(scenario.waypoint_ids)
+    return environment_nodes(scenario.environment, exclude=frozenset(
+        w for w in scenario.environment.waypoint_ids() if w not in keep))
+
+
 def mission_estimate(scenario: Scenario, params: PerformanceParams | None = None) -> RouteEstimate:
     """Expected per-leg resources of the scenario's original mission (planner's estimate)."""
     params = params or scenario.vehicle.planner_params
-    nodes = environment_nodes(scenario.environment)
+    nodes = original_nodes(scenario)
     arcs = arc_resources(nodes, params, scenario.wind.condition(params),
                          dwell_s=dwell_by_node(scenario.environment, nodes,
                                                scenario.replanning.dwell_s))

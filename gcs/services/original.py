@@ -24,7 +24,7 @@ from missions.loader import OUTSIDE_AREA_M
 from missions.performance import dwell_resources, segment_resources
 from missions.plan_items import PlannedItems, home_of, plan_to_mission
 from missions.scenario import Scenario
-from missions.trajectory import environment_nodes, original_route_ids
+from missions.trajectory import original_nodes, original_route_ids
 
 MATCH_RADIUS_M = 1.5  # a mission-file item this close to a waypoint is that waypoint
 _AMSL = frozenset({MavFrame.GLOBAL, MavFrame.GLOBAL_INT})
@@ -47,7 +47,7 @@ class Prepared:
 
 def original_mission(scenario: Scenario) -> PlannedItems:
     env = scenario.environment
-    return plan_to_mission(env=env, nodes=environment_nodes(env),
+    return plan_to_mission(env=env, nodes=original_nodes(scenario),
                            route_ids=original_route_ids(scenario),
                            default_dwell_s=scenario.replanning.dwell_s, takeoff=True)
 

@@ -66,3 +66,23 @@ def test_one_real_draw_writes_the_summary_it_prints(tmp_path: Path,
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads((tmp_path / "summary.json").read_text())
     assert printed["failures"][0]["policy"] == "none"
+
+
+def test_an_unknown_base_scenario_is_an_error_naming_it(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["campaign", "--scenarios", "1", "--base-scenario", "atlantis"]) == 2
+    assert "--base-scenario: no shipped scenario 'atlantis'" in capsys.readouterr().err
+
+
+def test_the_base_scenario_reaches_the_draws_flights() -> None:
+    """Each draw of a district campaign is flown in the district's environment."""
+    from campaigns.draws import base_scenario, scenario_for
+    from campaigns.engine import _draw
+
+    parser = argparse.ArgumentParser()
+    cli.register(parser.add_subparsers())
+    args = parser.parse_args(["campaign", "--scenarios", "1", "--base-scenario", "district"])
+    settings = cli._settings(args)
+    flown = scenario_for(_draw(3, settings), base_scenario(settings.base_scenario))
+    assert flown.environment.name == "district"
+    assert set(flown.waypoint_ids) <= set(flown.environment.waypoint_ids())
