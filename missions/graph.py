@@ -62,6 +62,9 @@ class Paths:
     vertex_dist_m: NDArray[np.float64]
     horizontal_m: NDArray[np.float64]
     ground: NDArray[np.bool_]
+    # The environment's site-to-site paths as edge lists (missions.visibility.StaticGraph), so a
+    # build costs their edges once instead of walking each path; None: walk every path.
+    static: StaticGraph | None = None
 
     def path(self, i: int, j: int) -> NDArray[np.float64]:
         chain = self._chain(i, j)
@@ -284,8 +287,7 @@ def build_paths(env: Environment, node_ids: tuple[str, ...],
         a.setflags(write=False)
     return Paths(node_ids=tuple(node_ids), positions_enu_m=pos, vertices_2d=vertices,
                  node_vertex=node_vertex, predecessors=pred_rows, vertex_dist_m=dist_rows,
-                 horizontal_m=horizontal,
-                 ground=ground_nodes(env, node_ids))
+                 horizontal_m=horizontal, ground=ground_nodes(env, node_ids), static=static)
 
 
 def ground_nodes(env: Environment, node_ids: Sequence[str]) -> NDArray[np.bool_]:
@@ -320,46 +322,45 @@ def _edge_costs(paths: Paths, keys: NDArray[np.int64], params: PerformanceParams
     return np.column_stack(segment_resources(a, b, params, condition)), index[keys]
 
 
-def _level_tree_sums(paths: Paths, params: PerformanceParams, condition: FlightCondition
-                     ) -> NDArray[np.float64]:
-    """Resources (n, k, 3) of flying at one altitude from each node to every vertex along its
-    shortest-path tree: a vertex's is its parent's plus its own edge's, so each is the sum of its
-    edges in flying order (the same additions as summing its segments). Vertices are taken a
-    tree depth at a time, all rows at once."""
-    pred = paths.predecessors.astype(np.int64)
-    n, k = pred.shape
-    has_pred = pred >= 0
-    flat = np.arange(n)[:, None] * k
-    live = has_pred.ravel()
-    parent = np.where(has_pred, flat + pred, flat + np.arange(k)[None, :]).ravel()
-    # Tree depth by pointer jumping: log2(depth) passes instead of one per level.
-    depth = live.astype(np.int64)
-    ancestor = parent
-    while True:
-        beyond = ancestor[ancestor]
-        if np.array_equal(beyond, ancestor):
-            break
-        depth = depth + depth[ancestor]
-        ancestor = beyond
-    keys = pred * k + np.arange(k)[None, :]
-    costs, at = _edge_costs(paths, keys[has_pred], params, condition)
-    edge_at = np.zeros(n * k, dtype=np.int64)
+def _chain_sums(paths: Paths, src: NDArray[np.int64], dst: NDArray[np.int64],
+                params: PerformanceParams, condition: FlightCondition) -> NDArray[np.float64]:
+    """Resources (pairs, 3) of level paths, walking each: its edges added in flying order."""
+    back = _back_chains(paths, src, dst)
+    k = len(paths.vertices_2d)
+    prev, cur = back[:, 1:], back[:, :-1]
+    live = prev != cur
+    keys = prev * k + cur
+    costs, at = _edge_costs(paths, keys[live], params, condition)
+    edge_at = np.zeros(keys.shape, dtype=np.int64)
     edge_at[live] = at
-    by_depth = np.argsort(depth.astype(np.int16), kind="stable")  # a radix sort
-    bounds = np.searchsorted(depth[by_depth], np.arange(1, int(depth.max()) + 2))
-    total = np.zeros((n * k, 3))
-    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
-        at_depth = by_depth[lo:hi]
-        total[at_depth] = total[parent[at_depth]] + costs[edge_at[at_depth]]
-    return total.reshape(n, k, 3)
+    sums = np.zeros((len(src), 3))
+    for step in range(back.shape[1] - 2, -1, -1):  # the first edge flown is the last found
+        rows = np.flatnonzero(live[:, step])
+        sums[rows] += costs[edge_at[rows, step]]
+    return sums
 
 
 def _level_sums(paths: Paths, src: NDArray[np.int64], dst: NDArray[np.int64],
                 params: PerformanceParams, condition: FlightCondition) -> NDArray[np.float64]:
-    """Resources (pairs, 3) of the paths src -> dst flown at one altitude."""
-    if not len(src):
-        return np.zeros((0, 3))
-    return _level_tree_sums(paths, params, condition)[src, paths.node_vertex[dst]]
+    """Resources (pairs, 3) of the paths src -> dst flown at one altitude: between two sites
+    from the environment's path-edge matrix, the rest by walking them; the same additions in the
+    same order either way."""
+    sums = np.zeros((len(src), 3))
+    static = paths.static
+    vs, vd = paths.node_vertex[src], paths.node_vertex[dst]
+    between_sites = ((vs < static.n_sites) & (vd < static.n_sites) if static is not None
+                     else np.zeros(len(src), dtype=bool))
+    if static is not None and between_sites.any():
+        a, b = (static.vertices[static.path_edges[:, c]] for c in (0, 1))
+        zero = np.zeros((len(a), 1))
+        costs = np.column_stack(segment_resources(np.hstack([a, zero]), np.hstack([b, zero]),
+                                                  params, condition))
+        every_pair = static.site_paths @ costs  # cheaper than picking rows out of the matrix
+        sums[between_sites] = every_pair[vs[between_sites] * static.n_sites + vd[between_sites]]
+    rest = ~between_sites
+    if rest.any():
+        sums[rest] = _chain_sums(paths, src[rest], dst[rest], params, condition)
+    return sums
 
 
 def leg_resources(paths: Paths, params: PerformanceParams, condition: FlightCondition

@@ -96,6 +96,8 @@ class StaticGraph:
     edge_m: NDArray[np.float64]
     site_dist_m: NDArray[np.float64]
     site_pred: NDArray[np.int32]
+    site_paths: csr_matrix  # row s * n_sites + t: the edges of the path s -> t, in flying order
+    path_edges: NDArray[np.int64]  # (columns, 2): each column's edge as (from, to) vertices
 
     @property
     def n_sites(self) -> int:
@@ -108,7 +110,8 @@ class StaticGraph:
     @property
     def nbytes(self) -> int:
         arrays = (self.vertices, self.blocked, self.edge_rows, self.edge_cols, self.edge_m,
-                  self.site_dist_m, self.site_pred, *self.obstacles)
+                  self.site_dist_m, self.site_pred, self.path_edges, self.site_paths.data,
+                  self.site_paths.indices, self.site_paths.indptr, *self.obstacles)
         return int(sum(a.nbytes for a in arrays))
 
 
@@ -150,16 +153,51 @@ def make_static_graph(env: Environment) -> StaticGraph:
     graph = csr_matrix((weights, (rows, cols)), shape=(k, k))
     dist, pred = shortest_path(graph, method="D", directed=True, return_predecessors=True,
                                indices=np.arange(len(sites)))
+    pred = pred.astype(np.int32)
     site_index: dict[bytes, int] = {}
     for idx, xy in enumerate(site_xy):
         site_index.setdefault(xy_key(xy), idx)
-    arrays = (vertices, blocked, rows, cols, weights, dist, pred)
+    site_paths, path_edges = _site_paths(pred, k)
+    arrays = (vertices, blocked, rows, cols, weights, dist, pred, path_edges)
     for a in arrays:
         a.setflags(write=False)
     return StaticGraph(obstacles=obstacles, vertices=vertices,
                        site_ids=tuple(s.id for s in sites), site_index=site_index,
                        blocked=blocked, edge_rows=rows, edge_cols=cols, edge_m=weights,
-                       site_dist_m=dist, site_pred=pred.astype(np.int32))
+                       site_dist_m=dist, site_pred=pred, site_paths=site_paths,
+                       path_edges=path_edges)
+
+
+def _site_paths(pred: NDArray[np.int32], k: int) -> tuple[csr_matrix, NDArray[np.int64]]:
+    """Which edges each site-to-site path takes, in flying order: a sparse pairs x edges matrix of
+    ones (its product with the edges' costs sums each path's in flying order) and the edges."""
+    n = len(pred)
+    src = np.repeat(np.arange(n), n)
+    cur = np.tile(np.arange(n), n)
+    reachable = (pred[src, cur] >= 0) | (src == cur)
+    cur = np.where(reachable, cur, src)  # an unreachable pair gets no edges
+    steps = [cur]
+    while True:
+        active = cur != src
+        if not active.any():
+            break
+        cur = np.where(active, pred[src, cur], cur).astype(np.int64)
+        steps.append(cur)
+    back = np.stack(steps, axis=1)  # end, ..., start, then start repeated
+    prev, nxt = back[:, 1:][:, ::-1], back[:, :-1][:, ::-1]  # flying order
+    live = prev != nxt
+    rows, along = np.nonzero(live)
+    keys = prev[rows, along] * k + nxt[rows, along]
+    used = np.zeros(k * k, dtype=bool)  # a mask, not a sort: k^2 is small beside the keys
+    used[keys] = True
+    edges = np.flatnonzero(used)
+    column = np.cumsum(used)[keys] - 1
+    # Built from its parts, not from (row, column) pairs: that would sort each row's columns,
+    # and the order within a row is the order the product adds them in.
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n * n))])
+    matrix = csr_matrix((np.ones(len(keys)), column.ravel().astype(np.int64), indptr),
+                        shape=(n * n, len(edges)))
+    return matrix, np.column_stack([edges // k, edges % k])
 
 
 _static_cache: OrderedDict[bytes, StaticGraph] = OrderedDict()
