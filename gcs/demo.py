@@ -20,6 +20,8 @@ from typing import Any
 from missions.cli_common import add_json_option, json_on_stdout, write_json
 from missions.exit_codes import ExitCode, killed_by
 
+EXACT_LIMIT_S = 60.0  # the one-shot's exact reference: proves default in about a second
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="fly the default scenario without and with replanning",
@@ -211,11 +213,17 @@ def _one_shot(args: argparse.Namespace) -> int:
     cutoff = scenario.replanning.cutoff_m
     ga = plan(built.problem, solver="ga", mods="ABCD", seed=args.seed,
               deadline_s=scenario.replanning.deadline_s, cutoff_m=cutoff)
-    exact = plan(built.problem, solver="exact", mods="ABCD", cutoff_m=cutoff, deadline_s=60.0)
+    exact = plan(built.problem, solver="exact", mods="ABCD", cutoff_m=cutoff,
+                 deadline_s=EXACT_LIMIT_S)
     figure = plot_plan(scenario, built, ga, args.plot or args.out / f"{args.scenario}_replan.png")
     print_plan(scenario, ga, plot=figure, console=report)
-    report.print(f"proven optimum over the same nodes: {exact.reward:g} "
-                 f"(GA reaches {ga.reward / exact.reward:.1%} in {ga.runtime_s:.2f} s)")
+    if exact.optimal:
+        report.print(f"proven optimum over the same nodes: {exact.reward:g} "
+                     f"(GA reaches {ga.reward / exact.reward:.1%} in {ga.runtime_s:.2f} s)")
+    else:
+        report.print(f"the exact solver's best in {EXACT_LIMIT_S:g} s over the same nodes: "
+                     f"{exact.reward:g}, not proved optimal (bound {exact.bound:g}); the GA "
+                     f"found {ga.reward:g} in {ga.runtime_s:.2f} s")
     doc = {"scenario": scenario.name, "ga": ga.to_json(), "exact": exact.to_json(),
            "figures": [str(args.out / f"{args.scenario}_scenario.png"), str(figure)]}
     path = args.out / "demo_one_shot.json"

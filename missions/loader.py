@@ -38,8 +38,8 @@ MAX_ENERGY_WH = 30_000.0  # more than the largest pack the schema admits (14S10P
 MAX_REWARD = 1000.0
 MAX_CUTOFF_M = 10_000.0
 MAX_KEEP_MINUS = 1000
-# Counts: the graph build grows as (sites + corners)^2 x obstacles; at these caps (100
-# waypoints, 40 octagonal buildings) one build takes 1.7 s of CPU, the shipped 53/18/4 0.16 s.
+# Counts: the first graph build in a process grows as (sites + corners)^2 x obstacles; the caps
+# admit the largest shipped scenario (city: 800 waypoints, 278 buildings, 6-18 s of CPU).
 MAX_WAYPOINTS = 1000
 MAX_BUILDINGS = 400
 MAX_FOOTPRINT_VERTICES = 8

@@ -209,8 +209,8 @@ def run_job(job: PlanJob, search_until_s: float | None = None,
 
 def warm_up(environment: Environment | None = None) -> bool:
     """Run in each worker at start so the first request pays neither the imports nor, given the
-    environment it will plan in, the cold build of its visibility graph (about 20 ms, x3 a warm
-    build). Returns whether that graph is now cached in this process."""
+    environment it will plan in, the cold build of its visibility graph (20 ms on `default`,
+    seconds on `city`). Returns whether that graph is now cached in this process."""
     if environment is None:
         return False
     environment_nodes(environment)
