@@ -37,7 +37,7 @@ from mavlink_sim.vehicle_world import pack_spec_for
 from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
 from missions.loader import load_scenario
 from missions.performance import (
-    GRAVITY_M_S2, PLANNER_ESTIMATE, TRUTH, FlightCondition, level_power_w, segment_resources,
+    PLANNER_ESTIMATE, TRUTH, level_power_w, power_at_airspeed_w, segment_resources,
     wind_speed_from_force,
 )
 from missions.scenario import BatterySpec, FaultType, Scenario
@@ -225,8 +225,7 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
             if not to_cutoff:
                 break
         air = float(np.hypot(vel[0] - wind[0], vel[1] - wind[1]))
-        climb = max(vel[2], 0.0)
-        power = float(level_power_w(air, TRUTH)) + TRUTH.mass_kg * GRAVITY_M_S2 * climb / TRUTH.climb_efficiency
+        power = power_at_airspeed_w(air, float(vel[2]), TRUTH)
         pack = step(pack, power_w=power, dt_s=spec.dt_s)
         if t > until:
             continue

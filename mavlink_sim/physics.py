@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from missions.performance import GRAVITY_M_S2, PerformanceParams, level_power_w
+from missions.performance import PerformanceParams, power_at_airspeed_w
 
 Vec3 = tuple[float, float, float]
 ARRIVAL_M = 0.05  # closer than this horizontally counts as at the target
@@ -127,9 +127,7 @@ def flight_power_w(
     ax = velocity_enu_m_s[0] - wind_en_m_s[0]
     ay = velocity_enu_m_s[1] - wind_en_m_s[1]
     airspeed = math.hypot(ax, ay)
-    climb = max(velocity_enu_m_s[2], 0.0)
-    return (float(level_power_w(airspeed, params))
-            + params.mass_kg * GRAVITY_M_S2 * climb / params.climb_efficiency + extra_w)
+    return power_at_airspeed_w(airspeed, velocity_enu_m_s[2], params) + extra_w
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -120,6 +120,20 @@ def level_power_w(airspeed_m_s: ArrayLike, params: PerformanceParams) -> NDArray
     return profile + induced + parasite + params.avionics_power_w
 
 
+def climb_power_w(climb_rate_m_s: ArrayLike, params: PerformanceParams) -> NDArray[np.float64]:
+    """What climbing adds to level flight, m g v_z / eta (vectorised); a descent is charged as
+    level flight."""
+    rate = np.maximum(np.asarray(climb_rate_m_s, dtype=np.float64), 0.0)
+    return params.mass_kg * GRAVITY_M_S2 * rate / params.climb_efficiency
+
+
+def power_at_airspeed_w(airspeed_m_s: float, climb_rate_m_s: float,
+                        params: PerformanceParams) -> float:
+    """Electrical power flying at an airspeed while climbing (or descending) at a rate."""
+    level = float(level_power_w(airspeed_m_s, params))
+    return level + float(climb_power_w(climb_rate_m_s, params))
+
+
 def hover_power_w(params: PerformanceParams, condition: FlightCondition) -> float:
     """Holding position in wind is flying at airspeed |wind|."""
     return float(level_power_w(condition.wind_speed_m_s, params)) + condition.extra_power_w
@@ -150,12 +164,8 @@ def segment_resources(
     ground_velocity = track * (horizontal / safe_t)[..., None]
     wind = np.array([condition.wind_east_m_s, condition.wind_north_m_s])
     airspeed = np.linalg.norm(ground_velocity - wind, axis=-1)
-    climb_rate = np.maximum(vertical, 0.0) / safe_t
-    power = (
-        level_power_w(airspeed, params)
-        + params.mass_kg * GRAVITY_M_S2 * climb_rate / params.climb_efficiency
-        + condition.extra_power_w
-    )
+    power = (level_power_w(airspeed, params) + climb_power_w(vertical / safe_t, params)
+             + condition.extra_power_w)
     energy_wh = power * time_s / 3600.0
     distance_m = np.hypot(horizontal, vertical)
     return distance_m, time_s, energy_wh

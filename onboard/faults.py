@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from missions.performance import GRAVITY_M_S2, PerformanceParams, level_power_w
+from missions.performance import PerformanceParams, power_at_airspeed_w
 from missions.scenario import FaultType
 from onboard.estimators.battery import SHORTED_GROUP_V, BatteryEstimate
 from onboard.telemetry import TelemetrySample
@@ -319,9 +319,7 @@ class FaultDetector:
         if not math.isfinite(air):
             ve, vn, _ = sample.velocity_enu_m_s
             air = math.hypot(ve - wind_en[0], vn - wind_en[1])
-        climb = max(sample.velocity_enu_m_s[2], 0.0)
-        p = self._perf
-        return float(level_power_w(air, p)) + p.mass_kg * GRAVITY_M_S2 * climb / p.climb_efficiency
+        return power_at_airspeed_w(air, sample.velocity_enu_m_s[2], self._perf)
 
 
 class SpeedLossDetector:
