@@ -8,35 +8,41 @@ asks for BRAKE on hold, mavsdk_server 4.0.5 for LOITER (see notes/mavlink-client
 
 from __future__ import annotations
 
-from missions.items import Flavour
 from mavlink_sim.vehicle_records import FlightMode
+from missions.items import Flavour
+from missions.mavlink.modes import CopterMode, Px4AutoSub, Px4Main, px4_custom_mode, px4_main_sub
 
-PX4_MAIN_AUTO = 4
-PX4_MAIN_POSCTL = 3
 PX4_AUTO_SUB = {
-    FlightMode.TAKEOFF: 2, FlightMode.HOLD: 3, FlightMode.MISSION: 4, FlightMode.RTL: 5,
-    FlightMode.LAND: 6,
+    FlightMode.TAKEOFF: Px4AutoSub.TAKEOFF, FlightMode.HOLD: Px4AutoSub.LOITER,
+    FlightMode.MISSION: Px4AutoSub.MISSION, FlightMode.RTL: Px4AutoSub.RTL,
+    FlightMode.LAND: Px4AutoSub.LAND,
 }
-_PX4_FROM_SUB = {sub: mode for mode, sub in PX4_AUTO_SUB.items()}
+_PX4_FROM_SUB = {int(sub): mode for mode, sub in PX4_AUTO_SUB.items()}
 
+# What this vehicle reports (its hold is LOITER) and what it takes as a request.
 COPTER = {
-    FlightMode.MISSION: 3, FlightMode.TAKEOFF: 4, FlightMode.HOLD: 5, FlightMode.RTL: 6,
-    FlightMode.LAND: 9,
+    FlightMode.MISSION: CopterMode.AUTO, FlightMode.TAKEOFF: CopterMode.GUIDED,
+    FlightMode.HOLD: CopterMode.LOITER, FlightMode.RTL: CopterMode.RTL,
+    FlightMode.LAND: CopterMode.LAND,
 }
-_COPTER_FROM = {3: FlightMode.MISSION, 4: FlightMode.HOLD, 5: FlightMode.HOLD, 6: FlightMode.RTL,
-                9: FlightMode.LAND, 16: FlightMode.HOLD, 17: FlightMode.HOLD}
+_COPTER_FROM = {
+    CopterMode.AUTO: FlightMode.MISSION, CopterMode.GUIDED: FlightMode.HOLD,
+    CopterMode.LOITER: FlightMode.HOLD, CopterMode.RTL: FlightMode.RTL,
+    CopterMode.LAND: FlightMode.LAND, CopterMode.POSHOLD: FlightMode.HOLD,
+    CopterMode.BRAKE: FlightMode.HOLD,
+}
 
 
 def custom_mode(mode: FlightMode, flavour: Flavour) -> int:
     if flavour is Flavour.ARDUPILOT:
-        return COPTER[mode]
-    return (PX4_MAIN_AUTO << 16) | (PX4_AUTO_SUB[mode] << 24)
+        return int(COPTER[mode])
+    return px4_custom_mode(Px4Main.AUTO, PX4_AUTO_SUB[mode])
 
 
 def mode_from_px4(main: int, sub: int) -> FlightMode | None:
-    if main == PX4_MAIN_AUTO:
+    if main == Px4Main.AUTO:
         return _PX4_FROM_SUB.get(sub)
-    if main == PX4_MAIN_POSCTL:
+    if main == Px4Main.POSCTL:
         return FlightMode.HOLD  # position control with centred sticks hovers in place
     return None
 
@@ -44,8 +50,8 @@ def mode_from_px4(main: int, sub: int) -> FlightMode | None:
 def mode_from_custom(custom: int, flavour: Flavour) -> FlightMode | None:
     """The mode a SET_MODE custom_mode or a DO_SET_MODE names, or None if not flown here."""
     if flavour is Flavour.ARDUPILOT:
-        return _COPTER_FROM.get(custom)
-    return mode_from_px4((custom >> 16) & 0xFF, (custom >> 24) & 0xFF)
+        return _COPTER_FROM.get(custom)  # type: ignore[call-overload]
+    return mode_from_px4(*px4_main_sub(custom))
 
 
 def mode_from_command(param2: float, param3: float, flavour: Flavour) -> FlightMode | None:

@@ -9,8 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from missions.items import Flavour
+from missions.mavlink.modes import MAV_AUTOPILOT_ARDUPILOTMEGA
 
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 MAV_AUTOPILOT_INVALID = 8
 MAV_TYPE_GCS = 6
 

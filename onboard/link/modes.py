@@ -9,6 +9,11 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from missions.mavlink.modes import (
+    MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, CopterMode, Px4AutoSub, Px4Main,
+    px4_main_sub,
+)
+
 
 class Autopilot(StrEnum):
     PX4 = "px4"
@@ -26,18 +31,18 @@ class Mode(StrEnum):
     MANUAL = "MANUAL"  # anything we do not fly in (position control, stabilised, ...)
 
 
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
-CUSTOM_MODE_ENABLED = 1
-PX4_MAIN_POSCTL = 3
-PX4_MAIN_AUTO = 4
-_PX4_AUTO_SUB = {Mode.TAKEOFF: 2, Mode.HOLD: 3, Mode.MISSION: 4, Mode.RTL: 5, Mode.LAND: 6}
-_PX4_FROM_SUB = {sub: mode for mode, sub in _PX4_AUTO_SUB.items()}
-# Hold is BRAKE (17): it stops and keeps position whatever the sticks say. LOITER (5), which
+_PX4_AUTO_SUB = {Mode.TAKEOFF: Px4AutoSub.TAKEOFF, Mode.HOLD: Px4AutoSub.LOITER,
+                 Mode.MISSION: Px4AutoSub.MISSION, Mode.RTL: Px4AutoSub.RTL,
+                 Mode.LAND: Px4AutoSub.LAND}
+_PX4_FROM_SUB = {int(sub): mode for mode, sub in _PX4_AUTO_SUB.items()}
+# Hold is BRAKE: it stops and keeps position whatever the sticks say. LOITER, which
 # mavsdk_server asks for, follows the pilot's throttle: with no RC (a stick at minimum, as SITL
-# starts) it descends and lands. LOITER and POSHOLD (16) still read back as HOLD.
-_COPTER = {Mode.MISSION: 3, Mode.TAKEOFF: 4, Mode.HOLD: 17, Mode.RTL: 6, Mode.LAND: 9}
-_COPTER_FROM = {3: Mode.MISSION, 5: Mode.HOLD, 6: Mode.RTL, 9: Mode.LAND, 16: Mode.HOLD,
-                17: Mode.HOLD}
+# starts) it descends and lands. LOITER and POSHOLD still read back as HOLD.
+_COPTER = {Mode.MISSION: CopterMode.AUTO, Mode.TAKEOFF: CopterMode.GUIDED,
+           Mode.HOLD: CopterMode.BRAKE, Mode.RTL: CopterMode.RTL, Mode.LAND: CopterMode.LAND}
+_COPTER_FROM = {CopterMode.AUTO: Mode.MISSION, CopterMode.LOITER: Mode.HOLD,
+                CopterMode.RTL: Mode.RTL, CopterMode.LAND: Mode.LAND,
+                CopterMode.POSHOLD: Mode.HOLD, CopterMode.BRAKE: Mode.HOLD}
 
 
 def autopilot_of(heartbeat_autopilot: int) -> Autopilot:
@@ -49,9 +54,9 @@ def autopilot_of(heartbeat_autopilot: int) -> Autopilot:
 
 def decode_mode(custom_mode: int, autopilot: Autopilot) -> Mode:
     if autopilot is Autopilot.ARDUPILOT:
-        return _COPTER_FROM.get(int(custom_mode), Mode.MANUAL)
-    main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
-    if main == PX4_MAIN_AUTO:
+        return _COPTER_FROM.get(int(custom_mode), Mode.MANUAL)  # type: ignore[call-overload]
+    main, sub = px4_main_sub(custom_mode)
+    if main == Px4Main.AUTO:
         return _PX4_FROM_SUB.get(sub, Mode.MANUAL)
     return Mode.MANUAL
 
@@ -61,5 +66,6 @@ def set_mode_params(mode: Mode, autopilot: Autopilot) -> tuple[float, float, flo
     if mode is Mode.MANUAL:
         raise ValueError("the agent never commands a manual mode")
     if autopilot is Autopilot.ARDUPILOT:
-        return float(CUSTOM_MODE_ENABLED), float(_COPTER[mode]), 0.0
-    return float(CUSTOM_MODE_ENABLED), float(PX4_MAIN_AUTO), float(_PX4_AUTO_SUB[mode])
+        return float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(_COPTER[mode]), 0.0
+    return (float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(Px4Main.AUTO),
+            float(_PX4_AUTO_SUB[mode]))
