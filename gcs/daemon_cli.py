@@ -24,7 +24,7 @@ from gcs.daemon import DaemonSettings, GcsDaemon
 from gcs.link import Dispatcher, MavLink, Router, Target, UploadError
 from gcs.link.heartbeat import send_heartbeats
 from gcs.procs import pool_kwargs
-from gcs.services.original import mission_from_file, original_mission, prepare
+from gcs.services.original import mission_from_file, prepare
 from gcs.services.planjob import warm_up
 from gcs.services.preflight import PreflightResult, VehicleNotFound, preflight, wait_for_vehicle
 from gcs.services.situation import PlanSettings
@@ -38,6 +38,7 @@ from missions.loader import load_scenario
 from missions.mavlink.ports import PortInUseError
 from missions.mavlink.signing import InsecureKeyFile, SigningKey, load_signing_key
 from missions.mavlink.transfer import ProtocolTimeouts
+from missions.plan_items import original_mission
 from missions.scenario import Scenario
 
 log = logging.getLogger(__name__)

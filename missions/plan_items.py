@@ -16,7 +16,8 @@ import numpy as np
 from missions.commands import MavCmd, MavFrame
 from missions.environment import Environment
 from missions.mission import GeoPoint, Mission, MissionItem
-from missions.trajectory import NodeSet
+from missions.scenario import Scenario
+from missions.trajectory import NodeSet, original_nodes, original_route_ids
 
 ACCEPTANCE_RADIUS_M = 2.0
 
@@ -83,3 +84,12 @@ def plan_to_mission(
     owners.append(None)
     return PlannedItems(mission=Mission(items=tuple(items), home=home),
                         waypoint_of_item=tuple(owners))
+
+
+def original_mission(scenario: Scenario) -> PlannedItems:
+    """The scenario's original mission: take off, the trajectory's waypoints with their dwell
+    and the bends between, land at base (what `gcs upload` and the simulator's --autostart
+    load)."""
+    return plan_to_mission(env=scenario.environment, nodes=original_nodes(scenario),
+                           route_ids=original_route_ids(scenario),
+                           default_dwell_s=scenario.replanning.dwell_s, takeoff=True)

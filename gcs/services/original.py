@@ -22,9 +22,8 @@ from missions.geo import geodetic_to_enu
 from missions.items import Flavour, ItemRow, mission_to_rows, row_to_item
 from missions.loader import OUTSIDE_AREA_M
 from missions.performance import dwell_resources, segment_resources
-from missions.plan_items import PlannedItems, home_of, plan_to_mission
+from missions.plan_items import PlannedItems, home_of
 from missions.scenario import Scenario
-from missions.trajectory import original_nodes, original_route_ids
 
 MATCH_RADIUS_M = 1.5  # a mission-file item this close to a waypoint is that waypoint
 _AMSL = frozenset({MavFrame.GLOBAL, MavFrame.GLOBAL_INT})
@@ -43,13 +42,6 @@ class Prepared:
     waypoint_of_row: tuple[str | None, ...]
     leg_time_s: tuple[float, ...]
     leg_energy_wh: tuple[float, ...]
-
-
-def original_mission(scenario: Scenario) -> PlannedItems:
-    env = scenario.environment
-    return plan_to_mission(env=env, nodes=original_nodes(scenario),
-                           route_ids=original_route_ids(scenario),
-                           default_dwell_s=scenario.replanning.dwell_s, takeoff=True)
 
 
 def _home_alt_amsl_m(env: Environment) -> float:

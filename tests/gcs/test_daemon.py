@@ -15,14 +15,14 @@ import pytest
 from gcs.daemon import GcsDaemon
 from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState
 from gcs.link.transfers import Target
-from gcs.services.original import original_mission, prepare
+from gcs.services.original import prepare
 from gcs.services.preflight import preflight, wait_for_vehicle
 from gcs.services.store import MissionStore
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour, ItemRow, f32, mission_to_rows, rows_crc32, same_mission
 from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.statustext import Severity
-from missions.plan_items import plan_to_mission
+from missions.plan_items import original_mission, plan_to_mission
 from missions.scenario import Scenario
 from missions.trajectory import environment_nodes
 from tests.gcs.fakes import (

@@ -6,10 +6,11 @@ from pathlib import Path
 
 import pytest
 
-from gcs.services.original import mission_from_file, original_mission, prepare
+from gcs.services.original import mission_from_file, prepare
 from missions.commands import MavCmd
 from missions.formats import Format, PlanDocument, dumps
 from missions.items import Flavour
+from missions.plan_items import original_mission
 from missions.scenario import Scenario
 from missions.trajectory import mission_estimate
 
