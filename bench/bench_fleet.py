@@ -46,7 +46,8 @@ from gcs.config import load_config  # noqa: E402
 from gcs.daemon_cli import plan_settings  # noqa: E402
 from gcs.demo_run import DemoError, _bin, processes, wait_for_line  # noqa: E402
 from gcs.link.messages import ReplanRequest, request_from_msg, request_msg  # noqa: E402
-from gcs.services.original import original_mission, prepare  # noqa: E402
+from gcs.services.original import prepare  # noqa: E402
+from missions.plan_items import original_mission  # noqa: E402
 from gcs.services.planjob import run_job, warm_up  # noqa: E402
 from gcs.services.situation import make_job  # noqa: E402
 from gcs.services.store import MissionRecord, MissionStore  # noqa: E402

@@ -25,7 +25,7 @@ from datetime import datetime
 from pathlib import Path
 
 from gcs.demo_run import DemoError, _bin, free_udp_ports, processes, wait_for_line
-from gcs.services.original import original_mission
+from missions.plan_items import original_mission
 from gcs.services.store import MissionRecord, MissionStore
 from missions.items import Flavour, mission_to_rows, rows_crc32
 from missions.loader import load_scenario

@@ -38,7 +38,8 @@ from typing import Any
 from gcs.daemon import DaemonSettings, GcsDaemon
 from gcs.link import Dispatcher, MavLink, Router
 from gcs.link.messages import ReplanState
-from gcs.services.original import original_mission, prepare
+from gcs.services.original import prepare
+from missions.plan_items import original_mission
 from gcs.services.situation import PlanSettings
 from gcs.services.store import MissionStore
 from missions.items import Flavour, ItemRow

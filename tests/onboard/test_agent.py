@@ -34,7 +34,7 @@ pytestmark = pytest.mark.timeout(30)
 
 
 def _original() -> tuple[tuple[ItemRow, ...], Home]:
-    from gcs.services.original import original_mission
+    from missions.plan_items import original_mission
 
     scenario = load_scenario("default")
     home = home_of(scenario.environment)

@@ -17,7 +17,7 @@ from onboard.link.mission import item_plans, model_budgets, vehicle_mission
 
 
 def _original(scenario: Scenario) -> tuple[list, Home]:  # type: ignore[type-arg]
-    from gcs.services.original import original_mission  # tests may import gcs
+    from missions.plan_items import original_mission
 
     planned = original_mission(scenario)
     home = home_of(scenario.environment)

@@ -31,7 +31,7 @@ pytestmark = pytest.mark.timeout(30)
 
 
 def _rows() -> tuple[Any, ...]:
-    from gcs.services.original import original_mission
+    from missions.plan_items import original_mission
 
     return tuple(mission_to_rows(original_mission(load_scenario("default")).mission,
                                  Flavour.PX4))

@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from gcs.services.original import original_mission
+from missions.plan_items import original_mission
 from missions.items import Flavour, mission_to_rows
 from missions.loader import load_scenario
 from tests.sitl.autopilots import ORIGIN_LAT_DEG, ORIGIN_LON_DEG, Autopilot, ardupilot, px4

@@ -10,7 +10,7 @@ import pytest
 
 from gcs.link import Dispatcher, MavLink, Router, Target, UploadError, upload_verified
 from gcs.link.connection import check_url
-from gcs.services.original import original_mission
+from missions.plan_items import original_mission
 from missions.items import Flavour, mission_to_rows, same_mission
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.transfer import ProtocolTimeouts
