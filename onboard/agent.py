@@ -124,6 +124,7 @@ class OnboardAgent:
         self._sample: TelemetrySample | None = None
         self._last_decision = ""
         self._fetched: VehicleMission | None = None
+        self._said_unsensed = False
 
     # --- the service -------------------------------------------------------------------------
     async def run(self) -> None:
@@ -227,6 +228,8 @@ class OnboardAgent:
                 # (a disarmed vehicle in a hold mode is not hovering on its battery).
                 next_assess_s = math.nan
                 continue
+            if not sample.current_sensed and not self._unsensed_current(now_s):
+                continue
             if monitor is not None:
                 try:
                     new = monitor.update(sample, now_s)
@@ -251,6 +254,23 @@ class OnboardAgent:
                     self._log_assessment(self._health)
                     self._inbox.put_nowait(self._health)
             self._inbox.put_nowait(Tick(time_s=now_s))
+
+    def _unsensed_current(self, now_s: float) -> bool:
+        """Whether a sample without a measured current is used (its current modelled); said
+        once per flight either way."""
+        use = self.config.battery.current_fallback == "model"
+        if not self._said_unsensed:
+            self._said_unsensed = True
+            if use:
+                self._log.warning("event=current_from_model vehicle_s=%.1f reason='the autopilot "
+                                  "measures no current: the performance model's current at the "
+                                  "measured voltage is used; a sensed load cannot be told "
+                                  "apart'", now_s)
+            else:
+                self._log.warning("event=no_current vehicle_s=%.1f reason='the autopilot measures "
+                                  "no current and battery.current_fallback is none: no health "
+                                  "assessment'", now_s)
+        return use
 
     def _log_assessment(self, health: Health) -> None:
         """What the pack has left against what the plan needs: on a real autopilot, the only

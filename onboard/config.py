@@ -55,6 +55,9 @@ FILE_BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 
+CURRENT_FALLBACKS = ("model", "none")
+
+
 class ConfigError(ValueError):
     """A bad configuration value, naming where it came from."""
 
@@ -86,10 +89,17 @@ class BatteryConfig:
     cell_cutoff_v: float = DEFAULT_BATTERY.cell_cutoff_v
     voltage_noise_v: float = 0.010
     current_noise_a: float = 0.20
+    # When the autopilot measures no current (BATTERY_STATUS and SYS_STATUS say -1): "model"
+    # takes it from the performance model at the measured voltage, "none" makes no health
+    # assessment at all (the mission is still downloaded and verified).
+    current_fallback: str = "model"
 
     def __post_init__(self) -> None:
         if self.series_cells < 1 or self.parallel_cells < 1:
             raise ConfigError("battery: series_cells and parallel_cells must be >= 1")
+        if self.current_fallback not in CURRENT_FALLBACKS:
+            raise ConfigError(f"battery.current_fallback must be one of "
+                              f"{', '.join(CURRENT_FALLBACKS)}, got {self.current_fallback!r}")
         for name in ("cell_capacity_ah", "cell_cutoff_v", "voltage_noise_v", "current_noise_a"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):

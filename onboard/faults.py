@@ -41,9 +41,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from missions.performance import GRAVITY_M_S2, PerformanceParams, level_power_w
+from missions.performance import PerformanceParams
 from missions.scenario import FaultType
 from onboard.estimators.battery import SHORTED_GROUP_V, BatteryEstimate
+from onboard.estimators.power import model_power_w
 from onboard.telemetry import TelemetrySample
 
 AIRBORNE_POWER_FRAC = 0.5
@@ -315,13 +316,7 @@ class FaultDetector:
         return self._bias
 
     def _model_power_w(self, sample: TelemetrySample, wind_en: tuple[float, float]) -> float:
-        air = sample.airspeed_m_s
-        if not math.isfinite(air):
-            ve, vn, _ = sample.velocity_enu_m_s
-            air = math.hypot(ve - wind_en[0], vn - wind_en[1])
-        climb = max(sample.velocity_enu_m_s[2], 0.0)
-        p = self._perf
-        return float(level_power_w(air, p)) + p.mass_kg * GRAVITY_M_S2 * climb / p.climb_efficiency
+        return model_power_w(sample, self._perf, wind_en)
 
 
 class SpeedLossDetector:

@@ -7,6 +7,7 @@ vehicle-time cadence and costs the rest of the mission against the battery's end
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -19,6 +20,7 @@ from onboard.estimators.auxiliary import (
 )
 from onboard.estimators.battery import BatteryEstimator, BatteryFilterParams
 from onboard.estimators.cell_model import CellModel
+from onboard.estimators.power import modelled_current_a
 from onboard.estimators.rul import EodPrediction, power_deadline_s, predict_eod
 from onboard.estimators.wind import WindEstimate, WindEstimator
 from onboard.faults import DetectedFault, DetectorParams, FaultDetector
@@ -109,9 +111,14 @@ class HealthMonitor:
         self._sensed = True
 
     def update(self, sample: TelemetrySample, now_s: float) -> tuple[DetectedFault, ...]:
-        """Per sample; returns the faults isolated by this sample."""
-        battery = self.battery.update(sample, now_s)
+        """Per sample; returns the faults isolated by this sample. A sample whose current the
+        autopilot did not measure gets the performance model's current for its flight condition
+        (so the sensed-load test sees no excess: only the voltage can show a fault then)."""
         wind = self.wind.update(sample, now_s)
+        if not sample.current_sensed:
+            amps = modelled_current_a(sample, self._params, (wind.east_m_s, wind.north_m_s))
+            sample = dataclasses.replace(sample, current_a=amps)
+        battery = self.battery.update(sample, now_s)
         cruising, track = self.mission.cruise_state(sample, now_s)
         new = self.detector.update(
             sample, now_s, battery=battery,

@@ -3,7 +3,8 @@
 Positions and velocities are local ENU (east, north, up) in metres about the mission's origin;
 ``time_s`` is the vehicle clock (SYSTEM_TIME / time_boot_ms), never wall time. Battery values
 are the raw measurements (per-group cell voltages, the sensed current and its coulomb count):
-the autopilot's own remaining-charge guesses are deliberately absent.
+the autopilot's own remaining-charge guesses are deliberately absent. An autopilot that measures
+no current gives samples with ``current_sensed`` false and a NaN current.
 """
 
 from __future__ import annotations
@@ -22,6 +23,9 @@ class TelemetrySample:
     voltage_v: float
     cell_voltages_v: tuple[float, ...]  # one per series group; a shorted group reads ~0 V
     current_a: float  # measured (a parasitic draw upstream of the sensor is missing here)
+    # False when the autopilot measures no current: current_a is NaN off the link, and the
+    # health monitor models it (``battery.current_fallback``).
+    current_sensed: bool = True
     consumed_ah: float = math.nan  # BATTERY_STATUS current_consumed, from the measured current
     position_enu_m: tuple[float, float, float]
     velocity_enu_m_s: tuple[float, float, float]  # ground velocity

@@ -2,13 +2,16 @@
 
 The vehicle clock is the latest ``time_boot_ms`` seen (SYSTEM_TIME, GLOBAL_POSITION_INT, ...).
 One sample is made per BATTERY_STATUS, with the latest position, velocity, airspeed, mode and
-mission seq. Positions are ENU about home (HOME_POSITION), up being the height above home, the
-frame mission items with relative altitudes use; no sample is made before home is known.
+mission seq (an autopilot that measures no current gives samples whose current is NaN and not
+sensed; the health monitor models it). Positions are ENU about home (HOME_POSITION), up being
+the height above home, the frame mission items with relative altitudes use; no sample is made
+before home is known.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -74,15 +77,63 @@ class Home:
         return float(lat), float(lon), self.alt_amsl_m + float(enu_m[2])
 
 
-def cell_voltages_v(msg: Any, expected: int) -> tuple[float, ...]:
-    """Per-series-group voltages of a BATTERY_STATUS (voltages[] then voltages_ext[])."""
+def cell_voltages_v(msg: Any) -> tuple[float, ...]:
+    """The voltages a BATTERY_STATUS reports (voltages[] then voltages_ext[]): one per series
+    group, or one for the whole pack."""
     raw = [v for v in list(msg.voltages) if v != UINT16_MAX]
     ext = [v for v in list(getattr(msg, "voltages_ext", []) or []) if v not in (0, UINT16_MAX)]
-    cells = [v / 1000.0 for v in raw + (ext if len(raw) == 10 else [])]
-    if len(cells) == 1 and expected > 1:
-        # Some autopilots report only the pack; an even split keeps the filter's shape.
-        return tuple([cells[0] / expected] * expected)
-    return tuple(cells)
+    return tuple(v / 1000.0 for v in raw + (ext if len(raw) == 10 else []))
+
+
+# A pack-only reading explained by one series group fewer at the per-group voltage of
+# PACK_REFERENCE_S before (within this fraction of it) is a shorted group: a load change moves a
+# group by a few per cent, a lost group of four moves the even split by a quarter.
+PACK_REFERENCE_S = 5.0
+PACK_MATCH_FRAC = 0.06
+PACK_MATCH_SAMPLES = 3
+
+
+class PackSplit:
+    """Per-group voltages from an autopilot that reports only the pack (PX4 without per-cell
+    sensing, ArduPilot): an even split over the live groups, so the filter keeps its shape.
+
+    A series cell loss drops such a pack by one group's voltage at once. When
+    ``PACK_MATCH_SAMPLES`` readings in a row are each explained by one live group fewer at the
+    per-group voltage ``PACK_REFERENCE_S`` earlier, the last live group is reported at 0 V from
+    then on (which group shorted cannot be told from the pack; the agent's series test needs a
+    group reading zero, and the estimate only needs how many are left).
+    """
+
+    def __init__(self, series_cells: int) -> None:
+        self.live = series_cells
+        self._series = series_cells
+        self._history: deque[tuple[float, float]] = deque()  # (time_s, volts per live group)
+        self._matches = 0
+
+    def split(self, pack_v: float, time_s: float) -> tuple[float, ...]:
+        reference = self._reference_v(time_s)
+        fewer = self.live - 1
+        if reference is not None and fewer >= 1 and \
+                abs(pack_v / fewer - reference) <= PACK_MATCH_FRAC * reference:
+            self._matches += 1
+            if self._matches >= PACK_MATCH_SAMPLES:
+                self.live, self._matches = fewer, 0
+                self._history.clear()
+        else:
+            self._matches = 0
+        per_group = pack_v / self.live
+        self._history.append((time_s, per_group))
+        return (per_group,) * self.live + (0.0,) * (self._series - self.live)
+
+    def _reference_v(self, time_s: float) -> float | None:
+        """The newest per-group voltage at least PACK_REFERENCE_S old (older ones dropped)."""
+        if self._history and self._history[0][0] > time_s:
+            self._history.clear()  # the clock went back (a reboot)
+        while len(self._history) > 1 and time_s - self._history[1][0] >= PACK_REFERENCE_S:
+            self._history.popleft()
+        if self._history and time_s - self._history[0][0] >= PACK_REFERENCE_S:
+            return self._history[0][1]
+        return None
 
 
 class TelemetryAssembler:
@@ -91,6 +142,7 @@ class TelemetryAssembler:
     def __init__(self, *, system_id: int, series_cells: int) -> None:
         self.system_id = system_id
         self._series = series_cells
+        self._pack = PackSplit(series_cells)
         self.autopilot: Autopilot | None = None
         self.home: Home | None = None
         self.mode = Mode.MANUAL
@@ -160,13 +212,16 @@ class TelemetryAssembler:
         if self.time_s <= self._last_sample_s:
             return None  # a repeat at the same vehicle instant says nothing new
         current = msg.current_battery / 100.0 if msg.current_battery >= 0 else self._sys_current_a
-        cells = cell_voltages_v(msg, self._series)
-        if not math.isfinite(current) or not cells:
+        cells = cell_voltages_v(msg)
+        if not cells:
             return None
+        if len(cells) == 1 and self._series > 1:
+            cells = self._pack.split(cells[0], self.time_s)
         consumed = msg.current_consumed / 1000.0 if msg.current_consumed >= 0 else math.nan
         self._last_sample_s = self.time_s
         return TelemetrySample(
             time_s=self.time_s, voltage_v=sum(cells), cell_voltages_v=cells, current_a=current,
+            current_sensed=math.isfinite(current),
             consumed_ah=consumed, position_enu_m=self.home.to_enu(*self._lat_lon_up),
             velocity_enu_m_s=self._velocity_enu, airspeed_m_s=self._airspeed,
             mode=str(self.mode), mission_seq=self.mission_seq,
