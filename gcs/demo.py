@@ -23,8 +23,8 @@ from missions.cli_common import add_json_option, json_on_stdout, write_json
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="fly the default scenario without and with replanning",
                        description="Fly a scenario twice at once on loopback, without and with "
-                                   "replanning; with --sitl, beside ArduPilot SITL instead; or, "
-                                   "with --one-shot, replan it once in process.")
+                                   "replanning; with --sitl, beside ArduPilot or PX4 SITL instead; "
+                                   "or, with --one-shot, replan it once in process.")
     p.add_argument("--scenario", default="default", help="shipped scenario name or YAML file")
     p.add_argument("--speedup", type=float, default=25.0, metavar="X",
                    help="simulator clock / wall clock (default 25)")
@@ -37,10 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", type=Path, default=None, metavar="FILE",
                    help="the figure's path (default under --out)")
     p.add_argument("--one-shot", action="store_true", help="plan once in process, no flight")
-    p.add_argument("--sitl", choices=("ardupilot",), default=None,
+    p.add_argument("--sitl", choices=("ardupilot", "px4"), default=None,
                    help="fly beside a real autopilot in SITL instead of the loopback simulator")
     p.add_argument("--sitl-binary", type=Path, default=None, metavar="PATH",
-                   help="the SITL binary (default $ARDUPILOT_SITL)")
+                   help="the SITL binary (default $ARDUPILOT_SITL or $PX4_SITL)")
     p.set_defaults(handler=run)
 
 

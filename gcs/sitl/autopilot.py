@@ -1,4 +1,6 @@
-"""The user's ArduCopter SITL, started for one flight at the scenario's base.
+"""The user's SITL build, started for one flight at the scenario's base: what every autopilot
+shares (``Sitl``, finding the binary, the scenario with the SITL vehicle's performance model,
+stopping it), and ArduCopter's launcher (PX4's is ``gcs.sitl.px4``).
 
 ArduCopter's default SITL frame has an unlimited battery, so the vehicle is described to it in a
 frame file (``--model +:frame.json``): the scenario vehicle's mass, a reference draw, and the
@@ -27,12 +29,18 @@ from missions.performance import wind_speed_from_force
 from missions.scenario import Scenario
 
 ARDUPILOT_ENV = "ARDUPILOT_SITL"
+PX4_ENV = "PX4_SITL"
+BINARY_ENV = {"ardupilot": ARDUPILOT_ENV, "px4": PX4_ENV}
+BINARY_HINT = {"ardupilot": "build/sitl/bin/arducopter of your ardupilot build",
+               "px4": "build/px4_sitl_default/bin/px4 of your PX4-Autopilot build"}
 GCS_URL = "tcp:127.0.0.1:5760"
 COMPANION_URL = "tcp:127.0.0.1:5762"
 SPARE_URL = "tcp:127.0.0.1:5763"
 FULL_CELL_V = 4.2
 NOMINAL_CELL_V = 3.8
 CELL_R0_OHM = 0.07  # the agent's cell model's series resistance, rounded
+COPTER_AUTO, COPTER_BRAKE = 3, 17  # Copter's mode numbers: the mission, and the agent's hold
+FAULT_CELL_V = 3.70  # the resting voltage per cell the injected fault leaves the pack at
 
 
 # ArduCopter SITL's multicopter, flying this frame, measured from its own dataflash log (BAT
@@ -52,16 +60,21 @@ ARDUCOPTER_SITL_MODEL = {
 }
 
 
-def sitl_scenario(scenario: Scenario, path: Path) -> Path:
-    """The scenario with the vehicle model of ArduCopter SITL, written to ``path`` for the tools
-    (planner and agent then model the vehicle that actually flies)."""
+def sitl_scenario(scenario: Scenario, path: Path, *, vehicle_name: str = "arducopter",
+                  calm: bool = False) -> Path:
+    """The scenario with the flat performance model of the SITL vehicles (ArduCopter's measured
+    one; PX4's simulated battery drains in proportion to time, which a flat model describes),
+    written to ``path`` for the tools: planner and agent then model the vehicle that actually
+    flies. ``calm``: without wind, for a simulator that has none (PX4's SIH)."""
     source = Path(scenario.source)
     doc = yaml.safe_load(source.read_text(encoding="utf-8"))
     doc["environment"] = str((source.parent / doc["environment"]).resolve())
-    doc["name"] = f"{scenario.name}-arducopter-sitl"
+    doc["name"] = f"{scenario.name}-{vehicle_name}-sitl"
     vehicle = doc.setdefault("vehicle", {})
     for key in ("planner", "truth"):
         vehicle[key] = {**vehicle.get(key, {}), **ARDUCOPTER_SITL_MODEL}
+    if calm:
+        doc["wind"] = {**doc.get("wind", {}), "force_n": 0.0}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
     return path
@@ -72,24 +85,42 @@ class SitlError(Exception):
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class ParamSet:
+    """One autopilot parameter to set over MAVLink (PARAM_SET), as a float or an int32."""
+
+    name: str
+    value: float
+    integer: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Sitl:
+    """A running SITL: where each tool connects, its flight modes and the scenario's fault."""
+
+    autopilot: str  # ardupilot | px4
     gcs_url: str
     companion_url: str
-    spare_url: str
+    spare_url: str  # for ``gcs start`` and the flight's watcher, while ``gcs serve`` holds gcs_url
     workdir: Path
     log: Path
+    mission_modes: frozenset[int]  # HEARTBEAT.custom_mode values of flying the mission
+    hold_modes: frozenset[int]  # ... and of the agent's hold
+    fault: tuple[ParamSet, ...]  # set when the scenario's fault comes (its onset after take-off)
 
 
-def find_binary(flag: Path | None, *, env: dict[str, str] | None = None) -> Path:
-    """``--sitl-binary`` or ``$ARDUPILOT_SITL``: an executable file, or SitlError naming both."""
+def find_binary(flag: Path | None, *, autopilot: str = "ardupilot",
+                env: dict[str, str] | None = None) -> Path:
+    """``--sitl-binary`` or the autopilot's variable (``$ARDUPILOT_SITL``, ``$PX4_SITL``): an
+    executable file, or SitlError naming both."""
+    variable = BINARY_ENV[autopilot]
     value = str(flag) if flag is not None else (env if env is not None else os.environ).get(
-        ARDUPILOT_ENV, "")
+        variable, "")
     if not value:
-        raise SitlError(f"no ArduCopter SITL binary: give --sitl-binary PATH or set "
-                        f"{ARDUPILOT_ENV} (build/sitl/bin/arducopter of your ardupilot build)")
+        raise SitlError(f"no {autopilot} SITL binary: give --sitl-binary PATH or set "
+                        f"{variable} ({BINARY_HINT[autopilot]})")
     path = Path(value)
     if not path.is_file() or not os.access(path, os.X_OK):
-        raise SitlError(f"{value}: not an executable file (--sitl-binary / {ARDUPILOT_ENV})")
+        raise SitlError(f"{value}: not an executable file (--sitl-binary / {variable})")
     return path
 
 
@@ -149,7 +180,7 @@ def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float
     (workdir / "vehicle.parm").write_text(vehicle_params(scenario))
     lat, lon, alt = base_lla(scenario)
     log = workdir / "arducopter.log"
-    if _port_taken(5760):
+    if port_taken(5760):
         raise SitlError("TCP port 5760 is in use: another SITL or client holds it")
     with log.open("wb") as out:
         # The frame file is named relative to the working folder: ArduPilot's model string
@@ -161,9 +192,16 @@ def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float
             cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             start_new_session=True)
     try:
-        _wait_for_text(log, "Waiting for connection", proc, timeout_s=ready_timeout_s)
-        yield Sitl(gcs_url=GCS_URL, companion_url=COMPANION_URL, spare_url=SPARE_URL,
-                   workdir=workdir, log=log)
+        wait_for_text(log, "Waiting for connection", proc, timeout_s=ready_timeout_s)
+        # ArduPilot keeps the pack's cell count, so a cell loss is injected as the energy it
+        # costs: SIM_BATT_VOLTAGE set to a resting voltage re-bases the simulated pack's state
+        # of charge on it (ArduPilot's SITL battery re-reads it when the parameter changes).
+        fault = (ParamSet(name="SIM_BATT_VOLTAGE",
+                          value=FAULT_CELL_V * scenario.vehicle.battery.series_cells),)
+        yield Sitl(autopilot="ardupilot", gcs_url=GCS_URL, companion_url=COMPANION_URL,
+                   spare_url=SPARE_URL, workdir=workdir, log=log,
+                   mission_modes=frozenset({COPTER_AUTO}), hold_modes=frozenset({COPTER_BRAKE}),
+                   fault=fault if scenario.fault is not None else ())
     finally:
         stop_group(proc)
 
@@ -179,19 +217,19 @@ def stop_group(proc: subprocess.Popen[bytes]) -> None:
         proc.wait(timeout=10)
 
 
-def _port_taken(port: int) -> bool:
+def port_taken(port: int) -> bool:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         return s.connect_ex(("127.0.0.1", port)) == 0
 
 
-def _wait_for_text(log: Path, text: str, proc: subprocess.Popen[bytes], *,
-                   timeout_s: float) -> None:
+def wait_for_text(log: Path, text: str, proc: subprocess.Popen[bytes], *,
+                  timeout_s: float) -> None:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if proc.poll() is not None:
-            raise SitlError(f"ArduCopter SITL exited ({proc.returncode}): "
+            raise SitlError(f"the SITL exited ({proc.returncode}): "
                             f"{log.read_text(errors='replace')[-600:]}")
         if text in log.read_text(errors="replace"):
             return
         time.sleep(0.2)
-    raise SitlError(f"ArduCopter SITL printed no {text!r} within {timeout_s:g} s (log {log})")
+    raise SitlError(f"the SITL printed no {text!r} within {timeout_s:g} s (log {log})")

@@ -1,4 +1,5 @@
-"""`gcs demo --sitl ardupilot`: the demo's two flights beside ArduCopter SITL, one after the other.
+"""`gcs demo --sitl ardupilot|px4`: the demo's two flights beside a SITL autopilot, one after the
+other (ArduCopter SITL, or PX4 SITL with its simulator SIH).
 
 Each flight gets a fresh SITL (its own scratch folder under ``OUT/sitl-*``) so both start from a
 full pack at the base. The JSON has the loopback demo's shape: ``runs[]`` with replanning,
@@ -16,29 +17,34 @@ from pathlib import Path
 from gcs.demo_run import DemoError, processes
 from gcs.sitl.autopilot import SitlError, ardupilot, find_binary, sitl_scenario
 from gcs.sitl.flight import fly
+from gcs.sitl.px4 import px4
 from missions.scenario import Scenario
 
 WALL_PER_VEHICLE_S = 2400.0  # vehicle seconds a flight may take, at most
+LAUNCHERS = {"ardupilot": ("arducopter", ardupilot), "px4": ("px4-sih", px4)}
 
 
 def run_sitl_demo(scenario: Scenario, *, autopilot: str, binary: Path | None, speedup: float,
                   out: Path, console: object) -> dict[str, object]:
     """Both flights; raises SitlError (set-up) or DemoError (a flight went wrong)."""
-    if autopilot != "ardupilot":
-        raise SitlError(f"--sitl {autopilot}: only ardupilot flies the replanning loop here")
-    path = find_binary(binary)
+    if autopilot not in LAUNCHERS:
+        raise SitlError(f"--sitl {autopilot}: one of {', '.join(LAUNCHERS)}")
+    path = find_binary(binary, autopilot=autopilot)
     from missions.loader import load_scenario
 
-    scenario = load_scenario(str(sitl_scenario(scenario, out / "scenario-arducopter-sitl.yaml")))
+    vehicle, launch = LAUNCHERS[autopilot]
+    scenario = load_scenario(str(sitl_scenario(
+        scenario, out / f"scenario-{vehicle}-sitl.yaml", vehicle_name=vehicle,
+        calm=autopilot == "px4")))  # SIH simulates no wind
     runs, t0 = [], time.monotonic()
     for replanning in (False, True):
         name = "with" if replanning else "without"
         workdir = out / f"sitl-{name}"
         logs = workdir / "logs"
         logs.mkdir(parents=True, exist_ok=True)
-        console.print(f"ArduCopter SITL, {name} replanning (speed-up {speedup:g}x, "  # type: ignore[attr-defined]
+        console.print(f"{autopilot} SITL, {name} replanning (speed-up {speedup:g}x, "  # type: ignore[attr-defined]
                       f"logs in {logs})")
-        with ardupilot(path, workdir, scenario, speedup=speedup) as sitl, processes(logs) as group:
+        with launch(path, workdir, scenario, speedup=speedup) as sitl, processes(logs) as group:
             runs.append(fly(sitl, scenario, group, replanning=replanning, speedup=speedup,
                             wall_limit_s=WALL_PER_VEHICLE_S / speedup + 120.0))
     return {"scenario": scenario.name, "autopilot": autopilot, "binary": str(path),

@@ -1,15 +1,12 @@
-"""One flight of a scenario's mission beside ArduCopter SITL, with or without replanning.
+"""One flight of a scenario's mission beside a SITL autopilot, with or without replanning.
 
 The real tools do the work, each its own process: ``gcs upload`` puts the original mission on
 the vehicle, ``onboard run`` watches it over the companion port, ``gcs start`` arms and starts
 it, and with replanning ``gcs serve`` listens on the vehicle's GCS port and for the agent on its
 own UDP link (stock firmware does not forward our dialect). A watcher on the spare port injects
-the scenario's fault when its onset comes (vehicle seconds after take-off) and records what the
-autopilot reports: modes, waypoints reached, where it landed and disarmed.
-
-ArduCopter's simulated pack keeps its cell count, so a cell loss is injected as the energy drop
-it causes: ``SIM_BATT_VOLTAGE`` set to a resting voltage re-bases the pack's state of charge on
-that voltage (ArduPilot's SITL battery re-reads it when the parameter changes).
+the scenario's fault when its onset comes (vehicle seconds after take-off), as the parameters
+the autopilot's launcher chose (``Sitl.fault``), and records what the autopilot reports: modes,
+waypoints reached, where it landed and disarmed.
 """
 
 from __future__ import annotations
@@ -48,7 +45,7 @@ def fly(sitl: Sitl, scenario: Scenario, group: ProcessGroup, *, replanning: bool
         wait_for_line(serve, r"event=serving", timeout_s=120)
     agent = group.start("agent", agent_argv)
     wait_for_line(agent, r"event=agent_ready", timeout_s=60)
-    # ... and AUTO until its EKF has an absolute position (about 25 s after boot).
+    # ... and both refuse AUTO until their estimator has an absolute position.
     _until_it_works(group, [_bin("gcs"), "start", "--connect", sitl.spare_url, "--vehicle",
                             "1"], name="start", within_s=120)
     seen = watch(sitl, scenario, state, wall_limit_s=wall_limit_s)

@@ -1,8 +1,9 @@
-"""The flight's own MAVLink client on ArduCopter SITL's spare port: it watches what the
+"""The flight's own MAVLink client on the SITL's spare port: it sets parameters, watches what the
 autopilot reports and injects the scenario's fault through the autopilot's parameters."""
 
 from __future__ import annotations
 
+import struct
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -10,12 +11,13 @@ from typing import Any
 
 from gcs.demo_run import DemoError
 from gcs.services.store import MissionStore
-from gcs.sitl.autopilot import Sitl
+from gcs.sitl.autopilot import ParamSet, Sitl
 from missions.scenario import Scenario
 
-COPTER_AUTO, COPTER_BRAKE = 3, 17
-FAULT_CELL_V = 3.70  # the resting voltage per cell the injected fault leaves the pack at
 MAV_SEVERITY = ("EMERGENCY", "ALERT", "CRITICAL", "ERROR", "WARNING", "NOTICE", "INFO", "DEBUG")
+MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32 = 6, 9
+WATCH_SOURCE = (255, 158)  # sysid/compid of the watcher: not the GCS tools' 255/195
+GLOBAL_POSITION_INT_ID, SET_MESSAGE_INTERVAL = 33, 511
 
 
 @dataclass(slots=True, kw_only=True)
@@ -39,15 +41,55 @@ class Watch:
         return (self.last_boot_ms - self.boot_ms_at_arm) / 1000.0
 
 
+def param_wire_value(param: ParamSet) -> float:
+    """PARAM_SET's float field: an int32 parameter travels as its bytes (MAVLink's byte-wise
+    encoding, which PX4 uses)."""
+    if param.integer:
+        return float(struct.unpack("<f", struct.pack("<i", round(param.value)))[0])
+    return float(param.value)
+
+
+def set_params(url: str, params: tuple[ParamSet, ...], *, timeout_s: float = 30.0) -> None:
+    """Set each parameter and wait for the autopilot to echo it (DemoError otherwise)."""
+    from pymavlink import mavutil
+
+    conn = mavutil.mavlink_connection(url, source_system=WATCH_SOURCE[0],
+                                      source_component=WATCH_SOURCE[1])
+    try:
+        if conn.wait_heartbeat(timeout=timeout_s) is None:
+            raise DemoError(f"no heartbeat on {url}")
+        for param in params:
+            _set_one(conn, param, timeout_s=timeout_s)
+    finally:
+        conn.close()
+
+
+def _set_one(conn: Any, param: ParamSet, *, timeout_s: float) -> None:
+    wire = param_wire_value(param)
+    kind = MAV_PARAM_TYPE_INT32 if param.integer else MAV_PARAM_TYPE_REAL32
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        conn.mav.param_set_send(1, 1, param.name.encode(), wire, kind)
+        echo = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=1.0)
+        if echo is not None and echo.param_id == param.name and \
+                abs(echo.param_value - wire) <= 1e-6 * max(abs(wire), 1.0):
+            return
+    raise DemoError(f"the autopilot did not take {param.name} = {param.value:g}")
+
+
 def watch(sitl: Sitl, scenario: Scenario, state: Path, *, wall_limit_s: float) -> Watch:
     """Until the vehicle disarms after a flight (DemoError after ``wall_limit_s``)."""
     from pymavlink import mavutil
 
-    conn = mavutil.mavlink_connection(sitl.spare_url, source_system=255, source_component=158)
+    conn = mavutil.mavlink_connection(sitl.spare_url, source_system=WATCH_SOURCE[0],
+                                      source_component=WATCH_SOURCE[1])
     try:
         if conn.wait_heartbeat(timeout=30) is None:
             raise DemoError(f"no heartbeat on {sitl.spare_url}")
+        # ArduPilot streams on request; PX4 takes a message interval (2 Hz of position).
         conn.mav.request_data_stream_send(1, 1, mavutil.mavlink.MAV_DATA_STREAM_ALL, 4, 1)
+        conn.mav.command_long_send(1, 1, SET_MESSAGE_INTERVAL, 0, GLOBAL_POSITION_INT_ID,
+                                   500_000, 0, 0, 0, 0, 0)
         seen, store, was_held = Watch(), MissionStore(state), False
         fault = scenario.fault
         deadline = time.monotonic() + wall_limit_s
@@ -55,12 +97,13 @@ def watch(sitl: Sitl, scenario: Scenario, state: Path, *, wall_limit_s: float) -
             msg = conn.recv_match(blocking=True, timeout=1.0)
             if msg is None:
                 continue
-            was_held = _observe(seen, msg, store, was_held)
-            if (fault is not None and seen.fault_injected_at is None
+            was_held = _observe(seen, msg, store, was_held, sitl)
+            if (fault is not None and sitl.fault and seen.fault_injected_at is None
                     and seen.boot_ms_at_arm is not None and seen.flight_s >= fault.onset_s):
-                volts = FAULT_CELL_V * scenario.vehicle.battery.series_cells
-                conn.mav.param_set_send(1, 1, b"SIM_BATT_VOLTAGE", volts,
-                                        mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+                for param in sitl.fault:
+                    conn.mav.param_set_send(
+                        1, 1, param.name.encode(), param_wire_value(param),
+                        MAV_PARAM_TYPE_INT32 if param.integer else MAV_PARAM_TYPE_REAL32)
                 seen.fault_injected_at = time.time()
         if not seen.disarmed:
             raise DemoError(f"the vehicle was still flying after {wall_limit_s:.0f} s wall")
@@ -69,7 +112,7 @@ def watch(sitl: Sitl, scenario: Scenario, state: Path, *, wall_limit_s: float) -
         conn.close()
 
 
-def _observe(watch: Watch, msg: Any, store: MissionStore, was_held: bool) -> bool:
+def _observe(watch: Watch, msg: Any, store: MissionStore, was_held: bool, sitl: Sitl) -> bool:
     kind = msg.get_type()
     if hasattr(msg, "time_boot_ms") and msg.get_srcComponent() == 1:
         watch.last_boot_ms = max(watch.last_boot_ms, int(msg.time_boot_ms))
@@ -79,9 +122,10 @@ def _observe(watch: Watch, msg: Any, store: MissionStore, was_held: bool) -> boo
             watch.armed_at, watch.boot_ms_at_arm = time.time(), watch.last_boot_ms
         if not armed and watch.armed_at is not None and watch.flight_s > 5.0:
             watch.disarmed = True
-        if msg.custom_mode == COPTER_AUTO and was_held:
+        flying_mission = msg.custom_mode in sitl.mission_modes
+        if flying_mission and was_held:
             watch.resumed_at.append(time.time())
-        return msg.custom_mode == COPTER_BRAKE or (was_held and msg.custom_mode != COPTER_AUTO)
+        return msg.custom_mode in sitl.hold_modes or (was_held and not flying_mission)
     if kind == "MISSION_ITEM_REACHED":
         record = store.get(1)
         if record is not None and 0 <= msg.seq < record.item_count:

@@ -1,0 +1,136 @@
+"""The user's PX4 SITL with its built-in simulator SIH, headless, started for one flight at the
+scenario's base.
+
+PX4's GCS MAVLink instance sends to UDP 14550, its onboard one to 14540 (the agent's), and its
+payload one to 14030: the spare port ``gcs start`` and the flight's watcher use while ``gcs
+serve`` holds 14550. SIH takes the start position from ``PX4_HOME_LAT/LON`` (1e-7 degrees) and
+its altitude from the parameter ``SIH_LOC_H0``, set before the estimator has a position.
+
+PX4's battery simulator measures no current and drains the pack in proportion to the time armed:
+the voltage runs linearly from ``BAT1_V_CHARGED`` to ``BAT1_V_EMPTY`` per cell over
+``SIM_BAT_DRAIN`` seconds. The parameters below make that line the one the agent's cell model
+gives the scenario's pack at the flat SITL model's hover power (``PX4_SIH_BATTERY``), so the
+pack PX4 flies and the one the agent models drain alike. The agent, told no current, takes it
+from the performance model (``battery.current_fallback``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import subprocess
+from collections.abc import Iterator
+from pathlib import Path
+
+from gcs.sitl.autopilot import (
+    ParamSet, Sitl, SitlError, base_lla, stop_group, wait_for_text,
+)
+from gcs.sitl.link import set_params
+from missions.scenario import Scenario
+
+GCS_URL = "udpin:127.0.0.1:14550"
+COMPANION_URL = "udpin:127.0.0.1:14540"
+SPARE_URL = "udpin:127.0.0.1:14030"
+LOCK_FILE = Path("/tmp/px4-sock-0")  # PX4 instance 0's client socket, left by a killed one
+
+# PX4's custom_mode: main mode << 16 | sub mode << 24; AUTO is main 4.
+PX4_AUTO_MISSION = 4 << 16 | 4 << 24
+PX4_AUTO_LOITER = 4 << 16 | 3 << 24
+
+# The line PX4's simulated pack follows, fitted (least squares over the first 80 % of the
+# discharge) to the agent's cell model discharging the default scenario's 4S4P pack of 2.2 Ah
+# cells at 188 W, the flat model's hover draw: 3.76 V per cell loaded when full, 3.11 V at the
+# end of the line, 2250 s from full to empty (tests/gcs/sitl/test_px4.py re-derives them).
+PX4_SIH_BATTERY = {"v_charged": 3.76, "v_empty": 3.11, "drain_s": 2250.0}
+
+
+def vehicle_params(scenario: Scenario) -> tuple[ParamSet, ...]:
+    """The scenario's vehicle on PX4: its pack, its cruise speed, its start altitude."""
+    pack = scenario.vehicle.battery
+    params = scenario.vehicle.planner_params
+    _, _, alt = base_lla(scenario)
+    b = PX4_SIH_BATTERY
+    return (
+        ParamSet(name="SIH_LOC_H0", value=round(alt, 2)),
+        ParamSet(name="BAT1_N_CELLS", value=pack.series_cells, integer=True),
+        ParamSet(name="BAT1_CAPACITY", value=round(pack.cell_capacity_ah * pack.parallel_cells
+                                                   * 1000.0)),
+        ParamSet(name="BAT1_V_CHARGED", value=b["v_charged"]),
+        ParamSet(name="BAT1_V_EMPTY", value=b["v_empty"]),
+        ParamSet(name="SIM_BAT_DRAIN", value=b["drain_s"]),
+        ParamSet(name="SIM_BAT_MIN_PCT", value=0.0),  # PX4's default stops the drain at 50 %
+        ParamSet(name="MPC_XY_CRUISE", value=params.cruise_speed_m_s),
+        # The model's acceleration, and ramps as short as its (it has no jerk limit): PX4's
+        # default 4 m/s3 ramps so gently that the first seconds of each leg look like steady
+        # flight below the cruise speed.
+        ParamSet(name="MPC_ACC_HOR", value=2.5),
+        ParamSet(name="MPC_JERK_AUTO", value=20.0),
+        # SIH's default drag (1 N per m/s on its 1 kg frame) holds the vehicle a metre per
+        # second or more below the cruise speed for ten seconds of each leg, while the velocity
+        # loop's integrator catches up; what flying costs is in the performance model anyway.
+        ParamSet(name="SIH_KDV", value=0.2),
+    )
+
+
+def fault_params(scenario: Scenario) -> tuple[ParamSet, ...]:
+    """A series cell loss as PX4's battery simulator can have one: a cell fewer in the pack
+    (its voltage is the cell count times the cell voltage), whose remaining cells now carry the
+    whole draw, so the pack drains faster by the same ratio."""
+    fault = scenario.fault
+    if fault is None:
+        return ()
+    if fault.type.value != "cell_loss" or fault.arrangement != "series":
+        raise SitlError(f"PX4 SITL: only a series cell loss is injected, not {fault.type.value} "
+                        f"({fault.arrangement})")
+    cells = scenario.vehicle.battery.series_cells
+    left = cells - round(fault.magnitude)
+    if left < 1:
+        raise SitlError(f"PX4 SITL: a {cells}S pack cannot lose {fault.magnitude:g} cells")
+    return (ParamSet(name="BAT1_N_CELLS", value=left, integer=True),
+            ParamSet(name="SIM_BAT_DRAIN", value=PX4_SIH_BATTERY["drain_s"] * left / cells))
+
+
+@contextlib.contextmanager
+def px4(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
+        ready_timeout_s: float = 120.0) -> Iterator[Sitl]:
+    """PX4 SITL (SIH) in its own process group with the scenario's vehicle; stopped on exit."""
+    etc = binary.parents[1] / "etc"
+    if not etc.is_dir():
+        raise SitlError(f"{binary}: no etc folder at {etc} (a PX4 build folder has bin and etc)")
+    for port in (14550, 14540, 14030):
+        if _udp_port_taken(port):
+            raise SitlError(f"UDP port {port} is in use: another PX4 SITL or client holds it")
+    workdir.mkdir(parents=True, exist_ok=True)
+    lat, lon, _ = base_lla(scenario)
+    env = {**os.environ, "PX4_SYS_AUTOSTART": "10040", "PX4_SIMULATOR": "sihsim",
+           "PX4_SIM_MODEL": "sihsim_quadx", "PX4_HOME_LAT": str(round(lat * 1e7)),
+           "PX4_HOME_LON": str(round(lon * 1e7)), "PX4_SIM_SPEED_FACTOR": f"{speedup:g}"}
+    log = workdir / "px4.log"
+    with contextlib.suppress(FileNotFoundError):
+        LOCK_FILE.unlink()
+    with log.open("wb") as out:
+        proc = subprocess.Popen([str(binary), "-d", "-w", str(workdir), str(etc)], cwd=workdir,
+                                env=env, stdout=out, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        wait_for_text(log, "Startup script returned", proc, timeout_s=ready_timeout_s)
+        set_params(SPARE_URL, vehicle_params(scenario))
+        yield Sitl(autopilot="px4", gcs_url=GCS_URL, companion_url=COMPANION_URL,
+                   spare_url=SPARE_URL, workdir=workdir, log=log,
+                   mission_modes=frozenset({PX4_AUTO_MISSION}),
+                   hold_modes=frozenset({PX4_AUTO_LOITER}), fault=fault_params(scenario))
+    finally:
+        stop_group(proc)
+        with contextlib.suppress(FileNotFoundError):
+            LOCK_FILE.unlink()
+
+
+def _udp_port_taken(port: int) -> bool:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return True
+    return False
