@@ -106,6 +106,7 @@ class Sitl:
     mission_modes: frozenset[int]  # HEARTBEAT.custom_mode values of flying the mission
     hold_modes: frozenset[int]  # ... and of the agent's hold
     fault: tuple[ParamSet, ...]  # set when the scenario's fault comes (its onset after take-off)
+    agent_settings: str = ""  # YAML for ``onboard run --config`` (empty: none)
 
 
 def find_binary(flag: Path | None, *, autopilot: str = "ardupilot",

@@ -36,6 +36,10 @@ def fly(sitl: Sitl, scenario: Scenario, group: ProcessGroup, *, replanning: bool
                             str(state), "--wait", "60"], name="upload", within_s=120)
     agent_argv = [_bin("onboard"), "run", "--connect", sitl.companion_url, "--scenario",
                   str(scenario.source), "--plain"]
+    if sitl.agent_settings:
+        settings = sitl.workdir / "agent.yaml"
+        settings.write_text(sitl.agent_settings, encoding="utf-8")
+        agent_argv += ["--config", str(settings)]
     if replanning:
         (port,) = free_udp_ports(1)
         agent_argv += ["--gcs", f"udpout:127.0.0.1:{port}"]

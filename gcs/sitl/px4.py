@@ -11,7 +11,8 @@ the voltage runs linearly from ``BAT1_V_CHARGED`` to ``BAT1_V_EMPTY`` per cell o
 ``SIM_BAT_DRAIN`` seconds. The parameters below make that line the one the agent's cell model
 gives the scenario's pack at the flat SITL model's hover power (``PX4_SIH_BATTERY``), so the
 pack PX4 flies and the one the agent models drain alike. The agent, told no current, takes it
-from the performance model (``battery.current_fallback``).
+from the performance model (``battery.current_fallback``), and is told the line's error as the
+voltage noise (``agent_settings``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from gcs.sitl.autopilot import (
     ParamSet, Sitl, SitlError, base_lla, stop_group, wait_for_text,
 )
 from gcs.sitl.link import set_params
+from missions.performance import level_power_w
 from missions.scenario import Scenario
 
 GCS_URL = "udpin:127.0.0.1:14550"
@@ -42,6 +44,20 @@ PX4_AUTO_LOITER = 4 << 16 | 3 << 24
 # cells at 188 W, the flat model's hover draw: 3.76 V per cell loaded when full, 3.11 V at the
 # end of the line, 2250 s from full to empty (tests/gcs/sitl/test_px4.py re-derives them).
 PX4_SIH_BATTERY = {"v_charged": 3.76, "v_empty": 3.11, "drain_s": 2250.0}
+CELL_RESISTANCE_OHM = 0.0697 + 0.0534  # the agent's cell model: r0 + r1, a new cell's
+# The line departs from the cell model's curve by up to 47 mV: the agent is told a cell-voltage
+# noise of 50 mV (10 mV by default), so its filter leans on the charge drawn, which PX4's
+# simulator drains as the flat model's power does, rather than on the voltage.
+VOLTAGE_NOISE_V = 0.05
+# The agent waits this long for a plan (vehicle seconds) at 1x. PX4 runs SIH sped up while the
+# GCS plans and uploads in wall time, so the agent is given the same wall time at any speed-up.
+PLAN_TIMEOUT_S = 30.0
+
+
+def agent_settings(speedup: float) -> str:
+    """``onboard run --config`` for PX4 SIH: the voltage noise above, and the plan wait."""
+    return (f"battery:\n  voltage_noise_v: {VOLTAGE_NOISE_V}\n"
+            f"policy:\n  plan_timeout_s: {PLAN_TIMEOUT_S * max(speedup, 1.0):g}\n")
 
 
 def vehicle_params(scenario: Scenario) -> tuple[ParamSet, ...]:
@@ -74,8 +90,10 @@ def vehicle_params(scenario: Scenario) -> tuple[ParamSet, ...]:
 
 def fault_params(scenario: Scenario) -> tuple[ParamSet, ...]:
     """A series cell loss as PX4's battery simulator can have one: a cell fewer in the pack
-    (its voltage is the cell count times the cell voltage), whose remaining cells now carry the
-    whole draw, so the pack drains faster by the same ratio."""
+    (its voltage is the cell count times the cell voltage). The remaining cells carry the whole
+    draw, so the pack drains faster by the same ratio, and at the higher current each cell sags
+    further: the line is lowered by that extra drop (the agent's cell resistance times the
+    current's rise at the line's middle voltage and the hover draw)."""
     fault = scenario.fault
     if fault is None:
         return ()
@@ -86,8 +104,22 @@ def fault_params(scenario: Scenario) -> tuple[ParamSet, ...]:
     left = cells - round(fault.magnitude)
     if left < 1:
         raise SitlError(f"PX4 SITL: a {cells}S pack cannot lose {fault.magnitude:g} cells")
+    b = PX4_SIH_BATTERY
+    sag_v = fault_sag_v(scenario, cells_left=left)
     return (ParamSet(name="BAT1_N_CELLS", value=left, integer=True),
-            ParamSet(name="SIM_BAT_DRAIN", value=PX4_SIH_BATTERY["drain_s"] * left / cells))
+            ParamSet(name="SIM_BAT_DRAIN", value=b["drain_s"] * left / cells),
+            ParamSet(name="BAT1_V_CHARGED", value=round(b["v_charged"] - sag_v, 3)),
+            ParamSet(name="BAT1_V_EMPTY", value=round(b["v_empty"] - sag_v, 3)))
+
+
+def fault_sag_v(scenario: Scenario, *, cells_left: int) -> float:
+    """How much further each cell sags once ``cells_left`` series cells carry the hover draw."""
+    pack = scenario.vehicle.battery
+    b = PX4_SIH_BATTERY
+    middle_v = (b["v_charged"] + b["v_empty"]) / 2.0
+    power_w = float(level_power_w(0.0, scenario.vehicle.planner_params))
+    rise_a = power_w / middle_v * (1.0 / cells_left - 1.0 / pack.series_cells)
+    return rise_a * CELL_RESISTANCE_OHM / pack.parallel_cells
 
 
 @contextlib.contextmanager
@@ -118,7 +150,8 @@ def px4(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
         yield Sitl(autopilot="px4", gcs_url=GCS_URL, companion_url=COMPANION_URL,
                    spare_url=SPARE_URL, workdir=workdir, log=log,
                    mission_modes=frozenset({PX4_AUTO_MISSION}),
-                   hold_modes=frozenset({PX4_AUTO_LOITER}), fault=fault_params(scenario))
+                   hold_modes=frozenset({PX4_AUTO_LOITER}), fault=fault_params(scenario),
+                   agent_settings=agent_settings(speedup))
     finally:
         stop_group(proc)
         with contextlib.suppress(FileNotFoundError):

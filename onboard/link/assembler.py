@@ -85,23 +85,31 @@ def cell_voltages_v(msg: Any) -> tuple[float, ...]:
     return tuple(v / 1000.0 for v in raw + (ext if len(raw) == 10 else []))
 
 
-# A pack-only reading explained by one series group fewer at the per-group voltage of
-# PACK_REFERENCE_S before (within this fraction of it) is a shorted group: a load change moves a
-# group by a few per cent, a lost group of four moves the even split by a quarter.
+# A pack-only reading more than half a series group's share below the pack PACK_REFERENCE_S
+# before, and explained by one group fewer (that many groups at no less than the reference's
+# per-group voltage, nor more than PACK_HIGH_FRAC above it), is a shorted group: a load change
+# moves a group by a few per cent, a lost group of four moves the even split by a quarter.
 PACK_REFERENCE_S = 5.0
-PACK_MATCH_FRAC = 0.06
-PACK_MATCH_SAMPLES = 3
+PACK_LOW_FRAC = 0.06
+PACK_HIGH_FRAC = 0.25
+PACK_MATCH_SAMPLES = 2
+# A reading between a quarter and a half of a group's share below the reference is withheld, at
+# most PACK_HOLD_SAMPLES in a row: the start of a lost group through the autopilot's voltage
+# filter, or a sag, which the next reading tells apart. Fed to the filter as four groups, it
+# would read as charge lost from every group, which the rewind to the fault's onset does not undo.
+PACK_HOLD_SAMPLES = 2
 
 
 class PackSplit:
     """Per-group voltages from an autopilot that reports only the pack (PX4 without per-cell
     sensing, ArduPilot): an even split over the live groups, so the filter keeps its shape.
 
-    A series cell loss drops such a pack by one group's voltage at once. When
-    ``PACK_MATCH_SAMPLES`` readings in a row are each explained by one live group fewer at the
-    per-group voltage ``PACK_REFERENCE_S`` earlier, the last live group is reported at 0 V from
-    then on (which group shorted cannot be told from the pack; the agent's series test needs a
-    group reading zero, and the estimate only needs how many are left).
+    A series cell loss drops such a pack by one group's voltage at once (an autopilot's voltage
+    filter spreads the step over a second or two). From the first reading past half a group's
+    drop that one live group fewer explains, the last live group is reported at 0 V (which group
+    shorted cannot be told from the pack; the agent's series test needs a group reading zero,
+    and the estimate only needs how many are left); ``PACK_MATCH_SAMPLES`` such readings in a
+    row make it final, a reading that breaks the run before then restores the group.
     """
 
     def __init__(self, series_cells: int) -> None:
@@ -109,21 +117,43 @@ class PackSplit:
         self._series = series_cells
         self._history: deque[tuple[float, float]] = deque()  # (time_s, volts per live group)
         self._matches = 0
+        self._reference_at_drop = math.nan
+        self._held = 0
 
-    def split(self, pack_v: float, time_s: float) -> tuple[float, ...]:
-        reference = self._reference_v(time_s)
-        fewer = self.live - 1
-        if reference is not None and fewer >= 1 and \
-                abs(pack_v / fewer - reference) <= PACK_MATCH_FRAC * reference:
+    def split(self, pack_v: float, time_s: float) -> tuple[float, ...] | None:
+        """The per-group voltages, or None for a reading withheld (see PACK_HOLD_SAMPLES)."""
+        reference = self._reference_at_drop if self._matches else self._reference_v(time_s)
+        sagging = not self._matches and reference is not None and \
+            reference * (self.live - 0.5) < pack_v < reference * (self.live - 0.25)
+        if not sagging:
+            self._held = 0
+        elif self._held < PACK_HOLD_SAMPLES:
+            self._held += 1
+            return None
+        if reference is not None and math.isfinite(reference) and \
+                self._lost_one(pack_v, reference, self.live + (1 if self._matches else 0)):
+            if not self._matches:
+                self.live -= 1
+                self._reference_at_drop = reference
             self._matches += 1
             if self._matches >= PACK_MATCH_SAMPLES:
-                self.live, self._matches = fewer, 0
+                self._matches = 0
                 self._history.clear()
-        else:
+        elif self._matches:
+            self.live += 1  # not a lost group after all
             self._matches = 0
         per_group = pack_v / self.live
-        self._history.append((time_s, per_group))
+        if not self._matches:
+            self._history.append((time_s, per_group))
         return (per_group,) * self.live + (0.0,) * (self._series - self.live)
+
+    @staticmethod
+    def _lost_one(pack_v: float, reference_v: float, live: int) -> bool:
+        fewer = live - 1
+        if fewer < 1 or pack_v > reference_v * (live - 0.5):
+            return False
+        per_group = pack_v / fewer
+        return reference_v * (1 - PACK_LOW_FRAC) <= per_group <= reference_v * (1 + PACK_HIGH_FRAC)
 
     def _reference_v(self, time_s: float) -> float | None:
         """The newest per-group voltage at least PACK_REFERENCE_S old (older ones dropped)."""
@@ -216,7 +246,10 @@ class TelemetryAssembler:
         if not cells:
             return None
         if len(cells) == 1 and self._series > 1:
-            cells = self._pack.split(cells[0], self.time_s)
+            split = self._pack.split(cells[0], self.time_s)
+            if split is None:
+                return None
+            cells = split
         consumed = msg.current_consumed / 1000.0 if msg.current_consumed >= 0 else math.nan
         self._last_sample_s = self.time_s
         return TelemetrySample(

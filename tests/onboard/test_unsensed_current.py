@@ -81,8 +81,8 @@ def test_no_current_anywhere_makes_an_unsensed_sample() -> None:
     assert not s.current_sensed and math.isnan(s.current_a)
 
 
-def _split(pack: PackSplit, volts: list[tuple[float, float]]) -> tuple[float, ...]:
-    out: tuple[float, ...] = ()
+def _split(pack: PackSplit, volts: list[tuple[float, float]]) -> tuple[float, ...] | None:
+    out: tuple[float, ...] | None = ()
     for t, v in volts:
         out = pack.split(v, t)
     return out
@@ -104,10 +104,30 @@ def test_a_smaller_step_stays_an_even_split() -> None:
     assert _split(pack, volts) == pytest.approx((3.35,) * 4)
 
 
-def test_a_drop_needs_three_readings_in_a_row() -> None:
+def test_the_group_is_reported_lost_from_the_first_reading_past_half_its_share() -> None:
+    """A voltage filter's step: 12.6 V is past half of a group's 3.6 V drop from 14.4 V."""
     pack = PackSplit(4)
-    volts = [(t * 0.5, 14.4) for t in range(20)] + [(10.0, 10.8), (10.5, 10.8), (11.0, 14.4)]
-    assert _split(pack, volts) == pytest.approx((3.6,) * 4)
+    volts = [(t * 0.5, 14.4) for t in range(20)] + [(10.0, 12.6)]
+    assert _split(pack, volts) == pytest.approx((4.2, 4.2, 4.2, 0.0))
+
+
+def test_a_reading_on_the_way_down_is_withheld() -> None:
+    """13.3 V: between a quarter and a half of a group's drop from 14.4 V."""
+    pack = PackSplit(4)
+    assert _split(pack, [(t * 0.5, 14.4) for t in range(20)] + [(10.0, 13.3)]) is None
+
+
+def test_a_sag_is_withheld_twice_then_split_evenly() -> None:
+    pack = PackSplit(4)
+    volts = [(t * 0.5, 14.4) for t in range(20)] + [(10.0 + t * 0.5, 13.3) for t in range(3)]
+    assert _split(pack, volts) == pytest.approx((3.325,) * 4)
+
+
+def test_a_lone_low_reading_gives_the_group_back() -> None:
+    """One corrupt or sagging reading, then the pack as before: four groups again."""
+    pack = PackSplit(4)
+    volts = [(t * 0.5, 14.4) for t in range(20)] + [(10.0, 10.8), (10.5, 14.4)]
+    assert _split(pack, volts) == pytest.approx((3.6,) * 4) and pack.live == 4
 
 
 def _fly_unsensed(r: Run) -> Any:

@@ -12,9 +12,12 @@ import pytest
 from gcs.cli import main
 from gcs.sitl.autopilot import SitlError, find_binary, sitl_scenario
 from gcs.sitl.link import param_wire_value
-from gcs.sitl.px4 import PX4_SIH_BATTERY, ParamSet, fault_params, vehicle_params
+from gcs.sitl.px4 import (
+    PX4_SIH_BATTERY, ParamSet, agent_settings, fault_params, vehicle_params,
+)
 from missions.loader import load_scenario
 from missions.performance import level_power_w
+from missions.scenario import Scenario
 
 
 def test_no_binary_names_the_flag_and_the_px4_variable() -> None:
@@ -48,11 +51,29 @@ def test_the_vehicle_starts_at_the_scenarios_altitude_and_cruise_speed() -> None
     assert got["MPC_XY_CRUISE"] == 6.0
 
 
-def test_a_series_cell_loss_is_a_cell_fewer_draining_faster() -> None:
+def test_a_series_cell_loss_is_a_cell_fewer_draining_faster(tmp_path: Path) -> None:
     """4S losing one: 3 cells, and the drain time shortened to three quarters."""
-    got = _named(fault_params(load_scenario("default")))
+    got = _named(fault_params(_flat_default(tmp_path)))
     assert got["BAT1_N_CELLS"] == 3
     assert got["SIM_BAT_DRAIN"] == pytest.approx(PX4_SIH_BATTERY["drain_s"] * 0.75)
+
+
+def test_after_a_cell_loss_each_cell_sags_by_the_higher_currents_drop(tmp_path: Path) -> None:
+    """188 W over 3 instead of 4 cells of 3.435 V: 4.56 A more through 0.123 ohm / 4 cells."""
+    got = _named(fault_params(_flat_default(tmp_path)))
+    sag_v = PX4_SIH_BATTERY["v_charged"] - got["BAT1_V_CHARGED"]
+    assert sag_v == pytest.approx(0.14, abs=0.005)
+    assert PX4_SIH_BATTERY["v_empty"] - got["BAT1_V_EMPTY"] == pytest.approx(sag_v, abs=1e-3)
+
+
+def test_the_agent_waits_for_a_plan_as_long_in_wall_time_at_any_speed_up() -> None:
+    assert "plan_timeout_s: 90" in agent_settings(3.0)
+    assert "voltage_noise_v: 0.05" in agent_settings(3.0)
+
+
+def _flat_default(tmp_path: Path) -> Scenario:
+    path = tmp_path / "s.yaml"
+    return load_scenario(str(sitl_scenario(load_scenario("default"), path, calm=True)))
 
 
 def test_an_integer_parameter_travels_as_its_bytes() -> None:
