@@ -4,7 +4,8 @@ scenario's base.
 PX4's GCS MAVLink instance sends to UDP 14550, its onboard one to 14540 (the agent's), and its
 payload one to 14030: the spare port ``gcs start`` and the flight's watcher use while ``gcs
 serve`` holds 14550. SIH takes the start position from ``PX4_HOME_LAT/LON`` (1e-7 degrees) and
-its altitude from the parameter ``SIH_LOC_H0``, set before the estimator has a position.
+its altitude from the parameter ``SIH_LOC_H0``, which it reads only as it starts: PX4 boots once
+to take the scenario's vehicle into its parameter file, and flies on its second boot.
 
 PX4's battery simulator measures no current and drains the pack in proportion to the time armed:
 the voltage runs linearly from ``BAT1_V_CHARGED`` to ``BAT1_V_EMPTY`` per cell over
@@ -20,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import os
 import subprocess
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -34,6 +36,7 @@ GCS_URL = "udpin:127.0.0.1:14550"
 COMPANION_URL = "udpin:127.0.0.1:14540"
 SPARE_URL = "udpin:127.0.0.1:14030"
 LOCK_FILE = Path("/tmp/px4-sock-0")  # PX4 instance 0's client socket, left by a killed one
+PARAM_SAVE_S = 3.0  # PX4 writes changed parameters to its file within a second or so
 
 # PX4's custom_mode: main mode << 16 | sub mode << 24; AUTO is main 4.
 PX4_AUTO_MISSION = 4 << 16 | 4 << 24
@@ -137,7 +140,23 @@ def px4(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
     env = {**os.environ, "PX4_SYS_AUTOSTART": "10040", "PX4_SIMULATOR": "sihsim",
            "PX4_SIM_MODEL": "sihsim_quadx", "PX4_HOME_LAT": str(round(lat * 1e7)),
            "PX4_HOME_LON": str(round(lon * 1e7)), "PX4_SIM_SPEED_FACTOR": f"{speedup:g}"}
-    log = workdir / "px4.log"
+    # First boot: the scenario's vehicle into the working folder's parameter file. SIH reads
+    # its start altitude only as it starts, so the flight is the second boot.
+    with _running(binary, etc, workdir, env, workdir / "px4-setup.log", ready_timeout_s):
+        set_params(SPARE_URL, vehicle_params(scenario))
+        time.sleep(PARAM_SAVE_S)
+    with _running(binary, etc, workdir, env, workdir / "px4.log", ready_timeout_s) as log:
+        yield Sitl(autopilot="px4", gcs_url=GCS_URL, companion_url=COMPANION_URL,
+                   spare_url=SPARE_URL, workdir=workdir, log=log,
+                   mission_modes=frozenset({PX4_AUTO_MISSION}),
+                   hold_modes=frozenset({PX4_AUTO_LOITER}), fault=fault_params(scenario),
+                   agent_settings=agent_settings(speedup))
+
+
+@contextlib.contextmanager
+def _running(binary: Path, etc: Path, workdir: Path, env: dict[str, str], log: Path,
+             ready_timeout_s: float) -> Iterator[Path]:
+    """PX4 in its own process group until the block ends; its log's path."""
     with contextlib.suppress(FileNotFoundError):
         LOCK_FILE.unlink()
     with log.open("wb") as out:
@@ -146,12 +165,7 @@ def px4(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
                                 stdin=subprocess.DEVNULL, start_new_session=True)
     try:
         wait_for_text(log, "Startup script returned", proc, timeout_s=ready_timeout_s)
-        set_params(SPARE_URL, vehicle_params(scenario))
-        yield Sitl(autopilot="px4", gcs_url=GCS_URL, companion_url=COMPANION_URL,
-                   spare_url=SPARE_URL, workdir=workdir, log=log,
-                   mission_modes=frozenset({PX4_AUTO_MISSION}),
-                   hold_modes=frozenset({PX4_AUTO_LOITER}), fault=fault_params(scenario),
-                   agent_settings=agent_settings(speedup))
+        yield log
     finally:
         stop_group(proc)
         with contextlib.suppress(FileNotFoundError):
