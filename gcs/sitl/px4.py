@@ -87,7 +87,7 @@ def vehicle_params(scenario: Scenario) -> tuple[ParamSet, ...]:
         # SIH's default drag (1 N per m/s on its 1 kg frame) holds the vehicle a metre per
         # second or more below the cruise speed for ten seconds of each leg, while the velocity
         # loop's integrator catches up; what flying costs is in the performance model anyway.
-        ParamSet(name="SIH_KDV", value=0.2),
+        ParamSet(name="SIH_KDV", value=0.1),
     )
 
 
