@@ -63,6 +63,9 @@ FILE_BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 
+CURRENT_FALLBACKS = ("model", "none")
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class LinkConfig:
     connect: str = "udpin:0.0.0.0:14540"
@@ -97,11 +100,18 @@ class BatteryConfig:
     cell_cutoff_v: float = DEFAULT_BATTERY.cell_cutoff_v
     voltage_noise_v: float = 0.010
     current_noise_a: float = 0.20
+    # When the autopilot measures no current (BATTERY_STATUS and SYS_STATUS say -1): "model"
+    # takes it from the performance model at the measured voltage, "none" makes no health
+    # assessment at all (the mission is still downloaded and verified).
+    current_fallback: str = "model"
 
     def __post_init__(self) -> None:
         for name in ("series_cells", "parallel_cells"):
             if getattr(self, name) < 1:
                 raise ConfigError("must be >= 1", field=name, value=getattr(self, name))
+        if self.current_fallback not in CURRENT_FALLBACKS:
+            raise ConfigError(f"must be one of {', '.join(CURRENT_FALLBACKS)}",
+                              field="current_fallback", value=self.current_fallback)
         for name in ("cell_capacity_ah", "cell_cutoff_v", "voltage_noise_v", "current_noise_a"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):

@@ -29,6 +29,7 @@ battery:                         # the pack (the shipped scenarios' by default)
   cell_cutoff_v: 2.5             # V per cell, 2..4
   voltage_noise_v: 0.01          # the filter's voltage measurement noise, V
   current_noise_a: 0.2           # the filter's current measurement noise, A
+  current_fallback: model        # no measured current (PX4 SITL, no sensor): model, or none
 
 policy:
   margin_frac: 0.05              # replan when the battery's low band falls this short, 0..0.5
