@@ -62,9 +62,12 @@ class VehicleEndpoint:
         # Each link checks what it receives by its own policy (and, without a key, warns that
         # it runs unsigned); one state signs what we send.
         for index, link in enumerate(links):
-            secure_link(self._parsers[id(link)], signing_key, policy=link.spec.policy,
-                        link_id=10 + index, sign_outgoing=False,
-                        label=f"{link.spec.name} {link.spec.url}")
+            signed = secure_link(self._parsers[id(link)], signing_key, policy=link.spec.policy,
+                                 link_id=10 + index, sign_outgoing=False,
+                                 label=f"{link.spec.name} {link.spec.url}")
+            peers = getattr(link, "peers", None)
+            if peers is not None:
+                peers.signed = signed  # a signed link's peers are those that sign correctly
         if signing_key is not None:
             secure_link(self.mav, signing_key, policy="require_signed", link_id=10)
         self.routes: dict[tuple[int, int], set[int]] = {}
@@ -108,8 +111,12 @@ class VehicleEndpoint:
         self.send_all(self.missions.on_tick(now_s))
 
     # --- in ---------------------------------------------------------------------------------
-    def on_datagram(self, link: UdpLink, data: bytes, now_s: float) -> None:
+    def on_datagram(self, link: UdpLink, data: bytes, now_s: float,
+                    address: tuple[str, int] | None = None) -> None:
+        """Every accepted frame of a datagram; its sender (``address``) may become a peer."""
         for msg in parse_datagram(self._parsers[id(link)], data):
+            if address is not None:
+                link.heard(address, msg)
             try:
                 self.on_message(link, msg, now_s)
             except Exception:  # a hostile field must cost one message, not the vehicle

@@ -1,9 +1,13 @@
 """UDP links on 127.0.0.1 (asyncio datagrams) and the parser each one feeds.
 
 A link is ``udpout:HOST:PORT`` (send there from an ephemeral port, as PX4 SITL does towards
-14550/14540) or ``udpin:HOST:PORT`` (bind there). Either way it answers every peer that writes to
-it. Datagrams carry whole MAVLink frames, so the parser is reset before each one: a garbage
-datagram can then never swallow the start of the next good frame.
+14550/14540) or ``udpin:HOST:PORT`` (bind there). A ``udpout`` link always sends to its destination;
+either kind also answers the peers it learns (``missions/mavlink/peers.py``): the senders of a
+correctly signed frame on a signed link, or of a frame from a ground station (component 195 or 190)
+or an onboard agent (191) on an unsigned one, each forgotten after 10 s of silence. A sender of
+garbage, of unsigned or wrongly signed frames on a signed link, or of frames from other identities
+on an unsigned one, is never answered. Datagrams carry whole MAVLink frames, so the parser is reset
+before each one: a garbage datagram can then never swallow the start of the next good frame.
 """
 
 from __future__ import annotations
@@ -11,18 +15,28 @@ from __future__ import annotations
 import asyncio
 import logging
 import os
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
 
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
+from missions.mavlink.identity import (  # noqa: E402
+    AGENT_COMPONENT_ID, GCS_COMPONENT_ID, QGC_COMPONENT_ID,
+)
+from missions.mavlink.peers import ANY, PeerPolicy, PeerTable  # noqa: E402
 from missions.mavlink.ports import PortInUseError, is_addr_in_use  # noqa: E402
 from missions.mavlink.signing import LinkPolicy  # noqa: E402
 
 log = logging.getLogger(__name__)
 INBOX_LIMIT = 20000
 Address = tuple[str, int]
+# Whom an unsigned link answers besides its destination: ground stations (ours, QGroundControl,
+# MAVSDK) and onboard agents.
+UNSIGNED_PEERS = PeerPolicy.of(identities=((ANY, GCS_COMPONENT_ID), (ANY, QGC_COMPONENT_ID),
+                                           (ANY, AGENT_COMPONENT_ID)))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -91,10 +105,16 @@ def parse_datagram(parser: mavlink.MAVLink, data: bytes) -> list[Any]:
 
 
 class UdpLink(asyncio.DatagramProtocol):
-    def __init__(self, spec: LinkSpec) -> None:
+    """One UDP link: ``inbox`` of (datagram, sender); ``heard`` once a frame of it was accepted,
+    which is what makes a sender a peer; ``send`` to the destination and the peers."""
+
+    def __init__(self, spec: LinkSpec, *, peer_policy: PeerPolicy = UNSIGNED_PEERS,
+                 peer_clock: Callable[[], float] = time.monotonic) -> None:
         self.spec = spec
         self.inbox: asyncio.Queue[tuple[bytes, Address]] = asyncio.Queue(INBOX_LIMIT)
-        self.peers: set[Address] = set()
+        # ``signed`` is set by the endpoint once it knows whether this link checks signatures.
+        self.peers = PeerTable(peer_policy, signed=False, label=f"{spec.name} {spec.url}",
+                               clock=peer_clock)
         self.dropped = 0
         self.sent = 0
         self._transport: asyncio.DatagramTransport | None = None
@@ -127,11 +147,15 @@ class UdpLink(asyncio.DatagramProtocol):
         self._transport = transport  # type: ignore[assignment]
 
     def datagram_received(self, data: bytes, addr: Address) -> None:
-        self.peers.add((str(addr[0]), int(addr[1])))
         try:
             self.inbox.put_nowait((data, addr))
         except asyncio.QueueFull:
             self.dropped += 1
+
+    def heard(self, address: Address, msg: Any) -> bool:
+        """A frame from ``address`` passed the parser and the signing check; True if its sender
+        is now a peer (answered until silent for 10 s)."""
+        return self.peers.heard(address, msg)
 
     def error_received(self, exc: Exception) -> None:
         # Nobody listening on a default destination yet (ICMP port unreachable): normal.
@@ -140,9 +164,9 @@ class UdpLink(asyncio.DatagramProtocol):
     def send(self, buf: bytes) -> None:
         if self._transport is None or self._transport.is_closing():
             return
-        targets = set(self.peers)
-        if self._default is not None:
-            targets.add(self._default)
+        targets = self.peers.targets()
+        if self._default is not None and self._default not in targets:
+            targets.append(self._default)
         for addr in targets:
             self._transport.sendto(buf, addr)
             self.sent += 1

@@ -156,8 +156,8 @@ async def _mission_ticker(ep: VehicleEndpoint) -> None:
 async def _receiver(ep: VehicleEndpoint, link: UdpLink) -> None:
     loop = asyncio.get_running_loop()
     while True:
-        data, _ = await link.inbox.get()
-        ep.on_datagram(link, data, loop.time())
+        data, address = await link.inbox.get()
+        ep.on_datagram(link, data, loop.time(), address=(str(address[0]), int(address[1])))
 
 
 async def _ended(endpoints: list[VehicleEndpoint], stop: asyncio.Event) -> None:

@@ -6,10 +6,13 @@ optional signing, and the read loop (``add_reader`` on the UDP socket or the ser
 polls for TCP, whose socket pymavlink swaps when it reconnects). Each side wraps it with its own
 message sink and send policy.
 
-URLs: ``udpin:HOST:PORT`` listens and answers whoever wrote to it (it cannot send before the
-first packet); ``udpout:``/``tcp:`` connect out; ``DEVICE,BAUD`` (``/dev/ttyACM0,921600``) or a
-bare ``DEVICE`` (57600 baud) is a serial port, how a companion computer reaches its autopilot.
-A listening port that another process holds is ``PortInUseError``, never a silent share.
+URLs: ``udpin:HOST:PORT`` listens and answers its peers (``missions/mavlink/peers.py``: senders of a
+correctly signed frame on a signed link, of a frame from a configured identity on an unsigned one,
+or configured addresses; each forgotten after 10 s of silence), never whoever merely wrote to it, so
+it cannot send before the first such frame; ``udpout:``/``tcp:`` connect out; ``DEVICE,BAUD``
+(``/dev/ttyACM0,921600``) or a bare ``DEVICE`` (57600 baud) is a serial port, how a companion
+computer reaches its autopilot. A listening port that another process holds is ``PortInUseError``,
+never a silent share.
 
 Received bytes go through ``missions/mavlink/framing.py`` before pymavlink decodes them: every
 UDP datagram is parsed on its own (a cut frame at its end is dropped, never joined to the next
@@ -37,6 +40,7 @@ from pymavlink import mavutil  # noqa: E402
 from missions.mavlink import uav_replan_dialect as dialect  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.framing import crc_extras, split_frames  # noqa: E402
+from missions.mavlink.peers import Address, PeerPolicy, PeerTable  # noqa: E402
 from missions.mavlink.ports import (  # noqa: E402
     claim, is_addr_in_use, listen_address, make_exclusive,
 )
@@ -53,6 +57,7 @@ POLL_S = 0.005  # transports without a descriptor to watch (tcp reconnects)
 MAX_READS_PER_WAKEUP = 64
 MAX_BYTES_PER_WAKEUP = 256 * 1024
 STREAM_READ_BYTES = 4096
+UDP_READ_BYTES = 65535
 SERIAL_REOPEN_S = 1.0  # a USB autopilot re-enumerates within seconds of a reboot
 
 MessageSink = Callable[[Any], None]
@@ -151,12 +156,16 @@ class MavConnection:
     """``send`` from the loop; ``run`` hands every decoded message to ``on_message``.
 
     Frames the parser or the signing policy refused are dropped before the sink and not counted
-    in ``received``. ``send`` lets OSError through; a wrapper decides what it means.
+    in ``received``. ``send`` lets OSError through; a wrapper decides what it means. On a
+    listening UDP link ``peers`` (a ``PeerTable`` built from ``peer_policy``) decides who is
+    answered; ``peer_clock`` is its monotonic clock (tests inject one).
     """
 
     def __init__(self, url: str, *, on_message: MessageSink, source_system: int,
                  source_component: int, signing_key: SigningKey | None = None,
-                 link_id: int = 1, signing_policy: str = "require_signed") -> None:
+                 link_id: int = 1, signing_policy: str = "require_signed",
+                 peer_policy: PeerPolicy | None = None,
+                 peer_clock: Callable[[], float] | None = None) -> None:
         self.url = check_url(url)
         self._on_message = on_message
         self.conn: Any = open_mavlink(url, source_system=source_system,
@@ -175,6 +184,14 @@ class MavConnection:
         self._crc_extras = crc_extras(dialect)
         self._stream_rest = b""  # a stream's frame cut at the end of the last read
         self._device_lost = False
+        self.peers: PeerTable | None = None
+        if self._datagrams and getattr(self.conn, "udp_server", False):
+            kwargs = {} if peer_clock is None else {"clock": peer_clock}
+            self.peers = PeerTable(peer_policy or PeerPolicy(), signed=self.signed,
+                                   label=self.url, **kwargs)
+            # pymavlink's udpin writes to every address that ever sent a datagram; ours writes
+            # to the peer table's targets (mav.file is this connection, so mav.send comes here).
+            self.conn.write = self._write_to_peers
 
     @property
     def local_port(self) -> int | None:
@@ -189,14 +206,31 @@ class MavConnection:
         self.mav.send(msg)
         self.sent += 1
 
+    def _write_to_peers(self, buf: bytes) -> None:
+        assert self.peers is not None
+        for address in self.peers.targets():
+            # As pymavlink's write: a peer that went away (ICMP unreachable) is not our error.
+            with contextlib.suppress(OSError):
+                self.conn.port.sendto(buf, address)
+
+    def _receive(self) -> tuple[bytes, Address | None]:
+        """One read: a datagram and its sender, or a stream's bytes; empty when none wait."""
+        if self.peers is not None:
+            try:
+                data, address = self.conn.port.recvfrom(UDP_READ_BYTES)
+            except (BlockingIOError, ConnectionRefusedError, InterruptedError):
+                return b"", None
+            return bytes(data), (str(address[0]), int(address[1]))
+        data = self.conn.recv() if self._datagrams else self.conn.recv(STREAM_READ_BYTES)
+        return bytes(data or b""), None
+
     def drain(self) -> int:
         """Read what is waiting (bounded per call) and hand on every good message in it; how
         many were handed on."""
         handed = read = 0
         for _ in range(MAX_READS_PER_WAKEUP):
             try:
-                # mavudp.recv reads one datagram and records its sender, whom udpin answers.
-                data = self.conn.recv() if self._datagrams else self.conn.recv(STREAM_READ_BYTES)
+                data, address = self._receive()
             except (OSError, ConnectionError) as exc:
                 log.warning("event=receive_failed link=%s error=%s", self.url, exc)
                 self._device_lost = self._serial
@@ -204,12 +238,12 @@ class MavConnection:
             if not data:
                 break
             read += len(data)
-            handed += self._hand_on(bytes(data))
+            handed += self._hand_on(data, address)
             if read >= MAX_BYTES_PER_WAKEUP:
                 break
         return handed
 
-    def _hand_on(self, data: bytes) -> int:
+    def _hand_on(self, data: bytes, address: Address | None = None) -> int:
         if self._datagrams:
             frames = split_frames(data, self._crc_extras, stream=False).frames
         else:
@@ -218,6 +252,8 @@ class MavConnection:
         handed = 0
         for frame in frames:
             for msg in self._decoded(frame):
+                if self.peers is not None and address is not None:
+                    self.peers.heard(address, msg)
                 self.conn.post_message(msg)  # pymavlink's per-system bookkeeping, as recv_msg does
                 self.received += 1
                 handed += 1

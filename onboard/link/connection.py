@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from missions.mavlink.connection import SCHEMES as SCHEMES, MavConnection, check_url as check_url
+from missions.mavlink.peers import PeerPolicy
 from missions.mavlink.signing import SigningKey
 
 log = logging.getLogger(__name__)
@@ -29,11 +30,12 @@ class Connection(MavConnection):
 
     def __init__(self, url: str, *, handler: Handler, source_system: int,
                  source_component: int, signing_key: SigningKey | None = None,
-                 link_id: int = 20) -> None:
+                 link_id: int = 20, peer_policy: PeerPolicy | None = None) -> None:
         self._handler = handler
         super().__init__(url, on_message=self._handle, source_system=source_system,
                          source_component=source_component, signing_key=signing_key,
-                         link_id=link_id, signing_policy="require_signed")
+                         link_id=link_id, signing_policy="require_signed",
+                         peer_policy=peer_policy)
 
     def _handle(self, msg: Any) -> None:
         try:

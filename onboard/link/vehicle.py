@@ -21,6 +21,7 @@ from typing import Any
 
 from missions.items import ItemRow
 from missions.mavlink.mission_client import DownloadClient
+from missions.mavlink.peers import PeerPolicy
 from missions.mavlink.signing import SigningKey
 from missions.mavlink.statustext import OperatorText
 from missions.mavlink.transfer import ProtocolTimeouts, Succeeded
@@ -62,13 +63,19 @@ class MavlinkVehicleLink:
         self._sysid, self._compid = config.system_id, config.component_id
         self._gcs_ids = (config.gcs_system_id, config.gcs_component_id)
         self._untrusted: set[tuple[int, int]] = set()  # senders already warned about
+        # On an unsigned listening link only the autopilot (on the vehicle link) and the trusted
+        # GCS (on the --gcs link) are answered; on a signed one, whoever signs correctly.
         self.vehicle = Connection(config.connect, handler=self._on_message,
                                   source_system=self._sysid, source_component=self._compid,
-                                  signing_key=signing_key, link_id=20)
+                                  signing_key=signing_key, link_id=20,
+                                  peer_policy=PeerPolicy.of(
+                                      identities=((self._sysid, AUTOPILOT_COMPONENT),)))
         try:
             self.gcs = Connection(config.gcs, handler=self._on_message,
                                   source_system=self._sysid, source_component=self._compid,
-                                  signing_key=signing_key, link_id=21) if config.gcs else None
+                                  signing_key=signing_key, link_id=21,
+                                  peer_policy=PeerPolicy.of(identities=(self._gcs_ids,))
+                                  ) if config.gcs else None
         except BaseException:
             self.vehicle.close()  # its port would stay bound until the process exits
             raise

@@ -269,9 +269,11 @@ def test_garbage_before_a_frame_in_the_same_datagram_does_not_hide_it() -> None:
 
 
 def test_udpin_answers_the_peer_it_heard_from() -> None:
-    """Replies from a udpin link go back to the address the datagram came from."""
+    """Replies from a udpin link go back to the address a trusted frame came from."""
+    from missions.mavlink.peers import PeerPolicy
+
     got: list[Any] = []
-    link = _listener(got)
+    link = _listener(got, peer_policy=PeerPolicy.of(identities=[AGENT]))
     peer = _Peer(link.local_port or 0)
     peer.sock.settimeout(2.0)
     try:
