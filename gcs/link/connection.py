@@ -12,16 +12,17 @@ agent).
 from __future__ import annotations
 
 from gcs.link.dispatch import Dispatcher
-from missions.mavlink.identity import AGENT_COMPONENT_ID
+from missions.mavlink.identity import AGENT_COMPONENT_ID, QGC_COMPONENT_ID
 from missions.mavlink.peers import ANY, PeerPolicy
 from missions.mavlink.connection import (SCHEMES as SCHEMES, MavConnection,
                                          check_url as check_url, split_urls as split_urls)
 from missions.mavlink.signing import SigningKey
 
 AUTOPILOT_COMPONENT_ID = 1
-# Whom an unsigned listening link answers: every vehicle's autopilot and onboard agent.
+# Whom an unsigned listening link answers: every vehicle's autopilot and onboard agent, and
+# operators' ground stations (QGroundControl, Mission Planner), which get our STATUSTEXT.
 DEFAULT_PEERS = PeerPolicy.of(identities=((ANY, AUTOPILOT_COMPONENT_ID),
-                                          (ANY, AGENT_COMPONENT_ID)))
+                                          (ANY, AGENT_COMPONENT_ID), (ANY, QGC_COMPONENT_ID)))
 
 
 class MavLink(MavConnection):

@@ -1,6 +1,11 @@
 """Request listener: REPLAN_REQUEST in; refusals, repeats and RECEIVED out; jobs to the replanner.
 
 Also keeps every request in progress alive on the agent's side with its latest status.
+
+A request counts only from an onboard agent (component ``agent_component``, 191 by default) of a
+vehicle whose autopilot heartbeat is current and onto which a mission was uploaded: a request
+from any other component is ignored (one WARNING per sender), one for a vehicle without a live
+autopilot heartbeat or without a recorded mission is REFUSED (no mission).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from gcs.services.store import MissionStore
 from gcs.services.validate import Refusal, check_fields, check_mission
 from gcs.services.vehicles import VehicleRegistry
 from missions.items import Flavour
+from missions.mavlink.identity import AGENT_COMPONENT_ID
 from missions.scenario import Scenario
 
 log = logging.getLogger(__name__)
@@ -30,6 +36,7 @@ class RequestListener:
                  store: MissionStore, scenario: Scenario, settings: PlanSettings,
                  jobs: asyncio.Queue[PlanJob], own_system: int, own_component: int,
                  flavour: Flavour | None = None, keepalive_s: float = 0.5,
+                 agent_component: int = AGENT_COMPONENT_ID,
                  monotonic: Callable[[], float] = time.monotonic) -> None:
         self.replies = replies
         self.registry = registry
@@ -41,12 +48,25 @@ class RequestListener:
         self.flavour = flavour
         self.keepalive_s = keepalive_s
         self.monotonic = monotonic
+        self.agent_component = agent_component
+        self._untrusted: set[tuple[int, int]] = set()  # senders already warned about
+        self.untrusted_ignored = 0
         self._inbox: asyncio.Queue[tuple[ReplanRequest, float]] = asyncio.Queue()
         self._loop: asyncio.AbstractEventLoop | None = None
         dispatcher.subscribe("REPLAN_REQUEST", self._on_message)
 
     def _on_message(self, msg: Any, _link: str) -> None:
         if msg.target_system not in (0, self.own[0]) or msg.target_component not in (0, self.own[1]):
+            return
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if sender[1] != self.agent_component:
+            self.untrusted_ignored += 1
+            if sender not in self._untrusted:
+                self._untrusted.add(sender)
+                log.warning("event=untrusted_sender type=REPLAN_REQUEST sender=%d/%d signed=%s: "
+                            "ignored, requests come from an onboard agent (component %d) (this "
+                            "sender's further requests too, without another line)",
+                            *sender, msg.get_signed(), self.agent_component)
             return
         loop = self._loop or asyncio.get_running_loop()
         # Time of arrival, taken here so queueing inside the GCS counts against the deadline.
@@ -84,12 +104,15 @@ class RequestListener:
                                       detail=f"request {last.request_id} is still in progress"),
                          received_at, remember=False)
             return
-        refusal = check_fields(req, env=self.scenario.environment,
-                               params=self.scenario.vehicle.planner_params)
+        # Who asks first (a vehicle whose autopilot is heard), then what is asked.
         vehicle = self.registry.get(req.system_id)
-        if refusal is None and (vehicle is None or not self.registry.alive(req.system_id, received_at)):
+        refusal = None
+        if vehicle is None or not self.registry.alive(req.system_id, received_at):
             refusal = Refusal(reason=ReplanReason.NO_MISSION,
                               detail=f"unknown vehicle {req.system_id}: no autopilot heartbeat")
+        if refusal is None:
+            refusal = check_fields(req, env=self.scenario.environment,
+                                   params=self.scenario.vehicle.planner_params)
         record = self.store.get(req.system_id)
         if refusal is None:
             refusal = check_mission(req, record, scenario_name=self.scenario.name)

@@ -5,7 +5,9 @@ MAV_TYPE_ONBOARD_CONTROLLER. Telemetry becomes TelemetrySamples; REPLAN_STATUS a
 LEG_BUDGETS become events (each LEG_BUDGETS chunk is acknowledged on the link it came in on).
 REPLAN_REQUEST goes to the configured GCS (``gcs_system_id``/``gcs_component_id``, 255/195 by
 default), and only that GCS's REPLAN_STATUS and LEG_BUDGETS count: another sender's are ignored
-(one WARNING per sender). Without ``--gcs`` replan messages reach the GCS through the vehicle's
+(one WARNING per sender). Everything else but heartbeats counts only from the vehicle's autopilot
+(its system id, component 1) on the vehicle link: mission-protocol answers, command acks and
+telemetry from any other component are ignored the same way. Without ``--gcs`` replan messages reach the GCS through the vehicle's
 router; STATUSTEXT for the operator always goes that way, to every ground station. The
 telemetry the monitor needs is asked for with SET_MESSAGE_INTERVAL (``onboard.link.streams``),
 since ArduPilot streams nothing until asked.
@@ -48,6 +50,8 @@ STREAM_CHECK_S = 0.5
 HOME_POSITION_ID = 242
 MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK",
                               "MISSION_REQUEST", "MISSION_REQUEST_INT"})
+# Answers to what the agent asks of its autopilot: counted only from the autopilot.
+AUTOPILOT_ANSWERS = MISSION_MESSAGES | {"COMMAND_ACK"}
 REQUEST_RESEND_S = 1.0
 HEARTBEAT_S = 1.0
 _SET_CURRENT_WAIT_S = 0.5
@@ -62,7 +66,9 @@ class MavlinkVehicleLink:
         self.config = config
         self._sysid, self._compid = config.system_id, config.component_id
         self._gcs_ids = (config.gcs_system_id, config.gcs_component_id)
-        self._untrusted: set[tuple[int, int]] = set()  # senders already warned about
+        # (sender, role) pairs already warned about, and how many messages were ignored.
+        self._untrusted: set[tuple[tuple[int, int], str]] = set()
+        self.untrusted_ignored = 0
         # On an unsigned listening link only the autopilot (on the vehicle link) and the trusted
         # GCS (on the --gcs link) are answered; on a signed one, whoever signs correctly.
         self.vehicle = Connection(config.connect, handler=self._on_message,
@@ -243,7 +249,21 @@ class MavlinkVehicleLink:
         if kind == "LEG_BUDGETS":
             self._on_budgets(msg, conn)
             return
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if sender == (self._sysid, self._compid):
+            return  # our own frames coming back (a loop in someone's routing)
+        from_autopilot = sender == (self._sysid, AUTOPILOT_COMPONENT) and conn is self.vehicle
+        if not from_autopilot and kind in AUTOPILOT_ANSWERS:
+            self._warn_untrusted(msg, trusted=(self._sysid, AUTOPILOT_COMPONENT),
+                                 role="autopilot")
+            return
         if msg.get_srcSystem() != self._sysid or conn is not self.vehicle:
+            return
+        if not from_autopilot and kind != "HEARTBEAT":
+            # Telemetry too comes from the autopilot alone; another component of the vehicle
+            # (or someone posing as one) is not heard.
+            self._warn_untrusted(msg, trusted=(self._sysid, AUTOPILOT_COMPONENT),
+                                 role="autopilot")
             return
         if kind in MISSION_MESSAGES:
             if self._mission_inbox is not None:
@@ -276,15 +296,20 @@ class MavlinkVehicleLink:
                 and int(msg.target_component) in (0, self._compid))
 
     def _from_trusted_gcs(self, msg: Any) -> bool:
-        sender = (msg.get_srcSystem(), msg.get_srcComponent())
-        if sender == self._gcs_ids:
+        if (msg.get_srcSystem(), msg.get_srcComponent()) == self._gcs_ids:
             return True
-        if sender not in self._untrusted:
-            self._untrusted.add(sender)
-            log.warning("event=untrusted_sender type=%s sender=%d/%d trusted_gcs=%d/%d: ignored "
-                        "(this sender's further messages too, without another line)",
-                        msg.get_type(), *sender, *self._gcs_ids)
+        self._warn_untrusted(msg, trusted=self._gcs_ids, role="gcs")
         return False
+
+    def _warn_untrusted(self, msg: Any, *, trusted: tuple[int, int], role: str) -> None:
+        """One WARNING per sender (and role) whose messages are ignored; a count for the rest."""
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        self.untrusted_ignored += 1
+        if (sender, role) not in self._untrusted:
+            self._untrusted.add((sender, role))
+            log.warning("event=untrusted_sender type=%s sender=%d/%d trusted_%s=%d/%d signed=%s: "
+                        "ignored (this sender's further messages too, without another line)",
+                        msg.get_type(), *sender, role, *trusted, msg.get_signed())
 
     def _on_status(self, msg: Any) -> None:
         if not self._addressed_to_us(msg) or not self._from_trusted_gcs(msg):

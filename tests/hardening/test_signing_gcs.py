@@ -109,6 +109,33 @@ def test_a_forged_replan_request_is_refused_and_logged(daemon: tuple[Proc, int],
     assert not leaks_key(proc.text())
 
 
+def test_a_signed_request_from_another_identity_is_refused_and_logged(
+        daemon: tuple[Proc, int]) -> None:
+    """Correctly signed, but from 1/77 (not an onboard agent): ignored with a WARNING naming the
+    sender, no status; from 9/191 (an agent of a vehicle whose autopilot was never heard):
+    REFUSED no_mission."""
+    proc, port = daemon
+    mark = len(proc.text())
+    other = client(f"udpout:127.0.0.1:{port}", key=KEY, link_id=23, system=1, component=77)
+    stranger = client(f"udpout:127.0.0.1:{port}", key=KEY, link_id=24, system=9,
+                      component=AGENT_COMPONENT_ID)
+    try:
+        for _ in range(3):
+            other.mav.send(request(other.mav, 401))
+            stranger.mav.send(request(stranger.mav, 402))
+            time.sleep(0.1)
+        proc.wait_line(r"event=untrusted_sender type=REPLAN_REQUEST sender=1/77 signed=True",
+                       5.0, after=mark)
+        refused = proc.wait_line(r"event=replan_status .*sysid=9 request=402\b", 5.0, after=mark)
+        time.sleep(0.5)
+        assert _statuses(proc, 401, mark) == []
+    finally:
+        other.close()
+        stranger.close()
+    assert "state=refused" in refused and "reason=no_mission" in refused, refused
+    assert proc.text()[mark:].count("event=untrusted_sender") == 1  # once per sender
+
+
 def test_a_bad_key_file_is_refused_with_exit_2(tmp_path: Path) -> None:
     """A key file that cannot be read: exit 2 with a message naming the file, not a traceback."""
     with processes(tmp_path) as procs:

@@ -16,6 +16,7 @@ from missions.mavlink import uav_replan_dialect as d
 from missions.mavlink.identity import (
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, QGC_COMPONENT_ID,
 )
+from missions.mavlink.signing import SigningKey, secure_link
 from missions.mavlink.statustext import OperatorText, Severity
 from onboard.config import LinkConfig
 from onboard.link.budgets import MissionBudgets
@@ -38,16 +39,20 @@ def _rows() -> tuple[Any, ...]:
 
 
 def _with_link(body: Callable[[MavlinkVehicleLink, FakeVehicle], Awaitable[None]], *,
-               rows: tuple[Any, ...] = (), gcs_ids: tuple[int, int] | None = None) -> None:
+               rows: tuple[Any, ...] = (), gcs_ids: tuple[int, int] | None = None,
+               key: SigningKey | None = None) -> None:
+    """``body`` against a fake vehicle; with ``key`` both sign (and the agent requires it)."""
     async def main() -> None:
         port = free_udp_port()
         config = LinkConfig(connect=f"udpin:127.0.0.1:{port}")
         if gcs_ids is not None:
             config = dataclasses.replace(config, gcs_system_id=gcs_ids[0],
                                          gcs_component_id=gcs_ids[1])
-        link = MavlinkVehicleLink(config, series_cells=4,
+        link = MavlinkVehicleLink(config, series_cells=4, signing_key=key,
                                   command_timeouts=CommandTimeouts(ack_timeout_s=0.2, attempts=3))
         vehicle = FakeVehicle(port, rows=rows)
+        if key is not None:
+            secure_link(vehicle.conn, key, policy="require_signed", link_id=30)
         try:
             async with asyncio.TaskGroup() as tg:
                 tasks = [tg.create_task(link.run()), tg.create_task(vehicle.run())]
@@ -188,14 +193,24 @@ def test_leg_budgets_are_acknowledged_to_their_sender() -> None:
     _with_link(body)
 
 
-def _status(vehicle: FakeVehicle, sender: tuple[int, int], request_id: int) -> None:
-    gcs = d.MAVLink(vehicle.conn, srcSystem=sender[0], srcComponent=sender[1])
+def _as(vehicle: FakeVehicle, sender: tuple[int, int], key: SigningKey | None) -> Any:
+    """A MAVLink sending as ``sender`` through the fake vehicle's socket, signed with ``key``."""
+    mav = d.MAVLink(vehicle.conn, srcSystem=sender[0], srcComponent=sender[1])
+    if key is not None:
+        secure_link(mav, key, policy="require_signed", link_id=31)
+    return mav
+
+
+def _status(vehicle: FakeVehicle, sender: tuple[int, int], request_id: int,
+            key: SigningKey | None = None) -> None:
+    gcs = _as(vehicle, sender, key)
     gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id,
                                       int(StatusState.UPLOADED), 14, 0xABC, 50.0, 0))
 
 
-def _budgets(vehicle: FakeVehicle, sender: tuple[int, int], crc32: int) -> None:
-    gcs = d.MAVLink(vehicle.conn, srcSystem=sender[0], srcComponent=sender[1])
+def _budgets(vehicle: FakeVehicle, sender: tuple[int, int], crc32: int,
+             key: SigningKey | None = None) -> None:
+    gcs = _as(vehicle, sender, key)
     gcs.send(gcs.leg_budgets_encode(1, AGENT_COMPONENT_ID, crc32, 3, 0, 3, 0.08,
                                     [10.0] * 3 + [0.0] * 17, [0.5] * 3 + [0.0] * 17))
 
@@ -243,6 +258,79 @@ def test_an_untrusted_sender_is_logged_once_at_warning(caplog: pytest.LogCapture
         _with_link(body)
     warnings = [r.getMessage() for r in caplog.records if "untrusted_sender" in r.getMessage()]
     assert len(warnings) == 1 and "sender=77/77" in warnings[0]
+
+
+KEY = SigningKey.from_passphrase("agent sender test key", source="test")
+
+
+def _untrusted_warnings(records: list[logging.LogRecord]) -> list[str]:
+    return [r.getMessage() for r in records if "untrusted_sender" in r.getMessage()]
+
+
+def test_signed_status_and_budgets_from_other_identities_are_refused_and_logged(
+        caplog: pytest.LogCaptureFixture) -> None:
+    """A correctly signed REPLAN_STATUS from 77/77 and LEG_BUDGETS from 66/66 are no events and
+    get no ack; each sender is logged once; the GCS's own signed status is the first event."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        _status(vehicle, (77, 77), 8, KEY)
+        _budgets(vehicle, (66, 66), 0x111, KEY)
+        _status(vehicle, (GCS_SYSTEM_ID, GCS_COMPONENT_ID), 9, KEY)
+        event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert isinstance(event, ReplanStatus) and event.request_id == 9
+        await asyncio.sleep(0.2)
+        vehicle.serve(0.0)
+        assert vehicle.of_type("LEG_BUDGETS_ACK") == []
+    with caplog.at_level(logging.WARNING, logger="onboard.link.vehicle"):
+        _with_link(body, key=KEY)
+    warnings = _untrusted_warnings(caplog.records)
+    assert len(warnings) == 2
+    assert "sender=77/77" in warnings[0] and "type=REPLAN_STATUS" in warnings[0]
+    assert "sender=66/66" in warnings[1] and "type=LEG_BUDGETS" in warnings[1]
+    assert all("signed=True" in w for w in warnings)
+
+
+@pytest.mark.parametrize("sender", [(1, 77), (2, 1)], ids=["other_component", "other_system"])
+def test_a_signed_command_ack_from_anyone_but_the_autopilot_is_refused_and_logged(
+        sender: tuple[int, int], caplog: pytest.LogCaptureFixture) -> None:
+    """The vehicle never answers; an ACCEPTED ack from another identity does not complete the
+    command, which fails after its retries."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        vehicle.ack_result = None
+        forger = _as(vehicle, sender, KEY)
+
+        async def forge() -> None:
+            for _ in range(10):
+                forger.send(forger.command_ack_encode(176, 0, 0, 0, 1, AGENT_COMPONENT_ID))
+                await asyncio.sleep(0.05)
+        forging = asyncio.create_task(forge())
+        with pytest.raises(LinkError, match="no COMMAND_ACK"):
+            await link.set_mode(Mode.RTL)
+        await forging
+    with caplog.at_level(logging.WARNING, logger="onboard.link.vehicle"):
+        _with_link(body, key=KEY)
+    warnings = _untrusted_warnings(caplog.records)
+    assert len(warnings) == 1
+    assert f"sender={sender[0]}/{sender[1]}" in warnings[0] and "trusted_autopilot=1/1" in warnings[0]
+
+
+def test_signed_mission_answers_from_another_component_never_reach_a_download(
+        caplog: pytest.LogCaptureFixture) -> None:
+    """MISSION_COUNT from 1/77 (signed) while a download waits: not taken; the autopilot's is."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        forger = _as(vehicle, (1, 77), KEY)
+        inbox: asyncio.Queue[Any] = asyncio.Queue()
+        link._mission_inbox = inbox  # what download_mission installs while it runs
+        forger.send(forger.mission_count_encode(1, AGENT_COMPONENT_ID, 99, 0))
+        vehicle.mav.send(vehicle.mav.mission_count_encode(1, AGENT_COMPONENT_ID, 3, 0))
+        got = await asyncio.wait_for(inbox.get(), 2.0)
+        await asyncio.sleep(0.1)
+        link._mission_inbox = None
+        assert (got.get_srcComponent(), got.count) == (1, 3)
+        assert inbox.empty()
+    with caplog.at_level(logging.WARNING, logger="onboard.link.vehicle"):
+        _with_link(body, key=KEY)
+    assert any("sender=1/77" in w and "MISSION_COUNT" in w
+               for w in _untrusted_warnings(caplog.records))
 
 
 def test_a_configured_gcs_identity_is_asked_and_trusted() -> None:
