@@ -2,8 +2,8 @@
 
 ``udpin:0.0.0.0:14550`` listens and answers its peers (several vehicles on one port): on a signed
 link the senders of correctly signed frames, on an unsigned one the senders of frames from an
-autopilot (component 1) or an onboard agent (component 191), each forgotten after 10 s of silence
-(``missions/mavlink/peers.py``); ``udpout:HOST:PORT`` and ``tcp:HOST:PORT`` connect out;
+autopilot (component 1), an onboard agent (191) or a ground station (190), each forgotten after 10 s
+of silence (``missions/mavlink/peers.py``); ``udpout:HOST:PORT`` and ``tcp:HOST:PORT`` connect out;
 ``DEVICE,BAUD`` is a serial port (``/dev/ttyUSB0,57600``, a telemetry radio). URL check, open,
 dialect, signing and read loop live in ``missions/mavlink/connection.py`` (shared with the onboard
 agent).

@@ -69,13 +69,14 @@ class MavlinkVehicleLink:
         # (sender, role) pairs already warned about, and how many messages were ignored.
         self._untrusted: set[tuple[tuple[int, int], str]] = set()
         self.untrusted_ignored = 0
-        # On an unsigned listening link only the autopilot (on the vehicle link) and the trusted
-        # GCS (on the --gcs link) are answered; on a signed one, whoever signs correctly.
+        # On an unsigned listening link only the autopilot and the trusted GCS (whose messages
+        # reach the vehicle link through the vehicle's router) are answered, on the --gcs link
+        # only the GCS; on a signed one, whoever signs correctly.
         self.vehicle = Connection(config.connect, handler=self._on_message,
                                   source_system=self._sysid, source_component=self._compid,
                                   signing_key=signing_key, link_id=20,
-                                  peer_policy=PeerPolicy.of(
-                                      identities=((self._sysid, AUTOPILOT_COMPONENT),)))
+                                  peer_policy=PeerPolicy.of(identities=(
+                                      (self._sysid, AUTOPILOT_COMPONENT), self._gcs_ids)))
         try:
             self.gcs = Connection(config.gcs, handler=self._on_message,
                                   source_system=self._sysid, source_component=self._compid,

@@ -194,6 +194,27 @@ class FrameFuzzer:
             yield self.frame()
 
 
+class _InjectingPort:
+    """A listening link's socket, whose ``recvfrom`` (what MavConnection reads a udpin link
+    with) hands out the injector's queue first, as datagrams from ``INJECTED_FROM``."""
+
+    def __init__(self, port: Any, injector: Injector) -> None:
+        self._port = port
+        self._injector = injector
+
+    def recvfrom(self, n: int) -> tuple[bytes, tuple[str, int]]:
+        frame = self._injector.pop()
+        if frame is not None:
+            return frame, INJECTED_FROM
+        return self._port.recvfrom(n)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._port, name)
+
+
+INJECTED_FROM = ("127.0.0.1", 9)  # the discard port: answers to injected senders go nowhere
+
+
 class Injector:
     """Replaces only a pymavlink connection's socket read: queued frames come first, one per
     read (a datagram each). Counts the injected frames the parser or verifier refused (those
@@ -208,16 +229,25 @@ class Injector:
         self._from_queue = False
         conn.recv = self._next
         conn.post_message = self._posted
+        if getattr(conn, "udp_server", False):
+            conn.port = _InjectingPort(conn.port, self)
+
+    def pop(self) -> bytes | None:
+        """The next queued frame (counted as injected), or None when the queue is empty."""
+        self._from_queue = bool(self.queue)
+        if not self._from_queue:
+            return None
+        self.injected += 1
+        return self.queue.popleft()
 
     @property
     def refused(self) -> int:
         return self.injected - self.accepted
 
     def _next(self, n: int | None = None) -> Any:
-        self._from_queue = bool(self.queue)
-        if self._from_queue:
-            self.injected += 1
-            return self.queue.popleft()
+        frame = self.pop()
+        if frame is not None:
+            return frame
         return self._recv() if n is None else self._recv(n)
 
     def _posted(self, msg: Any) -> None:
