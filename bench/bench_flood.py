@@ -16,8 +16,9 @@ series cell loss 207 s into the flight, plus a ``udpin`` link for the amplificat
   (20..1500 random bytes), valid-CRC unsigned frames and frames signed with another key, the
   frames HEARTBEAT, PING, MISSION_REQUEST_LIST, COMMAND_LONG and REPLAN_REQUEST.
 
-During each flood a prober, signed with the key, asks each service something every 0.5 s and
-times the answer: the GCS a REPLAN_REQUEST from vehicle 2's agent (vehicle 2's autopilot
+During each flood a prober, signed with the key, asks each service something every 0.5 s
+(re-asking every 0.5 s until answered, as the parts' own requests do) and times the answer from
+the first ask: the GCS a REPLAN_REQUEST from vehicle 2's agent (vehicle 2's autopilot
 heartbeat comes from the prober too, it has no mission: REFUSED no_mission is the answer), the
 agent half of a LEG_BUDGETS (its LEG_BUDGETS_ACK is the answer). A probe is answered in time
 within the planner deadline + 1 s (2.5 s). The flight's own replan is read from the logs: the
@@ -134,11 +135,16 @@ def mixed_pool(seed: int, size: int = 3000) -> list[bytes]:
     return pool
 
 
-def _flood_process(port: int, rate_hz: float, duration_s: float, seed: int) -> None:
-    """Paced mixed datagrams at 127.0.0.1:``port`` (a separate process: its own core time)."""
+def _flood_process(port: int, rate_hz: float, duration_s: float, seed: int,
+                   achieved: Any = None, started: Any = None) -> None:
+    """Paced mixed datagrams at 127.0.0.1:``port`` (a separate process: its own core time);
+    ``achieved`` (a shared double) gets the rate actually sent, frames/s; ``started`` (an event)
+    is set as the first datagram goes."""
     pool = mixed_pool(seed)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.setblocking(False)
+    if started is not None:
+        started.set()
     start = time.perf_counter()
     sent = 0
     while (now := time.perf_counter() - start) < duration_s:
@@ -151,12 +157,16 @@ def _flood_process(port: int, rate_hz: float, duration_s: float, seed: int) -> N
             sent += 1
         time.sleep(0.0005)
     sock.close()
+    if achieved is not None:
+        achieved.value = sent / max(time.perf_counter() - start, 1e-9)
 
 
-def _burst_process(port: int, seed: int) -> None:
+def _burst_process(port: int, seed: int, started: Any = None) -> None:
     rng = random.Random(seed)
     blobs = [rng.randbytes(BURST_BYTES) for _ in range(BURST_DATAGRAMS)]
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    if started is not None:
+        started.set()
     gap_s = BURST_S / BURST_DATAGRAMS
     for blob in blobs:
         try:
@@ -167,16 +177,30 @@ def _burst_process(port: int, seed: int) -> None:
     sock.close()
 
 
+@dataclass
+class Flood:
+    process: multiprocessing.process.BaseProcess
+    achieved: Any  # multiprocessing.Value("d"): frames/s actually sent (mixed floods)
+
+    def join(self, timeout_s: float) -> float:
+        """Wait for the flood to end; the rate it achieved (0 for a burst)."""
+        self.process.join(timeout_s)
+        return float(self.achieved.value)
+
+
 def start_flood(port: int, *, kind: str, rate_hz: float = MIXED_RATE_HZ, duration_s: float = 10.0,
-                seed: int = 1) -> multiprocessing.Process:
+                seed: int = 1) -> Flood:
+    """The flood running in its own process; returns once its first datagram goes."""
     ctx = multiprocessing.get_context("spawn")
+    achieved, started = ctx.Value("d", 0.0), ctx.Event()
     if kind == "burst":
-        proc = ctx.Process(target=_burst_process, args=(port, seed), daemon=True)
+        proc = ctx.Process(target=_burst_process, args=(port, seed, started), daemon=True)
     else:
-        proc = ctx.Process(target=_flood_process, args=(port, rate_hz, duration_s, seed),
-                           daemon=True)
+        proc = ctx.Process(target=_flood_process,
+                           args=(port, rate_hz, duration_s, seed, achieved, started), daemon=True)
     proc.start()
-    return proc
+    started.wait(60.0)
+    return Flood(process=proc, achieved=achieved)
 
 
 # --- the prober ----------------------------------------------------------------------------------
@@ -233,15 +257,23 @@ class Prober:
             self._stop.wait(PROBE_EVERY_S)
 
     def _probe(self, now: float) -> None:
+        """A new probe to each service, and every unanswered one again (re-signed, as a
+        requester retries: a datagram lost to a full socket buffer is not a deaf service)."""
         with self._lock:
             self._next_id += 1
             rid = self._next_id
             self.probes[("gcs", rid)] = Probe(target="gcs", sent_s=now)
             self.probes[("agent", rid)] = Probe(target="agent", sent_s=now)
-        self._send(self.gcs, _packed(self._agent_id, _replan_request(self._agent_id, rid)))
-        # Half of a 40-leg budget with a CRC32 of its own: acknowledged, never complete.
-        self._send(self.agent, _packed(self._gcs_id, self._gcs_id.leg_budgets_encode(
-            1, AGENT_COMPONENT_ID, rid, 40, 0, 20, 0.08, [1.0] * 20, [0.1] * 20)))
+            due = [k for k, p in self.probes.items()
+                   if p.answered_s is None and now - p.sent_s <= ANSWER_LIMIT_S]
+        for target, probe_id in due:
+            if target == "gcs":
+                self._send(self.gcs, _packed(self._agent_id,
+                                             _replan_request(self._agent_id, probe_id)))
+            else:
+                # Half of a 40-leg budget with a CRC32 of its own: acknowledged, never complete.
+                self._send(self.agent, _packed(self._gcs_id, self._gcs_id.leg_budgets_encode(
+                    1, AGENT_COMPONENT_ID, probe_id, 40, 0, 20, 0.08, [1.0] * 20, [0.1] * 20)))
 
     def _receive_loop(self) -> None:
         parser = new_parser()
@@ -422,15 +454,17 @@ def flood_row(tmp: Path, *, target: str, attack: str, flood_s: float, seed: int)
         take_off(s)
         if attack == "burst":
             s.agent.wait_line(r"event=decision action=hold_and_request_replan", 60.0)
+            flood = start_flood(port, kind="burst", seed=seed)
             with s.prober.probing() as probes:
-                start_flood(port, kind="burst", seed=seed).join(10)
+                flood.join(10)
                 time.sleep(3.0)
             offered = f"{BURST_DATAGRAMS} x {BURST_BYTES // 1000} KB in {BURST_S} s"
         else:
             time.sleep(5.0)
+            flood = start_flood(port, kind="mixed", duration_s=flood_s, seed=seed)
             with s.prober.probing() as probes:
-                start_flood(port, kind="mixed", duration_s=flood_s, seed=seed).join(flood_s + 10)
-            offered = f"{MIXED_RATE_HZ} frames/s for {flood_s:g} s"
+                achieved = flood.join(flood_s + 10)
+            offered = f"{achieved:,.0f} frames/s for {flood_s:g} s"
         flight = flight_outcome(s)
         return FloodRow(target=target, attack=attack, offered=offered,
                         gcs=probe_summary(probes, "gcs"), agent=probe_summary(probes, "agent"),
@@ -443,13 +477,15 @@ def ramp(tmp: Path, *, rates: list[int], step_s: float, seed: int) -> list[dict[
         assert s.prober is not None
         for target in ("gcs", "agent"):
             for rate in rates:
+                flood = start_flood(s.ports[target], kind="mixed", rate_hz=rate,
+                                    duration_s=step_s, seed=seed)
                 cpu0, t0 = _cpu_s(s.pid(target)), time.monotonic()
                 with s.prober.probing() as probes:
-                    start_flood(s.ports[target], kind="mixed", rate_hz=rate, duration_s=step_s,
-                                seed=seed).join(step_s + 10)
+                    achieved = flood.join(step_s + 10)
                     cpu1, t1 = _cpu_s(s.pid(target)), time.monotonic()
                 summary = probe_summary(probes, target)
                 rows.append({"target": target, "rate_hz": rate, "step_s": step_s,
+                             "achieved_hz": round(achieved),
                              "cpu_share": round((cpu1 - cpu0) / (t1 - t0), 2), **summary})
                 print(f"  ramp {target} {rate}/s: {summary}", file=sys.stderr)
     return rows
@@ -546,13 +582,15 @@ def print_tables(result: dict[str, Any], out: Callable[[str], None] = print) -> 
             f"{_fmt(f['resumed'])} | {f['vehicle_lost']} | {_fmt(r['ok'])} |")
     if result.get("ramp"):
         out("")
-        out("| service | offered frames/s | probes on time | median / max s | CPU share |")
-        out("|---|---|---|---|---|")
+        out("| service | asked frames/s | sent frames/s | probes on time | median / max s "
+            "| CPU share |")
+        out("|---|---|---|---|---|---|")
         for r in result["ramp"]:
-            out(f"| {r['target']} | {r['rate_hz']} | {r['on_time']}/{r['probes']} | "
+            out(f"| {r['target']} | {r['rate_hz']} | {r['achieved_hz']} | "
+                f"{r['on_time']}/{r['probes']} | "
                 f"{_fmt(r['median_s'])} / {_fmt(r['max_s'])} | {r['cpu_share']} |")
         for target, best in result["sustained_hz"].items():
-            out(f"{target}: every probe on time up to {_fmt(best)} frames/s offered")
+            out(f"{target}: every probe on time up to {_fmt(best)} frames/s sent")
     if result.get("amplification"):
         out("")
         out("| service | frames sent | bytes in | bytes out "
@@ -575,35 +613,40 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-floods", action="store_true")
     ap.add_argument("--skip-amplification", action="store_true")
     ap.add_argument("--out", type=Path, default=Path("out"))
+    ap.add_argument("--logs", type=Path, default=None,
+                    help="keep every process's log here (default: a temporary directory)")
+    ap.add_argument("--only", default="gcs:burst,gcs:mixed,agent:burst,agent:mixed",
+                    help="the flood rows to run, TARGET:ATTACK comma-separated")
     args = ap.parse_args(argv)
     rates = [int(r) for r in args.rates.split(",") if r.strip()]
     started = time.monotonic()
     result: dict[str, Any] = {"floods": [], "ramp": [], "sustained_hz": {}, "amplification": []}
     with tempfile.TemporaryDirectory() as tmp_dir:
-        tmp = Path(tmp_dir)
+        tmp = Path(tmp_dir) if args.logs is None else args.logs
+        tmp.mkdir(parents=True, exist_ok=True)
         if not args.skip_floods:
-            for k, (target, attack) in enumerate([("gcs", "burst"), ("gcs", "mixed"),
-                                                  ("agent", "burst"), ("agent", "mixed")]):
+            rows = [tuple(r.split(":")) for r in args.only.split(",") if r.strip()]
+            for k, (target, attack) in enumerate(rows):
                 run_dir = tmp / f"flood{k}"
-                run_dir.mkdir()
+                run_dir.mkdir(exist_ok=True)
                 row = flood_row(run_dir, target=target, attack=attack, flood_s=args.flood_s,
                                 seed=args.seed + k)
                 result["floods"].append({**asdict(row), "ok": row.ok})
                 print(f"  {target} {attack}: ok={row.ok} {row.flight}", file=sys.stderr)
         if not args.skip_ramp:
             run_dir = tmp / "ramp"
-            run_dir.mkdir()
+            run_dir.mkdir(exist_ok=True)
             result["ramp"] = ramp(run_dir, rates=rates, step_s=args.step_s, seed=args.seed)
             for target in ("gcs", "agent"):
                 best = None
                 for r in (r for r in result["ramp"] if r["target"] == target):
                     if not r["all_on_time"]:
                         break
-                    best = r["rate_hz"]
+                    best = r["achieved_hz"]
                 result["sustained_hz"][target] = best
         if not args.skip_amplification:
             run_dir = tmp / "amplification"
-            run_dir.mkdir()
+            run_dir.mkdir(exist_ok=True)
             result["amplification"] = amplification(run_dir, frames=args.amplification_frames)
     print_tables(result)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -44,7 +44,7 @@ from missions.mavlink.peers import Address, PeerPolicy, PeerTable  # noqa: E402
 from missions.mavlink.ports import (  # noqa: E402
     claim, is_addr_in_use, listen_address, make_exclusive,
 )
-from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
+from missions.mavlink.signing import SigningKey, frame_gate, secure_link  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -177,6 +177,8 @@ class MavConnection:
         # without a key too: that is where the warning that the link runs unsigned comes from.
         self.signed = secure_link(self.conn, signing_key, policy=signing_policy,
                                   link_id=link_id, label=self.url)
+        # Unsigned and wrongly signed frames refused before the decode (a flood of them is cheap).
+        self._gate = frame_gate(self.conn)
         self.received = 0
         self.sent = 0
         self._datagrams = isinstance(self.conn, mavutil.mavudp)
@@ -251,6 +253,8 @@ class MavConnection:
             frames, self._stream_rest = split.frames, split.rest
         handed = 0
         for frame in frames:
+            if self._gate is not None and not self._gate(frame):
+                continue
             for msg in self._decoded(frame):
                 if self.peers is not None and address is not None:
                     self.peers.heard(address, msg)

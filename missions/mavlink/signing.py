@@ -275,6 +275,7 @@ class _WallClockSigning(mavlink.MAVLinkSigning):
         self.replayed = 0
         self.pending_reason: str | None = None
         self.refusals: dict[str, int] = {}
+        self.policy: LinkPolicy | None = None
 
     @property  # type: ignore[override]
     def timestamp(self) -> int:
@@ -360,11 +361,49 @@ def apply_signing(conn_or_mav: Any, key: SigningKey, *, policy: LinkPolicy, link
     state.link_id = link_id
     state.timestamp = wall_ticks(clock())
     state.allow_unsigned_callback = _unsigned_gate(policy, link_id, state)
+    state.policy = policy
     mav.signing = state
     mav.check_signature = _verifier(state)
     log.info("signing link %d: %s, key from %s, unsigned ids allowed %s", link_id,
              policy.mode.value, key.source, sorted(policy.unsigned_message_ids) or "none")
     return mav
+
+
+def frame_gate(conn_or_mav: Any) -> Callable[[bytes], bool] | None:
+    """A cheap check of one whole frame before pymavlink decodes it, None on an unsigned link.
+
+    False (the frame is refused, counted and logged as the verifier would) for an unsigned frame
+    the policy does not allow and for a signature that does not verify; True otherwise, and the
+    frame then goes through pymavlink's decode and the full verifier (timestamps) as before. A
+    flood of unsigned or wrongly signed frames then costs a header look and one SHA-256 per
+    frame, not a decode.
+    """
+    mav = _mav_of(conn_or_mav)
+    state = mav.signing
+    if not isinstance(state, _WallClockSigning) or state.secret_key is None:
+        return None
+    policy, key = state.policy, bytes(state.secret_key)
+    assert policy is not None
+
+    def accept(frame: bytes) -> bool:
+        v2 = frame[0] == 0xFD
+        msg_id = int.from_bytes(frame[7:10], "little") if v2 else frame[5]
+        if not (v2 and frame[2] & mavlink.MAVLINK_IFLAG_SIGNED):
+            if policy.allows_unsigned(msg_id):
+                return True
+            reason = "unsigned"
+        else:
+            digest = hashlib.sha256(key + frame[:-6]).digest()[:6]
+            if hmac.compare_digest(digest, frame[-6:]):
+                return True
+            state.bad_signature += 1
+            state.badsig_count += 1
+            reason = "bad signature"
+        state.reject_count += 1
+        _log_refusal(state, state.link_id, reason, msg_id)
+        return False
+
+    return accept
 
 
 def disable_signing(conn_or_mav: Any) -> None:

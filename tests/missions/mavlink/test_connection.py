@@ -349,3 +349,46 @@ def test_a_tcp_stream_hands_on_every_frame_with_junk_between_and_frames_cut_acro
     finally:
         server.close()
     assert [m.request_id for m in got if m.get_type() == "REPLAN_STATUS"] == list(range(30))
+
+
+def test_a_signed_link_refuses_unsigned_and_wrongly_signed_frames_before_decoding_them(
+        caplog: pytest.LogCaptureFixture) -> None:
+    """The frame gate: only the correctly signed frame reaches pymavlink's decode; the other two
+    are counted and logged as the verifier would."""
+    from missions.mavlink.signing import SigningKey, secure_link, signing_counters
+
+    key = SigningKey.from_passphrase("connection test key", source="test")
+    got: list[Any] = []
+    link = _listener(got, signing_key=key)
+    decoded: list[bytes] = []
+    real_decode = link._decoded
+
+    def counting_decode(frame: bytes) -> list[Any]:
+        decoded.append(frame)
+        return real_decode(frame)
+
+    link._decoded = counting_decode  # type: ignore[method-assign]
+    peer = _Peer(link.local_port or 0)
+    wrong = mavlink.MAVLink(None, srcSystem=AGENT[0], srcComponent=AGENT[1])
+    secure_link(wrong, SigningKey.from_passphrase("another key", source="x"),
+                policy="require_signed", link_id=7)
+    signer = mavlink.MAVLink(None, srcSystem=AGENT[0], srcComponent=AGENT[1])
+    secure_link(signer, key, policy="require_signed", link_id=8)
+    status = mavlink.MAVLink_replan_status_message(GCS[0], GCS[1], 3, 1, 0, 0, 0.0, 0)
+    try:
+        with caplog.at_level("WARNING", logger="missions.mavlink.signing"):
+            peer.send(peer.replan_status(1))
+            peer.send(bytes(status.pack(wrong)))
+            peer.send(bytes(status.pack(signer)))
+            _drain_until(link, got, 1)
+            time.sleep(0.02)
+            link.drain()
+    finally:
+        peer.close()
+        link.close()
+    assert [m.request_id for m in got] == [3]
+    assert len(decoded) == 1
+    counters = signing_counters(link.conn)
+    assert (counters.rejected, counters.bad) == (2, 1)
+    reasons = [r.getMessage() for r in caplog.records if "refused REPLAN_STATUS" in r.getMessage()]
+    assert any("unsigned" in r for r in reasons) and any("bad signature" in r for r in reasons)
