@@ -4,13 +4,13 @@ Identity: the vehicle's sysid, compid 191 (MAV_COMP_ID_ONBOARD_COMPUTER), a 1 Hz
 MAV_TYPE_ONBOARD_CONTROLLER. Telemetry becomes TelemetrySamples; REPLAN_STATUS and complete
 LEG_BUDGETS become events (each LEG_BUDGETS chunk is acknowledged on the link it came in on).
 REPLAN_REQUEST goes to the configured GCS (``gcs_system_id``/``gcs_component_id``, 255/195 by
-default), and only that GCS's REPLAN_STATUS and LEG_BUDGETS count: another sender's are ignored
-(one WARNING per sender). Everything else but heartbeats counts only from the vehicle's autopilot
-(its system id, component 1) on the vehicle link: mission-protocol answers, command acks and
-telemetry from any other component are ignored the same way. Without ``--gcs`` replan messages reach the GCS through the vehicle's
-router; STATUSTEXT for the operator always goes that way, to every ground station. The
-telemetry the monitor needs is asked for with SET_MESSAGE_INTERVAL (``onboard.link.streams``),
-since ArduPilot streams nothing until asked.
+default), and only that GCS's REPLAN_STATUS and LEG_BUDGETS count: another sender's are ignored (one
+WARNING per sender). Everything else but heartbeats counts only from the vehicle's autopilot (its
+system id, component 1) on the vehicle link: mission-protocol answers, command acks and telemetry
+from anyone else are ignored the same way. Without ``--gcs`` replan messages reach the GCS through
+the vehicle's router; STATUSTEXT for the operator always goes that way, to every ground station. The
+telemetry the monitor needs is asked for with SET_MESSAGE_INTERVAL (``onboard.link.streams``), since
+ArduPilot streams nothing until asked.
 """
 
 from __future__ import annotations

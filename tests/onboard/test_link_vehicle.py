@@ -310,7 +310,8 @@ def test_a_signed_command_ack_from_anyone_but_the_autopilot_is_refused_and_logge
         _with_link(body, key=KEY)
     warnings = _untrusted_warnings(caplog.records)
     assert len(warnings) == 1
-    assert f"sender={sender[0]}/{sender[1]}" in warnings[0] and "trusted_autopilot=1/1" in warnings[0]
+    assert f"sender={sender[0]}/{sender[1]}" in warnings[0]
+    assert "trusted_autopilot=1/1" in warnings[0]
 
 
 def test_signed_mission_answers_from_another_component_never_reach_a_download(
