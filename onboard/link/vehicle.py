@@ -255,8 +255,9 @@ class MavlinkVehicleLink:
             return  # our own frames coming back (a loop in someone's routing)
         from_autopilot = sender == (self._sysid, AUTOPILOT_COMPONENT) and conn is self.vehicle
         if not from_autopilot and kind in AUTOPILOT_ANSWERS:
-            self._warn_untrusted(msg, trusted=(self._sysid, AUTOPILOT_COMPONENT),
-                                 role="autopilot")
+            if self._addressed_to_us(msg):  # others' traffic the router passes on: not ours
+                self._warn_untrusted(msg, trusted=(self._sysid, AUTOPILOT_COMPONENT),
+                                     role="autopilot")
             return
         if msg.get_srcSystem() != self._sysid or conn is not self.vehicle:
             return
