@@ -54,9 +54,14 @@ class GcsConfig:
     log_format: str = "auto"  # text, journal (no timestamps) or auto (journal under systemd)
     heartbeat_period_s: float = 1.0
     vehicle_timeout_s: float = 3.0
-    ack_timeout_s: float = 1.5
-    item_timeout_s: float = 0.25
-    max_retries: int = 5
+    # Mission-protocol waits: the retransmission timeout measured on each vehicle's link
+    # (missions/mavlink/rtt.py), initial_rto_s until the first round trip is measured, kept
+    # within min_rto_s..max_rto_s and doubled on every timeout. A replan's upload gives up at its
+    # service deadline; `gcs upload` after upload_timeout_s.
+    initial_rto_s: float = 1.0
+    min_rto_s: float = 0.02
+    max_rto_s: float = 3.0
+    upload_timeout_s: float = 60.0
 
     def __post_init__(self) -> None:
         if not self.connect:
@@ -82,16 +87,18 @@ class GcsConfig:
             raise ConfigError("must be in [0, 1)", field="margin_frac", value=self.margin_frac)
         if self.workers < 1:
             raise ConfigError("must be >= 1", field="workers", value=self.workers)
-        if self.max_retries < 0:
-            raise ConfigError("must be >= 0", field="max_retries", value=self.max_retries)
         for name in ("deadline_s", "round_trip_s", "heartbeat_period_s", "vehicle_timeout_s",
-                     "ack_timeout_s", "item_timeout_s"):
+                     "initial_rto_s", "min_rto_s", "max_rto_s", "upload_timeout_s"):
             value = getattr(self, name)
             positive = name != "round_trip_s"
             if value is not None and not (math.isfinite(value)
                                           and (value > 0 if positive else value >= 0)):
                 raise ConfigError(f"must be {'> 0' if positive else '>= 0'}", field=name,
                                   value=value)
+        if not self.min_rto_s <= self.initial_rto_s <= self.max_rto_s:
+            raise ConfigError(f"must lie within min_rto_s {self.min_rto_s:g} .. max_rto_s "
+                              f"{self.max_rto_s:g}", field="initial_rto_s",
+                              value=self.initial_rto_s)
 
     def state_path(self) -> Path:
         """Where the uploaded missions are recorded: ``state_dir``, or the default under

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from gcs.link.heartbeat import send_heartbeats
 from gcs.link.router import Router
+from gcs.link.transfers import RttBook
 from gcs.services.events import ReplanHistory, log_event
 from gcs.services.listener import RequestListener
 from gcs.services.planjob import CostModel, JobResult
@@ -66,17 +67,19 @@ class GcsDaemon:
         plans: asyncio.Queue[JobResult] = asyncio.Queue()
         own = {"own_system": settings.system_id, "own_component": settings.component_id}
         self.watchdog = Watchdog(self.registry, router.dispatcher)
+        self.rtts = RttBook(settings.timeouts)  # each vehicle's round trip, kept across uploads
         self.listener = RequestListener(
             dispatcher=router.dispatcher, replies=self.replies, registry=self.registry,
             store=store, scenario=scenario, settings=plan_settings, jobs=jobs,
-            flavour=settings.flavour, **own)
+            flavour=settings.flavour, rtts=self.rtts, **own)
         self.replanner = Replanner(jobs=jobs, results=plans, executor=executor,
                                    workers=settings.workers, replies=self.replies,
                                    cost=settings.planner_cost,
                                    max_search_s=settings.max_search_s)
         self.uploader = Uploader(results=plans, router=router, registry=self.registry,
                                  store=store, replies=self.replies, scenario_name=scenario.name,
-                                 timeouts=settings.timeouts, **own)
+                                 timeouts=settings.timeouts, rtts=self.rtts,
+                                 deadline_s=plan_settings.deadline_s, **own)
         self.started = asyncio.Event()
 
     async def run(self, *views: Callable[[GcsDaemon], Awaitable[None]]) -> None:

@@ -37,6 +37,7 @@ from missions.items import Flavour
 from missions.loader import load_scenario
 from missions.mavlink.ports import PortInUseError
 from missions.mavlink.signing import InsecureKeyFile, SigningKey, load_signing_key
+from missions.mavlink.rtt import RttSettings
 from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 
@@ -112,8 +113,10 @@ def plan_settings(config: GcsConfig, scenario: Scenario) -> PlanSettings:
 
 
 def _timeouts(config: GcsConfig) -> ProtocolTimeouts:
-    return ProtocolTimeouts(ack_timeout_s=config.ack_timeout_s,
-                            item_timeout_s=config.item_timeout_s, max_retries=config.max_retries)
+    return ProtocolTimeouts(
+        rtt=RttSettings(initial_rto_s=config.initial_rto_s, min_rto_s=config.min_rto_s,
+                        max_rto_s=config.max_rto_s),
+        transfer_timeout_s=config.upload_timeout_s)
 
 
 def make_executor(config: GcsConfig, scenario: Scenario | None = None) -> Executor:

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from missions.mavlink.rtt import transfer_budget_s
 from missions.performance import PerformanceParams
 from onboard.config import AgentConfig
 from onboard.estimators.auxiliary import AuxiliaryEstimator
@@ -37,8 +38,8 @@ from onboard.link.modes import Autopilot, Mode
 from onboard.monitor import HealthMonitor
 from onboard.operator import operator_messages
 from onboard.policy import (
-    Action, ActionKind, Decision, DownloadedMission, Health, Phase, PolicyState, ReplanStatus,
-    decide,
+    Action, ActionKind, Decision, DownloadedMission, Health, Phase, PolicyConfig, PolicyState,
+    ReplanStatus, decide,
 )
 from onboard.telemetry import TelemetrySample
 
@@ -288,11 +289,23 @@ class OnboardAgent:
     async def _decide(self, now_s: float, *, health: Health | None = None,
                       status: ReplanStatus | None = None,
                       downloaded: DownloadedMission | None = None) -> None:
-        decision = decide(self.policy, now_s=now_s, config=self.config.policy, health=health,
+        decision = decide(self.policy, now_s=now_s, config=self._policy_config(), health=health,
                           status=status, downloaded=downloaded)
         self.policy = decision.state
         if decision.action.kind is not ActionKind.CONTINUE:
             await self._carry_out(decision, now_s)
+
+    def _policy_config(self) -> PolicyConfig:
+        """The policy's settings, with the wait for a plan stretched by the time an upload of a
+        mission as long as this one with its readback needs at the GCS link's measured round
+        trip (``missions.mavlink.rtt.transfer_budget_s``): a slow radio link gets the time its
+        round trips take; an unmeasured one, none."""
+        policy = self.config.policy
+        items = self.mission.count if self.mission is not None else 0
+        extra_s = transfer_budget_s(items, self.link.state().gcs_round_trip_s)
+        if extra_s <= 0.0:
+            return policy
+        return dataclasses.replace(policy, plan_timeout_s=policy.plan_timeout_s + extra_s)
 
     async def _carry_out(self, decision: Decision, now_s: float) -> None:
         action = decision.action

@@ -38,6 +38,10 @@ log_format: auto
 # Links and the mission protocol, wall-clock seconds
 heartbeat_period_s: 1.0   # this GCS's heartbeat
 vehicle_timeout_s: 3.0    # heartbeat silence before a vehicle shows as lost
-ack_timeout_s: 1.5        # wait for MISSION_ACK / a request before a retry
-item_timeout_s: 0.25      # wait for each mission item before a retry
-max_retries: 5            # retries per mission-protocol step
+# Each wait for an answer is the retransmission timeout measured on the vehicle's link
+# (smoothed round trip plus four deviations), doubled on every timeout; retries end at the
+# replan's service deadline, or after upload_timeout_s for `gcs upload`.
+initial_rto_s: 1.0        # the wait until the first round trip is measured
+min_rto_s: 0.02           # the shortest wait
+max_rto_s: 3.0            # the longest wait, however often it is doubled
+upload_timeout_s: 60.0    # `gcs upload`: give up an unverified upload after this long

@@ -7,6 +7,7 @@ from gcs.link.connection import MavLink as MavLink, check_url as check_url
 from gcs.link.dispatch import Dispatcher as Dispatcher
 from gcs.link.router import Router as Router
 from gcs.link.transfers import (
+    RttBook as RttBook,
     Target as Target,
     UploadError as UploadError,
     VerifiedUpload as VerifiedUpload,

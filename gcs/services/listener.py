@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import math
 import time
 from collections.abc import Callable
 from typing import Any
 
 from gcs.link.dispatch import Dispatcher
 from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState, request_from_msg
+from gcs.link.transfers import RttBook
 from gcs.services.operator import Received, Refused
 from gcs.services.requests import Replies, Status, Verdict
 from gcs.services.situation import PlanJob, PlanSettings, make_job
@@ -20,6 +22,7 @@ from gcs.services.store import MissionStore
 from gcs.services.validate import Refusal, check_fields, check_mission
 from gcs.services.vehicles import VehicleRegistry
 from missions.items import Flavour
+from missions.mavlink.rtt import transfer_time_s
 from missions.scenario import Scenario
 
 log = logging.getLogger(__name__)
@@ -30,7 +33,8 @@ class RequestListener:
                  store: MissionStore, scenario: Scenario, settings: PlanSettings,
                  jobs: asyncio.Queue[PlanJob], own_system: int, own_component: int,
                  flavour: Flavour | None = None, keepalive_s: float = 0.5,
-                 monotonic: Callable[[], float] = time.monotonic) -> None:
+                 monotonic: Callable[[], float] = time.monotonic,
+                 rtts: RttBook | None = None) -> None:
         self.replies = replies
         self.registry = registry
         self.store = store
@@ -41,6 +45,7 @@ class RequestListener:
         self.flavour = flavour
         self.keepalive_s = keepalive_s
         self.monotonic = monotonic
+        self.rtts = RttBook() if rtts is None else rtts
         self._inbox: asyncio.Queue[tuple[ReplanRequest, float]] = asyncio.Queue()
         self._loop: asyncio.AbstractEventLoop | None = None
         dispatcher.subscribe("REPLAN_REQUEST", self._on_message)
@@ -105,9 +110,15 @@ class RequestListener:
                                                   fault_magnitude=req.fault_magnitude))
         # The worker process measures the deadline on time.monotonic (the loop's clock too).
         waited = (self._loop.time() if self._loop else received_at) - received_at
+        # The hover until the new mission can start includes its upload and readback at the
+        # link's measured round trip, for a mission about as long as the one flown now.
+        rtt = self.rtts.get(req.system_id)
+        transfer_s = transfer_time_s(len(record.waypoint_of_row),
+                                     rtt.srtt_s if rtt.measured else math.nan)
         job = make_job(req, scenario=self.scenario, record=record, settings=self.settings,
                        flavour=self.flavour or record.flavour,
-                       deadline_at_s=self.monotonic() - waited + self.settings.deadline_s)
+                       deadline_at_s=self.monotonic() - waited + self.settings.deadline_s,
+                       transfer_s=transfer_s)
         self.jobs.put_nowait(job)
 
     async def _keepalive(self) -> None:

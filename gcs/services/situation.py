@@ -1,7 +1,8 @@
 """From a replan request to the problem the planner solves (step 4 of docs/architecture.md). Pure.
 
 Limits are what the agent says is left, minus what hovering costs until the new mission can
-start (the planning deadline plus the round trip), shrunk by the safety margin, which is never
+start (the planning deadline, the round trip, and the upload with its readback at the link's
+measured round trip), shrunk by the safety margin, which is never
 below the agent's own so the agent does not trigger again as soon as the new plan starts.
 """
 
@@ -70,15 +71,16 @@ def margin_frac(settings: PlanSettings, scenario: Scenario) -> float:
     return max(settings.margin_frac, scenario.replanning.agent_margin_frac)
 
 
-def hover_s(settings: PlanSettings) -> float:
-    """How long the vehicle hovers before a new mission can start: planning and the round trip."""
-    return settings.deadline_s + settings.round_trip_s
+def hover_s(settings: PlanSettings, transfer_s: float = 0.0) -> float:
+    """How long the vehicle hovers before a new mission can start: planning, the round trip,
+    and ``transfer_s`` for the upload with its readback."""
+    return settings.deadline_s + settings.round_trip_s + transfer_s
 
 
 def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
                     condition: FlightCondition, settings: PlanSettings,
-                    margin: float) -> Resources:
-    hover = hover_s(settings)
+                    margin: float, transfer_s: float = 0.0) -> Resources:
+    hover = hover_s(settings, transfer_s)
     hover_wh = hover_power_w(params, condition) * hover / 3600.0
     keep = 1.0 - margin
     # Plan on the low end of the agent's estimate, the same end its triggers compare (energy
@@ -109,18 +111,19 @@ def mission_view(scenario: Scenario, record: MissionRecord,
 
 
 def make_job(req: ReplanRequest, *, scenario: Scenario, record: MissionRecord,
-             settings: PlanSettings, flavour: Flavour, deadline_at_s: float) -> PlanJob:
+             settings: PlanSettings, flavour: Flavour, deadline_at_s: float,
+             transfer_s: float = 0.0) -> PlanJob:
     params = scenario.vehicle.planner_params
     condition = condition_of(req)
     reached, ahead = mission_view(scenario, record, req.next_seq)
     hover = geodetic_to_enu(scenario.environment.origin,
                             np.array([req.lat_deg, req.lon_deg, req.alt_amsl_m]))
     limits = planning_limits(req, params=params, condition=condition, settings=settings,
-                             margin=margin_frac(settings, scenario))
+                             margin=margin_frac(settings, scenario), transfer_s=transfer_s)
     view = dataclasses.replace(scenario, waypoint_ids=reached + ahead)
     situation = Situation(position_enu_m=np.asarray(hover, dtype=np.float64),
                           next_index=len(reached), limits=limits, condition=condition)
     return PlanJob(system_id=req.system_id, request_id=req.request_id, scenario=view,
                    situation=situation, settings=settings, flavour=flavour, reached=reached,
                    deadline_at_s=deadline_at_s,
-                   flight_time_s=max(req.remaining_time_s - hover_s(settings), 0.0))
+                   flight_time_s=max(req.remaining_time_s - hover_s(settings, transfer_s), 0.0))

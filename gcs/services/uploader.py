@@ -1,4 +1,10 @@
-"""Uploader: a planned mission onto its vehicle, verified by readback, then REPLAN_STATUS uploaded."""
+"""Uploader: a planned mission onto its vehicle, verified by readback, then REPLAN_STATUS uploaded.
+
+The upload is retried until the replan's service deadline: the planning deadline from the
+request's receipt, plus the time an upload of these rows with its readback takes over the
+vehicle's link at its measured round trip (``missions.mavlink.rtt.transfer_budget_s``, with a
+floor of ``TRANSFER_FLOOR_S``), so a slow radio link gets the time its round trips need.
+"""
 
 from __future__ import annotations
 
@@ -9,23 +15,27 @@ import time
 
 from gcs.link.messages import ReplanReason, ReplanState
 from gcs.link.router import Router
-from gcs.link.transfers import Target, UploadError, upload_verified
+from gcs.link.transfers import RttBook, Target, UploadError, upload_verified
 from gcs.services.events import log_event
 from gcs.services.operator import NoPlan, Uploaded
 from gcs.services.planjob import JobResult
 from gcs.services.requests import Replies
 from gcs.services.store import MissionRecord, MissionStore
 from gcs.services.vehicles import VehicleRegistry
+from missions.mavlink.rtt import transfer_budget_s
 from missions.mavlink.transfer import ProtocolTimeouts
 
 log = logging.getLogger(__name__)
+
+TRANSFER_FLOOR_S = 10.0
 
 
 class Uploader:
     def __init__(self, *, results: asyncio.Queue[JobResult], router: Router,
                  registry: VehicleRegistry, store: MissionStore, replies: Replies,
                  scenario_name: str, own_system: int, own_component: int,
-                 timeouts: ProtocolTimeouts) -> None:
+                 timeouts: ProtocolTimeouts, rtts: RttBook | None = None,
+                 deadline_s: float = 1.5) -> None:
         self.results = results
         self.router = router
         self.registry = registry
@@ -34,6 +44,8 @@ class Uploader:
         self.scenario_name = scenario_name
         self.own = (own_system, own_component)
         self.timeouts = timeouts
+        self.rtts = RttBook(timeouts) if rtts is None else rtts
+        self.deadline_s = deadline_s  # the planning deadline, from the request's receipt
 
     async def run(self) -> None:
         async with asyncio.TaskGroup() as tg:
@@ -48,8 +60,14 @@ class Uploader:
         target = Target(system_id=result.system_id, component_id=compid,
                         source_system=self.own[0], source_component=self.own[1],
                         flavour=result.flavour, timeouts=self.timeouts)
+        booked = self.replies.book.get(result.system_id)
+        received_s = booked.received_at_s if booked is not None else loop.time()
+        round_trip_s = self.rtts.get(result.system_id).round_trip_s
+        give_up_s = received_s + self.deadline_s + transfer_budget_s(
+            len(result.rows), round_trip_s, floor_s=TRANSFER_FLOOR_S)
         try:
-            done = await upload_verified(self.router, result.rows, target)
+            done = await upload_verified(self.router, result.rows, target,
+                                         give_up_at_s=give_up_s, rtts=self.rtts)
         except UploadError as exc:
             if self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
                                     state=ReplanState.NO_PLAN,
@@ -65,7 +83,9 @@ class Uploader:
             uploaded_unix_s=time.time()))
         log_event(log, "mission_uploaded", sysid=result.system_id, request=result.request_id,
                   items=len(done.rows), crc32=f"{done.crc32:08x}", attempts=done.attempts,
-                  upload_s=done.upload_s, readback_s=done.readback_s)
+                  upload_s=done.upload_s, readback_s=done.readback_s,
+                  frames=done.frames_sent, repeated=done.frames_repeated,
+                  round_trip_s=done.round_trip_s)
         if self.replies.advance(result.system_id, result.request_id, now_s=loop.time(),
                                 state=ReplanState.UPLOADED, item_count=len(done.rows),
                                 crc32=done.crc32,

@@ -28,6 +28,7 @@ A link drives one like this (``inbox`` is fed by the task reading the connection
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 from missions.commands import MissionType
@@ -35,6 +36,7 @@ from missions.errors import MissionsError
 from missions.items import ItemRow
 from missions.mavlink import codec
 from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message, Received
+from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.transfer import (
     Failed,
     FailureReason,
@@ -50,12 +52,21 @@ _REQUESTS = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST"})
 
 
 class _Transfer:
-    """Addressing, the retry timer and the outcome, common to the three operations."""
+    """Addressing, the retransmission timer, round-trip measurement and the outcome, common to
+    the three operations.
+
+    ``rtt``: what is known of the link's round trip (a new estimate when None); the machine
+    measures every exchange that was not repeated and exposes the updated estimate as ``rtt``,
+    so a caller can hand it to the next transfer on the same link. ``give_up_at_s``: when the
+    transfer fails with TIMEOUT (on the ``now_s`` clock); None: ``transfer_timeout_s`` after
+    ``start``. ``frames_sent`` and ``frames_repeated`` count what the machine sent and how much
+    of it was a retransmission.
+    """
 
     def __init__(
         self, *, target_system: int, target_component: int, mission_type: int,
         timeouts: ProtocolTimeouts, source_system: int, source_component: int,
-        allowed_types: frozenset[int],
+        allowed_types: frozenset[int], rtt: RttEstimate | None, give_up_at_s: float | None,
     ) -> None:
         if int(mission_type) not in allowed_types:
             allowed = sorted(allowed_types)
@@ -64,12 +75,20 @@ class _Transfer:
         self.target_component = target_component
         self.mission_type = int(mission_type)
         self.timeouts = timeouts
+        self.rtt = RttEstimate(settings=timeouts.rtt) if rtt is None else rtt
+        self.give_up_at_s = give_up_at_s
+        self.frames_sent = 0
+        self.frames_repeated = 0
         self._source = (source_system, source_component)
         self._result: TransferResult | None = None
         self._started = False
+        self._started_s = 0.0
         self._deadline_s: float | None = None
         self._retries = 0
         self._stage = Stage.COUNT
+        # The exchange being timed: when its message was first sent, and whether it was repeated.
+        self._probe_s: float | None = None
+        self._probe_repeated = False
 
     @property
     def done(self) -> bool:
@@ -83,12 +102,29 @@ class _Transfer:
     @property
     def next_deadline_s(self) -> float | None:
         """When ``on_tick`` next has something to do (None once done)."""
-        return None if self.done else self._deadline_s
+        if self.done or self._deadline_s is None:
+            return None
+        return min(self._deadline_s, self._give_up_s())
+
+    def _give_up_s(self) -> float:
+        if self.give_up_at_s is not None:
+            return self.give_up_at_s
+        return self._started_s + self.timeouts.transfer_timeout_s
+
+    def _begin(self, now_s: float) -> None:
+        self._started = True
+        self._started_s = now_s
 
     def _out(self, factory: Callable[..., Message], *args: int) -> Message:
         return factory(
             *args, target_system=self.target_system, target_component=self.target_component
         )
+
+    def _sent(self, msgs: list[Message], *, repeat: bool = False) -> list[Message]:
+        self.frames_sent += len(msgs)
+        if repeat:
+            self.frames_repeated += len(msgs)
+        return msgs
 
     def _from_peer(self, msg: Received) -> bool:
         """Only the target's replies, addressed to us, about our mission type, count."""
@@ -103,8 +139,19 @@ class _Transfer:
             return False
         return int(getattr(msg, "mission_type", 0)) == self.mission_type
 
-    def _arm(self, now_s: float, wait_s: float, *, reset: bool) -> None:
-        self._deadline_s = now_s + wait_s
+    def _probe(self, now_s: float) -> None:
+        """A new exchange starts now: its answer will measure the round trip."""
+        self._probe_s = now_s
+        self._probe_repeated = False
+
+    def _answered(self, now_s: float) -> None:
+        """The awaited answer came: a measurement, unless the question was repeated (Karn)."""
+        if self._probe_s is not None and not self._probe_repeated:
+            self.rtt = self.rtt.sampled(now_s - self._probe_s)
+        self._probe_s = None
+
+    def _arm(self, now_s: float, *, rtos: float = 1.0, reset: bool) -> None:
+        self._deadline_s = now_s + rtos * self.rtt.rto_s
         if reset:
             self._retries = 0
 
@@ -116,13 +163,20 @@ class _Transfer:
         self._finish(Failed(reason=reason, stage=self._stage, detail=detail, ack_code=ack_code))
 
     def _expired(self, now_s: float) -> bool:
-        """True when the wait ran out and a retry is due; fails the transfer past the limit."""
-        if self.done or self._deadline_s is None or now_s < self._deadline_s:
+        """True when the wait ran out and a retry is due (the timeout is then backed off);
+        fails the transfer once its overall time is spent."""
+        if self.done or self._deadline_s is None:
             return False
-        if self._retries >= self.timeouts.max_retries:
-            self._fail(FailureReason.TIMEOUT, f"no answer after {self._retries} retries")
+        if now_s >= self._give_up_s():
+            self._fail(FailureReason.TIMEOUT,
+                       f"no answer within {self._give_up_s() - self._started_s:.3g} s "
+                       f"({self._retries} retries, last timeout {self.rtt.rto_s:.3g} s)")
+            return False
+        if now_s < self._deadline_s:
             return False
         self._retries += 1
+        self._probe_repeated = True
+        self.rtt = self.rtt.backed_off()
         return True
 
     def _cancel_ack(self) -> Message:
@@ -133,22 +187,33 @@ class _Transfer:
         if self.done or not self._started:
             return []
         self._fail(FailureReason.CANCELLED, "cancelled by the caller")
-        return [self._cancel_ack()]
+        return self._sent([self._cancel_ack()])
 
 
 class UploadClient(_Transfer):
     """MISSION_COUNT -> answer each MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with
-    MISSION_ITEM_INT -> MISSION_ACK. ``rows`` are numbered 0..n-1; n = 0 clears the type."""
+    MISSION_ITEM_INT -> MISSION_ACK. ``rows`` are numbered 0..n-1; n = 0 clears the type.
+
+    The vehicle drives the retries while items flow: it requests an item again when it has not
+    arrived. A repeated request that comes within one smoothed round trip of our answer crossed
+    that answer on the way and is not answered again; a later one is. Our own timer resends
+    MISSION_COUNT (before the first request), the last item after two timeouts without a
+    request (a fallback should every re-request be lost), and the last item after one timeout
+    while the final ACK is awaited (a lost ACK is repeated by a vehicle that sees the item
+    again).
+    """
 
     def __init__(
         self, rows: Sequence[ItemRow], *, target_system: int, target_component: int,
         mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
-        source_system: int, source_component: int,
+        source_system: int, source_component: int, rtt: RttEstimate | None = None,
+        give_up_at_s: float | None = None,
     ) -> None:
         super().__init__(
             target_system=target_system, target_component=target_component,
             mission_type=mission_type, timeouts=timeouts, source_system=source_system,
-            source_component=source_component, allowed_types=MISSION_TYPES,
+            source_component=source_component, allowed_types=MISSION_TYPES, rtt=rtt,
+            give_up_at_s=give_up_at_s,
         )
         self.rows = tuple(rows)
         for index, row in enumerate(self.rows):
@@ -163,13 +228,15 @@ class UploadClient(_Transfer):
                 )
         self._highest_sent = -1
         self._last_sent: Message | None = None
+        self._item_sent_s: dict[int, float] = {}  # seq -> when it was last sent
 
     def start(self, now_s: float) -> list[Message]:
-        self._started = True
+        self._begin(now_s)
         self._stage = Stage.COUNT
         self._last_sent = self._out(codec.count, len(self.rows), self.mission_type)
-        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
-        return [self._last_sent]
+        self._probe(now_s)
+        self._arm(now_s, reset=True)
+        return self._sent([self._last_sent])
 
     def on_message(self, msg: Received, now_s: float) -> list[Message]:
         if not self._from_peer(msg):
@@ -178,33 +245,45 @@ class UploadClient(_Transfer):
         if kind in _REQUESTS:
             return self._on_request(int(msg.seq), now_s)
         if kind == "MISSION_ACK":
-            self._on_ack(int(msg.type))
+            self._on_ack(int(msg.type), now_s)
         return []
 
     def _on_request(self, seq: int, now_s: float) -> list[Message]:
         if not 0 <= seq < len(self.rows):
             detail = f"vehicle requested seq {seq} of {len(self.rows)}"
             self._fail(FailureReason.PROTOCOL_ERROR, detail)
-            return [self._cancel_ack()]
+            return self._sent([self._cancel_ack()])
         if self._highest_sent < 0 and seq != 0:
             # A request left over from an abandoned upload: the vehicle has not seen our COUNT
             # yet. Answering it would splice our items onto the old upload's first ones.
             self._last_sent = self._out(codec.count, len(self.rows), self.mission_type)
-            self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
-            return [self._last_sent]
+            self._probe_repeated = True
+            self._arm(now_s, reset=False)
+            return self._sent([self._last_sent], repeat=True)
+        repeat = seq <= self._highest_sent
+        if repeat and now_s - self._item_sent_s.get(seq, -math.inf) < self.rtt.srtt_s:
+            return []  # sent before our answer could have arrived: it crossed that answer
+        if not repeat:
+            self._answered(now_s)  # the request for the next item answers the previous one
+            self._probe(now_s)
+        else:
+            self._probe_repeated = True
         # Any valid request is progress, even a repeat: the vehicle drives the retries here.
         self._highest_sent = max(self._highest_sent, seq)
-        self._stage = Stage.ACK if self._highest_sent == len(self.rows) - 1 else Stage.ITEMS
+        last = self._highest_sent == len(self.rows) - 1
+        self._stage = Stage.ACK if last else Stage.ITEMS
         self._last_sent = codec.row_to_item_int(
             self.rows[seq], target_system=self.target_system, target_component=self.target_component
         )
-        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
-        return [self._last_sent]
+        self._item_sent_s[seq] = now_s
+        self._arm(now_s, rtos=1.0 if last else 2.0, reset=not repeat)
+        return self._sent([self._last_sent], repeat=repeat)
 
-    def _on_ack(self, code: int) -> None:
+    def _on_ack(self, code: int, now_s: float) -> None:
         if code != MissionResult.ACCEPTED:
             self._fail(FailureReason.ACK_ERROR, "vehicle refused the upload", ack_code=code)
         elif self._highest_sent == len(self.rows) - 1:
+            self._answered(now_s)
             self._finish(Succeeded(rows=self.rows))
         else:
             self._fail(
@@ -217,32 +296,38 @@ class UploadClient(_Transfer):
             return []
         # Resending the last item is harmless: the vehicle ignores a stale one, and re-ACKs a
         # repeated last item if its ACCEPTED was lost.
-        self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
-        return [self._last_sent]
+        if self._highest_sent >= 0:
+            self._item_sent_s[self._highest_sent] = now_s
+        self._arm(now_s, rtos=2.0 if self._stage is Stage.ITEMS else 1.0, reset=False)
+        return self._sent([self._last_sent], repeat=True)
 
 
 class DownloadClient(_Transfer):
     """MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT each -> MISSION_ITEM_INT ->
-    send MISSION_ACK. ``result.rows`` are the rows exactly as received."""
+    send MISSION_ACK. ``result.rows`` are the rows exactly as received. The client drives every
+    retry here, one timeout after its last request."""
 
     def __init__(
         self, *, target_system: int, target_component: int,
         mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
-        source_system: int, source_component: int,
+        source_system: int, source_component: int, rtt: RttEstimate | None = None,
+        give_up_at_s: float | None = None,
     ) -> None:
         super().__init__(
             target_system=target_system, target_component=target_component,
             mission_type=mission_type, timeouts=timeouts, source_system=source_system,
-            source_component=source_component, allowed_types=MISSION_TYPES,
+            source_component=source_component, allowed_types=MISSION_TYPES, rtt=rtt,
+            give_up_at_s=give_up_at_s,
         )
         self._count = -1
         self._rows: list[ItemRow] = []
 
     def start(self, now_s: float) -> list[Message]:
-        self._started = True
+        self._begin(now_s)
         self._stage = Stage.REQUEST_LIST
-        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
-        return [self._out(codec.request_list, self.mission_type)]
+        self._probe(now_s)
+        self._arm(now_s, reset=True)
+        return self._sent([self._out(codec.request_list, self.mission_type)])
 
     def _request_next(self) -> Message:
         return self._out(codec.request_int, len(self._rows), self.mission_type)
@@ -255,13 +340,15 @@ class DownloadClient(_Transfer):
             return []
         kind = msg.get_type()
         if kind == "MISSION_COUNT" and self._stage is Stage.REQUEST_LIST:
+            self._answered(now_s)
             self._count = int(msg.count)
             if self._count == 0:
                 self._finish(Succeeded(rows=()))
-                return [self._accepted()]
+                return self._sent([self._accepted()])
             self._stage = Stage.ITEMS
-            self._arm(now_s, self.timeouts.item_timeout_s, reset=True)
-            return [self._request_next()]
+            self._probe(now_s)
+            self._arm(now_s, reset=True)
+            return self._sent([self._request_next()])
         if kind == "MISSION_ITEM_INT" and self._stage is Stage.ITEMS:
             return self._on_item(msg, now_s)
         if kind == "MISSION_ACK" and int(msg.type) != MissionResult.ACCEPTED:
@@ -274,22 +361,24 @@ class DownloadClient(_Transfer):
         if seq < len(self._rows):
             return []  # a duplicate answer to a repeated request
         if seq > len(self._rows):
-            return [self._request_next()]
+            self._probe_repeated = True
+            return self._sent([self._request_next()], repeat=True)
+        self._answered(now_s)
         self._rows.append(codec.item_int_to_row(msg))
         if len(self._rows) == self._count:
             self._finish(Succeeded(rows=tuple(self._rows)))
-            return [self._accepted()]
-        self._arm(now_s, self.timeouts.item_timeout_s, reset=True)
-        return [self._request_next()]
+            return self._sent([self._accepted()])
+        self._probe(now_s)
+        self._arm(now_s, reset=True)
+        return self._sent([self._request_next()])
 
     def on_tick(self, now_s: float) -> list[Message]:
         if not self._expired(now_s):
             return []
+        self._arm(now_s, reset=False)
         if self._stage is Stage.REQUEST_LIST:
-            self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
-            return [self._out(codec.request_list, self.mission_type)]
-        self._arm(now_s, self.timeouts.item_timeout_s, reset=False)
-        return [self._request_next()]
+            return self._sent([self._out(codec.request_list, self.mission_type)], repeat=True)
+        return self._sent([self._request_next()], repeat=True)
 
 
 class ClearClient(_Transfer):
@@ -298,23 +387,27 @@ class ClearClient(_Transfer):
     def __init__(
         self, *, target_system: int, target_component: int,
         mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
-        source_system: int, source_component: int,
+        source_system: int, source_component: int, rtt: RttEstimate | None = None,
+        give_up_at_s: float | None = None,
     ) -> None:
         super().__init__(
             target_system=target_system, target_component=target_component,
             mission_type=mission_type, timeouts=timeouts, source_system=source_system,
             source_component=source_component, allowed_types=MISSION_TYPES | {MISSION_TYPE_ALL},
+            rtt=rtt, give_up_at_s=give_up_at_s,
         )
 
     def start(self, now_s: float) -> list[Message]:
-        self._started = True
+        self._begin(now_s)
         self._stage = Stage.CLEAR
-        self._arm(now_s, self.timeouts.ack_timeout_s, reset=True)
-        return [self._out(codec.clear_all, self.mission_type)]
+        self._probe(now_s)
+        self._arm(now_s, reset=True)
+        return self._sent([self._out(codec.clear_all, self.mission_type)])
 
     def on_message(self, msg: Received, now_s: float) -> list[Message]:
         if not self._from_peer(msg) or msg.get_type() != "MISSION_ACK":
             return []
+        self._answered(now_s)
         if int(msg.type) == MissionResult.ACCEPTED:
             self._finish(Succeeded(rows=()))
         else:
@@ -324,5 +417,5 @@ class ClearClient(_Transfer):
     def on_tick(self, now_s: float) -> list[Message]:
         if not self._expired(now_s):
             return []
-        self._arm(now_s, self.timeouts.ack_timeout_s, reset=False)
-        return [self._out(codec.clear_all, self.mission_type)]
+        self._arm(now_s, reset=False)
+        return self._sent([self._out(codec.clear_all, self.mission_type)], repeat=True)

@@ -14,6 +14,7 @@ verbatim (the protocol alone, for tests of the transfer machines).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -23,8 +24,30 @@ from missions.items import Flavour, ItemRow, home_item, item_to_row
 from missions.mission import GeoPoint
 from missions.mavlink import codec
 from missions.mavlink.codec import MISSION_TYPE_ALL, MISSION_TYPES, Message, Received
-from missions.mavlink.transfer import MissionResult, ProtocolTimeouts
+from missions.mavlink.transfer import MissionResult
 from missions.stored import stored_row
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VehicleTimeouts:
+    """The vehicle's timers while it receives an upload, PX4's defaults
+    (PX4-Autopilot src/modules/mavlink/mavlink_mission.h: MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT
+    = 250000 us, MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT = 5000000 us; used in
+    MavlinkMissionManager::send() in mavlink_mission.cpp).
+
+    ``retry_s``: the item still missing is requested again this long after the last request was
+    sent, with no limit on how often. ``protocol_s``: the upload is abandoned (the old mission
+    stays) when nothing has come from the uploader for this long.
+    """
+
+    retry_s: float = 0.25
+    protocol_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name in ("retry_s", "protocol_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise MissionsError(f"VehicleTimeouts.{name}: must be > 0 (got {value!r})")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -43,7 +66,7 @@ class ServerConfig:
     home: GeoPoint | None = None
     legacy_mission_request: bool = False
     max_items: int = 1000
-    timeouts: ProtocolTimeouts = field(default_factory=ProtocolTimeouts)
+    timeouts: VehicleTimeouts = field(default_factory=VehicleTimeouts)
 
     def __post_init__(self) -> None:
         for name in ("system_id", "component_id"):
@@ -79,8 +102,8 @@ class _Upload:
     mission_type: int
     count: int
     rows: list[ItemRow]
-    deadline_s: float
-    retries: int = 0
+    deadline_s: float  # when the missing item is requested again
+    heard_s: float  # when the uploader was last heard
 
 
 def _ignore(_: MissionReplaced) -> None:
@@ -110,7 +133,10 @@ class MissionServer:
 
     @property
     def next_deadline_s(self) -> float | None:
-        return None if self._upload is None else self._upload.deadline_s
+        up = self._upload
+        if up is None:
+            return None
+        return min(up.deadline_s, up.heard_s + self.config.timeouts.protocol_s)
 
     def load(self, mission_type: int, rows: tuple[ItemRow, ...] | list[ItemRow]) -> None:
         """Set stored rows directly (vehicle boot, tests); no event is raised."""
@@ -139,13 +165,14 @@ class MissionServer:
 
     def on_tick(self, now_s: float) -> list[Message]:
         up = self._upload
-        if up is None or now_s < up.deadline_s:
+        if up is None:
             return []
-        if up.retries >= self.config.timeouts.max_retries:
+        if now_s - up.heard_s >= self.config.timeouts.protocol_s:
             self._upload = None  # abandoned: the old mission stays
             return self._ack(up.owner, MissionResult.OPERATION_CANCELLED, up.mission_type)
-        up.retries += 1
-        up.deadline_s = now_s + self.config.timeouts.item_timeout_s
+        if now_s < up.deadline_s:
+            return []
+        up.deadline_s = now_s + self.config.timeouts.retry_s
         return [self._request(up)]
 
     def _reply(self, to: tuple[int, int], factory: Callable[..., Message], *args: int) -> Message:
@@ -185,7 +212,7 @@ class MissionServer:
             return self._ack(who, MissionResult.ACCEPTED, mission_type)
         self._upload = _Upload(
             owner=who, mission_type=mission_type, count=n, rows=[],
-            deadline_s=now_s + self.config.timeouts.item_timeout_s,
+            deadline_s=now_s + self.config.timeouts.retry_s, heard_s=now_s,
         )
         return [self._request(self._upload)]
 
@@ -198,14 +225,17 @@ class MissionServer:
             return []
         if up.owner != who:
             return self._ack(who, MissionResult.DENIED, mission_type)
-        if mission_type != up.mission_type or seq < len(up.rows):
-            return []  # another type, or a duplicate answer to a repeated request
+        if mission_type != up.mission_type:
+            return []
+        up.heard_s = now_s
+        if seq < len(up.rows):
+            return []  # a duplicate answer to a repeated request
         if seq > len(up.rows):
+            up.deadline_s = now_s + self.config.timeouts.retry_s
             return [self._request(up)]
         up.rows.append(codec.item_int_to_row(msg))
-        up.retries = 0
         if len(up.rows) < up.count:
-            up.deadline_s = now_s + self.config.timeouts.item_timeout_s
+            up.deadline_s = now_s + self.config.timeouts.retry_s
             return [self._request(up)]
         self._upload = None
         self._last_commit = (who, mission_type, up.count)

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
 
 from missions.items import ItemRow
+from missions.mavlink.rtt import RttSettings
 
 
 class MissionResult(IntEnum):
@@ -25,24 +26,21 @@ class MissionResult(IntEnum):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ProtocolTimeouts:
-    """Wall-clock waits and retry limit of the mission protocol.
+    """How the mission-protocol clients wait and when they give up.
 
-    The defaults follow the mission-protocol page on mavlink.io and what QGC and PX4 use: 1.5 s
-    for a transaction step (COUNT, the first request, the final ACK), 250 ms before an item is
-    requested again, and 5 retries before the operation is given up.
+    Each wait is the link's retransmission timeout (``missions.mavlink.rtt``), measured from
+    the round trips of the transfer itself and backed off on every timeout, within the bounds of
+    ``rtt``. Retries have no count: a transfer gives up when its overall time runs out, the
+    caller's deadline or else ``transfer_timeout_s`` from its start.
     """
 
-    ack_timeout_s: float = 1.5
-    item_timeout_s: float = 0.25
-    max_retries: int = 5
+    rtt: RttSettings = field(default_factory=RttSettings)
+    transfer_timeout_s: float = 60.0
 
     def __post_init__(self) -> None:
-        for name in ("ack_timeout_s", "item_timeout_s"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"ProtocolTimeouts.{name}: must be > 0 (got {value!r})")
-        if self.max_retries < 0:
-            raise ValueError(f"ProtocolTimeouts.max_retries: must be >= 0 (got {self.max_retries})")
+        value = self.transfer_timeout_s
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"ProtocolTimeouts.transfer_timeout_s: must be > 0 (got {value!r})")
 
 
 class FailureReason(StrEnum):

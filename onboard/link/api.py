@@ -7,6 +7,8 @@ carry vehicle time.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Protocol
@@ -40,6 +42,8 @@ class VehicleState:
     time_s: float  # vehicle clock
     mission_seq: int
     mission_total: int
+    # The smoothed round trip of REPLAN_REQUEST to its first REPLAN_STATUS (nan: not measured).
+    gcs_round_trip_s: float = math.nan
 
 
 class VehicleLink(Protocol):

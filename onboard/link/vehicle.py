@@ -5,7 +5,9 @@ MAV_TYPE_ONBOARD_CONTROLLER. Telemetry becomes TelemetrySamples; REPLAN_STATUS a
 LEG_BUDGETS become events (each LEG_BUDGETS chunk is acknowledged on the link it came in on).
 REPLAN_REQUEST goes to the configured GCS (``gcs_system_id``/``gcs_component_id``, 255/195 by
 default), and only that GCS's REPLAN_STATUS and LEG_BUDGETS count: another sender's are ignored
-(one WARNING per sender). Without ``--gcs`` replan messages reach the GCS through the vehicle's
+(one WARNING per sender). A request is sent again after the retransmission timeout of the link to
+the GCS (``missions.mavlink.rtt``: measured from each request's first status, backed off on
+every resend) until a status for it arrives or the agent stops waiting. Without ``--gcs`` replan messages reach the GCS through the vehicle's
 router; STATUSTEXT for the operator always goes that way, to every ground station. The
 telemetry the monitor needs is asked for with SET_MESSAGE_INTERVAL (``onboard.link.streams``),
 since ArduPilot streams nothing until asked.
@@ -21,6 +23,7 @@ from typing import Any
 
 from missions.items import ItemRow
 from missions.mavlink.mission_client import DownloadClient
+from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.signing import SigningKey
 from missions.mavlink.statustext import OperatorText
 from missions.mavlink.transfer import ProtocolTimeouts, Succeeded
@@ -47,7 +50,6 @@ STREAM_CHECK_S = 0.5
 HOME_POSITION_ID = 242
 MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK",
                               "MISSION_REQUEST", "MISSION_REQUEST_INT"})
-REQUEST_RESEND_S = 1.0
 HEARTBEAT_S = 1.0
 _SET_CURRENT_WAIT_S = 0.5
 _IDLE_WAKE_S = 0.05
@@ -84,7 +86,11 @@ class MavlinkVehicleLink:
         self._mission_inbox: asyncio.Queue[Any] | None = None
         self._mission_lock = asyncio.Lock()
         self._pending: tuple[int, Any] | None = None  # (request id, REPLAN_REQUEST message)
-        self._pending_sent_s = 0.0
+        self._pending_sent_s = 0.0  # when the pending request was last sent
+        self._pending_first_s = 0.0  # when it was first sent
+        self._pending_resent = False
+        self._gcs_rtt = RttEstimate(settings=mission_timeouts.rtt)
+        self._mission_rtt = RttEstimate(settings=mission_timeouts.rtt)
         self._ready = asyncio.Event()
         self._current_waiters: list[tuple[int, asyncio.Future[None]]] = []
         self._last_total = -1
@@ -97,8 +103,10 @@ class MavlinkVehicleLink:
 
     def state(self) -> VehicleState:
         t = self._telemetry
+        rtt = self._gcs_rtt
         return VehicleState(autopilot=t.autopilot, mode=t.mode, armed=t.armed, time_s=t.time_s,
-                            mission_seq=t.mission_seq, mission_total=t.mission_total)
+                            mission_seq=t.mission_seq, mission_total=t.mission_total,
+                            gcs_round_trip_s=rtt.srtt_s if rtt.measured else math.nan)
 
     async def run(self) -> None:
         try:
@@ -175,7 +183,8 @@ class MavlinkVehicleLink:
         msg = self._request_msg(request)
         self._pending = (request.request_id, msg)
         self._send_gcs(msg)
-        self._pending_sent_s = asyncio.get_running_loop().time()
+        self._pending_sent_s = self._pending_first_s = asyncio.get_running_loop().time()
+        self._pending_resent = False
         log.info("event=replan_request_sent request=%d fault=%s next_seq=%d time_s=%.0f "
                  "time_std_s=%.0f energy_wh=%.2f energy_std_wh=%.2f parasitic_w=%.1f "
                  "speed_factor=%.2f", request.request_id, request.fault_type.name,
@@ -197,7 +206,7 @@ class MavlinkVehicleLink:
             machine = DownloadClient(target_system=self._sysid,
                                      target_component=AUTOPILOT_COMPONENT,
                                      timeouts=self._mission_timeouts, source_system=self._sysid,
-                                     source_component=self._compid)
+                                     source_component=self._compid, rtt=self._mission_rtt)
             self._mission_inbox = inbox
             try:
                 for m in machine.start(loop.time()):
@@ -217,6 +226,7 @@ class MavlinkVehicleLink:
                         self.vehicle.send(m)
             finally:
                 self._mission_inbox = None
+                self._mission_rtt = machine.rtt
             result = machine.result
             if not isinstance(result, Succeeded):
                 raise LinkError(f"mission download: {result.describe() if result else 'no result'}")
@@ -291,6 +301,9 @@ class MavlinkVehicleLink:
                               item_count=int(msg.item_count), mission_crc32=int(msg.mission_crc32),
                               reason=int(msg.reason))
         if self._pending is not None and self._pending[0] == status.request_id:
+            if not self._pending_resent:  # Karn: a resent request's answer is ambiguous
+                now_s = asyncio.get_running_loop().time()
+                self._gcs_rtt = self._gcs_rtt.sampled(now_s - self._pending_first_s)
             self._pending = None
         log.info("event=replan_status request=%d state=%s items=%d crc32=%08x reason=%d",
                  status.request_id, state.name.lower(), status.item_count,
@@ -351,8 +364,10 @@ class MavlinkVehicleLink:
     async def _resend_requests(self) -> None:
         loop = asyncio.get_running_loop()
         while True:
-            await asyncio.sleep(0.05)
+            await asyncio.sleep(_IDLE_WAKE_S)
             pending = self._pending
-            if pending is not None and loop.time() - self._pending_sent_s >= REQUEST_RESEND_S:
+            if pending is not None and loop.time() - self._pending_sent_s >= self._gcs_rtt.rto_s:
                 self._send_gcs(pending[1])
                 self._pending_sent_s = loop.time()
+                self._pending_resent = True
+                self._gcs_rtt = self._gcs_rtt.backed_off()

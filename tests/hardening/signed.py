@@ -27,7 +27,7 @@ WRONG_KEY = SigningKey.from_passphrase("not the fleet's key", source="test-wrong
 FORGERIES = ("unsigned", "wrong_key", "replayed")
 MISSION_REPLIES = ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT",
                    "MISSION_ITEM_INT"]
-FAST = ProtocolTimeouts(ack_timeout_s=0.3, item_timeout_s=0.2, max_retries=3)
+FAST = ProtocolTimeouts(transfer_timeout_s=5.0)
 
 
 def key_file(tmp: Path) -> Path:

@@ -39,9 +39,9 @@ def _gaps(msgs: list[Any], kind: str) -> tuple[int, float]:
 
 
 def test_a_vanished_uploader_never_blocks_the_vehicle(sim: tuple[SimThread, int, int]) -> None:
-    """MISSION_COUNT and two items, then the socket closes. For the next 3 s the companion link
-    still sees 1 Hz heartbeats and position telemetry; the vehicle keeps its mission, drops the
-    transfer, and another GCS's upload then succeeds."""
+    """MISSION_COUNT and two items, then the socket closes. For the next 5.5 s the companion
+    link still sees 1 Hz heartbeats and position telemetry; the vehicle keeps its mission, drops
+    the transfer after its 5 s protocol timeout, and another GCS's upload then succeeds."""
     thread, gcs_port, companion_port = sim
     ep = thread.vehicle_endpoint
     rows = renumbered(original_rows(thread.config.scenario, Flavour.PX4)[2:])
@@ -60,7 +60,7 @@ def test_a_vanished_uploader_never_blocks_the_vehicle(sim: tuple[SimThread, int,
     ghost.close()  # gone mid-transfer, no ACK, no cancel
     assert thread.call(lambda: ep.missions.busy)
     stamped: list[tuple[float, Any]] = []
-    deadline = time.monotonic() + 3.0
+    deadline = time.monotonic() + ep.missions.config.timeouts.protocol_s + 0.5
     while time.monotonic() < deadline:
         for m in collect(watcher, 0.05):
             stamped.append((time.monotonic(), m))
@@ -68,14 +68,12 @@ def test_a_vanished_uploader_never_blocks_the_vehicle(sim: tuple[SimThread, int,
     positions, position_gap = _gaps(stamped, "GLOBAL_POSITION_INT")
     assert beats >= 2 and beat_gap < 1.6, (beats, beat_gap)
     assert positions >= 10 and position_gap < 1.0, (positions, position_gap)
-    assert not thread.call(lambda: ep.missions.busy)  # abandoned after its retries
+    assert not thread.call(lambda: ep.missions.busy)  # abandoned: 5 s without a word
     assert crc(thread.call(lambda: ep.missions.stored(0))) == crc(before)
     later = client(f"udpin:127.0.0.1:{gcs_port}", key=None, system=250, component=190)
     try:
         t0 = time.monotonic()
-        result = upload(later, rows, timeouts=ProtocolTimeouts(ack_timeout_s=0.5,
-                                                                item_timeout_s=0.25,
-                                                                max_retries=3))
+        result = upload(later, rows, timeouts=ProtocolTimeouts(transfer_timeout_s=3.0))
         assert isinstance(result, Succeeded), result
         assert time.monotonic() - t0 < 3.0
         assert crc(thread.call(lambda: ep.missions.stored(0))) == crc(rows)

@@ -17,7 +17,7 @@ from missions.mavlink.transfer import ProtocolTimeouts
 from missions.scenario import Scenario
 from tests.gcs.fakes import FakeVehicle, endpoints, free_udp_port, wait_until
 
-FAST = ProtocolTimeouts(ack_timeout_s=0.2, item_timeout_s=0.05, max_retries=2)
+FAST = ProtocolTimeouts(transfer_timeout_s=3.0)
 TARGET = Target(system_id=1, component_id=1, source_system=GCS_SYSTEM_ID,
                 source_component=GCS_COMPONENT_ID, flavour=Flavour.PX4, timeouts=FAST)
 

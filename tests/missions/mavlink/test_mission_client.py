@@ -10,6 +10,7 @@ from missions.errors import MissionsError
 from missions.items import ItemRow
 from missions.mavlink import codec
 from missions.mavlink.mission_client import ClearClient, DownloadClient, UploadClient
+from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.transfer import (
     Failed,
     FailureReason,
@@ -110,7 +111,17 @@ def test_ack_for_another_mission_type_is_ignored() -> None:
 @pytest.mark.parametrize(
     ("make", "first_kind"),
     [
-        (lambda t: uploader(make_rows(3)), "MISSION_COUNT"),
+        (
+            lambda t: UploadClient(
+                make_rows(3),
+                target_system=1,
+                target_component=1,
+                timeouts=t,
+                source_system=GCS[0],
+                source_component=GCS[1],
+            ),
+            "MISSION_COUNT",
+        ),
         (
             lambda t: DownloadClient(
                 target_system=1,
@@ -133,17 +144,17 @@ def test_ack_for_another_mission_type_is_ignored() -> None:
         ),
     ],
 )
-def test_silent_vehicle_times_out_after_the_retries(make: object, first_kind: str) -> None:
-    """With no answer each operation sends 1 + max_retries times, ack_timeout_s apart; fails."""
-    timeouts = ProtocolTimeouts()
+def test_silent_vehicle_times_out_at_the_overall_time(make: object, first_kind: str) -> None:
+    """With no answer each operation resends after the initial timeout, doubling each wait up to
+    max_rto_s (1, 2, 3, 3 s), and fails TIMEOUT once transfer_timeout_s is spent."""
+    timeouts = ProtocolTimeouts(transfer_timeout_s=10.0)
     client = make(timeouts)  # type: ignore[operator]
     bus, probe = rig(client)
     bus.run(until_s=30.0, step_s=0.01, stop=lambda: client.done)
     assert isinstance(client.result, Failed) and client.result.reason is FailureReason.TIMEOUT
-    assert len(probe.of(first_kind)) == 1 + timeouts.max_retries
-    assert bus.now_s == pytest.approx(
-        (1 + timeouts.max_retries) * timeouts.ack_timeout_s, abs=0.011
-    )
+    sent_at = [round(s.now_s, 2) for s in bus.sent(first_kind, sender="gcs")]
+    assert sent_at == [0.0, 1.0, 3.0, 6.0, 9.0]
+    assert bus.now_s == pytest.approx(10.0, abs=0.011)
     assert client.next_deadline_s is None
 
 
@@ -197,12 +208,10 @@ def test_mission_type_all_is_only_for_clear() -> None:
     )
 
 
-@pytest.mark.parametrize("field", ["ack_timeout_s", "item_timeout_s"])
-def test_timeouts_must_be_positive(field: str) -> None:
-    """A zero wait is refused, naming the field."""
-    with pytest.raises(ValueError, match=field):
-        kwargs: dict[str, Any] = {field: 0.0}
-        ProtocolTimeouts(**kwargs)
+def test_transfer_timeout_must_be_positive() -> None:
+    """A zero overall time is refused, naming the field."""
+    with pytest.raises(ValueError, match="transfer_timeout_s"):
+        ProtocolTimeouts(transfer_timeout_s=0.0)
 
 
 def test_a_stale_request_before_the_first_item_is_answered_with_the_count() -> None:
@@ -212,3 +221,76 @@ def test_a_stale_request_before_the_first_item_is_answered_with_the_count() -> N
     bus.send("vehicle", [codec.mavlink.MAVLink_mission_request_int_message(*GCS, 2, 0)])
     assert probe.of("MISSION_ITEM_INT") == []
     assert len(probe.of("MISSION_COUNT")) >= 1
+
+
+def measured_uploader(rows: list[ItemRow], round_trip_s: float) -> UploadClient:
+    return UploadClient(
+        rows, target_system=1, target_component=1, source_system=GCS[0],
+        source_component=GCS[1], rtt=RttEstimate().sampled(round_trip_s),
+    )
+
+
+def test_the_first_request_measures_the_round_trip_of_the_count() -> None:
+    """COUNT at 0 s, request 0 at 0.3 s: the client's first measurement is 0.3 s."""
+    client = uploader(make_rows(3))
+    bus, _ = rig(client)
+    bus.now_s = 0.3
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    assert client.rtt.samples == 1 and client.rtt.srtt_s == pytest.approx(0.3)
+
+
+def test_a_resent_count_gives_no_measurement() -> None:
+    """COUNT resent at 1 s (initial timeout), request at 1.1 s: ambiguous, not measured (Karn)."""
+    client = uploader(make_rows(3))
+    bus, _ = rig(client)
+    bus.run(until_s=1.05, step_s=0.01)
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    assert client.rtt.samples == 0 and client.rtt.backoffs == 1
+
+
+def test_a_repeated_request_within_one_round_trip_is_not_answered() -> None:
+    """Item 0 sent at 0.5 s; the vehicle's repeat at 0.7 s crossed it (round trip 0.5 s)."""
+    client = measured_uploader(make_rows(3), 0.5)
+    bus, probe = rig(client)
+    bus.now_s = 0.5
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    bus.now_s = 0.7
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    assert len(probe.of("MISSION_ITEM_INT")) == 1 and client.frames_repeated == 0
+
+
+def test_a_repeated_request_after_one_round_trip_is_answered_again() -> None:
+    """Item 0 sent at 0.5 s; a repeat at 1.1 s means it was lost: it is sent again."""
+    client = measured_uploader(make_rows(3), 0.5)
+    bus, probe = rig(client)
+    bus.now_s = 0.5
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    bus.now_s = 1.1
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    assert len(probe.of("MISSION_ITEM_INT")) == 2 and client.frames_repeated == 1
+
+
+def test_an_upload_gives_up_at_the_callers_time() -> None:
+    """give_up_at_s = 4 s with the vehicle silent: TIMEOUT at 4 s, not at transfer_timeout_s."""
+    client = UploadClient(
+        make_rows(3), target_system=1, target_component=1, source_system=GCS[0],
+        source_component=GCS[1], give_up_at_s=4.0,
+    )
+    bus, _ = rig(client)
+    bus.run(until_s=30.0, step_s=0.01, stop=lambda: client.done)
+    assert isinstance(client.result, Failed) and client.result.reason is FailureReason.TIMEOUT
+    assert bus.now_s == pytest.approx(4.0, abs=0.011)
+
+
+def test_download_items_measure_the_round_trip() -> None:
+    """REQUEST_LIST at 0 s, COUNT at 0.2 s, item 0 at 0.5 s: two measurements, 0.2 and 0.3 s."""
+    client = DownloadClient(
+        target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
+    bus, _ = rig(client)
+    bus.now_s = 0.2
+    bus.send("vehicle", [codec.count(2, 0, **TO_GCS)])
+    bus.now_s = 0.5
+    bus.send("vehicle", [codec.row_to_item_int(make_rows(2)[0], **TO_GCS)])
+    assert client.rtt.samples == 2
+    assert client.rtt.srtt_s == pytest.approx(0.875 * 0.2 + 0.125 * 0.3)

@@ -10,9 +10,22 @@ import numpy as np
 from missions.commands import MissionType
 from missions.items import Flavour, ItemRow, rows_crc32
 from missions.mavlink.identity import AGENT_COMPONENT_ID
-from missions.mavlink.mission_client import ClearClient, DownloadClient, UploadClient
+from missions.mavlink.mission_client import (
+    DEFAULT_TIMEOUTS,
+    ClearClient,
+    DownloadClient,
+    UploadClient,
+)
 from missions.mavlink.mission_server import MissionServer
-from missions.mavlink.transfer import Failed, FailureReason, MissionResult, Stage, Succeeded
+from missions.mavlink.rtt import RttSettings
+from missions.mavlink.transfer import (
+    Failed,
+    FailureReason,
+    MissionResult,
+    ProtocolTimeouts,
+    Stage,
+    Succeeded,
+)
 from tests.missions.mavlink.conftest import GCS, VEHICLE, Recorder, make_rows
 from tests.missions.mavlink.wire import Bus, drop_first, random_loss
 
@@ -25,6 +38,7 @@ def upload(
     ids: tuple[int, int] = GCS,
     until_s: float = 30.0,
     mission_type: int = MissionType.MISSION,
+    timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
 ) -> UploadClient:
     client = UploadClient(
         rows,
@@ -33,6 +47,7 @@ def upload(
         mission_type=mission_type,
         source_system=ids[0],
         source_component=ids[1],
+        timeouts=timeouts,
     )
     if name not in bus.endpoints:
         bus.add(name, client, system=ids[0], component=ids[1])
@@ -90,13 +105,31 @@ def test_complete_download_returns_the_stored_rows(bus: Bus, old_rows: list[Item
 
 
 def test_lost_item_is_requested_again(server: MissionServer, new_rows: list[ItemRow]) -> None:
-    """When item 2 is lost the vehicle re-requests it on its own item timeout."""
+    """When item 2 is lost the vehicle re-requests it on its own retry timer (the client's
+    fallback, two timeouts of at least 0.5 s here, comes later) and the upload completes."""
+    bus = Bus(drop=drop_first("MISSION_ITEM_INT", sender="gcs", seq=2))
+    bus.add("vehicle", server, system=1, component=1)
+    slow = ProtocolTimeouts(rtt=RttSettings(min_rto_s=0.5))
+    client = upload(bus, new_rows, timeouts=slow)
+    assert isinstance(client.result, Succeeded)
+    again = bus.sent("MISSION_REQUEST_INT", sender="vehicle", seq=2)
+    assert len(again) == 2
+    assert again[1].now_s - again[0].now_s == server.config.timeouts.retry_s
+    assert same(server.stored(), new_rows)
+
+
+def test_lost_item_is_resent_by_the_client_when_its_fallback_comes_first(
+    server: MissionServer, new_rows: list[ItemRow]
+) -> None:
+    """On a link this fast the client's fallback (two retransmission timeouts at the 0.02 s
+    floor) resends the lost item before the vehicle's 0.25 s re-request, which never comes."""
     bus = Bus(drop=drop_first("MISSION_ITEM_INT", sender="gcs", seq=2))
     bus.add("vehicle", server, system=1, component=1)
     client = upload(bus, new_rows)
     assert isinstance(client.result, Succeeded)
-    assert len(bus.sent("MISSION_REQUEST_INT", sender="vehicle", seq=2)) == 2
-    assert same(server.stored(), new_rows)
+    assert len(bus.sent("MISSION_REQUEST_INT", sender="vehicle", seq=2)) == 1
+    assert len(bus.sent("MISSION_ITEM_INT", sender="gcs", seq=2)) == 2
+    assert client.frames_repeated == 1
 
 
 def test_lost_final_ack_is_recovered(server: MissionServer, new_rows: list[ItemRow]) -> None:
@@ -116,7 +149,7 @@ def test_all_final_acks_lost_leaves_a_consistent_picture(
     vehicle holds the complete new mission (never a partial one)."""
     bus = Bus(drop=lambda src, msg: src == "vehicle" and msg.get_type() == "MISSION_ACK")
     bus.add("vehicle", server, system=1, component=1)
-    client = upload(bus, new_rows)
+    client = upload(bus, new_rows, until_s=70.0)  # past the 60 s transfer_timeout_s
     assert isinstance(client.result, Failed)
     assert client.result.outcome_unknown
     bus.drop = lambda src, msg: False
@@ -125,13 +158,15 @@ def test_all_final_acks_lost_leaves_a_consistent_picture(
 
 
 def test_lost_count_is_resent(server: MissionServer, new_rows: list[ItemRow]) -> None:
-    """A lost MISSION_COUNT is resent after the ack timeout and the upload completes."""
+    """A lost MISSION_COUNT is resent after the initial retransmission timeout (nothing is
+    measured yet) and the upload completes."""
     bus = Bus(drop=drop_first("MISSION_COUNT", sender="gcs"))
     bus.add("vehicle", server, system=1, component=1)
     client = upload(bus, new_rows)
     assert isinstance(client.result, Succeeded)
     counts = bus.sent("MISSION_COUNT", sender="gcs")
-    assert len(counts) == 2 and counts[1].now_s - counts[0].now_s >= client.timeouts.ack_timeout_s
+    initial_s = client.timeouts.rtt.initial_rto_s
+    assert len(counts) == 2 and counts[1].now_s - counts[0].now_s >= initial_s
 
 
 def test_abandoned_upload_keeps_the_old_mission(

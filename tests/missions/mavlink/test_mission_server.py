@@ -10,7 +10,7 @@ from missions.items import Flavour, ItemRow
 from missions.mavlink import codec
 from missions.mavlink.mission_server import MissionServer, ServerConfig
 from missions.mavlink.transfer import MissionResult
-from tests.missions.mavlink.conftest import GCS
+from tests.missions.mavlink.conftest import GCS, make_rows
 from tests.missions.mavlink.wire import Bus, Probe
 
 
@@ -101,19 +101,43 @@ def test_upload_requests_item_zero_first(server: MissionServer) -> None:
     assert server.busy
 
 
-def test_abandon_happens_after_the_retry_limit(server: MissionServer) -> None:
-    """Silence after COUNT: max_retries re-requests, then ACK OPERATION_CANCELLED."""
-    timeouts = server.config.timeouts
+def test_silence_after_count_is_re_requested_every_retry_period(server: MissionServer) -> None:
+    """Silence after COUNT: the item is requested again every 0.25 s (PX4's retry timeout)."""
+    bus = Bus()
+    bus.add("vehicle", server, system=1, component=1)
+    probe = Probe()
+    bus.add("probe", probe, system=GCS[0], component=GCS[1])
+    bus.send("probe", [codec.count(3, 0, **to_vehicle())])
+    bus.run(until_s=1.0, step_s=0.01)
+    sent_at = [round(s.now_s, 2) for s in bus.sent("MISSION_REQUEST_INT", sender="vehicle")]
+    assert sent_at == [0.0, 0.25, 0.5, 0.75, 1.0]
+
+
+def test_abandon_happens_after_the_protocol_timeout(server: MissionServer) -> None:
+    """Nothing from the uploader for 5 s (PX4's protocol timeout): ACK OPERATION_CANCELLED."""
     bus = Bus()
     bus.add("vehicle", server, system=1, component=1)
     probe = Probe()
     bus.add("probe", probe, system=GCS[0], component=GCS[1])
     bus.send("probe", [codec.count(3, 0, **to_vehicle())])
     bus.run(until_s=10.0, step_s=0.01, stop=lambda: not server.busy)
-    assert len(probe.of("MISSION_REQUEST_INT")) == 1 + timeouts.max_retries
     assert [m.type for m in probe.of("MISSION_ACK")] == [MissionResult.OPERATION_CANCELLED]
-    expected_s = (1 + timeouts.max_retries) * timeouts.item_timeout_s
-    assert bus.now_s == pytest.approx(expected_s, abs=0.011)
+    assert bus.now_s == pytest.approx(server.config.timeouts.protocol_s, abs=0.011)
+
+
+def test_an_item_restarts_the_protocol_timeout(server: MissionServer) -> None:
+    """An item 4 s into the upload keeps it alive past 5 s from its start."""
+    bus = Bus()
+    bus.add("vehicle", server, system=1, component=1)
+    probe = Probe()
+    bus.add("probe", probe, system=GCS[0], component=GCS[1])
+    bus.send("probe", [codec.count(3, 0, **to_vehicle())])
+    bus.run(until_s=4.0, step_s=0.01)
+    bus.send("probe", [codec.row_to_item_int(make_rows(3)[0], **to_vehicle())])
+    bus.run(until_s=8.5, step_s=0.01)
+    assert server.busy
+    bus.run(until_s=9.5, step_s=0.01, stop=lambda: not server.busy)
+    assert not server.busy and bus.now_s == pytest.approx(9.0, abs=0.011)
 
 
 def test_config_refuses_bad_ids() -> None:
