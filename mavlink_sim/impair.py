@@ -39,7 +39,9 @@ class Impairment:
 
     ``reorder_p``: hold a datagram and release it right after the next one (or after
     ``reorder_hold_max_ms`` if none comes). Delay is ``delay_ms`` plus uniform 0..``jitter_ms``
-    per copy, so jitter alone can also reorder.
+    per copy, so jitter alone can also reorder. ``rate_bps`` (0: unlimited) makes the direction a
+    link of that many bits per second: datagrams queue and each takes 8 bits per byte to send
+    before its delay starts, as on a telemetry radio.
     """
 
     drop_p: float = 0.0
@@ -49,6 +51,7 @@ class Impairment:
     delay_ms: float = 0.0
     jitter_ms: float = 0.0
     reorder_hold_max_ms: float = 50.0
+    rate_bps: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -59,6 +62,8 @@ class Impairment:
                 raise ValueError(f"Impairment.{f.name}: must be in 0..1 (got {value!r})")
             if f.name.endswith("_ms") and not 0.0 <= value <= 10_000.0:
                 raise ValueError(f"Impairment.{f.name}: must be in 0..10000 ms (got {value!r})")
+            if f.name.endswith("_bps") and value < 0.0:
+                raise ValueError(f"Impairment.{f.name}: must be >= 0 (got {value!r})")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -162,6 +167,12 @@ class Impairer:
         return (imp.delay_ms + u_jitter * imp.jitter_ms) / 1000.0
 
 
+def sent_by_s(now_s: float, busy_until_s: float, n_bytes: int, rate_bps: float) -> float:
+    """When a datagram of ``n_bytes`` handed over at ``now_s`` has been sent on a link of
+    ``rate_bps`` that is busy until ``busy_until_s``: it waits its turn, then 8 bits a byte."""
+    return max(now_s, busy_until_s) + 8.0 * n_bytes / rate_bps
+
+
 def _loopback(address: Address, what: str) -> Address:
     host, port = address
     host = "127.0.0.1" if host == "localhost" else host
@@ -182,6 +193,7 @@ class _Client:
         self.up = up  # client -> target
         self.down = down  # target -> client
         self.timers: dict[str, asyncio.TimerHandle | None] = {"up": None, "down": None}
+        self.busy_until: dict[str, float] = {"up": 0.0, "down": 0.0}  # rate-limited sending
 
 
 class ImpairmentProxy:
@@ -329,7 +341,13 @@ class ImpairmentProxy:
 
     def _emit(self, client: _Client, direction: str, emissions: list[Emission]) -> None:
         assert self._loop is not None
+        impairment = self.to_target if direction == "up" else self.to_client
         for delay_s, data in emissions:
+            if impairment.rate_bps > 0.0:
+                now_s = self._loop.time()
+                client.busy_until[direction] = sent_by_s(now_s, client.busy_until[direction],
+                                                         len(data), impairment.rate_bps)
+                delay_s += client.busy_until[direction] - now_s
             if delay_s <= 0.0:
                 self._send(client, direction, data)
                 continue

@@ -20,11 +20,13 @@ from missions.cli_common import CliParser
 _OPTIONS = {  # flag -> Impairment field
     "loss": "drop_p", "duplicate": "duplicate_p", "reorder": "reorder_p",
     "corrupt": "corrupt_p", "delay-ms": "delay_ms", "jitter-ms": "jitter_ms",
+    "rate-bps": "rate_bps",
 }
 _HELP = {  # flag -> what its value means
     "loss": "probability a datagram is dropped", "duplicate": "probability it is sent twice",
     "reorder": "probability it is held until after the next one", "corrupt": "probability one byte "
     "of it is XOR-ed", "delay-ms": "added latency, ms", "jitter-ms": "uniform 0..J extra latency, ms",
+    "rate-bps": "link rate in bit/s, datagrams queue to it (0: unlimited)",
 }
 
 

@@ -145,9 +145,12 @@ class _Transfer:
         self._probe_repeated = False
 
     def _answered(self, now_s: float) -> None:
-        """The awaited answer came: a measurement, unless the question was repeated (Karn)."""
+        """The awaited answer came: a measurement, unless the question was repeated (Karn); either
+        way the back-off ends."""
         if self._probe_s is not None and not self._probe_repeated:
             self.rtt = self.rtt.sampled(now_s - self._probe_s)
+        else:
+            self.rtt = self.rtt.settled()
         self._probe_s = None
 
     def _arm(self, now_s: float, *, rtos: float = 1.0, reset: bool) -> None:
@@ -195,12 +198,13 @@ class UploadClient(_Transfer):
     MISSION_ITEM_INT -> MISSION_ACK. ``rows`` are numbered 0..n-1; n = 0 clears the type.
 
     The vehicle drives the retries while items flow: it requests an item again when it has not
-    arrived. A repeated request that comes within one smoothed round trip of our answer crossed
-    that answer on the way and is not answered again; a later one is. Our own timer resends
-    MISSION_COUNT (before the first request), the last item after two timeouts without a
-    request (a fallback should every re-request be lost), and the last item after one timeout
-    while the final ACK is awaited (a lost ACK is repeated by a vehicle that sees the item
-    again).
+    arrived. A request that comes within one smoothed round trip of our sending that item
+    crossed it on the way and is not answered again; a later one is. Our own timer resends
+    MISSION_COUNT (before the first request); after two timeouts without a request it sends the
+    last item again together with the next one (whichever the vehicle waits for, it takes: a
+    vehicle accepts the item it expects and ignores another, so a lost request costs our
+    timeout instead of the vehicle's re-request period); and while the final ACK is awaited it
+    resends the last item after one timeout (a vehicle that sees it again repeats a lost ACK).
     """
 
     def __init__(
@@ -261,28 +265,45 @@ class UploadClient(_Transfer):
             self._arm(now_s, reset=False)
             return self._sent([self._last_sent], repeat=True)
         repeat = seq <= self._highest_sent
-        if repeat and now_s - self._item_sent_s.get(seq, -math.inf) < self.rtt.srtt_s:
+        crossed = now_s - self._item_sent_s.get(seq, -math.inf) < self.rtt.srtt_s
+        if repeat and crossed:
             return []  # sent before our answer could have arrived: it crossed that answer
+        if not repeat and crossed:
+            # The request for the item our timer sent ahead: it crossed that item.
+            self._probe_repeated = True
+            self._advance(seq, now_s)
+            return []
         if not repeat:
             self._answered(now_s)  # the request for the next item answers the previous one
             self._probe(now_s)
         else:
             self._probe_repeated = True
         # Any valid request is progress, even a repeat: the vehicle drives the retries here.
-        self._highest_sent = max(self._highest_sent, seq)
-        last = self._highest_sent == len(self.rows) - 1
-        self._stage = Stage.ACK if last else Stage.ITEMS
-        self._last_sent = codec.row_to_item_int(
+        self._advance(seq, now_s, reset=not repeat)
+        self._item_sent_s[seq] = now_s
+        return self._sent([self._last_sent], repeat=repeat)
+
+    def _fail(self, reason: FailureReason, detail: str, *, ack_code: int = -1) -> None:
+        if self.rows and len(self.rows) - 1 in self._item_sent_s:
+            self._stage = Stage.ACK  # the last item went out (perhaps ahead): outcome unknown
+        super()._fail(reason, detail, ack_code=ack_code)
+
+    def _item(self, seq: int) -> Message:
+        return codec.row_to_item_int(
             self.rows[seq], target_system=self.target_system, target_component=self.target_component
         )
-        self._item_sent_s[seq] = now_s
-        self._arm(now_s, rtos=1.0 if last else 2.0, reset=not repeat)
-        return self._sent([self._last_sent], repeat=repeat)
+
+    def _advance(self, seq: int, now_s: float, *, reset: bool = False) -> None:
+        """Item ``seq`` is the one the vehicle asked for last; arm the timer for what follows."""
+        self._highest_sent = max(self._highest_sent, seq)
+        self._stage = Stage.ACK if self._highest_sent == len(self.rows) - 1 else Stage.ITEMS
+        self._last_sent = self._item(seq)
+        self._arm(now_s, rtos=2.0 if self._stage is Stage.ITEMS else 1.0, reset=reset)
 
     def _on_ack(self, code: int, now_s: float) -> None:
         if code != MissionResult.ACCEPTED:
             self._fail(FailureReason.ACK_ERROR, "vehicle refused the upload", ack_code=code)
-        elif self._highest_sent == len(self.rows) - 1:
+        elif not self.rows or len(self.rows) - 1 in self._item_sent_s:  # perhaps sent ahead
             self._answered(now_s)
             self._finish(Succeeded(rows=self.rows))
         else:
@@ -298,8 +319,16 @@ class UploadClient(_Transfer):
         # repeated last item if its ACCEPTED was lost.
         if self._highest_sent >= 0:
             self._item_sent_s[self._highest_sent] = now_s
-        self._arm(now_s, rtos=2.0 if self._stage is Stage.ITEMS else 1.0, reset=False)
-        return self._sent([self._last_sent], repeat=True)
+        stage = self._stage
+        self._arm(now_s, rtos=2.0 if stage is Stage.ITEMS else 1.0, reset=False)
+        out = self._sent([self._last_sent], repeat=True)
+        ahead = self._highest_sent + 1
+        if stage is Stage.ITEMS and 0 < ahead < len(self.rows):
+            # The request for it may be what was lost; a vehicle not yet there ignores it.
+            first = ahead not in self._item_sent_s
+            self._item_sent_s[ahead] = now_s
+            out += self._sent([self._item(ahead)], repeat=not first)
+        return out
 
 
 class DownloadClient(_Transfer):

@@ -13,8 +13,8 @@ from typing import Any
 
 import pytest
 
-from bench.bench_lossy import TUNED, run_level, same_rows
-from mavlink_sim.impair import Impairer, Impairment, ImpairmentProxy
+from bench.bench_lossy import run_level, same_rows
+from mavlink_sim.impair import Impairer, Impairment, ImpairmentProxy, sent_by_s
 from mavlink_sim.impair_cli import main as cli_main
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
@@ -234,12 +234,13 @@ def test_each_client_gets_its_own_path_to_the_target() -> None:
 
 @pytest.mark.integration
 def test_uploads_through_30_percent_loss_complete_and_never_mix() -> None:
-    """Three 16-item uploads at 30% loss each way with duplicates and reordering: all complete;
-    the vehicle only ever holds the old or the new mission, never a part or a blend."""
+    """Three 16-item uploads with readback at 30% loss each way with duplicates and reordering,
+    at the shipped settings: all are verified; the vehicle only ever holds the old or the new
+    mission, never a part or a blend."""
     extra = Impairment(duplicate_p=0.05, reorder_p=0.05, corrupt_p=0.02)
-    r = asyncio.run(run_level(loss=0.3, n=3, seed=3, n_items=16, extra=extra, timeouts=TUNED,
-                              slack_s=10.0, deadline_s=1.5, key=None))
-    assert r.ok_within_slack == 3 and r.violations == 0 and r.integrity_checks >= 9
+    r = asyncio.run(run_level(loss=0.3, n=3, seed=3, n_items=16, extra=extra, slack_s=10.0,
+                              key=None))
+    assert r.ok_within_bound == 3 and r.violations == 0 and r.integrity_checks >= 9
 
 
 def test_cli_runs_for_a_bounded_time_and_prints_counters(
@@ -310,3 +311,19 @@ def test_a_new_upload_whose_count_is_lost_never_blends_into_an_abandoned_one() -
     bus.send("gcs", upload_a.start(bus.now_s))
     bus.run(until_s=bus.now_s + 10.0, stop=lambda: upload_a.done)
     assert same_rows(server.stored(0), old) or same_rows(server.stored(0), a)
+
+
+def test_an_idle_rate_limited_link_sends_at_once_taking_8_bits_a_byte() -> None:
+    """72 bytes at 57,600 bit/s on an idle link: sent 10 ms after they were handed over."""
+    assert sent_by_s(5.0, 0.0, 72, 57_600.0) == pytest.approx(5.01)
+
+
+def test_a_busy_rate_limited_link_queues_the_datagram() -> None:
+    """Busy until 5.02 s: a datagram handed over at 5.0 s starts then, done 10 ms later."""
+    assert sent_by_s(5.0, 5.02, 72, 57_600.0) == pytest.approx(5.03)
+
+
+def test_a_negative_rate_is_refused() -> None:
+    """rate_bps below 0 is refused, naming the field."""
+    with pytest.raises(ValueError, match="rate_bps"):
+        Impairment(rate_bps=-1.0)

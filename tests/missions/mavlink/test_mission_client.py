@@ -240,12 +240,13 @@ def test_the_first_request_measures_the_round_trip_of_the_count() -> None:
 
 
 def test_a_resent_count_gives_no_measurement() -> None:
-    """COUNT resent at 1 s (initial timeout), request at 1.1 s: ambiguous, not measured (Karn)."""
+    """COUNT resent at 1 s (initial timeout), request at 1.05 s: ambiguous, so no measurement
+    (Karn), but the back-off ends."""
     client = uploader(make_rows(3))
     bus, _ = rig(client)
     bus.run(until_s=1.05, step_s=0.01)
     bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
-    assert client.rtt.samples == 0 and client.rtt.backoffs == 1
+    assert client.rtt.samples == 0 and client.rtt.backoffs == 0
 
 
 def test_a_repeated_request_within_one_round_trip_is_not_answered() -> None:

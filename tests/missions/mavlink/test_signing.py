@@ -15,7 +15,6 @@ import pytest
 
 from bench.bench_lossy import (
     GCS,
-    TUNED,
     VEHICLE,
     UdpLink,
     VehicleEndpoint,
@@ -337,8 +336,7 @@ def test_a_later_dialect_swap_drops_the_guard() -> None:
 async def _upload(*, vehicle_key: SigningKey, client_key: SigningKey | None,
                   budget_s: float) -> tuple[bool, MissionServer, tuple[Any, ...]]:
     old, new = mission_rows(12, variant=0), mission_rows(12, variant=1)
-    server = MissionServer(ServerConfig(system_id=VEHICLE[0], component_id=VEHICLE[1],
-                                        timeouts=TUNED))
+    server = MissionServer(ServerConfig(system_id=VEHICLE[0], component_id=VEHICLE[1]))
     server.load(0, old)
     async with VehicleEndpoint(server, key=vehicle_key, policy=LinkPolicy.require_signed()) as ep:
         client = UdpLink(f"udpout:127.0.0.1:{ep.port}", source_system=GCS[0],
