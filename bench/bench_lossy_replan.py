@@ -27,9 +27,9 @@ mission) counts as a violation. After a failed trial (RTL) the bench, not the ag
 vehicle back in MISSION mode on whatever it holds once the GCS is idle, so the trials go on.
 The agent's own battery-shortfall trigger is kept out of the way (min_replan_interval_s 1e9).
 
-Timeouts ("tuned", as bench_lossy's tuned rows): mission protocol ack 0.1 s / item 0.05 s /
-20 retries on the GCS and in the agent, commands 0.15 s x 20 attempts in the agent; the
-simulator's own defaults. The agent's plan timeout is 60 s so a slow trial is measured, not cut.
+Timeouts: the shipped mission-protocol settings (``ProtocolTimeouts()``: the measured
+retransmission timeout) on the GCS and in the agent, commands 0.15 s x 20 attempts in the agent;
+the simulator's own (PX4's) mission-protocol timers. The agent's plan timeout is 60 s so a slow trial is measured, not cut.
 Between trials the bench waits --gap-s (> the 3 s final-status repeat, see the README).
 Prints a table, writes out/bench_lossy_replan.json.
 """
@@ -83,7 +83,7 @@ from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
 from onboard.policy import FaultReport, Phase  # noqa: E402
 from tests.gcs.fakes import free_udp_port  # noqa: E402
 
-TUNED = ProtocolTimeouts(ack_timeout_s=0.1, item_timeout_s=0.05, max_retries=20)
+MISSION_TIMEOUTS = ProtocolTimeouts()  # the shipped mission-protocol settings
 COMMANDS = CommandTimeouts(ack_timeout_s=0.15, attempts=20)
 START_AT_S = 40.0
 
@@ -180,7 +180,7 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
                             kind="original", uploaded_unix_s=time.time()))
     daemon = GcsDaemon(router=router, scenario=scenario, plan_settings=plan_settings,
                        executor=pool, store=store,
-                       settings=DaemonSettings(timeouts=TUNED, vehicle_timeout_s=10.0))
+                       settings=DaemonSettings(timeouts=MISSION_TIMEOUTS, vehicle_timeout_s=10.0))
     # Agent.
     acfg = AgentConfig.from_scenario(scenario)
     acfg = dataclasses.replace(
@@ -190,7 +190,7 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
         policy=dataclasses.replace(acfg.policy, plan_timeout_s=60.0, max_replans=100_000,
                                    min_replan_interval_s=1e9))
     link = MavlinkVehicleLink(acfg.link, series_cells=acfg.battery.series_cells,
-                              mission_timeouts=TUNED, command_timeouts=COMMANDS)
+                              mission_timeouts=MISSION_TIMEOUTS, command_timeouts=COMMANDS)
     events: list[AgentEvent] = []
     agent = OnboardAgent(link, acfg, params=scenario.vehicle.planner_params,
                          observer=events.append, ready_timeout_s=20.0)
@@ -399,7 +399,7 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     out = args.out / f"bench_lossy_replan{args.tag}.json"
     out.write_text(json.dumps({
-        "seed": args.seed, "gap_s": args.gap_s, "timeouts": dataclasses.asdict(TUNED),
+        "seed": args.seed, "gap_s": args.gap_s, "timeouts": dataclasses.asdict(MISSION_TIMEOUTS),
         "commands": dataclasses.asdict(COMMANDS), "python": platform.python_version(),
         "levels": [lv.summary() | {"trials": [dataclasses.asdict(t) for t in lv.trials],
                                    "violation_samples": lv.violation_samples,

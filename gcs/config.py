@@ -59,7 +59,7 @@ class GcsConfig:
     # within min_rto_s..max_rto_s and doubled on every timeout. A replan's upload gives up at its
     # service deadline; `gcs upload` after upload_timeout_s.
     initial_rto_s: float = 1.0
-    min_rto_s: float = 0.02
+    min_rto_s: float = 0.01
     max_rto_s: float = 3.0
     upload_timeout_s: float = 60.0
 

@@ -42,6 +42,6 @@ vehicle_timeout_s: 3.0    # heartbeat silence before a vehicle shows as lost
 # (smoothed round trip plus four deviations), doubled on every timeout; retries end at the
 # replan's service deadline, or after upload_timeout_s for `gcs upload`.
 initial_rto_s: 1.0        # the wait until the first round trip is measured
-min_rto_s: 0.02           # the shortest wait
+min_rto_s: 0.01           # the shortest wait
 max_rto_s: 3.0            # the longest wait, however often it is doubled
 upload_timeout_s: 60.0    # `gcs upload`: give up an unverified upload after this long

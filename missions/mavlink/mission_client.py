@@ -144,13 +144,13 @@ class _Transfer:
         self._probe_s = now_s
         self._probe_repeated = False
 
-    def _answered(self, now_s: float) -> None:
-        """The awaited answer came: a measurement, unless the question was repeated (Karn); either
-        way the back-off ends."""
+    def _answered(self, now_s: float, *, at_most_s: float = math.inf) -> None:
+        """The awaited answer came: a measurement, unless the question was repeated (Karn) or
+        the answer took longer than ``at_most_s``."""
         if self._probe_s is not None and not self._probe_repeated:
-            self.rtt = self.rtt.sampled(now_s - self._probe_s)
-        else:
-            self.rtt = self.rtt.settled()
+            sample_s = now_s - self._probe_s
+            if sample_s <= at_most_s:
+                self.rtt = self.rtt.sampled(sample_s)
         self._probe_s = None
 
     def _arm(self, now_s: float, *, rtos: float = 1.0, reset: bool) -> None:
@@ -274,7 +274,9 @@ class UploadClient(_Transfer):
             self._advance(seq, now_s)
             return []
         if not repeat:
-            self._answered(now_s)  # the request for the next item answers the previous one
+            # The request for the next item answers the previous one; one later than our timeout
+            # may be the vehicle's own re-request after a loss, so it measures nothing.
+            self._answered(now_s, at_most_s=self.rtt.rto_s if self.rtt.measured else math.inf)
             self._probe(now_s)
         else:
             self._probe_repeated = True
@@ -304,7 +306,7 @@ class UploadClient(_Transfer):
         if code != MissionResult.ACCEPTED:
             self._fail(FailureReason.ACK_ERROR, "vehicle refused the upload", ack_code=code)
         elif not self.rows or len(self.rows) - 1 in self._item_sent_s:  # perhaps sent ahead
-            self._answered(now_s)
+            self._answered(now_s, at_most_s=self.rtt.rto_s if self.rtt.measured else math.inf)
             self._finish(Succeeded(rows=self.rows))
         else:
             self._fail(

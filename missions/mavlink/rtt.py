@@ -5,13 +5,11 @@ measurement R updates them as RFC 6298 section 2 does: the first one sets SRTT =
 RTTVAR = R / 2; each later one sets RTTVAR = (1 - 1/4) RTTVAR + 1/4 |SRTT - R|, then
 SRTT = (1 - 1/8) SRTT + 1/8 R. The retransmission timeout is SRTT + max(G, 4 RTTVAR), kept within
 ``min_rto_s``..``max_rto_s``, and ``initial_rto_s`` until the first measurement. Each timeout
-doubles it (``backed_off``), at most ``max_backoffs`` times in a row and never past
-``max_rto_s``. Callers take measurements only from exchanges
-that were not retransmitted (Karn's algorithm): the answer to a repeated message does not say
-which copy it answers, so it only ends the back-off (``settled``) and leaves SRTT as it was.
-Ending the back-off at every answer, rather than only at the next clean measurement as TCP
-does, suits a lossy radio: its losses are random, not a sign of congestion, and a timeout that
-kept doubling across a run of independent losses would cost seconds per item.
+doubles it (``backed_off``), at most ``max_backoffs`` times and never past ``max_rto_s``, until
+the next valid measurement. Callers take measurements only from exchanges that were not
+retransmitted (Karn's algorithm): the answer to a repeated message does not say which copy it
+answers. The back-off lasting until a clean measurement is what lets a timeout that has become
+too short grow again.
 
 Every value is immutable; ``sampled`` and ``backed_off`` return the next estimate.
 """
@@ -35,16 +33,16 @@ class RttSettings:
     measurements keep its timeout above its round trip. ``max_rto_s`` stays below PX4's 5 s
     mission-protocol timeout, so a backed-off retry still reaches a vehicle that is waiting.
     ``granularity_s`` is the G of RFC 6298: the least margin over SRTT. ``max_backoffs`` bounds
-    the doubling at 2**3 = 8 times the measured timeout: under random loss of a third of all
+    the doubling at 2**2 = 4 times the measured timeout: under random loss of a third of all
     frames, a third of the retries of one item are lost too, and an unbounded doubling would
     spend most of a transfer waiting.
     """
 
     initial_rto_s: float = 1.0
-    min_rto_s: float = 0.02
+    min_rto_s: float = 0.01
     max_rto_s: float = 3.0
     granularity_s: float = 0.01
-    max_backoffs: int = 3
+    max_backoffs: int = 2
 
     def __post_init__(self) -> None:
         if self.max_backoffs < 0:
@@ -99,10 +97,6 @@ class RttEstimate:
         srtt = (1.0 - ALPHA) * self.srtt_s + ALPHA * rtt_s
         return replace(self, srtt_s=srtt, rttvar_s=rttvar, backoffs=0,
                        samples=self.samples + 1)
-
-    def settled(self) -> RttEstimate:
-        """After an answer to a repeated message: no measurement, the back-off ends."""
-        return self if self.backoffs == 0 else replace(self, backoffs=0)
 
     def backed_off(self) -> RttEstimate:
         """After a timeout: the next wait is twice as long (up to ``max_backoffs`` doublings and

@@ -304,8 +304,6 @@ class MavlinkVehicleLink:
             if not self._pending_resent:  # Karn: a resent request's answer is ambiguous
                 now_s = asyncio.get_running_loop().time()
                 self._gcs_rtt = self._gcs_rtt.sampled(now_s - self._pending_first_s)
-            else:
-                self._gcs_rtt = self._gcs_rtt.settled()
             self._pending = None
         log.info("event=replan_status request=%d state=%s items=%d crc32=%08x reason=%d",
                  status.request_id, state.name.lower(), status.item_count,

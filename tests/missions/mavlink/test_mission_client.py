@@ -18,6 +18,7 @@ from missions.mavlink.transfer import (
     MissionTransferError,
     ProtocolTimeouts,
     Stage,
+    Succeeded,
 )
 from tests.missions.mavlink.conftest import GCS, make_rows
 from tests.missions.mavlink.wire import Bus, Probe
@@ -241,12 +242,12 @@ def test_the_first_request_measures_the_round_trip_of_the_count() -> None:
 
 def test_a_resent_count_gives_no_measurement() -> None:
     """COUNT resent at 1 s (initial timeout), request at 1.05 s: ambiguous, so no measurement
-    (Karn), but the back-off ends."""
+    (Karn), and the back-off stays until a clean one."""
     client = uploader(make_rows(3))
     bus, _ = rig(client)
     bus.run(until_s=1.05, step_s=0.01)
     bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
-    assert client.rtt.samples == 0 and client.rtt.backoffs == 0
+    assert client.rtt.samples == 0 and client.rtt.backoffs == 1
 
 
 def test_a_repeated_request_within_one_round_trip_is_not_answered() -> None:
@@ -295,3 +296,54 @@ def test_download_items_measure_the_round_trip() -> None:
     bus.send("vehicle", [codec.row_to_item_int(make_rows(2)[0], **TO_GCS)])
     assert client.rtt.samples == 2
     assert client.rtt.srtt_s == pytest.approx(0.875 * 0.2 + 0.125 * 0.3)
+
+
+def test_the_fallback_resends_the_last_item_with_the_next_one() -> None:
+    """Round trip 0.1 s (timeout 0.1 + 4 * 0.0375 = 0.25 s once the first request measured it
+    again): item 0 at 0.1 s, no request for two timeouts -> item 0 again and item 1 with it at
+    0.6 s, whichever the vehicle is waiting for."""
+    client = measured_uploader(make_rows(3), 0.1)
+    bus, probe = rig(client)
+    bus.now_s = 0.1
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    bus.run(until_s=0.75, step_s=0.01)
+    sent = [(round(s.now_s, 2), s.fields["seq"]) for s in bus.sent("MISSION_ITEM_INT")]
+    assert sent == [(0.1, 0), (0.6, 0), (0.6, 1)]
+    assert (client.frames_sent, client.frames_repeated) == (4, 1)  # COUNT, 0, 0 again, 1
+
+
+def test_a_request_crossing_the_item_sent_ahead_is_not_answered() -> None:
+    """Item 1 went ahead at 0.6 s; the vehicle's request for it at 0.65 s, within one round
+    trip, crossed it."""
+    client = measured_uploader(make_rows(3), 0.1)
+    bus, probe = rig(client)
+    bus.now_s = 0.1
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    bus.run(until_s=0.6, step_s=0.01)
+    bus.now_s = 0.65
+    bus.send("vehicle", [codec.request_int(1, 0, **TO_GCS)])
+    assert [s.fields["seq"] for s in bus.sent("MISSION_ITEM_INT")] == [0, 0, 1]
+
+
+def test_accepted_after_the_last_item_went_ahead_is_success() -> None:
+    """The last item sent ahead of its request, then ACCEPTED: the upload succeeded."""
+    client = measured_uploader(make_rows(2), 0.1)
+    bus, _ = rig(client)
+    bus.now_s = 0.1
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    bus.run(until_s=0.7, step_s=0.01)
+    bus.send("vehicle", [codec.ack(MissionResult.ACCEPTED, 0, **TO_GCS)])
+    assert isinstance(client.result, Succeeded)
+
+
+def test_a_request_later_than_the_timeout_measures_nothing() -> None:
+    """Round trip 0.1 s: a request for item 1 only 0.4 s after item 0 went (past the 0.25 s
+    timeout) may be the vehicle's re-request after a lost one, so SRTT stays."""
+    client = measured_uploader(make_rows(3), 0.1)
+    bus, _ = rig(client)
+    bus.now_s = 0.1
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    before = client.rtt
+    bus.now_s = 0.5
+    bus.send("vehicle", [codec.request_int(1, 0, **TO_GCS)])
+    assert client.rtt.samples == before.samples and client.rtt.srtt_s == before.srtt_s

@@ -39,11 +39,11 @@ def test_a_steady_link_converges_to_its_round_trip() -> None:
 
 
 def test_the_timeout_never_goes_below_its_floor() -> None:
-    """A loopback round trip of 1 ms still waits min_rto_s (0.02 s)."""
-    est = RttEstimate()
+    """A loopback round trip of 1 ms (1 ms + G = 11 ms) still waits a 50 ms min_rto_s."""
+    est = RttEstimate(settings=RttSettings(min_rto_s=0.05))
     for _ in range(100):
         est = est.sampled(0.001)
-    assert est.rto_s == est.settings.min_rto_s
+    assert est.rto_s == 0.05
 
 
 def test_a_timeout_doubles_the_wait() -> None:
@@ -59,18 +59,20 @@ def test_backing_off_stops_at_the_ceiling() -> None:
     assert est.rto_s == 3.0 and est.backoffs == 2
 
 
+def test_backing_off_doubles_at_most_max_backoffs_times() -> None:
+    """A 0.1 s timeout backed off ten times waits 0.4 s: two doublings."""
+    est = RttEstimate().sampled(0.02)
+    base_s = est.rto_s
+    for _ in range(10):
+        est = est.backed_off()
+    assert est.rto_s == pytest.approx(4 * base_s)
+
+
 def test_a_measurement_after_timeouts_ends_the_back_off() -> None:
     """Backed off twice, then a valid measurement: the wait is SRTT + 4 RTTVAR again."""
     est = RttEstimate().sampled(0.1).backed_off().backed_off().sampled(0.1)
     assert est.backoffs == 0
     assert est.rto_s == pytest.approx(est.srtt_s + 4 * est.rttvar_s)
-
-
-def test_an_answer_to_a_repeat_ends_the_back_off_without_a_measurement() -> None:
-    """Backed off, then settled: the wait is SRTT + 4 RTTVAR again, SRTT unchanged."""
-    est = RttEstimate().sampled(0.1)
-    again = est.backed_off().settled()
-    assert again.backoffs == 0 and again.srtt_s == est.srtt_s and again.rto_s == est.rto_s
 
 
 def test_an_impossible_measurement_is_ignored() -> None:
