@@ -29,7 +29,8 @@ The agent's own battery-shortfall trigger is kept out of the way (min_replan_int
 
 Timeouts: the shipped mission-protocol settings (``ProtocolTimeouts()``: the measured
 retransmission timeout) on the GCS and in the agent, commands 0.15 s x 20 attempts in the agent;
-the simulator's own (PX4's) mission-protocol timers. The agent's plan timeout is 60 s so a slow trial is measured, not cut.
+the simulator's own (PX4's) mission-protocol timers. The agent's plan timeout is 60 s so a
+slow trial is measured, not cut.
 Between trials the bench waits --gap-s (> the 3 s final-status repeat, see the README).
 Prints a table, writes out/bench_lossy_replan.json.
 """

@@ -61,7 +61,7 @@ class GcsConfig:
     initial_rto_s: float = 1.0
     min_rto_s: float = 0.01
     max_rto_s: float = 3.0
-    upload_timeout_s: float = 60.0
+    upload_timeout_s: float = 120.0
 
     def __post_init__(self) -> None:
         if not self.connect:

@@ -44,4 +44,4 @@ vehicle_timeout_s: 3.0    # heartbeat silence before a vehicle shows as lost
 initial_rto_s: 1.0        # the wait until the first round trip is measured
 min_rto_s: 0.01           # the shortest wait
 max_rto_s: 3.0            # the longest wait, however often it is doubled
-upload_timeout_s: 60.0    # `gcs upload`: give up an unverified upload after this long
+upload_timeout_s: 120.0   # `gcs upload`: give up an unverified upload after this long

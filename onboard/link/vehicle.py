@@ -7,10 +7,10 @@ REPLAN_REQUEST goes to the configured GCS (``gcs_system_id``/``gcs_component_id`
 default), and only that GCS's REPLAN_STATUS and LEG_BUDGETS count: another sender's are ignored
 (one WARNING per sender). A request is sent again after the retransmission timeout of the link to
 the GCS (``missions.mavlink.rtt``: measured from each request's first status, backed off on
-every resend) until a status for it arrives or the agent stops waiting. Without ``--gcs`` replan messages reach the GCS through the vehicle's
-router; STATUSTEXT for the operator always goes that way, to every ground station. The
-telemetry the monitor needs is asked for with SET_MESSAGE_INTERVAL (``onboard.link.streams``),
-since ArduPilot streams nothing until asked.
+every resend) until a status for it arrives or the agent stops waiting. Without ``--gcs`` replan
+messages reach the GCS through the vehicle's router; STATUSTEXT for the operator always goes that
+way, to every ground station. The telemetry the monitor needs is asked for with
+SET_MESSAGE_INTERVAL (``onboard.link.streams``), since ArduPilot streams nothing until asked.
 """
 
 from __future__ import annotations

@@ -181,14 +181,15 @@ def test_upload_in_hold_replaces_mission_and_keeps_holding(default_scenario: Sce
 
 
 def test_abandoned_upload_leaves_the_active_mission(default_scenario: Scenario) -> None:
-    """COUNT and a few items, then silence: the vehicle's mission is unchanged."""
+    """COUNT, then silence past PX4's 5 s protocol timeout: the vehicle re-requested, gave up,
+    and its mission is unchanged."""
     ep, gcs_link, _ = make_endpoint(default_scenario)
     ep.load_mission(original_rows(default_scenario))
     before = ep.vehicle.rows
     client = Client(ep, gcs_link)
     client.send(client.mav.mission_count_encode(1, 1, 5, 0))
-    for t in range(1, 40):
-        ep.tick(0.1 * t)  # the server re-requests, then gives up
+    for t in range(1, 60):
+        ep.tick(0.1 * t)  # the server re-requests every 0.25 s, then gives up at 5 s
     assert ep.vehicle.rows == before and not ep.missions.busy
 
 

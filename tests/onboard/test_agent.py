@@ -13,6 +13,7 @@ import pytest
 
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
 from missions.loader import load_scenario
+from missions.mavlink.rtt import transfer_budget_s
 from missions.mavlink.statustext import OperatorText, Severity
 from missions.performance import PLANNER_ESTIMATE
 from missions.plan_items import home_of
@@ -419,3 +420,26 @@ def test_a_mission_replaced_before_departure_is_reloaded() -> None:
         await r.settle()
         assert r.agent.mission is not None and r.agent.mission.count == len(REPLANNED)
     _run(body)
+
+
+class SlowGcsLink(FakeLink):
+    """A link that has measured a 0.5 s round trip to the GCS."""
+
+    def state(self) -> VehicleState:
+        return dataclasses.replace(super().state(), gcs_round_trip_s=0.5)
+
+
+def test_the_plan_wait_grows_with_the_measured_round_trip_to_the_gcs() -> None:
+    """A 0.5 s round trip: RTL only after 20 s plus the transfer budget of the mission on board
+    (2 x (2 items + 4) x 0.5 s), not at 20 s."""
+    extra_s = transfer_budget_s(len(ROWS), 0.5)
+
+    async def body(r: Run) -> None:
+        await r.fault_and_hold()
+        decided = r.kinds("decision")[-1].vehicle_s
+        await r.fly(113.0, decided + 20.0 + extra_s - 2.0)
+        assert r.link.commands[-1][0] is Mode.HOLD
+        await r.fly(decided + 20.0 + extra_s - 1.0, decided + 20.0 + extra_s + 2.0)
+        [rtl] = [e for e in r.kinds("decision") if e.action is ActionKind.RTL]
+        assert rtl.vehicle_s - decided == pytest.approx(20.0 + extra_s, abs=1.0)
+    _run(body, link=SlowGcsLink())

@@ -151,10 +151,11 @@ def test_set_current_waits_for_mission_current() -> None:
 
 
 def test_request_is_resent_until_a_status_for_it_arrives() -> None:
-    """REPLAN_REQUEST goes to 255/195 every second; a REPLAN_STATUS for its id stops that."""
+    """REPLAN_REQUEST goes to 255/195, again after the initial 1 s timeout and 2 s after that
+    (backed off, nothing measured yet); a REPLAN_STATUS for its id stops that."""
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
         link.request_replan(_request(5))
-        await asyncio.sleep(2.3)
+        await asyncio.sleep(3.3)
         sent = vehicle.of_type("REPLAN_REQUEST")
         assert len(sent) >= 3 and {m.request_id for m in sent} == {5}
         assert (sent[0].target_system, sent[0].target_component) == (GCS_SYSTEM_ID,

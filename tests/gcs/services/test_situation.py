@@ -42,6 +42,15 @@ def test_limits_subtract_hover_for_deadline_and_round_trip_then_apply_margin() -
     assert limits.energy_wh == pytest.approx((40 - hover_wh) * 0.9)
 
 
+def test_limits_also_subtract_the_hover_through_the_upload() -> None:
+    """A 40 s upload with its readback (the measured round trip's share) is hovered too:
+    time loses 1.5 + 2 + 40 s."""
+    settings = PlanSettings(deadline_s=1.5, round_trip_s=2.0)
+    limits = planning_limits(REQ, params=PLANNER_ESTIMATE, condition=condition_of(REQ),
+                             settings=settings, margin=0.1, transfer_s=40.0)
+    assert limits.time_s == pytest.approx((600 - 43.5) * 0.9)
+
+
 def test_condition_carries_wind_speed_factor_and_parasitic_power() -> None:
     """The request's degraded performance becomes the planner's FlightCondition."""
     c = condition_of(REQ)
