@@ -155,6 +155,7 @@ async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Targe
     rows = tuple(rows)
     want_crc = rows_crc32(rows, target.flavour)
     last = "no attempt made"
+    differs: str | None = None  # what a readback that did not match showed, if one did
     failure: Failed | None = None
     sent = repeated = 0
     attempt = 0
@@ -186,8 +187,7 @@ async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Targe
                                       upload_s=t1 - t0, readback_s=t2 - t1, frames_sent=sent,
                                       frames_repeated=repeated,
                                       round_trip_s=book.get(target.system_id).srtt_s)
-            last = (f"readback differs ({target.flavour.value}): {back.count} rows crc "
-                    f"{got_crc:08x}, "
-                    f"sent {len(rows)} rows crc {want_crc:08x}")
+            last = differs = (f"readback differs ({target.flavour.value}): {back.count} rows "
+                              f"crc {got_crc:08x}, sent {len(rows)} rows crc {want_crc:08x}")
             log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
-    raise UploadError(last, failure=failure)
+    raise UploadError(last if differs is None else differs, failure=failure)

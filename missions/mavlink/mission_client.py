@@ -89,6 +89,7 @@ class _Transfer:
         # The exchange being timed: when its message was first sent, and whether it was repeated.
         self._probe_s: float | None = None
         self._probe_repeated = False
+        self._last_copy_s = 0.0  # when the awaited message was last sent
 
     @property
     def done(self) -> bool:
@@ -143,14 +144,18 @@ class _Transfer:
         """A new exchange starts now: its answer will measure the round trip."""
         self._probe_s = now_s
         self._probe_repeated = False
+        self._last_copy_s = now_s
 
     def _answered(self, now_s: float, *, at_most_s: float = math.inf) -> None:
         """The awaited answer came: a measurement, unless the question was repeated (Karn) or
-        the answer took longer than ``at_most_s``."""
+        the answer took longer than ``at_most_s``; after a repeat, the back-off ends if the
+        answer came within the timeout without back-off of the last copy."""
         if self._probe_s is not None and not self._probe_repeated:
             sample_s = now_s - self._probe_s
             if sample_s <= at_most_s:
                 self.rtt = self.rtt.sampled(sample_s)
+        elif now_s - self._last_copy_s <= self.rtt.base_rto_s:
+            self.rtt = self.rtt.settled()
         self._probe_s = None
 
     def _arm(self, now_s: float, *, rtos: float = 1.0, reset: bool) -> None:
@@ -179,6 +184,7 @@ class _Transfer:
             return False
         self._retries += 1
         self._probe_repeated = True
+        self._last_copy_s = now_s
         self.rtt = self.rtt.backed_off()
         return True
 
@@ -233,6 +239,7 @@ class UploadClient(_Transfer):
         self._highest_sent = -1
         self._last_sent: Message | None = None
         self._item_sent_s: dict[int, float] = {}  # seq -> when it was last sent
+        self._shortest_s = math.inf  # the shortest request delay of a clean exchange
 
     def start(self, now_s: float) -> list[Message]:
         self._begin(now_s)
@@ -265,7 +272,7 @@ class UploadClient(_Transfer):
             self._arm(now_s, reset=False)
             return self._sent([self._last_sent], repeat=True)
         repeat = seq <= self._highest_sent
-        crossed = now_s - self._item_sent_s.get(seq, -math.inf) < self.rtt.srtt_s
+        crossed = now_s - self._item_sent_s.get(seq, -math.inf) < self._trip_s()
         if repeat and crossed:
             return []  # sent before our answer could have arrived: it crossed that answer
         if not repeat and crossed:
@@ -276,14 +283,31 @@ class UploadClient(_Transfer):
         if not repeat:
             # The request for the next item answers the previous one; one later than our timeout
             # may be the vehicle's own re-request after a loss, so it measures nothing.
-            self._answered(now_s, at_most_s=self.rtt.rto_s if self.rtt.measured else math.inf)
+            if self._probe_s is not None and not self._probe_repeated:
+                self._shortest_s = min(self._shortest_s, now_s - self._probe_s)
+            self._answered(now_s, at_most_s=self._sample_limit_s())
             self._probe(now_s)
         else:
             self._probe_repeated = True
+            self._last_copy_s = now_s
         # Any valid request is progress, even a repeat: the vehicle drives the retries here.
         self._advance(seq, now_s, reset=not repeat)
         self._item_sent_s[seq] = now_s
         return self._sent([self._last_sent], repeat=repeat)
+
+    def _sample_limit_s(self) -> float:
+        """The longest request delay that counts as a round trip: the timeout without back-off,
+        since a later request may be the vehicle's own re-request after a loss. Before anything
+        is measured nothing bounds that, so an upload measures nothing then (the readback
+        does)."""
+        return self.rtt.base_rto_s if self.rtt.measured else -math.inf
+
+    def _trip_s(self) -> float:
+        """One round trip, to tell a crossing request: SRTT, or before any measurement the
+        shortest request delay seen in this upload (0 before that: answer every request)."""
+        if self.rtt.measured:
+            return self.rtt.srtt_s
+        return 0.0 if math.isinf(self._shortest_s) else self._shortest_s
 
     def _fail(self, reason: FailureReason, detail: str, *, ack_code: int = -1) -> None:
         if self.rows and len(self.rows) - 1 in self._item_sent_s:
@@ -306,7 +330,7 @@ class UploadClient(_Transfer):
         if code != MissionResult.ACCEPTED:
             self._fail(FailureReason.ACK_ERROR, "vehicle refused the upload", ack_code=code)
         elif not self.rows or len(self.rows) - 1 in self._item_sent_s:  # perhaps sent ahead
-            self._answered(now_s, at_most_s=self.rtt.rto_s if self.rtt.measured else math.inf)
+            self._answered(now_s, at_most_s=self._sample_limit_s())
             self._finish(Succeeded(rows=self.rows))
         else:
             self._fail(

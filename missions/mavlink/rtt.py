@@ -6,10 +6,12 @@ RTTVAR = R / 2; each later one sets RTTVAR = (1 - 1/4) RTTVAR + 1/4 |SRTT - R|, 
 SRTT = (1 - 1/8) SRTT + 1/8 R. The retransmission timeout is SRTT + max(G, 4 RTTVAR), kept within
 ``min_rto_s``..``max_rto_s``, and ``initial_rto_s`` until the first measurement. Each timeout
 doubles it (``backed_off``), at most ``max_backoffs`` times and never past ``max_rto_s``, until
-the next valid measurement. Callers take measurements only from exchanges that were not
-retransmitted (Karn's algorithm): the answer to a repeated message does not say which copy it
-answers. The back-off lasting until a clean measurement is what lets a timeout that has become
-too short grow again.
+the next valid measurement, or until an answer to a repeated message comes within the
+timeout without back-off of its last copy (``settled``). Callers take measurements only from
+exchanges that were not retransmitted (Karn's algorithm): the answer to a repeated message does
+not say which copy it answers. A back-off that ends only on such evidence is what lets a
+timeout that has become too short grow again; one that ended at every answer could stay too
+short for ever.
 
 Every value is immutable; ``sampled`` and ``backed_off`` return the next estimate.
 """
@@ -77,15 +79,20 @@ class RttEstimate:
         return self.srtt_s if self.measured else self.settings.initial_rto_s
 
     @property
-    def rto_s(self) -> float:
-        """How long to wait for an answer before sending again."""
+    def base_rto_s(self) -> float:
+        """The timeout without back-off: SRTT + max(G, 4 RTTVAR) within the bounds."""
         s = self.settings
         if self.measured:
             base = self.srtt_s + max(s.granularity_s, K * self.rttvar_s)
         else:
             base = s.initial_rto_s
-        base = min(max(base, s.min_rto_s), s.max_rto_s)
-        return min(base * 2.0 ** min(self.backoffs, s.max_backoffs), s.max_rto_s)
+        return min(max(base, s.min_rto_s), s.max_rto_s)
+
+    @property
+    def rto_s(self) -> float:
+        """How long to wait for an answer before sending again."""
+        s = self.settings
+        return min(self.base_rto_s * 2.0 ** min(self.backoffs, s.max_backoffs), s.max_rto_s)
 
     def sampled(self, rtt_s: float) -> RttEstimate:
         """With one more measurement of a round trip (a negative or non-finite one is ignored)."""
@@ -97,6 +104,12 @@ class RttEstimate:
         srtt = (1.0 - ALPHA) * self.srtt_s + ALPHA * rtt_s
         return replace(self, srtt_s=srtt, rttvar_s=rttvar, backoffs=0,
                        samples=self.samples + 1)
+
+    def settled(self) -> RttEstimate:
+        """After an answer to a repeated message that came within ``base_rto_s`` of the last
+        copy: no measurement (Karn), but the timeout without back-off is evidently long enough,
+        so the back-off ends."""
+        return self if self.backoffs == 0 else replace(self, backoffs=0)
 
     def backed_off(self) -> RttEstimate:
         """After a timeout: the next wait is twice as long (up to ``max_backoffs`` doublings and

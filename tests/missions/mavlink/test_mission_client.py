@@ -231,23 +231,33 @@ def measured_uploader(rows: list[ItemRow], round_trip_s: float) -> UploadClient:
     )
 
 
-def test_the_first_request_measures_the_round_trip_of_the_count() -> None:
-    """COUNT at 0 s, request 0 at 0.3 s: the client's first measurement is 0.3 s."""
+def test_before_any_measurement_an_upload_measures_nothing() -> None:
+    """COUNT at 0 s, request 0 at 0.3 s on a fresh link: it may be the vehicle's re-request
+    after a lost first one, and nothing bounds it yet, so nothing is measured."""
     client = uploader(make_rows(3))
     bus, _ = rig(client)
     bus.now_s = 0.3
     bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
-    assert client.rtt.samples == 1 and client.rtt.srtt_s == pytest.approx(0.3)
+    assert client.rtt.samples == 0
+
+
+def test_a_request_within_the_timeout_measures_the_round_trip() -> None:
+    """Round trip known as 0.3 s: COUNT at 0 s, request 0 at 0.3 s is one more measurement."""
+    client = measured_uploader(make_rows(3), 0.3)
+    bus, _ = rig(client)
+    bus.now_s = 0.3
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    assert client.rtt.samples == 2 and client.rtt.srtt_s == pytest.approx(0.3)
 
 
 def test_a_resent_count_gives_no_measurement() -> None:
     """COUNT resent at 1 s (initial timeout), request at 1.05 s: ambiguous, so no measurement
-    (Karn), and the back-off stays until a clean one."""
+    (Karn); it came within the unbacked-off 1 s of the second copy, so the back-off ends."""
     client = uploader(make_rows(3))
     bus, _ = rig(client)
     bus.run(until_s=1.05, step_s=0.01)
     bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
-    assert client.rtt.samples == 0 and client.rtt.backoffs == 1
+    assert client.rtt.samples == 0 and client.rtt.backoffs == 0
 
 
 def test_a_repeated_request_within_one_round_trip_is_not_answered() -> None:
@@ -347,3 +357,14 @@ def test_a_request_later_than_the_timeout_measures_nothing() -> None:
     bus.now_s = 0.5
     bus.send("vehicle", [codec.request_int(1, 0, **TO_GCS)])
     assert client.rtt.samples == before.samples and client.rtt.srtt_s == before.srtt_s
+
+
+def test_an_answer_long_after_a_repeat_keeps_the_back_off() -> None:
+    """Round trip 0.1 s; COUNT repeated after its timeout; the request 0.5 s after that copy,
+    longer than the unbacked-off timeout, does not end the back-off: the timeout may be short."""
+    client = measured_uploader(make_rows(3), 0.1)
+    bus, _ = rig(client)
+    bus.run(until_s=0.31, step_s=0.01)  # the 0.3 s timeout: COUNT again
+    bus.now_s = 0.81
+    bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
+    assert client.rtt.backoffs == 1 and client.rtt.samples == 1

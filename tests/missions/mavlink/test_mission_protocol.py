@@ -17,7 +17,7 @@ from missions.mavlink.mission_client import (
     UploadClient,
 )
 from missions.mavlink.mission_server import MissionServer
-from missions.mavlink.rtt import RttSettings
+from missions.mavlink.rtt import RttEstimate, RttSettings
 from missions.mavlink.transfer import (
     Failed,
     FailureReason,
@@ -39,6 +39,7 @@ def upload(
     until_s: float = 30.0,
     mission_type: int = MissionType.MISSION,
     timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
+    rtt: RttEstimate | None = None,
 ) -> UploadClient:
     client = UploadClient(
         rows,
@@ -48,6 +49,7 @@ def upload(
         source_system=ids[0],
         source_component=ids[1],
         timeouts=timeouts,
+        rtt=rtt,
     )
     if name not in bus.endpoints:
         bus.add(name, client, system=ids[0], component=ids[1])
@@ -121,11 +123,12 @@ def test_lost_item_is_requested_again(server: MissionServer, new_rows: list[Item
 def test_lost_item_is_resent_by_the_client_when_its_fallback_comes_first(
     server: MissionServer, new_rows: list[ItemRow]
 ) -> None:
-    """On a link this fast the client's fallback (two retransmission timeouts at the 0.02 s
-    floor) resends the lost item before the vehicle's 0.25 s re-request, which never comes."""
+    """On a link this fast, once measured, the client's fallback (two retransmission timeouts
+    at the 0.01 s granularity) resends the lost item before the vehicle's 0.25 s re-request,
+    which never comes."""
     bus = Bus(drop=drop_first("MISSION_ITEM_INT", sender="gcs", seq=2))
     bus.add("vehicle", server, system=1, component=1)
-    client = upload(bus, new_rows)
+    client = upload(bus, new_rows, rtt=RttEstimate().sampled(0.0))
     assert isinstance(client.result, Succeeded)
     assert len(bus.sent("MISSION_REQUEST_INT", sender="vehicle", seq=2)) == 1
     assert len(bus.sent("MISSION_ITEM_INT", sender="gcs", seq=2)) == 2

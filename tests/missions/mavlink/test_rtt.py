@@ -75,6 +75,13 @@ def test_a_measurement_after_timeouts_ends_the_back_off() -> None:
     assert est.rto_s == pytest.approx(est.srtt_s + 4 * est.rttvar_s)
 
 
+def test_settling_ends_the_back_off_and_keeps_srtt() -> None:
+    """Backed off, then settled: the wait is the unbacked-off one again, SRTT unchanged."""
+    est = RttEstimate().sampled(0.1)
+    again = est.backed_off().settled()
+    assert again.backoffs == 0 and again.srtt_s == est.srtt_s and again.rto_s == est.base_rto_s
+
+
 def test_an_impossible_measurement_is_ignored() -> None:
     """A negative or non-finite round trip changes nothing."""
     est = RttEstimate().sampled(0.3)
