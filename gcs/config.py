@@ -56,8 +56,8 @@ class GcsConfig:
     vehicle_timeout_s: float = 3.0
     # Mission-protocol waits: the retransmission timeout measured on each vehicle's link
     # (missions/mavlink/rtt.py), initial_rto_s until the first round trip is measured, kept
-    # within min_rto_s..max_rto_s and doubled on every timeout. A replan's upload gives up at its
-    # service deadline; `gcs upload` after upload_timeout_s.
+    # within min_rto_s..max_rto_s and doubled (at most twice) on timeouts. A replan's upload
+    # ends at its service deadline; `gcs upload` after upload_timeout_s.
     initial_rto_s: float = 1.0
     min_rto_s: float = 0.01
     max_rto_s: float = 3.0

@@ -39,9 +39,9 @@ log_format: auto
 heartbeat_period_s: 1.0   # this GCS's heartbeat
 vehicle_timeout_s: 3.0    # heartbeat silence before a vehicle shows as lost
 # Each wait for an answer is the retransmission timeout measured on the vehicle's link
-# (smoothed round trip plus four deviations), doubled on every timeout; retries end at the
-# replan's service deadline, or after upload_timeout_s for `gcs upload`.
+# (smoothed round trip plus four deviations), doubled (at most twice) on timeouts; retries
+# end at the replan's service deadline, or after upload_timeout_s for `gcs upload`.
 initial_rto_s: 1.0        # the wait until the first round trip is measured
 min_rto_s: 0.01           # the shortest wait
-max_rto_s: 3.0            # the longest wait, however often it is doubled
+max_rto_s: 3.0            # the longest wait, doubled or not
 upload_timeout_s: 120.0   # `gcs upload`: give up an unverified upload after this long

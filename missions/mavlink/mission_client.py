@@ -24,6 +24,11 @@ A link drives one like this (``inbox`` is fed by the task reading the connection
         for m in out + up.on_tick(now_s):  # tick even while telemetry keeps the inbox busy
             mav.send(m)
     rows = up.result.unwrap()  # raises MissionTransferError on failure
+    estimate = up.rtt  # the link's round trip so far: pass it as rtt= to the next transfer
+
+Waits are the link's retransmission timeout (``missions.mavlink.rtt``), measured from the
+transfer's own exchanges; a transfer fails with TIMEOUT at ``give_up_at_s`` (or
+``timeouts.transfer_timeout_s`` after ``start``), however many retries that took.
 """
 
 from __future__ import annotations
