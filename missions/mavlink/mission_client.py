@@ -53,6 +53,7 @@ from missions.mavlink.transfer import (
 )
 
 DEFAULT_TIMEOUTS = ProtocolTimeouts()
+BOOTSTRAP_EXCHANGES = 3  # an upload on an unmeasured link: the shortest of these is its first
 _REQUESTS = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST"})
 
 
@@ -245,6 +246,7 @@ class UploadClient(_Transfer):
         self._last_sent: Message | None = None
         self._item_sent_s: dict[int, float] = {}  # seq -> when it was last sent
         self._shortest_s = math.inf  # the shortest request delay of a clean exchange
+        self._clean = 0  # clean exchanges so far
 
     def start(self, now_s: float) -> list[Message]:
         self._begin(now_s)
@@ -290,6 +292,11 @@ class UploadClient(_Transfer):
             # may be the vehicle's own re-request after a loss, so it measures nothing.
             if self._probe_s is not None and not self._probe_repeated:
                 self._shortest_s = min(self._shortest_s, now_s - self._probe_s)
+                self._clean += 1
+                if not self.rtt.measured and self._clean >= BOOTSTRAP_EXCHANGES:
+                    # The shortest of several delays is a round trip unless every one of them
+                    # was a re-request: the first measurement of an unmeasured link.
+                    self.rtt = self.rtt.sampled(self._shortest_s)
             self._answered(now_s, at_most_s=self._sample_limit_s())
             self._probe(now_s)
         else:
@@ -303,8 +310,8 @@ class UploadClient(_Transfer):
     def _sample_limit_s(self) -> float:
         """The longest request delay that counts as a round trip: the timeout without back-off,
         since a later request may be the vehicle's own re-request after a loss. Before anything
-        is measured nothing bounds that, so an upload measures nothing then (the readback
-        does)."""
+        is measured nothing bounds that: the first measurement is then the shortest delay of
+        the first BOOTSTRAP_EXCHANGES clean exchanges."""
         return self.rtt.base_rto_s if self.rtt.measured else -math.inf
 
     def _trip_s(self) -> float:

@@ -368,3 +368,14 @@ def test_an_answer_long_after_a_repeat_keeps_the_back_off() -> None:
     bus.now_s = 0.81
     bus.send("vehicle", [codec.request_int(0, 0, **TO_GCS)])
     assert client.rtt.backoffs == 1 and client.rtt.samples == 1
+
+
+def test_an_unmeasured_upload_takes_the_shortest_of_three_delays_as_its_first_round_trip() -> None:
+    """Fresh link: requests 0.3, 0.2 and 0.25 s after COUNT, item 0 and item 1 -> SRTT 0.2 s
+    (a longer one may have been the vehicle's re-request)."""
+    client = uploader(make_rows(4))
+    bus, _ = rig(client)
+    for seq, at_s in enumerate((0.3, 0.5, 0.75)):
+        bus.now_s = at_s
+        bus.send("vehicle", [codec.request_int(seq, 0, **TO_GCS)])
+    assert client.rtt.samples == 1 and client.rtt.srtt_s == pytest.approx(0.2)
