@@ -371,11 +371,13 @@ def test_an_answer_long_after_a_repeat_keeps_the_back_off() -> None:
 
 
 def test_an_unmeasured_upload_takes_the_shortest_of_three_delays_as_its_first_round_trip() -> None:
-    """Fresh link: requests 0.3, 0.2 and 0.25 s after COUNT, item 0 and item 1 -> SRTT 0.2 s
-    (a longer one may have been the vehicle's re-request)."""
+    """Fresh link: requests 0.3, 0.2 and 0.25 s after COUNT, item 0 and item 1 -> first SRTT
+    0.2 s (a longer one may have been the vehicle's re-request), then the 0.25 s one counts as
+    an ordinary measurement."""
     client = uploader(make_rows(4))
     bus, _ = rig(client)
     for seq, at_s in enumerate((0.3, 0.5, 0.75)):
         bus.now_s = at_s
         bus.send("vehicle", [codec.request_int(seq, 0, **TO_GCS)])
-    assert client.rtt.samples == 1 and client.rtt.srtt_s == pytest.approx(0.2)
+    assert client.rtt.samples == 2
+    assert client.rtt.srtt_s == pytest.approx(0.875 * 0.2 + 0.125 * 0.25)
