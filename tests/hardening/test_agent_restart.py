@@ -21,7 +21,7 @@ AGENT_ENV = {"UAV_AGENT_POLICY__PLAN_TIMEOUT_S": "3"}
 
 
 def test_a_restarted_agent_rebuilds_its_state_and_keeps_deciding(tmp_path: Path) -> None:
-    """First agent ready at ~150 s, killed; the second is ready with the vehicle's mission
+    """First agent ready at ~110-140 s, killed; the second is ready with the vehicle's mission
     (same item count), in phase flying, mode MISSION; it then detects the 207 s cell loss,
     holds and requests, and returns at the timeout."""
     gcs_port, companion_port = free_udp_port(), free_udp_port()
@@ -30,7 +30,7 @@ def test_a_restarted_agent_rebuilds_its_state_and_keeps_deciding(tmp_path: Path)
                   "--scenario", "default", "--plain"]
     with processes(tmp_path) as procs:
         sim = procs.start("sim", [
-            "mavlink_sim", "run", "--scenario", "default", "--autostart", "--start-at", "150",
+            "mavlink_sim", "run", "--scenario", "default", "--autostart", "--start-at", "110",
             "--speedup", "10", "--gcs-port", str(gcs_port), "--companion-port",
             str(companion_port)])
         sim.wait_line(r"ready", 30.0)
@@ -46,7 +46,8 @@ def test_a_restarted_agent_rebuilds_its_state_and_keeps_deciding(tmp_path: Path)
         assert sim.alive()
     t1 = float(re.search(r"vehicle_s=([\d.]+)", ready1).group(1))  # type: ignore[union-attr]
     t2 = float(re.search(r"vehicle_s=([\d.]+)", ready2).group(1))  # type: ignore[union-attr]
-    assert 150.0 <= t1 < t2 < 207.0, (ready1, ready2)
+    # Each start takes seconds of wall time, tens of vehicle seconds at speed-up 10.
+    assert 110.0 <= t1 < t2 < 207.0, (ready1, ready2)
     assert f"items={items}" in ready2 and "phase=flying" in ready2 and "mode=MISSION" in ready2, \
         ready2
     assert "timeout" in rtl, rtl
