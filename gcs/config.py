@@ -23,6 +23,7 @@ from gcs.solvers import SOLVERS
 from missions.items import Flavour
 from missions.logs import LOG_FORMATS
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id
+from missions.mavlink.peers import parse_address, parse_identity
 from missions.settings import ConfigError, load_settings, state_home
 
 ENV_PREFIX = "UAV_GCS_"
@@ -62,6 +63,10 @@ class GcsConfig:
     min_rto_s: float = 0.01
     max_rto_s: float = 3.0
     upload_timeout_s: float = 120.0
+    # Whom a listening link answers besides those that authenticated (signed links) or whose
+    # identity it trusts (unsigned: autopilots x:1, agents x:191, ground stations x:190):
+    peers: tuple[str, ...] = ()  # HOST:PORT, always answered
+    trusted: tuple[str, ...] = ()  # SYSID:COMPID (0: any), also answered on unsigned links
 
     def __post_init__(self) -> None:
         if not self.connect:
@@ -95,6 +100,12 @@ class GcsConfig:
                                           and (value > 0 if positive else value >= 0)):
                 raise ConfigError(f"must be {'> 0' if positive else '>= 0'}", field=name,
                                   value=value)
+        for name, parse in (("peers", parse_address), ("trusted", parse_identity)):
+            for text in getattr(self, name):
+                try:
+                    parse(text)
+                except ValueError as exc:
+                    raise ConfigError(str(exc), field=name, value=text) from exc
         if not self.min_rto_s <= self.initial_rto_s <= self.max_rto_s:
             raise ConfigError(f"must lie within min_rto_s {self.min_rto_s:g} .. max_rto_s "
                               f"{self.max_rto_s:g}", field="initial_rto_s",

@@ -82,6 +82,11 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="where the uploaded missions are recorded (default "
                         "$XDG_STATE_HOME/uav-replan/gcs, ~/.local/state/uav-replan/gcs)")
     add_identity_flags(p)
+    p.add_argument("--peer", action="append", default=None, metavar="HOST:PORT", dest="peers",
+                   help="an address a listening link always answers (repeat; config peers)")
+    p.add_argument("--trust", action="append", default=None, metavar="SYSID:COMPID",
+                   dest="trusted", help="an identity an unsigned listening link also answers "
+                                        "(0: any; repeat; config trusted)")
     add_signing_flags(p)
     add_log_format_flag(p)
 

@@ -22,6 +22,7 @@ from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 from gcs.config import GcsConfig, load_config
 from gcs.daemon import DaemonSettings, GcsDaemon
 from gcs.link import Dispatcher, MavLink, Router, Target, UploadError
+from gcs.link.connection import DEFAULT_PEERS
 from gcs.link.heartbeat import send_heartbeats
 from gcs.procs import pool_kwargs
 from gcs.services.original import mission_from_file, prepare
@@ -49,7 +50,8 @@ FLAGS = {"connect": "--connect", "scenario": "--scenario", "flavour": "--flavour
          "state_dir": "--state-dir", "system_id": "--system-id",
          "component_id": "--component-id", "solver": "--solver", "mods": "--mods",
          "seed": "--seed", "deadline_s": "--deadline", "margin_frac": "--margin",
-         "workers": "--workers", "log_format": "--log-format"}
+         "workers": "--workers", "log_format": "--log-format", "peers": "--peer",
+         "trusted": "--trust"}
 
 
 def signing_key(args: argparse.Namespace) -> SigningKey | None:
@@ -88,11 +90,12 @@ def _router(config: GcsConfig, key: SigningKey | None = None) -> Router:
     use, a serial device that is not there)."""
     dispatcher = Dispatcher()
     links: list[MavLink] = []
+    peers = DEFAULT_PEERS.with_configured(addresses=config.peers, identities=config.trusted)
     for k, url in enumerate(config.connect):
         try:
             links.append(MavLink(url, dispatcher=dispatcher, source_system=config.system_id,
                                  source_component=config.component_id, signing_key=key,
-                                 link_id=1 + k))
+                                 link_id=1 + k, peer_policy=peers))
         except OSError as exc:
             for link in links:
                 link.close()

@@ -43,7 +43,7 @@ log = logging.getLogger("onboard")
 # setting -> the flag of `onboard run` that sets it
 FLAGS = {"link.connect": "--connect", "link.gcs": "--gcs",
          "link.gcs_system_id": "--gcs-system-id", "link.gcs_component_id": "--gcs-component-id",
-         "log_format": "--log-format"}
+         "link.peers": "--peer", "link.trusted": "--trust", "log_format": "--log-format"}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -69,6 +69,11 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                      help=f"the GCS's MAVLink component id, 1..255 (default {GCS_COMPONENT_ID}, "
                           f"the GCS daemon's; link.gcs_component_id, "
                           f"UAV_AGENT_LINK__GCS_COMPONENT_ID)")
+    run.add_argument("--peer", action="append", metavar="HOST:PORT",
+                     help="an address a listening link always answers (repeat; link.peers)")
+    run.add_argument("--trust", action="append", metavar="SYSID:COMPID",
+                     help="an identity an unsigned listening link also answers (0: any; repeat; "
+                          "link.trusted)")
     run.add_argument("--config", type=Path, metavar="FILE",
                      help="YAML settings (UAV_AGENT_* env vars and these flags override it; "
                           "every setting: onboard/data/agent.example.yaml)")
@@ -125,8 +130,10 @@ def build_config(args: argparse.Namespace, env: dict[str, str]
     if args.scenario:
         scenario = load_scenario(args.scenario)
         base, params = AgentConfig.from_scenario(scenario), scenario.vehicle.planner_params
-    flags = {name: (flag, getattr(args, flag.lstrip("-").replace("-", "_"), None))
-             for name, flag in FLAGS.items()}
+    flags: dict[str, tuple[str, object]] = {}
+    for name, flag in FLAGS.items():
+        value = getattr(args, flag.lstrip("-").replace("-", "_"), None)
+        flags[name] = (flag, tuple(value) if isinstance(value, list) else value)
     return load_config(args.config, env=env, flags=flags, base=base), params
 
 

@@ -27,6 +27,7 @@ from missions.mavlink.connection import check_url
 from missions.mavlink.identity import (
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id,
 )
+from missions.mavlink.peers import parse_address, parse_identity
 from missions.scenario import DEFAULT_BATTERY, Scenario
 from missions.settings import ConfigError, load_settings
 from onboard.policy import PolicyConfig
@@ -74,6 +75,10 @@ class LinkConfig:
     component_id: int = AGENT_COMPONENT_ID
     gcs_system_id: int = GCS_SYSTEM_ID  # the GCS the agent trusts and asks
     gcs_component_id: int = GCS_COMPONENT_ID
+    # Whom a listening link answers besides correct signers (signed links) or, unsigned, its
+    # autopilot and its GCS: HOST:PORT addresses, and SYSID:COMPID identities (0: any).
+    peers: tuple[str, ...] = ()
+    trusted: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("system_id", "component_id", "gcs_system_id", "gcs_component_id"):
@@ -81,6 +86,12 @@ class LinkConfig:
                 check_id(getattr(self, name))
             except ValueError as exc:
                 raise ConfigError(str(exc), field=name) from exc
+        for name, parse in (("peers", parse_address), ("trusted", parse_identity)):
+            for text in getattr(self, name):
+                try:
+                    parse(text)
+                except ValueError as exc:
+                    raise ConfigError(str(exc), field=name, value=text) from exc
         for name in ("connect", "gcs"):
             url = getattr(self, name)
             if url or name == "connect":

@@ -45,3 +45,9 @@ initial_rto_s: 1.0        # the wait until the first round trip is measured
 min_rto_s: 0.01           # the shortest wait
 max_rto_s: 3.0            # the longest wait, doubled or not
 upload_timeout_s: 120.0   # `gcs upload`: give up an unverified upload after this long
+
+# Whom a listening (udpin) link answers: the senders of correctly signed frames on a signed link;
+# on an unsigned one, frames from autopilots (x:1), agents (x:191) and ground stations (x:190).
+# Each learnt peer is forgotten after 10 s of silence. These add to that:
+peers: []                 # HOST:PORT addresses always answered, e.g. [192.168.1.20:14550]
+trusted: []               # SYSID:COMPID identities also answered unsigned (0: any), e.g. ["0:158"]

@@ -44,6 +44,16 @@ def parse_address(text: str) -> Address:
     return host, int(port)
 
 
+def parse_identity(text: str) -> Identity:
+    """``SYSID:COMPID`` (0 in either place: any) as an identity; ValueError naming the value."""
+    system, colon, component = text.strip().partition(":")
+    if not (colon and system.isdigit() and component.isdigit()
+            and int(system) <= 255 and int(component) <= 255):
+        raise ValueError(f"peer identity {text!r}: expected SYSID:COMPID, each 0..255 "
+                         f"(0: any)")
+    return int(system), int(component)
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PeerPolicy:
     """What makes a sender a peer of one listening link (see the module docstring)."""
@@ -68,6 +78,15 @@ class PeerPolicy:
         return cls(addresses=frozenset((str(h), int(p)) for h, p in addresses),
                    identities=frozenset((int(s), int(c)) for s, c in identities),
                    forget_after_s=forget_after_s)
+
+    def with_configured(self, *, addresses: Iterable[str] = (), identities: Iterable[str] = ()
+                        ) -> PeerPolicy:
+        """This policy plus the operator's ``HOST:PORT`` addresses and ``SYSID:COMPID``
+        identities (ValueError naming a malformed one)."""
+        return PeerPolicy(
+            addresses=self.addresses | {parse_address(a) for a in addresses},
+            identities=self.identities | {parse_identity(i) for i in identities},
+            forget_after_s=self.forget_after_s, max_peers=self.max_peers)
 
     def trusts_identity(self, system_id: int, component_id: int) -> bool:
         return any(s in (ANY, system_id) and c in (ANY, component_id)

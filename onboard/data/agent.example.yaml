@@ -21,6 +21,9 @@ link:
   gcs_system_id: 255             # the one GCS the agent trusts and asks: the daemon's
                                  # system_id and component_id, 1..255
   gcs_component_id: 195          # MAV_COMP_ID_PATHPLANNER, not QGroundControl's 190
+  peers: []                      # HOST:PORT a listening link always answers
+  trusted: []                    # SYSID:COMPID also answered unsigned (0: any); besides these,
+                                 # an unsigned link answers its autopilot and its GCS only
 
 battery:                         # the pack (the shipped scenarios' by default)
   series_cells: 4                # 1..14

@@ -79,12 +79,16 @@ class MavlinkVehicleLink:
                                   source_system=self._sysid, source_component=self._compid,
                                   signing_key=signing_key, link_id=20,
                                   peer_policy=PeerPolicy.of(identities=(
-                                      (self._sysid, AUTOPILOT_COMPONENT), self._gcs_ids)))
+                                      (self._sysid, AUTOPILOT_COMPONENT), self._gcs_ids)
+                                  ).with_configured(addresses=config.peers,
+                                                    identities=config.trusted))
         try:
             self.gcs = Connection(config.gcs, handler=self._on_message,
                                   source_system=self._sysid, source_component=self._compid,
                                   signing_key=signing_key, link_id=21,
                                   peer_policy=PeerPolicy.of(identities=(self._gcs_ids,))
+                                  .with_configured(addresses=config.peers,
+                                                   identities=config.trusted)
                                   ) if config.gcs else None
         except BaseException:
             self.vehicle.close()  # its port would stay bound until the process exits

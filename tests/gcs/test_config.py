@@ -69,3 +69,31 @@ def test_a_config_that_is_a_device_is_refused() -> None:
     """``gcs serve --config /dev/zero`` is refused at once (exit 2), not read forever."""
     with pytest.raises(MissionsError, match="not a regular file"):
         load_config(Path("/dev/zero"), {})
+
+
+def test_peers_and_trusted_identities_come_from_the_environment() -> None:
+    c = load_config(None, {"UAV_GCS_PEERS": "10.0.0.2:14550,10.0.0.3:14550",
+                           "UAV_GCS_TRUSTED": "0:158"})
+    assert c.peers == ("10.0.0.2:14550", "10.0.0.3:14550") and c.trusted == ("0:158",)
+
+
+def test_a_malformed_trusted_identity_names_the_variable_and_value() -> None:
+    with pytest.raises(ConfigError, match=r"UAV_GCS_TRUSTED: trusted: .*'1:999'"):
+        load_config(None, {"UAV_GCS_TRUSTED": "1:999"})
+
+
+def test_the_daemons_links_answer_the_configured_peers() -> None:
+    """`gcs serve --trust 0:158 --peer HOST:PORT`: its listening link's policy holds both."""
+    from gcs.daemon_cli import _router
+    from tests.gcs.fakes import free_udp_port
+
+    config = GcsConfig(connect=(f"udpin:127.0.0.1:{free_udp_port()}",),
+                       peers=("127.0.0.1:14551",), trusted=("0:158",))
+    router = _router(config)
+    try:
+        policy = router.links[0].peers.policy
+        assert ("127.0.0.1", 14551) in policy.addresses
+        assert policy.trusts_identity(42, 158) and policy.trusts_identity(42, 1)
+    finally:
+        for link in router.links:
+            link.close()

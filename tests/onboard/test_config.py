@@ -119,3 +119,14 @@ def test_a_setting_outside_its_range_is_refused_naming_it(tmp_path: Path, text: 
     path.write_text(text)
     with pytest.raises(ConfigError, match="must be within"):
         load_config(path)
+
+
+def test_the_agents_peers_come_from_flags_as_a_list() -> None:
+    """`onboard run --peer A --peer B --trust 0:158`: both links' extra peers."""
+    from onboard.cli import build_config, build_parser
+
+    args = build_parser().parse_args(["run", "--peer", "10.0.0.2:14550", "--peer",
+                                      "10.0.0.3:14550", "--trust", "0:158"])
+    config, _ = build_config(args, env={})
+    assert config.link.peers == ("10.0.0.2:14550", "10.0.0.3:14550")
+    assert config.link.trusted == ("0:158",)

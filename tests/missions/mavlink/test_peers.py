@@ -16,7 +16,7 @@ import pytest
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.connection import MavConnection
 from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
-from missions.mavlink.peers import ANY, PeerPolicy, PeerTable, parse_address
+from missions.mavlink.peers import ANY, PeerPolicy, PeerTable, parse_address, parse_identity
 from missions.mavlink.signing import SigningKey, secure_link
 
 KEY = SigningKey.from_passphrase("peer test key", source="test")
@@ -218,3 +218,17 @@ def test_a_link_stops_answering_a_peer_silent_for_ten_seconds() -> None:
         link.close()
     assert len(first) == 1
     assert after_silence == []
+
+
+def test_an_operators_addresses_and_identities_add_to_a_policy() -> None:
+    base = PeerPolicy.of(identities=((ANY, 1),))
+    policy = base.with_configured(addresses=["192.168.1.20:14550"], identities=["0:158", "7:0"])
+    assert policy.addresses == {("192.168.1.20", 14550)}
+    assert policy.trusts_identity(3, 1) and policy.trusts_identity(9, 158)
+    assert policy.trusts_identity(7, 42) and not policy.trusts_identity(8, 42)
+
+
+@pytest.mark.parametrize("text", ["158", "1:256", "a:1", "1:-1", ""])
+def test_bad_peer_identities_name_the_value(text: str) -> None:
+    with pytest.raises(ValueError, match="SYSID:COMPID"):
+        parse_identity(text)
