@@ -18,8 +18,9 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/gcs demo --out out/demo
 
+# Two workers: most of the suite's time is flights waiting on their simulated clocks.
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -m "not slow"
+	$(VENV)/bin/python -m pytest -m "not slow" -n 2
 
 test-all: $(STAMP)
 	$(VENV)/bin/python -m pytest

@@ -61,6 +61,7 @@ def test_a_pack_near_its_power_cliff_is_flown_home_in_time() -> None:
     assert r.safe
 
 
+@pytest.mark.slow  # over 10 s: make test-all runs it
 def test_fly_all_equals_flying_each_alone() -> None:
     """Flights sharing their stretch before the first action (rtl, replan at two margins)
     give exactly what each gives flown alone."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from campaigns.cosim import FlightResult
 from campaigns.engine import jobs_of, paired_tasks, run_tasks
 from campaigns.results import flight_row
@@ -14,6 +16,7 @@ def _rows(results: list[FlightResult]) -> list[dict[str, object]]:
     return [{k: v for k, v in flight_row(r).items() if k not in WALL_CLOCK} for r in results]
 
 
+@pytest.mark.slow  # over 10 s: make test-all runs it
 def test_pool_and_local_dask_cluster_agree() -> None:
     """Four flights (two draws, replan and rtl) on 2 processes and on a 2-worker LocalCluster."""
     tasks = paired_tasks([1, 3], ["replan", "rtl"])

@@ -19,6 +19,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.timeout(150)]
 AGENT_ENV = {"UAV_AGENT_POLICY__PLAN_TIMEOUT_S": "4"}
 
 
+@pytest.mark.slow  # over 10 s: make test-all runs it
 def test_a_daemon_killed_mid_replan_leaves_rtl_and_a_restarted_one_serves(
         tmp_path: Path) -> None:
     """Kill at the daemon's RECEIVED; RTL ("timeout") about 4 s of (held, real-time) vehicle

@@ -37,6 +37,7 @@ def _check(run: FleetRun) -> None:
         assert v.planned_crc32 == v.uploaded_crc32 == v.verified_crc32 == v.final_crc32, where
 
 
+@pytest.mark.slow  # over 10 s: make test-all runs it
 @pytest.mark.timeout(120)
 def test_five_vehicles_replan_at_once_each_on_its_own_mission_within_the_deadline(
         tmp_path: Path) -> None:

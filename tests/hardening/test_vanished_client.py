@@ -38,6 +38,7 @@ def _gaps(msgs: list[Any], kind: str) -> tuple[int, float]:
     return len(times), max(gaps, default=float("inf"))
 
 
+@pytest.mark.slow  # over 10 s: make test-all runs it
 def test_a_vanished_uploader_never_blocks_the_vehicle(sim: tuple[SimThread, int, int]) -> None:
     """MISSION_COUNT and two items, then the socket closes. For the next 5.5 s the companion
     link still sees 1 Hz heartbeats and position telemetry; the vehicle keeps its mission, drops
