@@ -23,7 +23,7 @@ from gcs.solvers import SOLVERS
 from missions.items import Flavour
 from missions.logs import LOG_FORMATS
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id
-from missions.mavlink.peers import parse_address, parse_identity
+from missions.mavlink.peers import BadPeerSetting, check_configured
 from missions.settings import ConfigError, load_settings, state_home
 
 ENV_PREFIX = "UAV_GCS_"
@@ -100,12 +100,10 @@ class GcsConfig:
                                           and (value > 0 if positive else value >= 0)):
                 raise ConfigError(f"must be {'> 0' if positive else '>= 0'}", field=name,
                                   value=value)
-        for name, parse in (("peers", parse_address), ("trusted", parse_identity)):
-            for text in getattr(self, name):
-                try:
-                    parse(text)
-                except ValueError as exc:
-                    raise ConfigError(str(exc), field=name, value=text) from exc
+        try:
+            check_configured(peers=self.peers, trusted=self.trusted)
+        except BadPeerSetting as exc:
+            raise ConfigError(str(exc), field=exc.field, value=exc.value) from exc
         if not self.min_rto_s <= self.initial_rto_s <= self.max_rto_s:
             raise ConfigError(f"must lie within min_rto_s {self.min_rto_s:g} .. max_rto_s "
                               f"{self.max_rto_s:g}", field="initial_rto_s",

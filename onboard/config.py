@@ -27,7 +27,7 @@ from missions.mavlink.connection import check_url
 from missions.mavlink.identity import (
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id,
 )
-from missions.mavlink.peers import parse_address, parse_identity
+from missions.mavlink.peers import BadPeerSetting, check_configured
 from missions.scenario import DEFAULT_BATTERY, Scenario
 from missions.settings import ConfigError, load_settings
 from onboard.policy import PolicyConfig
@@ -86,12 +86,10 @@ class LinkConfig:
                 check_id(getattr(self, name))
             except ValueError as exc:
                 raise ConfigError(str(exc), field=name) from exc
-        for name, parse in (("peers", parse_address), ("trusted", parse_identity)):
-            for text in getattr(self, name):
-                try:
-                    parse(text)
-                except ValueError as exc:
-                    raise ConfigError(str(exc), field=name, value=text) from exc
+        try:
+            check_configured(peers=self.peers, trusted=self.trusted)
+        except BadPeerSetting as exc:
+            raise ConfigError(str(exc), field=exc.field, value=exc.value) from exc
         for name in ("connect", "gcs"):
             url = getattr(self, name)
             if url or name == "connect":

@@ -54,6 +54,25 @@ def parse_identity(text: str) -> Identity:
     return int(system), int(component)
 
 
+class BadPeerSetting(ValueError):
+    """A malformed ``peers`` or ``trusted`` setting: names the setting and the value."""
+
+    def __init__(self, message: str, *, field: str, value: str) -> None:
+        super().__init__(message)
+        self.field, self.value = field, value
+
+
+def check_configured(*, peers: Iterable[str], trusted: Iterable[str]) -> None:
+    """Every operator-configured ``HOST:PORT`` and ``SYSID:COMPID`` parses (BadPeerSetting)."""
+    for field_name, parse, texts in (("peers", parse_address, peers),
+                                     ("trusted", parse_identity, trusted)):
+        for text in texts:
+            try:
+                parse(text)
+            except ValueError as exc:
+                raise BadPeerSetting(str(exc), field=field_name, value=text) from exc
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PeerPolicy:
     """What makes a sender a peer of one listening link (see the module docstring)."""
