@@ -13,7 +13,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from missions.plotting import draw_environment, draw_path, save
+from missions.plotting import draw_environment, draw_path, draw_scenario_wind, save
 from missions.scenario import Scenario
 from missions.trajectory import environment_nodes, route_polyline
 
@@ -91,6 +91,7 @@ def figure4(scenario: Scenario, *, without: Flight, with_replan: Flight,
     left, middle, right = axes
     for ax in axes:
         draw_environment(ax, env, originals=scenario.waypoint_ids, label_waypoints=False)
+    draw_scenario_wind(right, scenario)
     left.plot(without.east_m, without.north_m, color="tab:blue", lw=1.3, label="flown")
     _mark_fault(left, without, onset)
     _mark_end(left, without)
@@ -107,10 +108,11 @@ def figure4(scenario: Scenario, *, without: Flight, with_replan: Flight,
         draw_path(middle, route_polyline(nodes, new_route), color="tab:purple", lw=2.0,
                   label="new trajectory")
         originals = set(scenario.waypoint_ids)
-        for w in plan_waypoints:
-            if w not in originals:
-                s = env.waypoint(w)
-                middle.plot(s.east_m, s.north_m, "o", color="tab:green", ms=8, zorder=5)
+        added = [w for w in plan_waypoints if w not in originals]
+        for k, w in enumerate(added):
+            s = env.waypoint(w)
+            middle.plot(s.east_m, s.north_m, "o", color="tab:green", ms=8, zorder=5,
+                        label="added alternate" if k == 0 else "_nolegend_")
         del reached
     middle.set_title("replanner: new trajectory (green: added)", fontsize=10)
 
@@ -121,6 +123,6 @@ def figure4(scenario: Scenario, *, without: Flight, with_replan: Flight,
     right.set_title("with replanning", fontsize=10)
     for ax in axes:
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper right", fontsize=6, framealpha=0.85)
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=6)
     fig.suptitle(f"{scenario.name}: {scenario.description}", fontsize=11)
     return save(fig, path)

@@ -77,7 +77,7 @@ def trajectory_reports(scenario: Scenario) -> list[TrajectoryReport]:
 def plot_scenario(scenario: Scenario, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from missions.plotting import draw_environment, draw_path, save
+    from missions.plotting import draw_environment, draw_path, draw_scenario_wind, save
 
     env = scenario.environment
     nodes = original_nodes(scenario)
@@ -88,8 +88,9 @@ def plot_scenario(scenario: Scenario, path: Path) -> Path:
     if scenario.replan_point is not None:
         p = scenario.replan_point
         ax.plot(p.east_m, p.north_m, "kx", ms=10, mew=2, label="replanning point", zorder=5)
+    draw_scenario_wind(ax, scenario)
     ax.set_title(f"{scenario.name}: {scenario.description}", fontsize=9)
-    ax.legend(loc="lower right", fontsize=7)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.9)
     return save(fig, path)
 
 

@@ -53,6 +53,9 @@ def _add_sweep(kinds: argparse._SubParsersAction) -> None:
     w.add_argument("--repeats", type=int, default=10, metavar="N",
                    help="runs per (population, generations) cell (default 10)")
     w.add_argument("--pinned", action="store_true", help="also rerun on one pinned core (Table 4)")
+    w.add_argument("--redraw", type=Path, metavar="SWEEP.json",
+                   help="run nothing: draw the heatmaps of a sweep JSON this command wrote, to "
+                        "OUT/<its name>.png")
     w.add_argument("--out", type=Path, default=Path("out"), help=OUT_HELP)
     w.set_defaults(handler=_sweep)
 

@@ -115,9 +115,12 @@ def _sweep_job(scenario: str, repeats: int, core: int | None) -> dict[str, objec
 
 def sweep(args: argparse.Namespace) -> int:
     from gcs.bench.sweep import best_under, cutoff_sensitivity
+    from gcs.bench.sweep_figure import plot_sweep
 
     console, err = _consoles()
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.redraw is not None:
+        return _redraw_sweep(args.redraw, args.out, err)
     results = []
     for core in (None, 0) if args.pinned else (None,):
         with ProcessPoolExecutor(max_workers=1, **pool_kwargs()) as pool:
@@ -147,32 +150,22 @@ def sweep(args: argparse.Namespace) -> int:
     console.print(table)
     doc = {"sweeps": results, "cutoff": cut}
     (args.out / "sweep.json").write_text(json.dumps(doc, indent=1))
-    _plot_sweep(results, args.out / "sweep.png")
+    plot_sweep(results, args.out / "sweep.png")
     err.print(f"wrote {args.out / 'sweep.json'} and {args.out / 'sweep.png'}", markup=False)
     return ExitCode.OK
 
 
-def _plot_sweep(results: list[dict[str, object]], path: Path) -> None:
-    """Figures 8/9: runtime over (generations, population), coloured by reward."""
-    import matplotlib.pyplot as plt
+def _redraw_sweep(source: Path, out: Path, err: Console) -> int:
+    from gcs.bench.sweep_figure import plot_sweep, read_sweeps
 
-    from missions.plotting import save
-
-    fig = plt.figure(figsize=(6 * len(results), 4.5))
-    for k, res in enumerate(results, start=1):
-        ax = fig.add_subplot(1, len(results), k, projection="3d")
-        cells = res["cells"]
-        g = [c["generations"] for c in cells]
-        p = [c["population"] for c in cells]
-        t = [c["mean_time_s"] for c in cells]
-        r = [c["mean_reward"] for c in cells]
-        sc = ax.scatter(g, p, t, c=r, cmap="viridis")
-        ax.set_xlabel("generations")
-        ax.set_ylabel("population")
-        ax.set_zlabel("time (s)")
-        ax.set_title("one pinned core" if res["pinned_core"] is not None else "unpinned")
-        fig.colorbar(sc, ax=ax, shrink=0.6, label="mean reward")
-    save(fig, path)
+    try:
+        results = read_sweeps(source)
+    except ValueError as exc:
+        err.print(f"gcs bench sweep: error: {exc}", markup=False)
+        return ExitCode.BAD_INPUT
+    path = plot_sweep(results, out / f"{source.stem}.png")
+    err.print(f"wrote {path}", markup=False)
+    return ExitCode.OK
 
 
 def op(args: argparse.Namespace) -> int:
