@@ -87,12 +87,13 @@ def figure4(scenario: Scenario, *, without: Flight, with_replan: Flight,
             plan_waypoints: list[str] | None, path: Path) -> Path:
     env = scenario.environment
     onset = scenario.fault.onset_s if scenario.fault is not None else None
-    fig, axes = plt.subplots(1, 3, figsize=(18, 5.6))
+    fig, axes = plt.subplots(1, 3, figsize=(18, 4.6))
     left, middle, right = axes
     for ax in axes:
         draw_environment(ax, env, originals=scenario.waypoint_ids, label_waypoints=False)
     draw_scenario_wind(right, scenario)
-    left.plot(without.east_m, without.north_m, color="tab:blue", lw=1.3, label="flown")
+    draw_path(left, np.column_stack([without.east_m, without.north_m]), color="tab:blue",
+              lw=1.3, label="flown")
     _mark_fault(left, without, onset)
     _mark_end(left, without)
     left.set_title("without replanning", fontsize=10)
@@ -116,13 +117,13 @@ def figure4(scenario: Scenario, *, without: Flight, with_replan: Flight,
         del reached
     middle.set_title("replanner: new trajectory (green: added)", fontsize=10)
 
-    right.plot(with_replan.east_m, with_replan.north_m, color="tab:purple", lw=1.3,
-               label="flown")
+    draw_path(right, np.column_stack([with_replan.east_m, with_replan.north_m]),
+              color="tab:purple", lw=1.3, label="flown")
     _mark_fault(right, with_replan, onset)
     _mark_end(right, with_replan)
     right.set_title("with replanning", fontsize=10)
     for ax in axes:
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=6)
-    fig.suptitle(f"{scenario.name}: {scenario.description}", fontsize=11)
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=2, fontsize=6)
+    fig.suptitle(f"{scenario.name}: {scenario.description}", fontsize=11, y=0.98)
     return save(fig, path)
