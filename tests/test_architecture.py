@@ -223,3 +223,51 @@ def test_agent_never_reads_the_autopilots_battery_estimate(path: Path) -> None:
     names |= {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
               and isinstance(n.value, str)}
     assert not ({"battery_remaining", "time_remaining"} & names), _rel(path)
+
+
+def _private_uses_across_parts(tree: ast.Module, part: str) -> list[str]:
+    """``from gcs.x import _y`` and ``gcs.x._y`` / ``mod._y`` (``mod`` imported from another
+    part) in a module of ``part``: another part's private names, reached from outside it."""
+    found: list[str] = []
+    foreign: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 \
+                and _top(node.module) in PACKAGES and _top(node.module) != part:
+            for alias in node.names:
+                if _is_private(alias.name):
+                    found.append(f"from {node.module} import {alias.name}")
+                foreign.add(alias.asname or alias.name)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if _top(alias.name) in PACKAGES and _top(alias.name) != part:
+                    foreign.add(alias.asname or _top(alias.name))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and _is_private(node.attr):
+            root = node.value
+            while isinstance(root, ast.Attribute):
+                root = root.value
+            if isinstance(root, ast.Name) and root.id in foreign:
+                found.append(f"{root.id}...{node.attr} (line {node.lineno})")
+    return found
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+@pytest.mark.parametrize("path", MODULES, ids=_rel)
+def test_no_part_reaches_into_another_parts_private_names(path: Path) -> None:
+    """Parts meet through public names only: a leading underscore stays inside its part."""
+    rel = _rel(path)
+    assert not _private_uses_across_parts(_tree(path), rel.split("/")[0]), rel
+
+
+def test_a_private_import_from_another_part_is_seen() -> None:
+    tree = ast.parse("from gcs.services.situation import _remaining\n"
+                     "import onboard.agent as agent\nagent._state\n")
+    assert len(_private_uses_across_parts(tree, "campaigns")) == 2
+
+
+def test_a_private_name_inside_its_own_part_is_allowed() -> None:
+    tree = ast.parse("from gcs.services.situation import _remaining\n")
+    assert _private_uses_across_parts(tree, "gcs") == []
