@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import statistics
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +37,8 @@ def pin_to_core(core: int) -> None:
 
 
 def anytime_curve(scenario_name: str, *, mods: str, seeds: int, horizon_s: float,
-                  pinned_core: int | None = None) -> tuple[AnytimeCurve, float]:
+                  pinned_core: int | None = None,
+                  progress: Callable[[], None] | None = None) -> tuple[AnytimeCurve, float]:
     scenario = load_scenario(scenario_name)
     problem = build_problem(scenario, situation_from_scenario(scenario)).problem
     parsed = Mods.parse(mods)
@@ -57,6 +59,8 @@ def anytime_curve(scenario_name: str, *, mods: str, seeds: int, horizon_s: float
         best = np.maximum.accumulate(np.array([f for _, f in trace]))
         per_seed.append([float(best[times <= c].max()) if np.any(times <= c) else 0.0
                          for c in checkpoints])
+        if progress is not None:
+            progress()
     arr = np.array(per_seed)
     curve = AnytimeCurve(mods=str(parsed), pinned_core=pinned_core, checkpoints_s=checkpoints,
                          median_reward=tuple(float(statistics.median(col)) for col in arr.T),

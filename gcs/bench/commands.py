@@ -7,6 +7,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import os
+import queue
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
@@ -15,13 +19,48 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from gcs.procs import pool_kwargs
+from gcs.procs import die_with_parent
 from missions.exit_codes import ExitCode
 
 
 def _consoles() -> tuple[Console, Console]:
     """(data, diagnostics): tables go to stdout, progress and notices to stderr."""
     return Console(), Console(stderr=True)
+
+
+# A worker's one-tick-per-step queue back to the parent's progress bar (set by _init_worker).
+_ticks: multiprocessing.Queue[int] | None = None
+
+
+def _init_worker(parent_pid: int, ticks: multiprocessing.Queue[int]) -> None:
+    global _ticks
+    die_with_parent(parent_pid)
+    _ticks = ticks
+
+
+def _tick() -> None:
+    if _ticks is not None:
+        _ticks.put(1)
+
+
+def _in_worker(err: Console, description: str, total: int, job: Callable[..., object],
+               *args: object) -> object:
+    """``job(*args)`` in one worker process (its own core when pinned), with a progress bar
+    on stderr that advances each time the job calls ``_tick``."""
+    ticks: multiprocessing.Queue[int] = multiprocessing.Queue()
+    with ProcessPoolExecutor(max_workers=1, initializer=_init_worker,
+                             initargs=(os.getpid(), ticks)) as pool:
+        future = pool.submit(job, *args)
+        with Progress(console=err, transient=True) as progress:
+            task = progress.add_task(description, total=total)
+            while True:
+                try:
+                    ticks.get(timeout=0.25)
+                    progress.advance(task)
+                except queue.Empty:
+                    if future.done():
+                        break
+        return future.result()
 
 
 def ablation(args: argparse.Namespace) -> int:
@@ -54,7 +93,7 @@ def _curve_job(scenario: str, mods: str, seeds: int, horizon: float, core: int |
     if core is not None:
         pin_to_core(core)
     curve, optimum = anytime_curve(scenario, mods=mods, seeds=seeds, horizon_s=horizon,
-                                   pinned_core=core)
+                                   pinned_core=core, progress=_tick)
     return asdict(curve), optimum
 
 
@@ -64,9 +103,10 @@ def anytime(args: argparse.Namespace) -> int:
     optimum = 0.0
     # One worker at a time, so the two curves never compete for a core.
     for core in (None, 0):
-        with ProcessPoolExecutor(max_workers=1, **pool_kwargs()) as pool:
-            curve, optimum = pool.submit(_curve_job, args.scenario, args.mods, args.seeds,
-                                         args.horizon, core).result()
+        where = "unpinned" if core is None else f"core {core}"
+        curve, optimum = _in_worker(err, f"anytime {args.scenario} ({where}), seeds",  # type: ignore[misc]
+                                    args.seeds, _curve_job, args.scenario, args.mods,
+                                    args.seeds, args.horizon, core)
         curves.append(curve)
     table = Table(title=f"anytime on {args.scenario} [{args.mods}], median of {args.seeds} seeds; "
                         f"optimum {optimum:g}")
@@ -108,13 +148,13 @@ def _sweep_job(scenario: str, repeats: int, core: int | None) -> dict[str, objec
 
     if core is not None:
         pin_to_core(core)
-    result = sweep(scenario, repeats=repeats)
+    result = sweep(scenario, repeats=repeats, progress=_tick)
     result["pinned_core"] = core
     return result
 
 
 def sweep(args: argparse.Namespace) -> int:
-    from gcs.bench.sweep import best_under, cutoff_sensitivity
+    from gcs.bench.sweep import GENERATIONS, POPULATIONS, best_under, cutoff_sensitivity
     from gcs.bench.sweep_figure import plot_sweep
 
     console, err = _consoles()
@@ -122,9 +162,11 @@ def sweep(args: argparse.Namespace) -> int:
     if args.redraw is not None:
         return _redraw_sweep(args.redraw, args.out, err)
     results = []
+    runs = len(POPULATIONS) * len(GENERATIONS) * args.repeats
     for core in (None, 0) if args.pinned else (None,):
-        with ProcessPoolExecutor(max_workers=1, **pool_kwargs()) as pool:
-            results.append(pool.submit(_sweep_job, args.scenario, args.repeats, core).result())
+        where = "unpinned" if core is None else f"core {core}"
+        results.append(_in_worker(err, f"sweep {args.scenario} ({where}), GA runs", runs,
+                                  _sweep_job, args.scenario, args.repeats, core))
     for res in results:
         where = "one pinned core" if res["pinned_core"] is not None else "unpinned"
         table = Table(title=f"best settings under 5 s ({where}; optimum {res['optimum']:g})")
