@@ -5,7 +5,7 @@ STAMP := $(VENV)/.installed
 export MPLBACKEND := Agg
 export MAVLINK20 := 1
 
-.PHONY: demo test test-all bench clean venv
+.PHONY: demo test test-all bench clean venv mavproxy
 
 venv: $(STAMP)
 
@@ -24,6 +24,13 @@ test: $(STAMP)
 
 test-all: $(STAMP)
 	$(VENV)/bin/python -m pytest
+
+# Optional: MAVProxy without the GUI packages its full install pulls (about 1 GB); it runs headless
+# (--daemon --non-interactive) on pymavlink, pyserial and numpy, which the venv has. Our dialect
+# goes into pymavlink's dialects, where mavproxy.py --dialect=uav_replan looks (docs/dialect.md).
+mavproxy: $(STAMP)
+	$(VENV)/bin/python -m pip install --quiet --no-deps MAVProxy
+	$(VENV)/bin/python -m missions.mavlink.regenerate "$$($(VENV)/bin/python -c 'import pathlib, pymavlink; print(pathlib.Path(pymavlink.__file__).parent / "dialects" / "v20" / "uav_replan.py")')"
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

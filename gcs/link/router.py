@@ -21,6 +21,8 @@ from missions.mavlink.dialect import is_dialect_message
 
 log = logging.getLogger(__name__)
 
+AUTOPILOT_COMPONENT_ID = 1  # MAV_COMP_ID_AUTOPILOT1
+
 
 class Router:
     def __init__(self, links: Sequence[MavLink], dispatcher: Dispatcher) -> None:
@@ -56,6 +58,16 @@ class Router:
                               dialect=is_dialect_message(msg))
         for each in (link,) if link is not None else self.links:
             each.send(msg)
+
+    def send_to_autopilot(self, system_id: int, msg: Any) -> None:
+        """Send where the vehicle's autopilot (component 1) was heard, else as ``send_to``: for
+        what the ground stations beside the autopilot should see (STATUSTEXT for the operator),
+        which a reply to the agent on its own link would not reach."""
+        link = self._link_of_component.get((system_id, AUTOPILOT_COMPONENT_ID))
+        if link is None:
+            self.send_to(system_id, msg)
+        else:
+            link.send(msg)
 
     def _link_for(self, system_id: int, component: int | None, *, dialect: bool
                   ) -> MavLink | None:

@@ -144,9 +144,10 @@ class Replies:
             item_count=status.item_count, crc32=status.crc32, reward=status.reward))
 
     def tell(self, system_id: int, decision: Decision) -> None:
-        """The decision in STATUSTEXT for the operator, on the vehicle's link (not repeated)."""
+        """The decision in STATUSTEXT for the operator, on the link the vehicle's autopilot is
+        heard on (its ground stations are on that side; not repeated)."""
         for text in operator_messages(decision):
-            self.router.send_to(system_id, statustext_msg(text))
+            self.router.send_to_autopilot(system_id, statustext_msg(text))
 
     def advance(self, system_id: int, request_id: int, *, now_s: float, **changes: object) -> bool:
         """Move a booked request on (planning, uploaded, no_plan), if it is still the latest;

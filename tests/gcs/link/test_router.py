@@ -5,10 +5,11 @@ from __future__ import annotations
 from typing import Any
 
 from gcs.link.dispatch import Dispatcher
-from gcs.link.messages import ReplanState, status_msg
+from gcs.link.messages import ReplanState, status_msg, statustext_msg
 from gcs.link.router import Router
 from missions.mavlink import uav_replan_dialect as d
 from missions.mavlink.identity import AGENT_COMPONENT_ID
+from missions.mavlink.statustext import OperatorText, Severity
 
 
 class _Link:
@@ -65,3 +66,24 @@ def test_a_component_never_heard_falls_back_to_its_system_link() -> None:
     router.send_to(1, status_msg(target_system=1, target_component=AGENT_COMPONENT_ID,
                                  request_id=7, state=ReplanState.UPLOADED))
     assert len(autopilot_link.sent) == 1 and agent_link.sent == []
+
+
+def test_operator_text_goes_to_the_autopilot_link_after_the_agent_spoke_last() -> None:
+    """STATUSTEXT for the operator goes where 1/1 was heard, not where the agent's request
+    just came in: QGroundControl is on the autopilot's side."""
+    router, dispatcher, autopilot_link, agent_link = _router()
+    dispatcher.dispatch(_from(1, 1), autopilot_link.name)
+    dispatcher.dispatch(_from(1, AGENT_COMPONENT_ID), agent_link.name)
+    router.send_to_autopilot(1, statustext_msg(OperatorText(severity=Severity.NOTICE,
+                                                            text="GCS: replan 7 received")))
+    assert [m.get_type() for m in autopilot_link.sent] == ["STATUSTEXT"]
+    assert agent_link.sent == []
+
+
+def test_operator_text_for_a_vehicle_whose_autopilot_was_never_heard_follows_its_system() -> None:
+    router, dispatcher, autopilot_link, agent_link = _router()
+    dispatcher.dispatch(_from(1, AGENT_COMPONENT_ID), agent_link.name)
+    router.send_to_autopilot(1, statustext_msg(OperatorText(severity=Severity.NOTICE,
+                                                            text="GCS: replan 7 received")))
+    assert [m.get_type() for m in agent_link.sent] == ["STATUSTEXT"]
+    assert autopilot_link.sent == []

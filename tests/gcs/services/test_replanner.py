@@ -31,6 +31,9 @@ class _NoRouter:
     def send_to(self, system_id: int, msg: Any) -> None:
         return None
 
+    def send_to_autopilot(self, system_id: int, msg: Any) -> None:
+        return None
+
 
 @dataclasses.dataclass
 class FakeWorker:

@@ -1,0 +1,72 @@
+"""The commands docs/sitl.md gives, as the sitl tests run them.
+
+A command is a line of a ```sh block (a trailing backslash joins the next line) or an inline
+code span that starts with one of the project's or PX4's programs. The tests run them with the
+user's paths replaced by the ones of this machine: ``~/PX4-Autopilot/build/px4_sitl_default``
+by the build folder of ``PX4_SITL``, and 0.0.0.0 by 127.0.0.1 (tests bind 127.0.0.1 only).
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+SITL_MD = ROOT / "docs" / "sitl.md"
+PX4_BUILD_IN_DOCS = "~/PX4-Autopilot/build/px4_sitl_default"
+PROGRAMS = ("gcs ", "onboard ", "mavproxy.py ", PX4_BUILD_IN_DOCS)
+_FENCE = re.compile(r"^```sh\n(.*?)^```", re.MULTILINE | re.DOTALL)
+_SPAN = re.compile(r"`([^`\n]+)`")
+
+
+def section(title: str, *, text: str | None = None) -> str:
+    """The text under the heading ``title`` (any level) up to the next heading of that level
+    or above."""
+    doc = SITL_MD.read_text(encoding="utf-8") if text is None else text
+    match = re.search(rf"^(#+) {re.escape(title)}\n", doc, re.MULTILINE)
+    if match is None:
+        raise AssertionError(f"docs/sitl.md has no heading {title!r}")
+    level = len(match.group(1))
+    rest = doc[match.end():]
+    end = re.search(rf"^#{{1,{level}}} ", rest, re.MULTILINE)
+    return rest if end is None else rest[:end.start()]
+
+
+def commands(text: str) -> list[str]:
+    """Every command in ``text``, in the order it gives them."""
+    found: list[tuple[int, str]] = []
+    for block in _FENCE.finditer(text):
+        joined = block.group(1).replace("\\\n", " ")
+        offset = block.start()
+        for line in joined.splitlines():
+            if line.strip():
+                found.append((offset, " ".join(line.split())))
+                offset += 1
+    fenced = [(b.start(), b.end()) for b in _FENCE.finditer(text)]
+    for span in _SPAN.finditer(text):
+        if any(a <= span.start() < b for a, b in fenced):
+            continue
+        body = span.group(1).strip()
+        if body.startswith(PROGRAMS) and "..." not in body:
+            found.append((span.start(), body))
+    return [command for _, command in sorted(found)]
+
+
+def localise(command: str, *, px4_build: Path | None = None) -> str:
+    """The command as a test on this machine runs it."""
+    if px4_build is not None:
+        command = command.replace(PX4_BUILD_IN_DOCS, str(px4_build))
+    return command.replace("0.0.0.0", "127.0.0.1")
+
+
+def argv(command: str, *, px4_build: Path | None = None) -> list[str]:
+    return shlex.split(localise(command, px4_build=px4_build))
+
+
+def one(text: str, containing: str) -> str:
+    """The single command in ``text`` that contains ``containing``."""
+    hits = [c for c in commands(text) if containing in c]
+    if len(hits) != 1:
+        raise AssertionError(f"expected one command with {containing!r}, found {hits}")
+    return hits[0]
