@@ -1,7 +1,9 @@
 """The commands docs/sitl.md gives, as the sitl tests run them.
 
-A command is a line of a ```sh block (a trailing backslash joins the next line) or an inline
-code span that starts with one of the project's or PX4's programs. The tests run them with the
+A command is a line of a ```sh block (a trailing backslash joins the next line; a block may be
+indented under a list item) or an inline code span that starts with one of the project's or
+PX4's programs and says where it connects (``--connect``, ``--master``): the others name a
+command in passing. The tests run them with the
 user's paths replaced by the ones of this machine: ``~/PX4-Autopilot/build/px4_sitl_default``
 by the build folder of ``PX4_SITL``, and 0.0.0.0 by 127.0.0.1 (tests bind 127.0.0.1 only).
 """
@@ -16,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SITL_MD = ROOT / "docs" / "sitl.md"
 PX4_BUILD_IN_DOCS = "~/PX4-Autopilot/build/px4_sitl_default"
 PROGRAMS = ("gcs ", "onboard ", "mavproxy.py ", PX4_BUILD_IN_DOCS)
-_FENCE = re.compile(r"^```sh\n(.*?)^```", re.MULTILINE | re.DOTALL)
+_FENCE = re.compile(r"^([ ]*)```sh\n(.*?)^[ ]*```", re.MULTILINE | re.DOTALL)
 _SPAN = re.compile(r"`([^`\n]+)`")
 
 
@@ -33,11 +35,21 @@ def section(title: str, *, text: str | None = None) -> str:
     return rest if end is None else rest[:end.start()]
 
 
+def blocks(text: str) -> list[str]:
+    """The ```sh blocks of ``text``, unindented, in order."""
+    out = []
+    for block in _FENCE.finditer(text):
+        indent = len(block.group(1))
+        out.append("".join(line[indent:] if line[:indent].isspace() else line
+                           for line in block.group(2).splitlines(keepends=True)))
+    return out
+
+
 def commands(text: str) -> list[str]:
     """Every command in ``text``, in the order it gives them."""
     found: list[tuple[int, str]] = []
-    for block in _FENCE.finditer(text):
-        joined = block.group(1).replace("\\\n", " ")
+    for block, body in zip(_FENCE.finditer(text), blocks(text), strict=True):
+        joined = body.replace("\\\n", " ")
         offset = block.start()
         for line in joined.splitlines():
             if line.strip():
@@ -48,15 +60,32 @@ def commands(text: str) -> list[str]:
         if any(a <= span.start() < b for a, b in fenced):
             continue
         body = span.group(1).strip()
-        if body.startswith(PROGRAMS) and "..." not in body:
+        if (body.startswith(PROGRAMS) and "..." not in body
+                and ("--connect" in body or "--master" in body)):
             found.append((span.start(), body))
     return [command for _, command in sorted(found)]
 
 
-def localise(command: str, *, px4_build: Path | None = None) -> str:
-    """The command as a test on this machine runs it."""
+def steps(text: str) -> list[str]:
+    """The ```sh blocks (each whole) and the inline commands of ``text``, in order."""
+    found = [(m.start(), body) for m, body in zip(_FENCE.finditer(text), blocks(text),
+                                                  strict=True)]
+    fenced = [(b.start(), b.end()) for b in _FENCE.finditer(text)]
+    for span in _SPAN.finditer(text):
+        body = span.group(1).strip()
+        if (not any(a <= span.start() < b for a, b in fenced) and body.startswith(PROGRAMS)
+                and "..." not in body and ("--connect" in body or "--master" in body)):
+            found.append((span.start(), body))
+    return [body for _, body in sorted(found)]
+
+
+def localise(command: str, *, px4_build: Path | None = None,
+             workdir: Path | None = None) -> str:
+    """The command as a test on this machine runs it (``workdir`` for the docs' /tmp/px4)."""
     if px4_build is not None:
         command = command.replace(PX4_BUILD_IN_DOCS, str(px4_build))
+    if workdir is not None:
+        command = command.replace("/tmp/px4", str(workdir))
     return command.replace("0.0.0.0", "127.0.0.1")
 
 

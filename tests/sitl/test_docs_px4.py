@@ -1,0 +1,218 @@
+"""docs/sitl.md's PX4 walkthrough, run as written (paths and 0.0.0.0 localised, see
+docs_commands): the vehicle, its parameters and second boot, the upload, the agent, the start,
+the daemon, the fault by hand and what the docs say to expect after it, then the GCS on a
+MAVLink instance of its own ("Beside QGroundControl").
+
+Each step of the section (a ```sh block or an inline command) is one of STEPS, in that order;
+the first test checks that on every run, so a command added to the docs without being run here
+fails it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from gcs.sitl.px4 import fault_params, vehicle_params
+from tests.sitl import docs_commands
+from tests.sitl.px4_flight import px4_binary, scenario_for_px4
+
+SECTION = "PX4 (SIH, headless)"
+BIN = Path(sys.executable).parent
+LOCK_FILE = Path("/tmp/px4-sock-0")
+# (name, what identifies the step), in the docs' order.
+STEPS = [
+    ("boot", r"^mkdir -p /tmp/px4 && cd /tmp/px4\n.*bin/px4 -d -w /tmp/px4 "),
+    ("vehicle", r"px4-param set \$p; done\n.*px4-shutdown"),
+    ("upload", r"^gcs upload .*udpin:0\.0\.0\.0:14550"),
+    ("agent", r"^onboard run --connect udpin:0\.0\.0\.0:14540 --gcs "),
+    ("start", r"^gcs start --connect udpin:0\.0\.0\.0:14550"),
+    ("serve", r"^gcs serve .*14550 .*14551$"),
+    ("fault", r"px4-param set BAT1_N_CELLS 3"),
+    ("instance", r"px4-mavlink start -u \d+ -o 14560 "),
+    ("own_port", r"^gcs upload .*14560 .*\ngcs serve .*14560 .*14551\n$"),
+]
+PARAM = re.compile(r'"?([A-Z0-9_]+) ([0-9.]+)"?')
+
+
+def _kinds(steps: list[str]) -> list[str]:
+    kinds = []
+    for step in steps:
+        hits = [name for name, rx in STEPS if re.search(rx, step, re.MULTILINE | re.DOTALL)]
+        assert len(hits) == 1, f"docs/sitl.md step matches {hits}, not one of STEPS:\n{step}"
+        kinds.append(hits[0])
+    return kinds
+
+
+def test_the_walkthrough_below_runs_every_px4_step_of_the_docs() -> None:
+    steps = docs_commands.steps(docs_commands.section(SECTION))
+    assert _kinds(steps) == [name for name, _ in STEPS]
+
+
+def _params(block: str) -> dict[str, float]:
+    return {name: float(value) for line in block.splitlines() if "px4-param" in line
+            or line.strip().startswith(("for p", '"'))
+            for name, value in PARAM.findall(line)}
+
+
+def test_the_docs_set_the_parameters_the_demo_sets(tmp_path: Path) -> None:
+    """The vehicle's and the fault's parameters by hand are gcs.sitl.px4's."""
+    steps = dict(zip(_kinds(docs_commands.steps(docs_commands.section(SECTION))),
+                     docs_commands.steps(docs_commands.section(SECTION)), strict=True))
+    scenario = scenario_for_px4(tmp_path)
+    assert _params(steps["vehicle"]) == {p.name: float(p.value)
+                                         for p in vehicle_params(scenario)}
+    assert _params(steps["fault"]) == {p.name: float(p.value) for p in fault_params(scenario)}
+
+
+class _Walk:
+    def __init__(self, workdir: Path) -> None:
+        self.workdir = workdir
+        self.build = px4_binary().parents[1]
+        self.env = {**os.environ, "MAVLINK20": "1", "PYTHONUNBUFFERED": "1",
+                    "XDG_STATE_HOME": str(workdir / "state")}
+        self.procs: list[subprocess.Popen[bytes]] = []
+        self.logs: dict[str, Path] = {}
+
+    def text(self, step: str) -> str:
+        return docs_commands.localise(step, px4_build=self.build, workdir=self.workdir / "px4")
+
+    def argv(self, step: str) -> list[str]:
+        argv = docs_commands.argv(step, px4_build=self.build)
+        if argv[0] in ("gcs", "onboard"):
+            argv[0] = str(BIN / argv[0])
+        return argv
+
+    def start(self, name: str, argv: list[str]) -> subprocess.Popen[bytes]:
+        log = self.workdir / f"{name}.log"
+        self.logs[name] = log
+        with log.open("ab") as out:
+            proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, env=self.env,
+                                    start_new_session=True)
+        self.procs.append(proc)
+        return proc
+
+    def run(self, name: str, argv: list[str], *, timeout_s: float) -> tuple[int, str]:
+        proc = self.start(name, argv)
+        proc.wait(timeout=timeout_s)
+        return proc.returncode, self.logs[name].read_text(errors="replace")
+
+    def bash(self, name: str, step: str, *, timeout_s: float) -> str:
+        code, out = self.run(name, ["bash", "-c", self.text(step)], timeout_s=timeout_s)
+        assert code == 0, out[-2000:]
+        return out
+
+    def wait_for(self, name: str, pattern: str, *, timeout_s: float) -> str:
+        rx, deadline = re.compile(pattern), time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            for line in self.logs[name].read_text(errors="replace").splitlines():
+                if rx.search(line):
+                    return line
+            time.sleep(0.2)
+        raise AssertionError(f"{name} logged no {pattern!r} within {timeout_s:g} s:\n"
+                             + self.logs[name].read_text(errors="replace")[-3000:])
+
+    def stop(self, proc: subprocess.Popen[bytes]) -> None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+
+    def boot(self, step: str) -> subprocess.Popen[bytes]:
+        with contextlib.suppress(FileNotFoundError):
+            LOCK_FILE.unlink()
+        name = f"px4-{sum(n.startswith('px4-') for n in self.logs) + 1}"
+        proc = self.start(name, ["bash", "-c", self.text(step)])
+        deadline = time.monotonic() + 120
+        while "Startup script returned" not in self.logs[name].read_text(errors="replace"):
+            assert time.monotonic() < deadline, self.logs[name].read_text()[-2000:]
+            time.sleep(0.5)
+        return proc
+
+
+@contextlib.contextmanager
+def _walk(workdir: Path) -> Iterator[_Walk]:
+    walk = _Walk(workdir)
+    try:
+        yield walk
+    finally:
+        for proc in reversed(walk.procs):
+            if proc.poll() is None:
+                walk.stop(proc)
+        with contextlib.suppress(FileNotFoundError):
+            LOCK_FILE.unlink()
+
+
+@pytest.mark.sitl
+@pytest.mark.integration
+@pytest.mark.timeout(1200)
+def test_the_px4_walkthrough_flies_replans_after_the_fault_by_hand(tmp_path: Path) -> None:
+    px4_binary()
+    steps = dict(zip(_kinds(docs_commands.steps(docs_commands.section(SECTION))),
+                     docs_commands.steps(docs_commands.section(SECTION)), strict=True))
+    t0 = time.monotonic()
+    marks: dict[str, float] = {}
+    with _walk(tmp_path) as w:
+        first = w.boot(steps["boot"])
+        w.bash("vehicle", steps["vehicle"], timeout_s=90)
+        first.wait(timeout=60)  # px4-shutdown stops it
+        w.boot(steps["boot"])  # "Then start PX4 again with step 1's command"
+        marks["booted_twice"] = time.monotonic() - t0
+
+        code, out = w.run("upload", w.argv(steps["upload"]), timeout_s=150)
+        assert code == 0, out[-2000:]
+        crc = re.search(r"21 items uploaded and verified \(crc32 ([0-9a-f]{8}), px4\)", out)
+        assert crc, out[-2000:]
+
+        w.start("agent", w.argv(steps["agent"]) + ["--plain"])
+        w.wait_for("agent", rf"event=mission items=21 crc32={crc.group(1)}", timeout_s=90)
+
+        deadline = time.monotonic() + 150
+        while True:  # "Until PX4's estimator has a position it refuses to arm ...: run it again"
+            code, out = w.run("start", w.argv(steps["start"]), timeout_s=90)
+            if code == 0:
+                break
+            assert code == 4 and time.monotonic() < deadline, out[-2000:]
+            time.sleep(3)
+        marks["started"] = time.monotonic() - t0
+
+        serve = w.start("serve", w.argv(steps["serve"]) + ["--plain"])
+        w.wait_for("serve", r"event=serving", timeout_s=120)
+        w.wait_for("agent", r"event=current_from_model", timeout_s=60)  # armed and flying
+        time.sleep(30)
+
+        w.bash("fault", steps["fault"], timeout_s=60)
+        marks["fault"] = time.monotonic() - t0
+        w.wait_for("agent", r"event=fault type=cell_loss", timeout_s=60)
+        w.wait_for("agent", r"event=decision action=hold_and_request_replan", timeout_s=30)
+        w.wait_for("serve", r"event=replan_status .*state=uploaded", timeout_s=60)
+        w.wait_for("agent", r"event=decision action=resume reason='mission verified'",
+                   timeout_s=60)
+        marks["resumed"] = time.monotonic() - t0
+
+        # Beside QGroundControl: the GCS's own MAVLink instance and port.
+        w.stop(serve)
+        code, out = w.run("instance", w.argv(steps["instance"]), timeout_s=30)
+        assert code == 0, out
+        upload_line, serve_line = steps["own_port"].strip().splitlines()
+        code, out = w.run("upload-14560", w.argv(upload_line), timeout_s=150)
+        assert code == 0 and "uploaded and verified" in out, out[-2000:]
+        w.start("serve-14560", w.argv(serve_line) + ["--plain"])
+        w.wait_for("serve-14560", r"event=vehicle_seen sysid=1 compid=1 .*"
+                   r"link=udpin:127\.0\.0\.1:14560", timeout_s=120)
+        w.wait_for("serve-14560", r"event=peer_added link=udpin:127\.0\.0\.1:14551 .*"
+                   r"sender=1/191", timeout_s=60)
+    print({k: round(v, 1) for k, v in marks.items()})
