@@ -24,6 +24,7 @@ GCS_SYSTEM_ID, QGC_COMPONENT_ID = 255, 190
 MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID = 6, 8
 MISSION, RALLY = 0, 2  # MAV_MISSION_TYPE
 MAV_MISSION_ACCEPTED = 0
+MAV_MISSION_OPERATION_CANCELLED = 15  # ends a transfer the client gives up on
 MAV_CMD_NAV_RALLY_POINT = 5100
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3  # QGroundControl's rally frame; PX4's return reads 0 or 3
 MAVLINK2_HEADER_BYTES = 10
@@ -236,6 +237,7 @@ class QgcClient:
 
         def failed(error: str, count: int = -1) -> Download:
             self._download_id = None
+            mav.mission_ack_send(1, 1, MAV_MISSION_OPERATION_CANCELLED, mission_type)
             return Download(mission_type=mission_type, started_s=started,
                             finished_s=time.time(), count=count, opaque_id=0, items=(),
                             repeats=repeats, restarts=restarts, error=error)

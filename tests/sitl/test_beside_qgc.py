@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import subprocess
 from dataclasses import dataclass
-from pathlib import Path
 
 import pytest
 
@@ -42,7 +41,7 @@ def _start_gcs_instance(sitl: Sitl) -> None:
     command = docs_commands.one(docs_commands.section("Beside QGroundControl"), "mavlink start")
     build = px4_binary().parents[1]
     res = subprocess.run(docs_commands.argv(command, px4_build=build), capture_output=True,
-                         text=True, timeout=30, stdin=subprocess.DEVNULL)
+                         text=True, timeout=30, stdin=subprocess.DEVNULL, check=False)
     assert res.returncode == 0, res.stdout + res.stderr
 
 

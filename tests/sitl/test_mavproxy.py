@@ -160,7 +160,9 @@ def test_the_loop_replans_beside_px4_with_the_agent_link_through_mavproxy(
         """MAVProxy as docs/sitl.md runs it, with the dialect from the overlay."""
         argv = docs_commands.argv(command)
         argv[0] = str(mavproxy.mavproxy_or_skip())
-        group.start("mavproxy", ["env", f"PYTHONPATH={overlay}", *argv])
+        # Its telemetry log in the test's folder, not the working directory.
+        group.start("mavproxy", ["env", f"PYTHONPATH={overlay}", *argv,
+                                 f"--state-basedir={tmp_path}"])
         return AgentRoute(agent_gcs_url=f"udpout:127.0.0.1:{master}",
                           gcs_agent_url=f"udpin:127.0.0.1:{out}")
 
