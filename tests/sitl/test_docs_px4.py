@@ -107,9 +107,10 @@ class _Walk:
         proc.wait(timeout=timeout_s)
         return proc.returncode, self.logs[name].read_text(errors="replace")
 
-    def bash(self, name: str, step: str, *, timeout_s: float) -> str:
+    def bash(self, name: str, step: str, *, timeout_s: float,
+             codes: tuple[int, ...] = (0,)) -> str:
         code, out = self.run(name, ["bash", "-c", self.text(step)], timeout_s=timeout_s)
-        assert code == 0, out[-2000:]
+        assert code in codes, out[-2000:]
         return out
 
     def wait_for(self, name: str, pattern: str, *, timeout_s: float) -> str:
@@ -167,8 +168,9 @@ def test_the_px4_walkthrough_flies_replans_after_the_fault_by_hand(tmp_path: Pat
     marks: dict[str, float] = {}
     with _walk(tmp_path) as w:
         first = w.boot(steps["boot"])
-        w.bash("vehicle", steps["vehicle"], timeout_s=90)
-        first.wait(timeout=60)  # px4-shutdown stops it
+        # px4-shutdown exits 255 as PX4 goes (the docs say so); PX4 must then be gone.
+        w.bash("vehicle", steps["vehicle"], timeout_s=90, codes=(0, 255))
+        first.wait(timeout=60)
         w.boot(steps["boot"])  # "Then start PX4 again with step 1's command"
         marks["booted_twice"] = time.monotonic() - t0
 
