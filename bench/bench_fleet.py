@@ -45,7 +45,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from gcs.config import load_config  # noqa: E402
 from gcs.daemon_cli import plan_settings  # noqa: E402
 from gcs.demo_run import DemoError, _bin, processes, wait_for_line  # noqa: E402
-from gcs.link.messages import ReplanRequest, request_from_msg, request_msg  # noqa: E402
+from gcs.link.messages import ReceivedRequest, received_request  # noqa: E402
 from gcs.services.original import prepare  # noqa: E402
 from missions.plan_items import original_mission  # noqa: E402
 from gcs.services.planjob import run_job, warm_up  # noqa: E402
@@ -57,10 +57,12 @@ from missions.mavlink import uav_replan_dialect as dialect  # noqa: E402
 from missions.mavlink.identity import (  # noqa: E402
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID,
 )
+from missions.mavlink.replan import ReplanRequest  # noqa: E402
+from missions.mavlink.replan_codec import request_msg  # noqa: E402
 from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
 from onboard.config import AgentConfig  # noqa: E402
 from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
-from onboard.policy import ActionKind, ReplanRequestFields  # noqa: E402
+from onboard.policy import ActionKind  # noqa: E402
 
 log = logging.getLogger("bench_fleet")
 _ENDED = (ActionKind.RESUME, ActionKind.RTL, ActionKind.LAND)
@@ -92,8 +94,7 @@ class AgentSide:
 
     system_id: int
     events: list[AgentEvent] = field(default_factory=list)
-    requests: list[tuple[ReplanRequestFields, tuple[float, float, float]]] = field(
-        default_factory=list)  # (fields, lat/lon/alt as the link converts the position)
+    requests: list[ReplanRequest] = field(default_factory=list)
     final_crc32: int = 0
 
     def first(self, kind: str, action: ActionKind | None = None) -> AgentEvent | None:
@@ -271,39 +272,22 @@ async def run_agents(spec: FleetSpec, *, companion_base: int, plan_timeout_s: fl
 
 
 def _capture_requests(link: MavlinkVehicleLink, side: AgentSide) -> None:
-    """Record each request as it leaves (with the position the link converts it to)."""
+    """Record each request as it leaves."""
     send = link.request_replan
 
-    def request_replan(request: ReplanRequestFields) -> None:
-        home = link.home
-        where = home.to_geodetic(request.position_enu_m) if home else (0.0, 0.0, 0.0)
-        side.requests.append((request, (float(where[0]), float(where[1]), float(where[2]))))
+    def request_replan(request: ReplanRequest) -> None:
+        side.requests.append(request)
         send(request)
 
     link.request_replan = request_replan  # type: ignore[method-assign]
 
 
-def as_received(system_id: int, fields: ReplanRequestFields,
-                where: tuple[float, float, float]) -> ReplanRequest:
+def as_received(system_id: int, request: ReplanRequest) -> ReceivedRequest:
     """The request as the daemon decoded it: through the wire encoding (float32, 1e-7 deg)."""
-    lat, lon, alt = where
-    req = ReplanRequest(
-        system_id=system_id, component_id=AGENT_COMPONENT_ID,
-        request_id=fields.request_id & 0xFFFF, time_boot_ms=fields.time_boot_ms & 0xFFFFFFFF,
-        lat_deg=round(lat * 1e7) / 1e7, lon_deg=round(lon * 1e7) / 1e7, alt_amsl_m=alt,
-        next_seq=max(fields.next_seq, 0), remaining_distance_m=fields.remaining_distance_m,
-        remaining_distance_std_m=fields.remaining_distance_std_m,
-        remaining_time_s=fields.remaining_flight_time_s,
-        remaining_time_std_s=fields.remaining_flight_time_std_s,
-        remaining_energy_wh=fields.remaining_energy_wh,
-        remaining_energy_std_wh=fields.remaining_energy_std_wh,
-        fault_type=int(fields.fault_type), fault_magnitude=fields.fault_magnitude,
-        wind_north_m_s=fields.wind_north_m_s, wind_east_m_s=fields.wind_east_m_s,
-        speed_factor=fields.speed_factor, parasitic_power_w=fields.parasitic_power_w)
     mav = dialect.MAVLink(None, srcSystem=system_id, srcComponent=AGENT_COMPONENT_ID)
-    wire = request_msg(req, target_system=GCS_SYSTEM_ID,
+    wire = request_msg(request, target_system=GCS_SYSTEM_ID,
                        target_component=GCS_COMPONENT_ID).pack(mav)
-    return request_from_msg(mav.decode(bytearray(wire)))
+    return received_request(mav.decode(bytearray(wire)))
 
 
 # --- the daemon's log ------------------------------------------------------------------------
@@ -337,7 +321,7 @@ def _hex(row: dict[str, str] | None, key: str) -> int:
 
 
 # --- solo: the same requests, one at a time -------------------------------------------------
-def solo_rewards(spec: FleetSpec, record: MissionRecord, requests: dict[int, ReplanRequest],
+def solo_rewards(spec: FleetSpec, record: MissionRecord, requests: dict[int, ReceivedRequest],
                  deadline_s: float) -> dict[int, tuple[float, float]]:
     """(reward, search_s) per sysid with the request planned alone (full deadline, same seed)."""
     scenario = load_scenario(spec.scenario)
@@ -393,7 +377,7 @@ def run_fleet(spec: FleetSpec, out: Path) -> FleetRun:
     uploaded = _by_vehicle(statuses, state="uploaded")
     planned = _by_vehicle(daemon_events(text, "replan_planned"))
     missions = _by_vehicle(daemon_events(text, "mission_uploaded"))
-    requests = {s.system_id: as_received(s.system_id, *s.requests[0]) for s in sides
+    requests = {s.system_id: as_received(s.system_id, s.requests[0]) for s in sides
                 if s.requests}
     solo = solo_rewards(spec, record, requests, deadline_s) if spec.solo else {}
     results = []

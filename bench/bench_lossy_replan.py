@@ -63,7 +63,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gcs.daemon import DaemonSettings, GcsDaemon  # noqa: E402
 from gcs.link import Dispatcher, MavLink, Router  # noqa: E402
-from gcs.link.messages import ReplanState  # noqa: E402
+from missions.mavlink.replan import ReplanState  # noqa: E402
 from gcs.services.original import prepare  # noqa: E402
 from missions.plan_items import original_mission  # noqa: E402
 from gcs.services.planjob import warm_up  # noqa: E402

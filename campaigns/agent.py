@@ -22,7 +22,7 @@ from onboard.estimators.cell_model import NEW_CELL
 from onboard.faults import DetectedFault
 from onboard.monitor import HealthMonitor
 from onboard.policy import Decision, PolicyState, decide
-from onboard.telemetry import TelemetrySample
+from onboard.telemetry import Home, TelemetrySample
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -69,6 +69,9 @@ class Agent:
         self._noise = noise or SensorNoise()
         self._rng = np.random.default_rng([seed, 2])
         self._home = vehicle.world.home_enu_m
+        o = scenario.environment.origin
+        # Sample positions are ENU about the scenario's origin: the geodetic frame of requests.
+        self._origin = Home(lat_deg=o.lat_deg, lon_deg=o.lon_deg, alt_amsl_m=o.alt_amsl_m)
         cell = dataclasses.replace(NEW_CELL, capacity_ah=spec.cell_capacity_ah,
                                    cutoff_v=spec.cell_cutoff_v)
         self.monitor = HealthMonitor(
@@ -95,7 +98,7 @@ class Agent:
         return new
 
     def decide(self, now_s: float) -> Decision:
-        health = self.monitor.assess(now_s).health()
+        health = self.monitor.assess(now_s).health(home=self._origin)
         decision = decide(self.state, now_s=now_s, config=self.config, health=health)
         self.state = decision.state
         return decision

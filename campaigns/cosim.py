@@ -35,14 +35,13 @@ from campaigns.draws import Draw, base_scenario, scenario_for
 from campaigns.planner import PlannedMission, PlannerSettings, replan
 from campaigns.policies import CampaignPolicy, Response, respond, uses_agent
 from missions.items import Flavour, ItemRow, rows_crc32
+from missions.mavlink.replan import ReplanState, ReplanStatus
 from missions.scenario import Scenario
 from mavlink_sim import FlightMode, Result, SimVehicle, world_for
 from mavlink_sim.plan import original_rows
 from mavlink_sim.vehicle_items import Step
 from onboard.faults import DetectedFault
-from onboard.policy import (
-    Action, ActionKind, Decision, DownloadedMission, Phase, ReplanStatus, StatusState, decide,
-)
+from onboard.policy import Action, ActionKind, Decision, DownloadedMission, Phase, decide
 
 P = ParamSpec("P")
 T = TypeVar("T")
@@ -239,11 +238,11 @@ class _Flight:
             return  # the agent gave up waiting (timeout, or home nearly out of reach)
         m, now = pending.mission, v.time_s
         if not m.feasible:
-            status = ReplanStatus(request_id=pending.request_id, state=StatusState.NO_PLAN)
+            status = ReplanStatus(request_id=pending.request_id, state=ReplanState.NO_PLAN)
             self._answer(decide(agent.state, now_s=now, config=agent.config, status=status))
             return
         v.replace_mission(m.rows)
-        status = ReplanStatus(request_id=pending.request_id, state=StatusState.UPLOADED,
+        status = ReplanStatus(request_id=pending.request_id, state=ReplanState.UPLOADED,
                               item_count=len(m.rows), mission_crc32=m.crc32)
         self._answer(decide(agent.state, now_s=now, config=agent.config, status=status))
         if agent.state.phase is Phase.FETCHING:

@@ -49,7 +49,7 @@ from onboard.estimators.rul import EodPrediction
 from onboard.faults import DetectedFault
 from onboard.monitor import HealthMonitor
 from onboard.policy import ActionKind, PolicyConfig, PolicyState, decide
-from onboard.telemetry import TelemetrySample
+from onboard.telemetry import Home, TelemetrySample
 
 PERIOD_S = 10.0
 EOD_AFTER_S = 60.0
@@ -96,6 +96,7 @@ class Mission:
     items: tuple[MissionItemPlan, ...]
     launch_enu_m: tuple[float, float, float]
     budgets: tuple[LegBudget, ...]
+    home: Home  # the origin of the items' positions
 
 
 def default_mission(scenario: Scenario | None = None) -> Mission:
@@ -123,7 +124,10 @@ def default_mission(scenario: Scenario | None = None) -> Mission:
     budgets = tuple(LegBudget(time_s=float(tk + i.dwell_s),
                               energy_wh=float(ek + hold_w * i.dwell_s / 3600.0))
                     for tk, ek, i in zip(t, e, items))
-    return Mission(items=tuple(items), launch_enu_m=launch, budgets=budgets)  # type: ignore[arg-type]
+    o = env.origin
+    home = Home(lat_deg=o.lat_deg, lon_deg=o.lon_deg, alt_amsl_m=o.alt_amsl_m)
+    return Mission(items=tuple(items), launch_enu_m=launch, budgets=budgets,  # type: ignore[arg-type]
+                   home=home)
 
 
 @dataclass(slots=True)
@@ -242,7 +246,7 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
                 record.prediction = assessment.battery
             if now >= next_assess:
                 next_assess += PERIOD_S
-                decision = decide(policy, now_s=now, config=policy_config, health=assessment.health())
+                decision = decide(policy, now_s=now, config=policy_config, health=assessment.health(home=mission.home))
                 policy = decision.state
                 if decision.action.kind is not ActionKind.CONTINUE:
                     record.triggers.append((now, decision.action.kind.value, decision.action.reason))

@@ -18,11 +18,11 @@ from gcs.planning import plan, route_ids
 from gcs.replan.build import Situation, build_problem
 from gcs.replan.ga import GAParams
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
+from missions.mavlink.replan import ReplanRequest
 from missions.performance import FlightCondition, PerformanceParams, hover_power_w
 from missions.plan_items import plan_to_mission
 from missions.resources import Resources
 from missions.scenario import Scenario
-from onboard.policy import ReplanRequestFields
 
 LOW_TIME_SIGMAS = 1.645  # gcs/services/situation.py's: the agent compares its 5th percentile
 
@@ -72,12 +72,12 @@ class PlannedMission:
     reason: str = ""
 
 
-def condition_of(req: ReplanRequestFields) -> FlightCondition:
+def condition_of(req: ReplanRequest) -> FlightCondition:
     return FlightCondition(wind_east_m_s=req.wind_east_m_s, wind_north_m_s=req.wind_north_m_s,
                            speed_factor=req.speed_factor, extra_power_w=req.parasitic_power_w)
 
 
-def planning_limits(req: ReplanRequestFields, *, params: PerformanceParams,
+def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
                     condition: FlightCondition, hover_s: float, margin: float) -> Resources:
     """As ``gcs serve`` does: the low end of the agent's estimate (energy minus one sigma,
     flight time at the 5th percentile, distance minus one sigma), minus the planning hover,
@@ -95,7 +95,7 @@ def planning_limits(req: ReplanRequestFields, *, params: PerformanceParams,
     )
 
 
-def replan(scenario: Scenario, req: ReplanRequestFields, *, position_enu_m: tuple[float, ...],
+def replan(scenario: Scenario, req: ReplanRequest, *, position_enu_m: tuple[float, ...],
            reached: tuple[str, ...], ahead: tuple[str, ...], settings: PlannerSettings,
            seed: int) -> PlannedMission:
     """Plan from ``position_enu_m`` for the originals still ``ahead``; rows in PX4 flavour."""

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from missions.mavlink.replan import ReplanStatus
 from missions.mavlink.rtt import transfer_budget_s
 from missions.performance import PerformanceParams
 from onboard.config import AgentConfig
@@ -39,7 +40,7 @@ from onboard.monitor import HealthMonitor
 from onboard.operator import operator_messages
 from onboard.policy import (
     Action, ActionKind, Decision, DownloadedMission, Health, Phase, PolicyConfig, PolicyState,
-    ReplanStatus, decide,
+    decide,
 )
 from onboard.telemetry import TelemetrySample
 
@@ -251,7 +252,9 @@ class OnboardAgent:
                     while next_assess_s <= now_s:
                         next_assess_s += self.config.period_s  # on the cadence, never drifting
                 if new or due:
-                    self._health = monitor.assess(now_s).health()
+                    home = self.link.home
+                    assert home is not None, "samples come only once home is known"
+                    self._health = monitor.assess(now_s).health(home=home)
                     self._log_assessment(self._health)
                     self._inbox.put_nowait(self._health)
             self._inbox.put_nowait(Tick(time_s=now_s))

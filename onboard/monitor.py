@@ -25,7 +25,7 @@ from onboard.estimators.rul import EodPrediction, power_deadline_s, predict_eod
 from onboard.estimators.wind import WindEstimate, WindEstimator
 from onboard.faults import DetectedFault, DetectorParams, FaultDetector
 from onboard.policy import FaultReport, Health
-from onboard.telemetry import TelemetrySample
+from onboard.telemetry import Home, TelemetrySample
 
 # The battery filter's band is mostly its prior (a new pack's capacity +- 12 %) until it has seen
 # a few minutes of load: a shortfall is not called on it before then (faults still are).
@@ -62,11 +62,12 @@ class Assessment:
     # the reserve): a mission, or a plan the GCS is asked for, must be over by then.
     power_deadline_s: float = math.inf
 
-    def health(self) -> Health:
-        """The policy's view of this assessment."""
+    def health(self, *, home: Home) -> Health:
+        """The policy's view of this assessment; ``home`` is the origin of its positions."""
         b, m = self.battery, self.mission
         return Health(
-            time_s=self.time_s, position_enu_m=self.position_enu_m, next_seq=m.next_seq,
+            time_s=self.time_s, position_enu_m=self.position_enu_m, home=home,
+            next_seq=m.next_seq,
             battery_time_s=b.time_left_s, battery_time_std_s=b.time_left_std_s,
             battery_time_low_s=min(b.time_left_p05_s, b.time_left_s),
             power_deadline_s=self.power_deadline_s,

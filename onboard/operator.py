@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import math
 
+from missions.mavlink.replan import ReplanFault
 from missions.mavlink.statustext import OperatorText, Severity, operator_texts
-from onboard.policy import Action, ActionKind, WireFaultType
+from onboard.policy import Action, ActionKind
 
 
 def _hold(action: Action) -> tuple[OperatorText, ...]:
@@ -18,12 +19,12 @@ def _hold(action: Action) -> tuple[OperatorText, ...]:
     asked = f"replan {action.request_id} requested"
     if request is None:
         return operator_texts(Severity.WARNING, f"Hold: {action.reason}, {asked}")
-    if request.fault_type is WireFaultType.RUL_SHORT:
+    if request.fault_type == ReplanFault.RUL_SHORT:
         short_s = request.fault_magnitude
         what = (f"battery {short_s:.0f} s short" if math.isfinite(short_s) and short_s >= 1.0
                 else "battery short")
     else:
-        what = f"fault {request.fault_type.name.lower().replace('_', ' ')}"
+        what = f"fault {ReplanFault(request.fault_type).name.lower().replace('_', ' ')}"
     return operator_texts(Severity.WARNING, f"Hold: {what}, {asked}")
 
 

@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from enum import IntEnum, StrEnum
+from enum import StrEnum
 
+from missions.mavlink.replan import ReplanFault, ReplanRequest, ReplanState, ReplanStatus
 from missions.scenario import FaultType
+from onboard.telemetry import Home
 
 
 class Phase(StrEnum):
@@ -42,29 +44,9 @@ class ActionKind(StrEnum):
     LAND = "land"
 
 
-class WireFaultType(IntEnum):
-    """UAV_REPLAN_FAULT_TYPE of our dialect."""
-
-    NONE = 0
-    CELL_LOSS = 1
-    PARASITIC_LOAD = 2
-    SPEED_LOSS = 3
-    RUL_SHORT = 4
-
-
-class StatusState(IntEnum):
-    """UAV_REPLAN_STATE of our dialect."""
-
-    RECEIVED = 0
-    PLANNING = 1
-    UPLOADED = 2
-    NO_PLAN = 3
-    REFUSED = 4
-
-
-_WIRE = {FaultType.CELL_LOSS: WireFaultType.CELL_LOSS,
-         FaultType.PARASITIC_LOAD: WireFaultType.PARASITIC_LOAD,
-         FaultType.SPEED_LOSS: WireFaultType.SPEED_LOSS}
+_WIRE = {FaultType.CELL_LOSS: ReplanFault.CELL_LOSS,
+         FaultType.PARASITIC_LOAD: ReplanFault.PARASITIC_LOAD,
+         FaultType.SPEED_LOSS: ReplanFault.SPEED_LOSS}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -103,7 +85,8 @@ class Health:
     """The estimates the policy weighs (from ``monitor.Assessment.health()``)."""
 
     time_s: float
-    position_enu_m: tuple[float, float, float]
+    position_enu_m: tuple[float, float, float]  # about home (up: the height above it)
+    home: Home  # what places the position on the globe, for a replan request
     next_seq: int
     battery_time_s: float
     battery_time_std_s: float
@@ -133,15 +116,6 @@ class Health:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class ReplanStatus:
-    request_id: int
-    state: StatusState
-    item_count: int = 0
-    mission_crc32: int = 0
-    reason: int = 0
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
 class DownloadedMission:
     """What the agent read back from the vehicle after an UPLOADED status."""
 
@@ -151,32 +125,10 @@ class DownloadedMission:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class ReplanRequestFields:
-    """REPLAN_REQUEST's content; the link converts the position to lat/lon."""
-
-    request_id: int
-    time_boot_ms: int
-    position_enu_m: tuple[float, float, float]
-    next_seq: int
-    remaining_distance_m: float
-    remaining_distance_std_m: float
-    remaining_flight_time_s: float
-    remaining_flight_time_std_s: float
-    remaining_energy_wh: float
-    remaining_energy_std_wh: float
-    fault_type: WireFaultType
-    fault_magnitude: float
-    wind_north_m_s: float
-    wind_east_m_s: float
-    speed_factor: float
-    parasitic_power_w: float
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
 class Action:
     kind: ActionKind
     reason: str = ""
-    request: ReplanRequestFields | None = None
+    request: ReplanRequest | None = None
     request_id: int = 0
     item_count: int = 0
     mission_crc32: int = 0
@@ -246,11 +198,12 @@ def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
                          f"{reason}; no replans left")
     request_id = state.request_id + 1
     fault_type, magnitude = ((_WIRE[fresh[0].type], fresh[0].magnitude) if fresh
-                             else (WireFaultType.RUL_SHORT, health.need_time_s
+                             else (ReplanFault.RUL_SHORT, health.need_time_s
                                    - health.battery_time_low_s))
-    request = ReplanRequestFields(
+    lat_deg, lon_deg, alt_amsl_m = health.home.to_geodetic(health.position_enu_m)
+    request = ReplanRequest(
         request_id=request_id, time_boot_ms=int(round(now_s * 1000.0)),
-        position_enu_m=health.position_enu_m, next_seq=health.next_seq,
+        lat_deg=lat_deg, lon_deg=lon_deg, alt_amsl_m=alt_amsl_m, next_seq=health.next_seq,
         remaining_distance_m=health.battery_time_s * health.ground_speed_m_s,
         remaining_distance_std_m=health.battery_time_std_s * health.ground_speed_m_s,
         remaining_flight_time_s=min(health.battery_time_s, health.power_deadline_s),
@@ -279,9 +232,9 @@ def _waiting(state: PolicyState, now_s: float, config: PolicyConfig, health: Hea
         if status.request_id != state.request_id:
             return _fallback(state, health, config,
                              f"status for request {status.request_id}, not {state.request_id}")
-        if status.state in (StatusState.NO_PLAN, StatusState.REFUSED):
+        if status.state in (ReplanState.NO_PLAN, ReplanState.REFUSED):
             return _fallback(state, health, config, f"GCS answered {status.state.name}")
-        if status.state is StatusState.UPLOADED and state.phase is Phase.WAITING:
+        if status.state is ReplanState.UPLOADED and state.phase is Phase.WAITING:
             state = replace(state, phase=Phase.FETCHING, expected_count=status.item_count,
                             expected_crc32=status.mission_crc32)
             return Decision(state=state, action=Action(

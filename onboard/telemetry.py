@@ -14,6 +14,10 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Protocol
 
+import numpy as np
+
+from missions.geo import GeodeticOrigin, enu_to_geodetic, geodetic_to_enu
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TelemetrySample:
@@ -47,6 +51,30 @@ class TelemetrySample:
     @property
     def ground_speed_m_s(self) -> float:
         return math.hypot(self.velocity_enu_m_s[0], self.velocity_enu_m_s[1])
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Home:
+    """HOME_POSITION: the origin of the positions in samples (up: the height above home)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+
+    @property
+    def origin(self) -> GeodeticOrigin:
+        return GeodeticOrigin(lat_deg=self.lat_deg, lon_deg=self.lon_deg,
+                              alt_amsl_m=self.alt_amsl_m)
+
+    def to_enu(self, lat_deg: float, lon_deg: float, up_m: float) -> tuple[float, float, float]:
+        # Only the horizontal part comes from the geodesy; up stays the height above home, so
+        # it matches relative-altitude items exactly.
+        e, n, _ = geodetic_to_enu(self.origin, np.array([lat_deg, lon_deg, self.alt_amsl_m]))
+        return float(e), float(n), float(up_m)
+
+    def to_geodetic(self, enu_m: tuple[float, float, float]) -> tuple[float, float, float]:
+        lat, lon, _ = enu_to_geodetic(self.origin, np.array([enu_m[0], enu_m[1], 0.0]))
+        return float(lat), float(lon), self.alt_amsl_m + float(enu_m[2])
 
 
 class TelemetrySource(Protocol):

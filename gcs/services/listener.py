@@ -18,7 +18,7 @@ from collections.abc import Callable
 from typing import Any
 
 from gcs.link.dispatch import Dispatcher
-from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState, request_from_msg
+from gcs.link.messages import ReceivedRequest, received_request
 from gcs.link.transfers import RttBook
 from gcs.services.operator import Received, Refused
 from gcs.services.requests import Replies, Status, Verdict
@@ -28,6 +28,7 @@ from gcs.services.validate import Refusal, check_fields, check_mission
 from gcs.services.vehicles import VehicleRegistry
 from missions.items import Flavour
 from missions.mavlink.identity import AGENT_COMPONENT_ID
+from missions.mavlink.replan import ReplanReason, ReplanState
 from missions.mavlink.rtt import transfer_time_s
 from missions.scenario import Scenario
 
@@ -56,7 +57,7 @@ class RequestListener:
         self._untrusted: set[tuple[int, int]] = set()  # senders already warned about
         self.untrusted_ignored = 0
         self.rtts = RttBook() if rtts is None else rtts
-        self._inbox: asyncio.Queue[tuple[ReplanRequest, float]] = asyncio.Queue()
+        self._inbox: asyncio.Queue[tuple[ReceivedRequest, float]] = asyncio.Queue()
         self._loop: asyncio.AbstractEventLoop | None = None
         dispatcher.subscribe("REPLAN_REQUEST", self._on_message)
 
@@ -75,7 +76,7 @@ class RequestListener:
             return
         loop = self._loop or asyncio.get_running_loop()
         # Time of arrival, taken here so queueing inside the GCS counts against the deadline.
-        self._inbox.put_nowait((request_from_msg(msg), loop.time()))
+        self._inbox.put_nowait((received_request(msg), loop.time()))
 
     async def run(self) -> None:
         self._loop = asyncio.get_running_loop()
@@ -85,7 +86,7 @@ class RequestListener:
                 req, received_at = await self._inbox.get()
                 self.handle(req, received_at)
 
-    def _refuse(self, req: ReplanRequest, refusal: Refusal, received_at: float, *,
+    def _refuse(self, req: ReceivedRequest, refusal: Refusal, received_at: float, *,
                 remember: bool = True) -> None:
         self.replies.send(Status(
             system_id=req.system_id, component_id=req.component_id, request_id=req.request_id,
@@ -94,7 +95,7 @@ class RequestListener:
         self.replies.tell(req.system_id, Refused(request_id=req.request_id, reason=refusal.reason,
                                                  detail=refusal.detail))
 
-    def handle(self, req: ReplanRequest, received_at: float) -> None:
+    def handle(self, req: ReceivedRequest, received_at: float) -> None:
         verdict, last = self.replies.book.classify(req)
         if verdict is Verdict.REPEAT and last is not None:
             self.replies.resend(last)

@@ -11,21 +11,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gcs.link.messages import ReplanReason
-from missions.mavlink import uav_replan_dialect as d
+from missions.mavlink.replan import ReplanFault, ReplanReason
 from missions.mavlink.statustext import OperatorText, Severity, operator_texts
 
-_FAULTS = {d.UAV_REPLAN_FAULT_NONE: "battery short",
-           d.UAV_REPLAN_FAULT_CELL_LOSS: "fault cell loss",
-           d.UAV_REPLAN_FAULT_PARASITIC_LOAD: "fault parasitic load",
-           d.UAV_REPLAN_FAULT_SPEED_LOSS: "fault speed loss",
-           d.UAV_REPLAN_FAULT_RUL_SHORT: "battery short"}
+_FAULTS = {ReplanFault.NONE: "battery short",
+           ReplanFault.CELL_LOSS: "fault cell loss",
+           ReplanFault.PARASITIC_LOAD: "fault parasitic load",
+           ReplanFault.SPEED_LOSS: "fault speed loss",
+           ReplanFault.RUL_SHORT: "battery short"}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Received:
     request_id: int
-    fault_type: int  # UAV_REPLAN_FAULT_TYPE
+    fault_type: int  # a ReplanFault (UAV_REPLAN_FAULT_TYPE)
     fault_magnitude: float
 
 
@@ -61,7 +60,7 @@ def _num(value: float) -> str:
 
 def _fault(r: Received) -> str:
     what = _FAULTS.get(r.fault_type, f"fault type {r.fault_type}")
-    if (r.fault_type == d.UAV_REPLAN_FAULT_RUL_SHORT and math.isfinite(r.fault_magnitude)
+    if (r.fault_type == ReplanFault.RUL_SHORT and math.isfinite(r.fault_magnitude)
             and r.fault_magnitude >= 1):
         what = f"battery {r.fault_magnitude:.0f} s short"
     return what

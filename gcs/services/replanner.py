@@ -20,12 +20,12 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
-from gcs.link.messages import ReplanReason, ReplanState
 from gcs.services.events import log_event
 from gcs.services.operator import NoPlan
 from gcs.services.planjob import CostModel, JobResult, run_job, search_budget
 from gcs.services.requests import Replies
 from gcs.services.situation import PlanJob
+from missions.mavlink.replan import ReplanReason, ReplanState
 
 log = logging.getLogger(__name__)
 

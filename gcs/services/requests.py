@@ -16,12 +16,12 @@ import math
 from dataclasses import dataclass, replace
 from enum import Enum
 
-from gcs.link.messages import (
-    ReplanReason, ReplanRequest, ReplanState, status_msg, statustext_msg,
-)
+from gcs.link.messages import ReceivedRequest, statustext_msg
 from gcs.link.router import Router
 from gcs.services.events import ReplanEntry, ReplanHistory, log_event
 from gcs.services.operator import Decision, operator_messages
+from missions.mavlink.replan import ReplanReason, ReplanState, ReplanStatus
+from missions.mavlink.replan_codec import status_msg
 
 log = logging.getLogger(__name__)
 
@@ -69,7 +69,7 @@ class RequestBook:
         self._latest: dict[int, Status] = {}  # per vehicle: the newest request's status
         self._final_at: dict[int, float] = {}  # per vehicle: when its final status was booked
 
-    def classify(self, req: ReplanRequest) -> tuple[Verdict, Status | None]:
+    def classify(self, req: ReceivedRequest) -> tuple[Verdict, Status | None]:
         last = self._latest.get(req.system_id)
         if last is None:
             return Verdict.NEW, None
@@ -139,9 +139,10 @@ class Replies:
     def resend(self, status: Status) -> None:
         """The booked status again (a repeated request, the keep-alive): no new log line."""
         self.router.send_to(status.system_id, status_msg(
-            target_system=status.system_id, target_component=status.component_id,
-            request_id=status.request_id, state=status.state, reason=status.reason,
-            item_count=status.item_count, crc32=status.crc32, reward=status.reward))
+            ReplanStatus(request_id=status.request_id, state=status.state,
+                         item_count=status.item_count, mission_crc32=status.crc32,
+                         reward=status.reward, reason=status.reason),
+            target_system=status.system_id, target_component=status.component_id))
 
     def tell(self, system_id: int, decision: Decision) -> None:
         """The decision in STATUSTEXT for the operator, on the vehicle's link (not repeated)."""

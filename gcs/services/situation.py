@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.link.messages import ReplanRequest
+from gcs.link.messages import ReceivedRequest
 from gcs.replan.build import Situation
 from gcs.services.store import MissionRecord
 from missions.geo import geodetic_to_enu
@@ -62,7 +62,7 @@ class PlanJob:
     flight_time_s: float = math.nan
 
 
-def condition_of(req: ReplanRequest) -> FlightCondition:
+def condition_of(req: ReceivedRequest) -> FlightCondition:
     return FlightCondition(wind_east_m_s=req.wind_east_m_s, wind_north_m_s=req.wind_north_m_s,
                            speed_factor=req.speed_factor, extra_power_w=req.parasitic_power_w)
 
@@ -77,7 +77,7 @@ def hover_s(settings: PlanSettings, transfer_s: float = 0.0) -> float:
     return settings.deadline_s + settings.round_trip_s + transfer_s
 
 
-def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
+def planning_limits(req: ReceivedRequest, *, params: PerformanceParams,
                     condition: FlightCondition, settings: PlanSettings,
                     margin: float, transfer_s: float = 0.0) -> Resources:
     hover = hover_s(settings, transfer_s)
@@ -87,7 +87,7 @@ def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
     # minus one sigma; flight time at the 5th percentile): planning on the mean while the agent
     # judges by the low end would hand back a plan the agent itself calls short.
     energy_wh = req.remaining_energy_wh - max(req.remaining_energy_std_wh, 0.0)
-    time_s = req.remaining_time_s - LOW_TIME_SIGMAS * max(req.remaining_time_std_s, 0.0)
+    time_s = req.remaining_flight_time_s - LOW_TIME_SIGMAS * max(req.remaining_flight_time_std_s, 0.0)
     distance_m = req.remaining_distance_m - max(req.remaining_distance_std_m, 0.0)
     return Resources(
         distance_m=max(distance_m, 0.0) * keep,
@@ -110,7 +110,7 @@ def mission_view(scenario: Scenario, record: MissionRecord,
     return tuple(reached), tuple(dict.fromkeys(ahead))
 
 
-def make_job(req: ReplanRequest, *, scenario: Scenario, record: MissionRecord,
+def make_job(req: ReceivedRequest, *, scenario: Scenario, record: MissionRecord,
              settings: PlanSettings, flavour: Flavour, deadline_at_s: float,
              transfer_s: float = 0.0) -> PlanJob:
     params = scenario.vehicle.planner_params
@@ -126,4 +126,4 @@ def make_job(req: ReplanRequest, *, scenario: Scenario, record: MissionRecord,
     return PlanJob(system_id=req.system_id, request_id=req.request_id, scenario=view,
                    situation=situation, settings=settings, flavour=flavour, reached=reached,
                    deadline_at_s=deadline_at_s,
-                   flight_time_s=max(req.remaining_time_s - hover_s(settings, transfer_s), 0.0))
+                   flight_time_s=max(req.remaining_flight_time_s - hover_s(settings, transfer_s), 0.0))

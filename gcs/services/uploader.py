@@ -13,7 +13,6 @@ import logging
 import math
 import time
 
-from gcs.link.messages import ReplanReason, ReplanState
 from gcs.link.router import Router
 from gcs.link.transfers import RttBook, Target, UploadError, upload_verified
 from gcs.services.events import log_event
@@ -22,6 +21,7 @@ from gcs.services.planjob import JobResult
 from gcs.services.requests import Replies
 from gcs.services.store import MissionRecord, MissionStore
 from gcs.services.vehicles import VehicleRegistry
+from missions.mavlink.replan import ReplanReason, ReplanState
 from missions.mavlink.rtt import transfer_budget_s
 from missions.mavlink.transfer import ProtocolTimeouts
 

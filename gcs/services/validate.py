@@ -8,10 +8,11 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from gcs.link.messages import FAULT_TYPES, ReplanReason, ReplanRequest
+from gcs.link.messages import ReceivedRequest
 from gcs.services.store import MissionRecord
 from missions.environment import Environment
 from missions.geo import geodetic_to_enu
+from missions.mavlink.replan import FAULT_TYPES, ReplanReason
 from missions.performance import PerformanceParams
 
 # How far outside the environment's area a hover point may be before the request is impossible
@@ -31,7 +32,7 @@ def _bad(detail: str) -> Refusal:
     return Refusal(reason=ReplanReason.BAD_REQUEST, detail=detail)
 
 
-def check_fields(req: ReplanRequest, *, env: Environment, params: PerformanceParams) -> Refusal | None:
+def check_fields(req: ReceivedRequest, *, env: Environment, params: PerformanceParams) -> Refusal | None:
     """Malformed or physically impossible values."""
     for f in fields(req):
         value = getattr(req, f.name)
@@ -39,8 +40,8 @@ def check_fields(req: ReplanRequest, *, env: Environment, params: PerformancePar
             return _bad(f"{f.name} is not finite ({value!r})")
     if not (-90.0 <= req.lat_deg <= 90.0 and -180.0 <= req.lon_deg <= 180.0):
         return _bad(f"position ({req.lat_deg}, {req.lon_deg}) is not a latitude/longitude")
-    for name in ("remaining_distance_m", "remaining_time_s", "remaining_energy_wh",
-                 "remaining_distance_std_m", "remaining_time_std_s", "remaining_energy_std_wh",
+    for name in ("remaining_distance_m", "remaining_flight_time_s", "remaining_energy_wh",
+                 "remaining_distance_std_m", "remaining_flight_time_std_s", "remaining_energy_std_wh",
                  "parasitic_power_w"):
         if getattr(req, name) < 0.0:
             return _bad(f"{name} is negative ({getattr(req, name)!r})")
@@ -65,7 +66,7 @@ def check_fields(req: ReplanRequest, *, env: Environment, params: PerformancePar
     return None
 
 
-def check_mission(req: ReplanRequest, record: MissionRecord | None, *,
+def check_mission(req: ReceivedRequest, record: MissionRecord | None, *,
                   scenario_name: str) -> Refusal | None:
     """The request must refer to a mission this GCS put on that vehicle."""
     if record is None:

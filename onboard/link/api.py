@@ -14,12 +14,11 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from missions.items import ItemRow
+from missions.mavlink.replan import ReplanRequest, ReplanStatus
 from missions.mavlink.statustext import OperatorText
-from onboard.link.assembler import Home
 from onboard.link.budgets import MissionBudgets
 from onboard.link.modes import Autopilot, Mode
-from onboard.policy import ReplanRequestFields, ReplanStatus
-from onboard.telemetry import TelemetrySample
+from onboard.telemetry import Home, TelemetrySample
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -70,7 +69,7 @@ class VehicleLink(Protocol):
 
     async def set_current(self, seq: int) -> None: ...
 
-    def request_replan(self, request: ReplanRequestFields) -> None:
+    def request_replan(self, request: ReplanRequest) -> None:
         """Send now and again every second until a REPLAN_STATUS for it arrives."""
 
     def cancel_request(self) -> None: ...

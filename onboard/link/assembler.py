@@ -12,14 +12,10 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from missions.geo import GeodeticOrigin, enu_to_geodetic, geodetic_to_enu
 from onboard.link.modes import Autopilot, Mode, autopilot_of, decode_mode
-from onboard.telemetry import TelemetrySample
+from onboard.telemetry import Home, TelemetrySample
 
 UINT16_MAX = 65535
 AUTOPILOT_COMPONENT = 1
@@ -53,28 +49,6 @@ class VehicleClock:
         self._pending_s = time_s
         self.rejected += 1
         return False
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Home:
-    lat_deg: float
-    lon_deg: float
-    alt_amsl_m: float
-
-    @property
-    def origin(self) -> GeodeticOrigin:
-        return GeodeticOrigin(lat_deg=self.lat_deg, lon_deg=self.lon_deg,
-                              alt_amsl_m=self.alt_amsl_m)
-
-    def to_enu(self, lat_deg: float, lon_deg: float, up_m: float) -> tuple[float, float, float]:
-        # Only the horizontal part comes from the geodesy; up stays the height above home, so
-        # it matches relative-altitude items exactly.
-        e, n, _ = geodetic_to_enu(self.origin, np.array([lat_deg, lon_deg, self.alt_amsl_m]))
-        return float(e), float(n), float(up_m)
-
-    def to_geodetic(self, enu_m: tuple[float, float, float]) -> tuple[float, float, float]:
-        lat, lon, _ = enu_to_geodetic(self.origin, np.array([enu_m[0], enu_m[1], 0.0]))
-        return float(lat), float(lon), self.alt_amsl_m + float(enu_m[2])
 
 
 def cell_voltages_v(msg: Any) -> tuple[float, ...]:

@@ -21,7 +21,7 @@ from missions.commands import MavCmd, MavFrame
 from missions.items import Flavour, ItemRow, row_to_item, rows_crc32
 from missions.performance import FlightCondition, PerformanceParams, hover_power_w, segment_resources
 from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
-from onboard.link.assembler import Home
+from onboard.telemetry import Home
 
 _AMSL = frozenset({MavFrame.GLOBAL, MavFrame.GLOBAL_INT})
 _RELATIVE = frozenset({MavFrame.GLOBAL_RELATIVE_ALT, MavFrame.GLOBAL_RELATIVE_ALT_INT,

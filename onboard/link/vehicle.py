@@ -27,20 +27,21 @@ from typing import Any
 from missions.items import ItemRow
 from missions.mavlink.mission_client import DownloadClient
 from missions.mavlink.peers import PeerPolicy
+from missions.mavlink.replan import ReplanFault, ReplanRequest
+from missions.mavlink.replan_codec import request_msg, status_from_msg
 from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.signing import SigningKey
 from missions.mavlink.statustext import OperatorText
 from missions.mavlink.transfer import ProtocolTimeouts, Succeeded
 from onboard.config import LinkConfig
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
-from onboard.link.assembler import AUTOPILOT_COMPONENT, Home, TelemetryAssembler
+from onboard.link.assembler import AUTOPILOT_COMPONENT, TelemetryAssembler
 from onboard.link.budgets import BudgetsAssembler
 from onboard.link.commands import CommandSender, CommandTimeouts
 from onboard.link.connection import Connection, LinkError
 from onboard.link.modes import Mode, set_mode_params
 from onboard.link.streams import StreamRequests
-from onboard.policy import ReplanRequestFields, ReplanStatus, StatusState
-from onboard.telemetry import TelemetrySample
+from onboard.telemetry import Home, TelemetrySample
 
 log = logging.getLogger(__name__)
 
@@ -198,15 +199,16 @@ class MavlinkVehicleLink:
                 self._current_waiters = [w for w in self._current_waiters if w[1] is not done]
         raise LinkError(f"MISSION_SET_CURRENT {seq}: MISSION_CURRENT never showed it")
 
-    def request_replan(self, request: ReplanRequestFields) -> None:
-        msg = self._request_msg(request)
+    def request_replan(self, request: ReplanRequest) -> None:
+        msg = request_msg(request, target_system=self._gcs_ids[0],
+                          target_component=self._gcs_ids[1])
         self._pending = (request.request_id, msg)
         self._send_gcs(msg)
         self._pending_sent_s = self._pending_first_s = asyncio.get_running_loop().time()
         self._pending_resent = False
         log.info("event=replan_request_sent request=%d fault=%s next_seq=%d time_s=%.0f "
                  "time_std_s=%.0f energy_wh=%.2f energy_std_wh=%.2f parasitic_w=%.1f "
-                 "speed_factor=%.2f", request.request_id, request.fault_type.name,
+                 "speed_factor=%.2f", request.request_id, ReplanFault(request.fault_type).name,
                  request.next_seq, request.remaining_flight_time_s,
                  request.remaining_flight_time_std_s, request.remaining_energy_wh,
                  request.remaining_energy_std_wh, request.parasitic_power_w, request.speed_factor)
@@ -332,20 +334,17 @@ class MavlinkVehicleLink:
         if not self._addressed_to_us(msg) or not self._from_trusted_gcs(msg):
             return
         try:
-            state = StatusState(int(msg.state))
+            status = status_from_msg(msg)
         except ValueError:
             log.warning("event=status_unknown_state state=%d", int(msg.state))
             return
-        status = ReplanStatus(request_id=int(msg.request_id), state=state,
-                              item_count=int(msg.item_count), mission_crc32=int(msg.mission_crc32),
-                              reason=int(msg.reason))
         if self._pending is not None and self._pending[0] == status.request_id:
             if not self._pending_resent:  # Karn: a resent request's answer is ambiguous
                 now_s = asyncio.get_running_loop().time()
                 self._gcs_rtt = self._gcs_rtt.sampled(now_s - self._pending_first_s)
             self._pending = None
         log.info("event=replan_status request=%d state=%s items=%d crc32=%08x reason=%d",
-                 status.request_id, state.name.lower(), status.item_count,
+                 status.request_id, status.state.name.lower(), status.item_count,
                  status.mission_crc32, status.reason)
         self._events.put_nowait(status)
 
@@ -363,17 +362,6 @@ class MavlinkVehicleLink:
     # --- send --------------------------------------------------------------------------------
     def _send_gcs(self, msg: Any) -> None:
         (self.gcs or self.vehicle).send(msg)
-
-    def _request_msg(self, r: ReplanRequestFields) -> Any:
-        home = self._telemetry.home
-        lat, lon, alt = home.to_geodetic(r.position_enu_m) if home else (0.0, 0.0, 0.0)
-        return self.vehicle.mav.replan_request_encode(
-            *self._gcs_ids, r.request_id & 0xFFFF, r.time_boot_ms & 0xFFFFFFFF,
-            round(lat * 1e7), round(lon * 1e7), alt, max(r.next_seq, 0),
-            r.remaining_distance_m, r.remaining_distance_std_m, r.remaining_flight_time_s,
-            r.remaining_flight_time_std_s, r.remaining_energy_wh, r.remaining_energy_std_wh,
-            int(r.fault_type), r.fault_magnitude, r.wind_north_m_s, r.wind_east_m_s,
-            r.speed_factor, r.parasitic_power_w)
 
     async def _heartbeats(self) -> None:
         loop = asyncio.get_running_loop()

@@ -7,17 +7,18 @@ import math
 from campaigns.draws import base_scenario
 from campaigns.planner import PlannerSettings, planning_limits
 from missions.performance import FlightCondition, PLANNER_ESTIMATE, hover_power_w
-from onboard.policy import ReplanRequestFields, WireFaultType
+from missions.mavlink.replan import ReplanFault, ReplanRequest
 
 
 def _request(*, distance_std_m: float = 0.0, time_std_s: float = 0.0,
-             energy_std_wh: float = 0.0) -> ReplanRequestFields:
-    return ReplanRequestFields(
-        request_id=1, time_boot_ms=0, position_enu_m=(0.0, 0.0, 30.0), next_seq=3,
+             energy_std_wh: float = 0.0) -> ReplanRequest:
+    return ReplanRequest(
+        request_id=1, time_boot_ms=0, lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=518.0,
+        next_seq=3,
         remaining_distance_m=2000.0, remaining_distance_std_m=distance_std_m,
         remaining_flight_time_s=800.0, remaining_flight_time_std_s=time_std_s,
         remaining_energy_wh=40.0, remaining_energy_std_wh=energy_std_wh,
-        fault_type=WireFaultType.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=0.0,
+        fault_type=ReplanFault.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=0.0,
         wind_east_m_s=0.0, speed_factor=1.0, parasitic_power_w=0.0)
 
 

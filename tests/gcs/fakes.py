@@ -25,7 +25,7 @@ from pymavlink import mavutil  # noqa: E402
 
 from gcs.daemon import DaemonSettings, GcsDaemon  # noqa: E402
 from gcs.link import Dispatcher, MavLink, Router  # noqa: E402
-from gcs.link.messages import ReplanRequest, leg_budgets_ack_msg, request_msg  # noqa: E402
+from gcs.link.messages import leg_budgets_ack_msg  # noqa: E402
 from gcs.services.planjob import warm_up  # noqa: E402
 from gcs.services.situation import PlanSettings  # noqa: E402
 from gcs.services.store import MissionStore  # noqa: E402
@@ -35,6 +35,8 @@ from missions.mavlink.identity import (  # noqa: E402
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, QGC_COMPONENT_ID,
 )
 from missions.mavlink.mission_server import MissionServer, ServerConfig  # noqa: E402
+from missions.mavlink.replan import ReplanRequest  # noqa: E402
+from missions.mavlink.replan_codec import request_msg  # noqa: E402
 from missions.scenario import Scenario  # noqa: E402
 
 MAV_AUTOPILOT_PX4, MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_INVALID = 12, 3, 8

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from gcs.daemon import GcsDaemon
-from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState
+from gcs.link.messages import ReceivedRequest
 from gcs.link.transfers import Target
 from gcs.services.original import prepare
 from gcs.services.preflight import preflight, wait_for_vehicle
@@ -21,6 +21,7 @@ from gcs.services.store import MissionStore
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour, ItemRow, f32, mission_to_rows, rows_crc32, same_mission
 from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
+from missions.mavlink.replan import ReplanReason, ReplanState
 from missions.mavlink.statustext import Severity
 from missions.plan_items import original_mission, plan_to_mission
 from missions.scenario import Scenario
@@ -41,19 +42,19 @@ pytestmark = pytest.mark.integration
 
 
 def hover_request(scenario: Scenario, *, system_id: int = 1, request_id: int = 1,
-                  next_seq: int, **changes: object) -> ReplanRequest:
+                  next_seq: int, **changes: object) -> ReceivedRequest:
     """The default scenario's one-shot replan point, as the agent would report it."""
     point = scenario.replan_point
     assert point is not None
     lat, lon, alt = scenario.environment.to_geodetic(
         np.array([point.east_m, point.north_m, point.alt_m]))
     cond = scenario.wind.condition(scenario.vehicle.planner_params)
-    req = ReplanRequest(
+    req = ReceivedRequest(
         system_id=system_id, component_id=AGENT_COMPONENT_ID, request_id=request_id,
         time_boot_ms=217_000,
         lat_deg=float(lat), lon_deg=float(lon), alt_amsl_m=float(alt), next_seq=next_seq,
         remaining_distance_m=point.limits.distance_m, remaining_distance_std_m=50.0,
-        remaining_time_s=point.limits.time_s, remaining_time_std_s=20.0,
+        remaining_flight_time_s=point.limits.time_s, remaining_flight_time_std_s=20.0,
         remaining_energy_wh=point.limits.energy_wh, remaining_energy_std_wh=1.0,
         fault_type=1, fault_magnitude=1.0, wind_north_m_s=cond.wind_north_m_s,
         wind_east_m_s=cond.wind_east_m_s, speed_factor=1.0, parasitic_power_w=0.0)
@@ -77,7 +78,7 @@ async def upload_original(daemon: GcsDaemon, scenario: Scenario, *, system_id: i
                     margin_frac=0.08)
 
 
-def expected_rows(scenario: Scenario, req: ReplanRequest, route_ids: tuple[str, ...],
+def expected_rows(scenario: Scenario, req: ReceivedRequest, route_ids: tuple[str, ...],
                   visited: int, flavour: Flavour) -> list[ItemRow]:
     env = scenario.environment
     # The daemon sees the request as the wire carries it (degE7, float32 altitude).

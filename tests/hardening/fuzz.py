@@ -37,7 +37,7 @@ from typing import Any
 
 from gcs.daemon import DaemonSettings, GcsDaemon
 from gcs.link import Dispatcher, MavLink, Router
-from gcs.link.messages import ReplanState
+from missions.mavlink.replan import ReplanState
 from gcs.services.original import prepare
 from missions.plan_items import original_mission
 from gcs.services.situation import PlanSettings

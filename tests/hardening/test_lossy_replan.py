@@ -12,10 +12,10 @@ from pathlib import Path
 import pytest
 
 from bench.bench_lossy_replan import run_level
-from gcs.link.messages import ReplanState
 from gcs.services.requests import FINAL_REPEAT_S
 from gcs.services.store import MissionStore
 from missions.items import Flavour
+from missions.mavlink.replan import ReplanState
 from missions.scenario import Scenario
 from tests.gcs.fakes import (
     FakeAgent,

@@ -17,7 +17,8 @@ from missions.items import Flavour, ItemRow, rows_crc32
 from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_client import DownloadClient
 from onboard.link.modes import Mode
-from onboard.policy import ActionKind, StatusState
+from missions.mavlink.replan import ReplanState
+from onboard.policy import ActionKind
 from tests.hardening.flight import Flight, GcsPlay, fly
 from tests.hardening.procs import processes
 from tests.hardening.signed import (FORGERIES, REASONS, WRONG_KEY, client, packed, refusals,
@@ -49,7 +50,7 @@ def _answer(kind: str | None) -> GcsPlay:
 
         def status(mav: Any) -> Any:
             return mav.replan_status_encode(1, AGENT_COMPONENT_ID, request.request_id,
-                                            int(StatusState.UPLOADED), len(rows),
+                                            int(ReplanState.UPLOADED), len(rows),
                                             rows_crc32(rows, Flavour.PX4), 42.0, 0)
         if kind is None:
             gcs.mav.send(status(gcs.mav))

@@ -13,6 +13,7 @@ import pytest
 
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
 from missions.loader import load_scenario
+from missions.mavlink.replan import ReplanFault, ReplanRequest, ReplanState, ReplanStatus
 from missions.mavlink.rtt import transfer_budget_s
 from missions.mavlink.statustext import OperatorText, Severity
 from missions.performance import PLANNER_ESTIMATE
@@ -21,14 +22,11 @@ from onboard.agent import AgentEvent, OnboardAgent
 from onboard.config import AgentConfig
 from onboard.estimators.auxiliary import LegBudget
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
-from onboard.link.assembler import Home
+from onboard.telemetry import Home
 from onboard.link.budgets import MissionBudgets
 from onboard.link.connection import LinkError
 from onboard.link.modes import Autopilot, Mode
-from onboard.policy import (
-    ActionKind, Phase, PolicyConfig, ReplanRequestFields, ReplanStatus, StatusState,
-    WireFaultType,
-)
+from onboard.policy import ActionKind, Phase, PolicyConfig
 from onboard.telemetry import TelemetrySample
 
 pytestmark = pytest.mark.timeout(30)
@@ -61,7 +59,7 @@ class FakeLink:
         self.download_error = False
         self.commands: list[tuple[Mode, float]] = []
         self.currents: list[int] = []
-        self.requests: list[tuple[ReplanRequestFields, float]] = []
+        self.requests: list[tuple[ReplanRequest, float]] = []
         self.cancelled = 0
         self.texts: list[OperatorText] = []
         self.sample_q: asyncio.Queue[TelemetrySample] = asyncio.Queue()
@@ -99,7 +97,7 @@ class FakeLink:
         self.currents.append(seq)
         self.seq = seq
 
-    def request_replan(self, request: ReplanRequestFields) -> None:
+    def request_replan(self, request: ReplanRequest) -> None:
         self.requests.append((request, asyncio.get_running_loop().time()))
 
     def cancel_request(self) -> None:
@@ -139,7 +137,7 @@ class Run:
             t += 1.0
         await self.settle()
 
-    async def fault_and_hold(self) -> ReplanRequestFields:
+    async def fault_and_hold(self) -> ReplanRequest:
         await self.fly(101.0, 112.0, short_from_s=110.0)
         assert self.link.commands and self.link.commands[-1][0] is Mode.HOLD
         return self.link.requests[-1][0]
@@ -188,12 +186,23 @@ def test_a_series_cell_loss_holds_and_requests_at_once() -> None:
         request = await r.fault_and_hold()
         [decision] = [e for e in r.kinds("decision")
                       if e.action is ActionKind.HOLD_AND_REQUEST_REPLAN]
-        assert request.fault_type is WireFaultType.CELL_LOSS
+        assert request.fault_type is ReplanFault.CELL_LOSS
         assert request.time_boot_ms == pytest.approx(decision.vehicle_s * 1000, abs=1)
         assert r.link.commands[-1][1] - decision.wall_s < 1.0
         assert r.link.requests[-1][1] - decision.wall_s < 1.0
         assert r.agent.policy.phase is Phase.WAITING
         assert r.kinds("fault")[0].vehicle_s - 110.0 <= 30.0
+    _run(body)
+
+
+def test_a_request_reports_where_the_vehicle_is_on_the_globe() -> None:
+    """The hover point goes out as latitude, longitude and AMSL altitude: the latest sample's
+    position about home."""
+    async def body(r: Run) -> None:
+        request = await r.fault_and_hold()
+        lat, lon, alt = HOME.to_geodetic(r.link.position_enu_m)
+        assert (request.lat_deg, request.lon_deg, request.alt_amsl_m) == (lat, lon, alt)
+        assert alt == pytest.approx(HOME.alt_amsl_m + r.link.position_enu_m[2])
     _run(body)
 
 
@@ -213,7 +222,7 @@ def test_a_resume_tells_the_operator_the_new_plan() -> None:
         request = await r.fault_and_hold()
         r.link.rows = REPLANNED
         r.link.event_q.put_nowait(ReplanStatus(
-            request_id=request.request_id, state=StatusState.UPLOADED,
+            request_id=request.request_id, state=ReplanState.UPLOADED,
             item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
         await r.settle()
         assert r.link.texts[-1] == OperatorText(
@@ -227,7 +236,7 @@ def test_rtl_tells_the_operator_why() -> None:
     async def body(r: Run) -> None:
         request = await r.fault_and_hold()
         r.link.event_q.put_nowait(ReplanStatus(request_id=request.request_id,
-                                               state=StatusState.NO_PLAN))
+                                               state=ReplanState.NO_PLAN))
         await r.settle()
         assert r.link.texts[-1] == OperatorText(severity=Severity.WARNING,
                                                 text="RTL: GCS answered NO PLAN")
@@ -256,7 +265,7 @@ def test_a_verified_upload_resumes_the_new_mission() -> None:
         request = await r.fault_and_hold()
         r.link.rows = REPLANNED
         r.link.event_q.put_nowait(ReplanStatus(
-            request_id=request.request_id, state=StatusState.UPLOADED,
+            request_id=request.request_id, state=ReplanState.UPLOADED,
             item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
         await r.settle()
         assert r.link.currents == [0] and r.link.commands[-1][0] is Mode.MISSION
@@ -273,7 +282,7 @@ async def _hold_at_hover_point_then_resume(r: Run) -> None:
     request = await r.fault_and_hold()
     r.link.rows = REPLANNED
     r.link.event_q.put_nowait(ReplanStatus(
-        request_id=request.request_id, state=StatusState.UPLOADED,
+        request_id=request.request_id, state=ReplanState.UPLOADED,
         item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
     await r.settle()
     assert r.kinds("verified"), "the replanned mission was not resumed"
@@ -328,20 +337,20 @@ def _answer_then_expect_rtl(status: Callable[[int], ReplanStatus]) -> None:
 def test_a_crc_that_does_not_match_the_vehicle_leads_to_rtl() -> None:
     """The mission read back differs from what the GCS says it uploaded: refused, RTL."""
     _answer_then_expect_rtl(lambda rid: ReplanStatus(
-        request_id=rid, state=StatusState.UPLOADED, item_count=len(REPLANNED),
+        request_id=rid, state=ReplanState.UPLOADED, item_count=len(REPLANNED),
         mission_crc32=rows_crc32(REPLANNED, Flavour.PX4) ^ 1))
 
 
 def test_a_status_for_another_request_leads_to_rtl() -> None:
     """An UPLOADED that answers a different request id is not trusted: RTL."""
     _answer_then_expect_rtl(lambda rid: ReplanStatus(
-        request_id=rid + 1, state=StatusState.UPLOADED, item_count=len(REPLANNED),
+        request_id=rid + 1, state=ReplanState.UPLOADED, item_count=len(REPLANNED),
         mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
 
 
 def test_no_plan_leads_to_rtl() -> None:
     """NO_PLAN from the GCS: RTL."""
-    _answer_then_expect_rtl(lambda rid: ReplanStatus(request_id=rid, state=StatusState.NO_PLAN))
+    _answer_then_expect_rtl(lambda rid: ReplanStatus(request_id=rid, state=ReplanState.NO_PLAN))
 
 
 def test_a_failed_download_leads_to_rtl() -> None:
@@ -350,7 +359,7 @@ def test_a_failed_download_leads_to_rtl() -> None:
         request = await r.fault_and_hold()
         r.link.download_error = True
         r.link.event_q.put_nowait(ReplanStatus(
-            request_id=request.request_id, state=StatusState.UPLOADED, item_count=3,
+            request_id=request.request_id, state=ReplanState.UPLOADED, item_count=3,
             mission_crc32=1))
         await r.settle()
         assert r.link.commands[-1][0] is Mode.RTL

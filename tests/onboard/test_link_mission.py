@@ -12,8 +12,8 @@ from missions.performance import PLANNER_ESTIMATE
 from missions.plan_items import home_of
 from missions.scenario import Scenario
 from onboard.estimators.auxiliary import LegBudget
-from onboard.link.assembler import Home
 from onboard.link.mission import item_plans, model_budgets, vehicle_mission
+from onboard.telemetry import Home
 
 
 def _original(scenario: Scenario) -> tuple[list, Home]:  # type: ignore[type-arg]

@@ -16,6 +16,7 @@ from missions.mavlink import uav_replan_dialect as d
 from missions.mavlink.identity import (
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID, QGC_COMPONENT_ID,
 )
+from missions.mavlink.replan import ReplanFault, ReplanRequest, ReplanState, ReplanStatus
 from missions.mavlink.signing import SigningKey, secure_link
 from missions.mavlink.statustext import OperatorText, Severity
 from onboard.config import LinkConfig
@@ -25,7 +26,6 @@ from onboard.link.connection import LinkError
 from onboard.link.modes import Mode
 from onboard.link.streams import WANTED_HZ
 from onboard.link.vehicle import MavlinkVehicleLink
-from onboard.policy import ReplanRequestFields, ReplanStatus, StatusState, WireFaultType
 from tests.onboard.integration.wire import FakeVehicle, free_udp_port
 
 pytestmark = pytest.mark.timeout(30)
@@ -67,13 +67,13 @@ def _with_link(body: Callable[[MavlinkVehicleLink, FakeVehicle], Awaitable[None]
     asyncio.run(main())
 
 
-def _request(request_id: int) -> ReplanRequestFields:
-    return ReplanRequestFields(
-        request_id=request_id, time_boot_ms=100_000, position_enu_m=(0.0, 10.0, 30.0),
-        next_seq=4, remaining_distance_m=5000.0, remaining_distance_std_m=300.0,
+def _request(request_id: int) -> ReplanRequest:
+    return ReplanRequest(
+        request_id=request_id, time_boot_ms=100_000, lat_deg=47.3978319, lon_deg=8.545594,
+        alt_amsl_m=518.0, next_seq=4, remaining_distance_m=5000.0, remaining_distance_std_m=300.0,
         remaining_flight_time_s=800.0, remaining_flight_time_std_s=50.0,
         remaining_energy_wh=40.0, remaining_energy_std_wh=3.0,
-        fault_type=WireFaultType.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=1.0,
+        fault_type=ReplanFault.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=1.0,
         wind_east_m_s=-2.0, speed_factor=1.0, parasitic_power_w=0.0)
 
 
@@ -165,9 +165,9 @@ def test_request_is_resent_until_a_status_for_it_arrives() -> None:
         assert len(sent) >= 3 and {m.request_id for m in sent} == {5}
         assert (sent[0].target_system, sent[0].target_component) == (GCS_SYSTEM_ID,
                                                                      GCS_COMPONENT_ID)
-        assert sent[0].lat_deg_e7 == pytest.approx(473977420 + 899, abs=2)
+        assert (sent[0].lat_deg_e7, sent[0].lon_deg_e7) == (473978319, 85455940)
         gcs = d.MAVLink(vehicle.conn, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
-        gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, 5, int(StatusState.RECEIVED), 0,
+        gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, 5, int(ReplanState.RECEIVED), 0,
                                           0, 0.0, 0))
         event = await asyncio.wait_for(anext(aiter(link.events())), 2.0)
         assert isinstance(event, ReplanStatus) and event.request_id == 5
@@ -206,7 +206,7 @@ def _status(vehicle: FakeVehicle, sender: tuple[int, int], request_id: int,
             key: SigningKey | None = None) -> None:
     gcs = _as(vehicle, sender, key)
     gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id,
-                                      int(StatusState.UPLOADED), 14, 0xABC, 50.0, 0))
+                                      int(ReplanState.UPLOADED), 14, 0xABC, 50.0, 0))
 
 
 def _budgets(vehicle: FakeVehicle, sender: tuple[int, int], crc32: int,

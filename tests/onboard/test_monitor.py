@@ -6,7 +6,10 @@ import pytest
 
 from campaigns.onboard_bench import FlightRecord
 from onboard.policy import ActionKind, Health, PolicyConfig, PolicyState, decide
+from onboard.telemetry import Home
 from tests.onboard.conftest import FAULTS
+
+HOME = Home(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 
 
 @pytest.mark.parametrize("name", FAULTS)
@@ -34,7 +37,7 @@ def test_fault_triggers_one_hold_and_request(faulty_flights: dict[str, FlightRec
 
 
 def _short_health(*, settled: bool) -> Health:
-    return Health(time_s=100.0, position_enu_m=(0.0, 0.0, 30.0), next_seq=3,
+    return Health(time_s=100.0, position_enu_m=(0.0, 0.0, 30.0), home=HOME, next_seq=3,
                   battery_time_s=900.0, battery_time_std_s=50.0, battery_time_low_s=800.0,
                   battery_energy_wh=50.0, battery_energy_std_wh=3.0, need_time_s=1000.0,
                   need_energy_wh=60.0, home_time_s=60.0, home_energy_wh=3.0,

@@ -6,15 +6,17 @@ import dataclasses
 
 import pytest
 
+from missions.mavlink.replan import ReplanFault, ReplanRequest
 from missions.mavlink.statustext import STATUSTEXT_BYTES, Severity
 from onboard.operator import operator_messages
-from onboard.policy import Action, ActionKind, ReplanRequestFields, WireFaultType
+from onboard.policy import Action, ActionKind
 
-REQUEST = ReplanRequestFields(
-    request_id=12, time_boot_ms=0, position_enu_m=(0.0, 0.0, 30.0), next_seq=4,
+REQUEST = ReplanRequest(
+    request_id=12, time_boot_ms=0, lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=518.0,
+    next_seq=4,
     remaining_distance_m=5000.0, remaining_distance_std_m=300.0, remaining_flight_time_s=800.0,
     remaining_flight_time_std_s=50.0, remaining_energy_wh=40.0, remaining_energy_std_wh=3.0,
-    fault_type=WireFaultType.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=0.0,
+    fault_type=ReplanFault.CELL_LOSS, fault_magnitude=1.0, wind_north_m_s=0.0,
     wind_east_m_s=0.0, speed_factor=1.0, parasitic_power_w=0.0)
 
 
@@ -33,7 +35,7 @@ def test_a_hold_names_the_fault_and_the_request() -> None:
 
 def test_a_hold_for_a_shortfall_says_by_how_much() -> None:
     """HOLD because the battery falls short: the seconds it is short."""
-    [msg] = operator_messages(_hold(fault_type=WireFaultType.RUL_SHORT, fault_magnitude=84.6))
+    [msg] = operator_messages(_hold(fault_type=ReplanFault.RUL_SHORT, fault_magnitude=84.6))
     assert msg.text == "Hold: battery 85 s short, replan 12 requested"
 
 

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from missions.mavlink.replan import ReplanFault, ReplanState, ReplanStatus
 from missions.scenario import FaultType
 from onboard.policy import (
-    ActionKind, DownloadedMission, FaultReport, Health, Phase, PolicyConfig, PolicyState,
-    ReplanStatus, StatusState, WireFaultType, decide,
+    ActionKind, DownloadedMission, FaultReport, Health, Phase, PolicyConfig, PolicyState, decide,
 )
+from onboard.telemetry import Home
 
+HOME = Home(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 CONFIG = PolicyConfig(margin_frac=0.05, hysteresis_frac=0.03, max_replans=2, plan_timeout_s=30.0,
                       min_replan_interval_s=60.0)
 FAULT = FaultReport(type=FaultType.CELL_LOSS, magnitude=1.0, key="cell_loss:series:1:True")
@@ -17,7 +19,7 @@ FAULT = FaultReport(type=FaultType.CELL_LOSS, magnitude=1.0, key="cell_loss:seri
 
 def health(*, battery_s: float = 1500.0, need_s: float = 1000.0, faults: tuple[FaultReport, ...] = (),
            home_s: float = 60.0) -> Health:
-    return Health(time_s=0.0, position_enu_m=(1.0, 2.0, 30.0), next_seq=4,
+    return Health(time_s=0.0, position_enu_m=(1.0, 2.0, 30.0), home=HOME, next_seq=4,
                   battery_time_s=battery_s, battery_time_std_s=5.0, battery_time_low_s=battery_s,
                   battery_energy_wh=battery_s / 20.0, battery_energy_std_wh=0.0,
                   need_time_s=need_s, need_energy_wh=need_s / 20.0, home_time_s=home_s,
@@ -41,9 +43,20 @@ def test_fault_triggers_hold_and_request() -> None:
     assert d.action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
     request = d.action.request
     assert request is not None and request.request_id == 1 and request.time_boot_ms == 100_000
-    assert request.fault_type is WireFaultType.CELL_LOSS and request.next_seq == 4
+    assert request.fault_type is ReplanFault.CELL_LOSS and request.next_seq == 4
     assert request.remaining_distance_m == 1500.0 * 6.0
     assert d.state.phase is Phase.WAITING
+
+
+def test_the_request_places_the_hover_point_on_the_globe() -> None:
+    """The position about home goes out as latitude, longitude and AMSL altitude (up: the
+    height above home)."""
+    d = decide(PolicyState(), now_s=100.0, config=CONFIG, health=health(faults=(FAULT,)))
+    request = d.action.request
+    assert request is not None
+    assert (request.lat_deg, request.lon_deg, request.alt_amsl_m) == HOME.to_geodetic(
+        (1.0, 2.0, 30.0))
+    assert request.alt_amsl_m == HOME.alt_amsl_m + 30.0 and request.lat_deg > HOME.lat_deg
 
 
 def test_shortfall_triggers_rul_short() -> None:
@@ -51,7 +64,7 @@ def test_shortfall_triggers_rul_short() -> None:
     d = decide(PolicyState(), now_s=50.0, config=CONFIG, health=health(battery_s=1040.0))
     assert d.action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
     assert d.action.request is not None
-    assert d.action.request.fault_type is WireFaultType.RUL_SHORT
+    assert d.action.request.fault_type is ReplanFault.RUL_SHORT
 
 
 def test_one_replan_per_fault() -> None:
@@ -81,7 +94,7 @@ def test_max_replans_then_rtl() -> None:
 def test_uploaded_and_matching_download_resumes() -> None:
     """UPLOADED -> fetch; a download with that count and CRC32 -> resume at the first item."""
     fetch = decide(waiting(), now_s=105.0, config=CONFIG,
-                   status=ReplanStatus(request_id=1, state=StatusState.UPLOADED, item_count=9,
+                   status=ReplanStatus(request_id=1, state=ReplanState.UPLOADED, item_count=9,
                                        mission_crc32=0xABCD))
     assert fetch.action.kind is ActionKind.FETCH_MISSION
     resume = decide(fetch.state, now_s=107.0, config=CONFIG,
@@ -92,7 +105,7 @@ def test_uploaded_and_matching_download_resumes() -> None:
 def test_crc_mismatch_rtl() -> None:
     """A downloaded mission whose CRC32 differs from the status is refused: RTL."""
     fetch = decide(waiting(), now_s=105.0, config=CONFIG,
-                   status=ReplanStatus(request_id=1, state=StatusState.UPLOADED, item_count=9,
+                   status=ReplanStatus(request_id=1, state=ReplanState.UPLOADED, item_count=9,
                                        mission_crc32=0xABCD))
     d = decide(fetch.state, now_s=107.0, config=CONFIG,
                downloaded=DownloadedMission(request_id=1, item_count=9, mission_crc32=0x1234))
@@ -102,7 +115,7 @@ def test_crc_mismatch_rtl() -> None:
 def test_status_for_another_request_rtl() -> None:
     """A REPLAN_STATUS with another request id is refused and RTL follows."""
     d = decide(waiting(), now_s=105.0, config=CONFIG,
-               status=ReplanStatus(request_id=7, state=StatusState.UPLOADED, item_count=9,
+               status=ReplanStatus(request_id=7, state=ReplanState.UPLOADED, item_count=9,
                                    mission_crc32=1))
     assert d.action.kind is ActionKind.RTL and d.state.phase is Phase.RETURNING
 
@@ -112,18 +125,18 @@ def test_a_late_repeat_for_an_earlier_request_is_ignored() -> None:
     neither resumes nor falls back; request 2's own answer still counts."""
     state = replace(waiting(), request_id=2)
     late = decide(state, now_s=105.0, config=CONFIG,
-                  status=ReplanStatus(request_id=1, state=StatusState.UPLOADED, item_count=9,
+                  status=ReplanStatus(request_id=1, state=ReplanState.UPLOADED, item_count=9,
                                       mission_crc32=1))
     assert late.action.kind is ActionKind.CONTINUE and late.state.phase is Phase.WAITING
     own = decide(late.state, now_s=106.0, config=CONFIG,
-                 status=ReplanStatus(request_id=2, state=StatusState.UPLOADED, item_count=9,
+                 status=ReplanStatus(request_id=2, state=ReplanState.UPLOADED, item_count=9,
                                      mission_crc32=1))
     assert own.action.kind is ActionKind.FETCH_MISSION
 
 
 def test_no_plan_and_refused_rtl() -> None:
     """NO_PLAN and REFUSED both end the wait with RTL."""
-    for state in (StatusState.NO_PLAN, StatusState.REFUSED):
+    for state in (ReplanState.NO_PLAN, ReplanState.REFUSED):
         d = decide(waiting(), now_s=105.0, config=CONFIG,
                    status=ReplanStatus(request_id=1, state=state))
         assert d.action.kind is ActionKind.RTL
@@ -155,7 +168,7 @@ def test_a_mission_short_without_margin_triggers_before_rearming() -> None:
     d = decide(state, now_s=500.0, config=CONFIG, health=health(battery_s=950.0))
     assert d.action.kind is ActionKind.HOLD_AND_REQUEST_REPLAN
     assert d.action.request is not None
-    assert d.action.request.fault_type is WireFaultType.RUL_SHORT
+    assert d.action.request.fault_type is ReplanFault.RUL_SHORT
 
 
 def test_a_mission_past_the_power_deadline_triggers_a_replan() -> None:

@@ -5,10 +5,11 @@ from __future__ import annotations
 from typing import Any
 
 from gcs.link.dispatch import Dispatcher
-from gcs.link.messages import ReplanState, status_msg
 from gcs.link.router import Router
 from missions.mavlink import uav_replan_dialect as d
 from missions.mavlink.identity import AGENT_COMPONENT_ID
+from missions.mavlink.replan import ReplanState, ReplanStatus
+from missions.mavlink.replan_codec import status_msg
 
 
 class _Link:
@@ -38,8 +39,8 @@ def test_a_status_goes_to_the_agent_link_after_the_autopilot_spoke_last() -> Non
     router, dispatcher, autopilot_link, agent_link = _router()
     dispatcher.dispatch(_from(1, AGENT_COMPONENT_ID), agent_link.name)
     dispatcher.dispatch(_from(1, 1), autopilot_link.name)
-    router.send_to(1, status_msg(target_system=1, target_component=AGENT_COMPONENT_ID,
-                                 request_id=7, state=ReplanState.UPLOADED))
+    router.send_to(1, status_msg(ReplanStatus(request_id=7, state=ReplanState.UPLOADED),
+                                 target_system=1, target_component=AGENT_COMPONENT_ID))
     assert [m.get_type() for m in agent_link.sent] == ["REPLAN_STATUS"]
     assert autopilot_link.sent == []
 
@@ -53,8 +54,8 @@ def test_dialect_replies_follow_the_link_that_carried_the_dialect() -> None:
     request._header.srcSystem, request._header.srcComponent = 1, AGENT_COMPONENT_ID
     dispatcher.dispatch(request, agent_link.name)
     dispatcher.dispatch(_from(1, AGENT_COMPONENT_ID), autopilot_link.name)  # forwarded
-    router.send_to(1, status_msg(target_system=1, target_component=AGENT_COMPONENT_ID,
-                                 request_id=7, state=ReplanState.UPLOADED))
+    router.send_to(1, status_msg(ReplanStatus(request_id=7, state=ReplanState.UPLOADED),
+                                 target_system=1, target_component=AGENT_COMPONENT_ID))
     assert [m.get_type() for m in agent_link.sent] == ["REPLAN_STATUS"]
     assert autopilot_link.sent == []
 
@@ -62,6 +63,6 @@ def test_dialect_replies_follow_the_link_that_carried_the_dialect() -> None:
 def test_a_component_never_heard_falls_back_to_its_system_link() -> None:
     router, dispatcher, autopilot_link, agent_link = _router()
     dispatcher.dispatch(_from(1, 1), autopilot_link.name)
-    router.send_to(1, status_msg(target_system=1, target_component=AGENT_COMPONENT_ID,
-                                 request_id=7, state=ReplanState.UPLOADED))
+    router.send_to(1, status_msg(ReplanStatus(request_id=7, state=ReplanState.UPLOADED),
+                                 target_system=1, target_component=AGENT_COMPONENT_ID))
     assert len(autopilot_link.sent) == 1 and agent_link.sent == []

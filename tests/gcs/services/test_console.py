@@ -7,11 +7,11 @@ from concurrent.futures import ThreadPoolExecutor
 
 from rich.console import Console
 
-from gcs.link.messages import ReplanState
 from gcs.services.console import render
 from gcs.services.requests import Status
 from gcs.services.store import MissionStore
 from missions.mavlink.identity import AGENT_COMPONENT_ID
+from missions.mavlink.replan import ReplanState
 from missions.scenario import Scenario
 from tests.gcs.fakes import free_udp_port, make_daemon
 

@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from gcs.link.messages import ReplanReason
 from gcs.services.operator import (
     Decision, NoPlan, Received, Refused, Uploaded, operator_messages,
 )
+from missions.mavlink.replan import ReplanReason
 from missions.mavlink.statustext import STATUSTEXT_BYTES, Severity
 
 

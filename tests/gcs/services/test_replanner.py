@@ -127,8 +127,8 @@ def test_the_upload_estimate_is_learned_from_the_final_statuses(
         default_scenario: Scenario) -> None:
     """A result handed to the uploader whose UPLOADED status comes 0.4 s later teaches the cost
     model that uploads take about that long (seen when the next job is scheduled)."""
-    from gcs.link.messages import ReplanState
     from gcs.services.requests import Status
+    from missions.mavlink.replan import ReplanState
 
     async def main() -> float:
         loop = asyncio.get_running_loop()

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import dataclasses
 
-from gcs.link.messages import ReplanRequest, ReplanState
+from gcs.link.messages import ReceivedRequest
 from gcs.services.requests import RequestBook, Status, Verdict
 from missions.mavlink.identity import AGENT_COMPONENT_ID
+from missions.mavlink.replan import ReplanState
 
-REQ = ReplanRequest(
+REQ = ReceivedRequest(
     system_id=1, component_id=AGENT_COMPONENT_ID, request_id=10, time_boot_ms=0, lat_deg=0.0,
     lon_deg=0.0,
     alt_amsl_m=0.0, next_seq=0, remaining_distance_m=0.0, remaining_distance_std_m=0.0,
-    remaining_time_s=0.0, remaining_time_std_s=0.0, remaining_energy_wh=0.0,
+    remaining_flight_time_s=0.0, remaining_flight_time_std_s=0.0, remaining_energy_wh=0.0,
     remaining_energy_std_wh=0.0, fault_type=0, fault_magnitude=0.0, wind_north_m_s=0.0,
     wind_east_m_s=0.0, speed_factor=1.0, parasitic_power_w=0.0)
 

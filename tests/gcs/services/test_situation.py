@@ -6,7 +6,7 @@ import dataclasses
 
 import pytest
 
-from gcs.link.messages import ReplanRequest
+from gcs.link.messages import ReceivedRequest
 from gcs.services.situation import (
     PlanSettings,
     condition_of,
@@ -20,11 +20,11 @@ from missions.mavlink.identity import AGENT_COMPONENT_ID
 from missions.performance import PLANNER_ESTIMATE, hover_power_w
 from missions.scenario import Scenario
 
-REQ = ReplanRequest(
+REQ = ReceivedRequest(
     system_id=1, component_id=AGENT_COMPONENT_ID, request_id=1, time_boot_ms=0, lat_deg=47.4,
     lon_deg=8.5,
     alt_amsl_m=518.0, next_seq=5, remaining_distance_m=2000.0, remaining_distance_std_m=0.0,
-    remaining_time_s=600.0, remaining_time_std_s=0.0, remaining_energy_wh=40.0,
+    remaining_flight_time_s=600.0, remaining_flight_time_std_s=0.0, remaining_energy_wh=40.0,
     remaining_energy_std_wh=0.0, fault_type=2, fault_magnitude=3.0, wind_north_m_s=1.0,
     wind_east_m_s=-2.0, speed_factor=0.8, parasitic_power_w=30.0)
 

@@ -19,10 +19,11 @@ from missions.items import Flavour, ItemRow, rows_crc32
 from missions.loader import load_scenario
 from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_client import UploadClient
+from missions.mavlink.replan import ReplanState
 from missions.mavlink.transfer import Succeeded
 from missions.scenario import FaultType
 from onboard.link.modes import Autopilot, Mode, decode_mode
-from onboard.policy import ActionKind, StatusState
+from onboard.policy import ActionKind
 from tests.hardening.flight import PLAN_TIMEOUT_S, Flight, GcsPlay
 from tests.hardening.flight import fly as hardening_fly
 from tests.hardening.procs import processes
@@ -120,7 +121,7 @@ def _gcs_answer(*, crc_xor: int = 0, id_offset: int = 0) -> GcsPlay:
                                  source_system=gcs.source_system,
                                  source_component=gcs.source_component))
         gcs.mav.send(gcs.mav.replan_status_encode(
-            1, AGENT_COMPONENT_ID, request.request_id + id_offset, int(StatusState.UPLOADED),
+            1, AGENT_COMPONENT_ID, request.request_id + id_offset, int(ReplanState.UPLOADED),
             len(rows), rows_crc32(rows, Flavour.PX4) ^ crc_xor, 42.0, 0))
     return answer
 
