@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import asyncio
 import logging
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 from gcs.link.connection import MavLink
 from gcs.link.dispatch import ANY, Dispatcher
 from missions.mavlink.dialect import is_dialect_message
+from missions.mavlink.driver import Machine, drive
 
 log = logging.getLogger(__name__)
 
@@ -65,6 +66,19 @@ class Router:
         if component and key in self._link_of_component:
             return self._link_of_component[key]
         return self._link_of.get(system_id)
+
+    async def drive(self, machine: Machine, *, system_id: int,
+                    message_types: Iterable[str]) -> None:
+        """Run a protocol machine with vehicle ``system_id`` (``missions.mavlink.driver``): that
+        system's messages of ``message_types`` in, the machine's answers sent to it."""
+        inbox: asyncio.Queue[Any] = asyncio.Queue()
+
+        def take(msg: Any, _link: str) -> None:
+            if msg.get_srcSystem() == system_id:
+                inbox.put_nowait(msg)
+
+        with self.dispatcher.subscribed(message_types, take):
+            await drive(machine, inbox=inbox, send=lambda m: self.send_to(system_id, m))
 
     def broadcast(self, msg: Any) -> None:
         for link in self.links:

@@ -1,4 +1,5 @@
-"""The mission-protocol machines of missions/mavlink driven over a Router on wall time.
+"""The mission-protocol machines of missions/mavlink driven over a Router on wall time
+(``Router.drive``: the shared driver of ``missions.mavlink.driver``).
 
 Every upload is verified by readback: the vehicle's mission is downloaded again and compared,
 row for row, in the canonical form of what the target's autopilot flavour keeps
@@ -19,7 +20,6 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 from gcs.link.router import Router
 from missions.items import Flavour, ItemRow, rows_crc32, same_mission
@@ -37,7 +37,6 @@ log = logging.getLogger(__name__)
 
 MISSION_MESSAGES = ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT",
                     "MISSION_ITEM_INT")
-_IDLE_WAKE_S = 0.05
 
 
 class UploadError(RuntimeError):
@@ -90,30 +89,7 @@ class Target:
 
 async def _drive(router: Router, machine: UploadClient | DownloadClient, target: Target,
                  rtts: RttBook) -> TransferResult:
-    loop = asyncio.get_running_loop()
-    inbox: asyncio.Queue[Any] = asyncio.Queue()
-
-    def take(msg: Any, _link: str) -> None:
-        if msg.get_srcSystem() == target.system_id:
-            inbox.put_nowait(msg)
-
-    with router.dispatcher.subscribed(MISSION_MESSAGES, take):
-        for m in machine.start(loop.time()):
-            router.send_to(target.system_id, m)
-        while not machine.done:
-            due = machine.next_deadline_s
-            wait_s = _IDLE_WAKE_S if due is None else min(max(due - loop.time(), 0.0), _IDLE_WAKE_S)
-            try:
-                # asyncio.timeout, not wait_for: 3.11's wait_for can swallow a cancel that
-                # arrives as the awaited item does, and the task then never stops.
-                async with asyncio.timeout(wait_s):
-                    msg = await inbox.get()
-            except TimeoutError:
-                msg = None
-            now_s = loop.time()
-            out = [] if msg is None else machine.on_message(msg, now_s)
-            for m in out + machine.on_tick(now_s):
-                router.send_to(target.system_id, m)
+    await router.drive(machine, system_id=target.system_id, message_types=MISSION_MESSAGES)
     rtts.put(target.system_id, machine.rtt)
     assert machine.result is not None
     return machine.result

@@ -5,24 +5,12 @@ message to ``on_message(msg, now_s)``, calls ``on_tick(now_s)`` periodically (or
 ``next_deadline_s``) and sends whatever comes back with ``mav.send(msg)``. ``now_s`` is wall time
 in seconds from any monotonic origin. Every machine is one transfer: make a new one per attempt.
 
-A link drives one like this (``inbox`` is fed by the task reading the connection)::
+``missions.mavlink.driver.drive`` is that loop, for the GCS and the agent alike; a link routes
+the target's mission-protocol messages into its inbox::
 
     up = UploadClient(rows, target_system=1, target_component=1,
                       source_system=mav.srcSystem, source_component=mav.srcComponent)
-    for m in up.start(loop.time()):
-        mav.send(m)
-    while not up.done:
-        try:
-            # asyncio.timeout, not wait_for: 3.11's wait_for can swallow a cancel that
-            # arrives as the awaited item does, and the task then never stops.
-            async with asyncio.timeout(0.05):
-                msg = await inbox.get()
-        except TimeoutError:
-            msg = None
-        now_s = loop.time()
-        out = [] if msg is None else up.on_message(msg, now_s)
-        for m in out + up.on_tick(now_s):  # tick even while telemetry keeps the inbox busy
-            mav.send(m)
+    await drive(up, inbox=inbox, send=mav.send)
     rows = up.result.unwrap()  # raises MissionTransferError on failure
     estimate = up.rtt  # the link's round trip so far: pass it as rtt= to the next transfer
 

@@ -25,6 +25,7 @@ from collections.abc import AsyncIterator
 from typing import Any
 
 from missions.items import ItemRow
+from missions.mavlink.driver import drive
 from missions.mavlink.mission_client import DownloadClient
 from missions.mavlink.peers import PeerPolicy
 from missions.mavlink.replan import ReplanFault, ReplanRequest
@@ -222,7 +223,6 @@ class MavlinkVehicleLink:
 
     async def download_mission(self) -> tuple[ItemRow, ...]:
         async with self._mission_lock:
-            loop = asyncio.get_running_loop()
             inbox: asyncio.Queue[Any] = asyncio.Queue()
             machine = DownloadClient(target_system=self._sysid,
                                      target_component=AUTOPILOT_COMPONENT,
@@ -230,21 +230,7 @@ class MavlinkVehicleLink:
                                      source_component=self._compid, rtt=self._mission_rtt)
             self._mission_inbox = inbox
             try:
-                for m in machine.start(loop.time()):
-                    self.vehicle.send(m)
-                while not machine.done:
-                    due = machine.next_deadline_s
-                    wait_s = _IDLE_WAKE_S if due is None else min(max(due - loop.time(), 0.0),
-                                                                  _IDLE_WAKE_S)
-                    try:
-                        async with asyncio.timeout(wait_s):  # not wait_for (see above)
-                            msg = await inbox.get()
-                    except TimeoutError:
-                        msg = None
-                    now_s = loop.time()
-                    out = [] if msg is None else machine.on_message(msg, now_s)
-                    for m in out + machine.on_tick(now_s):
-                        self.vehicle.send(m)
+                await drive(machine, inbox=inbox, send=self.vehicle.send)
             finally:
                 self._mission_inbox = None
                 self._mission_rtt = machine.rtt
