@@ -24,6 +24,7 @@ import math
 from collections.abc import AsyncIterator
 from typing import Any
 
+from missions.commands import MavCmd
 from missions.items import ItemRow
 from missions.mavlink.driver import drive
 from missions.mavlink.mission_client import DownloadClient
@@ -49,9 +50,6 @@ log = logging.getLogger(__name__)
 MAV_TYPE_ONBOARD_CONTROLLER = 18
 MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
-MAV_CMD_DO_SET_MODE = 176
-MAV_CMD_REQUEST_MESSAGE = 512
-MAV_CMD_SET_MESSAGE_INTERVAL = 511
 STREAM_CHECK_S = 0.5
 HOME_POSITION_ID = 242
 MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK",
@@ -97,8 +95,7 @@ class MavlinkVehicleLink:
             raise
         self._telemetry = TelemetryAssembler(system_id=self._sysid, series_cells=series_cells)
         self._budgets = BudgetsAssembler()
-        self._commands = CommandSender(mav=lambda: self.vehicle.mav, send=self.vehicle.send,
-                                       target_system=self._sysid,
+        self._commands = CommandSender(send=self.vehicle.send, target_system=self._sysid,
                                        target_component=AUTOPILOT_COMPONENT,
                                        timeouts=command_timeouts)
         self._mission_timeouts = mission_timeouts
@@ -157,7 +154,7 @@ class MavlinkVehicleLink:
             if self._telemetry.autopilot is not None and loop.time() >= next_home_request:
                 # Autopilots that do not stream HOME_POSITION send it when asked.
                 self.vehicle.send(self.vehicle.mav.command_long_encode(
-                    self._sysid, AUTOPILOT_COMPONENT, MAV_CMD_REQUEST_MESSAGE, 0,
+                    self._sysid, AUTOPILOT_COMPONENT, MavCmd.REQUEST_MESSAGE, 0,
                     HOME_POSITION_ID, 0, 0, 0, 0, 0, 0))
                 next_home_request = loop.time() + 2.0
             try:
@@ -181,7 +178,7 @@ class MavlinkVehicleLink:
         if autopilot is None:
             raise LinkError("no autopilot heartbeat yet: its mode numbering is unknown")
         log.info("event=mode_command mode=%s", mode)
-        await self._commands.send(MAV_CMD_DO_SET_MODE, set_mode_params(mode, autopilot))
+        await self._commands.send(MavCmd.DO_SET_MODE, set_mode_params(mode, autopilot))
 
     async def set_current(self, seq: int) -> None:
         loop = asyncio.get_running_loop()
@@ -369,7 +366,7 @@ class MavlinkVehicleLink:
                 continue  # nobody to ask yet
             for want in self._streams.due(loop.time()):
                 self.vehicle.send(self.vehicle.mav.command_long_encode(
-                    self._sysid, AUTOPILOT_COMPONENT, MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                    self._sysid, AUTOPILOT_COMPONENT, MavCmd.SET_MESSAGE_INTERVAL, 0,
                     want.message_id, want.interval_us, 0, 0, 0, 0, 0))
                 log.debug("event=stream_requested message=%d interval_us=%.0f",
                           want.message_id, want.interval_us)
