@@ -1,30 +1,34 @@
 """Explicit operator actions before departure: arm and start the uploaded mission.
 
 The GCS never changes flight mode while replanning; this is what the operator does by hand at
-the start of a flight, so `gcs start` is a separate, explicit command.
+the start of a flight, so `gcs start` is a separate, explicit command. It runs on the GCS's
+shared link (``gcs.link``: one connection, a dispatcher, a router) and sends its commands with
+the shared command/ACK exchange (``missions.mavlink.command_client``): each waits 1 s for its
+COMMAND_ACK, three attempts.
 """
 
 from __future__ import annotations
 
+import asyncio
 import math
-import os
 import time
 from dataclasses import dataclass
+from typing import Any
 
-os.environ.setdefault("MAVLINK20", "1")
+from gcs.link.connection import AUTOPILOT_COMPONENT_ID, MavLink
+from gcs.link.dispatch import Dispatcher
+from gcs.link.heartbeat import send_heartbeats
+from gcs.link.router import Router
+from missions.commands import MavCmd
+from missions.mavlink.command_client import CommandClient, CommandTimeouts
+from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
+from missions.mavlink.signing import SigningKey
 
-from missions.mavlink.connection import open_mavlink  # noqa: E402
-from missions.mavlink.dialect import mavlink_for  # noqa: E402
-from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
-from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
-
-MAV_CMD_COMPONENT_ARM_DISARM = 400
-MAV_CMD_MISSION_START = 300
-MAV_RESULT_ACCEPTED = 0
 # Signing link id of `gcs start`: not 1, the first link of `gcs serve`, which runs beside it as
 # the same 255/195. One signing stream per (link id, sysid, compid): two senders sharing one
 # interleave their timestamps, and receivers refuse the older frames as replays.
 OPERATOR_LINK_ID = 200
+COMMANDS = CommandTimeouts(ack_timeout_s=1.0, attempts=3)
 
 
 class OperatorError(RuntimeError):
@@ -38,20 +42,48 @@ class StartResult:
     started_s: float
 
 
-def _command(conn: object, mav: object, *, target: int, command: int, params: list[float],
-             timeout_s: float) -> None:
-    for _attempt in range(3):
-        mav.command_long_send(target, 1, command, 0, *params)  # type: ignore[attr-defined]
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            msg = conn.recv_match(type="COMMAND_ACK", blocking=True,  # type: ignore[attr-defined]
-                                  timeout=max(deadline - time.monotonic(), 0.01))
-            if msg is not None and msg.command == command and msg.get_srcSystem() == target:
-                if msg.result != MAV_RESULT_ACCEPTED:
-                    raise OperatorError(f"vehicle {target} refused command {command}: "
-                                        f"result {msg.result}")
-                return
-    raise OperatorError(f"vehicle {target} did not acknowledge command {command}")
+async def _heard(router: Router, *, system_id: int, timeout_s: float) -> bool:
+    """Whether the vehicle's autopilot sends a HEARTBEAT within ``timeout_s``."""
+    heard = asyncio.Event()
+
+    def on_heartbeat(msg: Any, _link: str) -> None:
+        if (msg.get_srcSystem(), msg.get_srcComponent()) == (system_id, AUTOPILOT_COMPONENT_ID):
+            heard.set()
+
+    with router.dispatcher.subscribed(("HEARTBEAT",), on_heartbeat):
+        try:
+            async with asyncio.timeout(timeout_s):  # not wait_for (missions.mavlink.driver)
+                await heard.wait()
+        except TimeoutError:
+            return False
+    return True
+
+
+async def _command(router: Router, *, system_id: int, command: MavCmd,
+                   params: list[float]) -> None:
+    machine = CommandClient(command, params, target_system=system_id,
+                            target_component=AUTOPILOT_COMPONENT_ID, timeouts=COMMANDS)
+    await router.drive(machine, system_id=system_id, message_types=("COMMAND_ACK",))
+    outcome = machine.result
+    assert outcome is not None
+    if outcome.result is None:
+        raise OperatorError(f"vehicle {system_id} did not acknowledge command {int(command)}")
+    if not outcome.accepted:
+        raise OperatorError(f"vehicle {system_id} refused command {int(command)}: "
+                            f"result {outcome.result}")
+
+
+async def _arm_and_start(router: Router, *, system_id: int, url: str, wait_s: float,
+                         t0: float) -> StartResult:
+    if not await _heard(router, system_id=system_id, timeout_s=t0 + wait_s - time.monotonic()):
+        raise OperatorError(f"no heartbeat from vehicle {system_id} on {url} in {wait_s} s")
+    nan = math.nan
+    await _command(router, system_id=system_id, command=MavCmd.COMPONENT_ARM_DISARM,
+                   params=[1.0, 0.0, nan, nan, nan, nan, nan])
+    armed = time.monotonic() - t0
+    await _command(router, system_id=system_id, command=MavCmd.MISSION_START,
+                   params=[0.0, 0.0, nan, nan, nan, nan, nan])
+    return StartResult(system_id=system_id, armed_s=armed, started_s=time.monotonic() - t0)
 
 
 def arm_and_start(url: str, *, system_id: int = 1, wait_s: float = 10.0,
@@ -60,27 +92,24 @@ def arm_and_start(url: str, *, system_id: int = 1, wait_s: float = 10.0,
                   signing_key: SigningKey | None = None) -> StartResult:
     """Arm vehicle ``system_id`` and start its mission; raises OperatorError on refusal."""
     t0 = time.monotonic()
-    conn = open_mavlink(url, source_system=source_system, source_component=source_component)
+    dispatcher = Dispatcher()
+    # Without a key too: the link warns that it runs unsigned.
+    link = MavLink(url, dispatcher=dispatcher, source_system=source_system,
+                   source_component=source_component, signing_key=signing_key,
+                   link_id=OPERATOR_LINK_ID)
+    router = Router([link], dispatcher)
+
+    async def main() -> StartResult:
+        tasks = [asyncio.create_task(link.run()), asyncio.create_task(send_heartbeats(router))]
+        try:
+            return await _arm_and_start(router, system_id=system_id, url=url, wait_s=wait_s,
+                                        t0=t0)
+        finally:
+            for task in tasks:
+                task.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+
     try:
-        mav = mavlink_for(conn, source_system=source_system, source_component=source_component)
-        # Without a key too: it warns that this link runs unsigned.
-        secure_link(conn, signing_key, policy="require_signed", link_id=OPERATOR_LINK_ID,
-                    label=url)
-        deadline = t0 + wait_s
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise OperatorError(f"no heartbeat from vehicle {system_id} on {url} in {wait_s} s")
-            mav.heartbeat_send(6, 8, 0, 0, 4)
-            hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=min(left, 1.0))
-            if hb is not None and hb.get_srcSystem() == system_id and hb.get_srcComponent() == 1:
-                break
-        nan = math.nan
-        _command(conn, mav, target=system_id, command=MAV_CMD_COMPONENT_ARM_DISARM,
-                 params=[1.0, 0.0, nan, nan, nan, nan, nan], timeout_s=1.0)
-        armed = time.monotonic() - t0
-        _command(conn, mav, target=system_id, command=MAV_CMD_MISSION_START,
-                 params=[0.0, 0.0, nan, nan, nan, nan, nan], timeout_s=1.0)
-        return StartResult(system_id=system_id, armed_s=armed, started_s=time.monotonic() - t0)
+        return asyncio.run(main())
     finally:
-        conn.close()
+        router.close()
