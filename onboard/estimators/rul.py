@@ -313,29 +313,299 @@ def power_deadline_s(estimate: BatteryEstimate, *, base_power_w: float, burst_po
     show that margin; this deadline does. A bisection to ``resolution_s``; given ``guess_s`` (the
     last assessment's answer, moved on by the time since) it first tries the ``bracket_s`` either
     side of it, which is where the answer is while nothing changes but the clock.
-    """
-    def survives(after_s: float) -> bool:
-        profile = PowerProfile(durations_s=(after_s,), power_w=(base_power_w,),
-                               tail_power_w=burst_power_w)
-        eod = predict_eod(estimate, profile, rng=np.random.default_rng(0), draws=1,
-                          horizon_s=after_s + burst_s)
-        return not eod.reached_cutoff or eod.time_left_s >= after_s + burst_s
 
+    Each trial start ``after_s`` is the mean draw of ``predict_eod`` flown through
+    ``after_s`` at the base power, then the burst, to ``after_s + burst_s``, step for step as
+    ``predict_eod`` flies it. The trials share the flight at the base power until their own
+    start cuts a step short, so that flight is flown once (``_BaseFlight``) and every trial
+    only from there (``_fly_trials``, all at once); the bisection's next levels are tried
+    together ahead of need (``_midpoints``), so the search costs a few batches, not a flight
+    per trial.
+    """
     if not (math.isfinite(horizon_s) and horizon_s > 0):
         return math.inf
+    search = _DeadlineSearch(estimate, base_power_w=base_power_w, burst_power_w=burst_power_w,
+                             burst_s=burst_s)
     lo = hi = None
     if guess_s is not None and math.isfinite(guess_s) and guess_s < horizon_s:
         low, high = max(guess_s - bracket_s, 0.0), min(guess_s + bracket_s, horizon_s)
-        if not survives(high):
-            if low == 0.0 or survives(low):
-                lo, hi = low, high
+        search.try_ahead([high, low, 0.0, *_midpoints(low, high, resolution_s, _BRACKET_LEVELS)])
+        if not search.survives(high) and (low == 0.0 or search.survives(low)):
+            lo, hi = low, high
     if lo is None or hi is None:
-        if survives(horizon_s):
+        search.try_ahead([horizon_s, 0.0,
+                          *_midpoints(0.0, horizon_s, resolution_s, _FIRST_LEVELS)])
+        if search.survives(horizon_s):
             return math.inf
         lo, hi = 0.0, float(horizon_s)
-    if lo == 0.0 and not survives(0.0):
+    if lo == 0.0 and not search.survives(0.0):
         return 0.0
     while hi - lo > resolution_s:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if survives(mid) else (lo, mid)
+        if not search.tried(mid):
+            search.try_ahead(_midpoints(lo, hi, resolution_s, _NEXT_LEVELS))
+        lo, hi = (mid, hi) if search.survives(mid) else (lo, mid)
     return lo
+
+
+# How many levels of the bisection one batch tries ahead: all of a bracket's (24 s wide at 4 s
+# resolution: 3 levels, 7 trials), and the full search's in 4 + 5 levels (15 and 31 trials).
+_BRACKET_LEVELS = 4
+_FIRST_LEVELS = 4
+_NEXT_LEVELS = 5
+
+
+def _midpoints(lo: float, hi: float, resolution_s: float, levels: int) -> list[float]:
+    """Every midpoint the bisection of ``lo .. hi`` can ask for in its next ``levels`` steps,
+    computed as it computes them (so a trial's start is the very float it will ask about)."""
+    if levels == 0 or not hi - lo > resolution_s:
+        return []
+    mid = 0.5 * (lo + hi)
+    return [mid, *_midpoints(lo, mid, resolution_s, levels - 1),
+            *_midpoints(mid, hi, resolution_s, levels - 1)]
+
+
+class _MeanPack:
+    """The filter's mean state as ``predict_eod``'s first draw sees it, one row."""
+
+    def __init__(self, estimate: BatteryEstimate) -> None:
+        act = np.array(estimate.active)
+        x = estimate.mean[act][None] + 0.0  # (1, groups, 5), as a draw of no deviation
+        cell = estimate.cell
+        live = np.array(estimate.parallel_live, dtype=np.float64)[act][None, :]
+        cap_ah = live * cell.capacity_ah * np.maximum(x[..., CAP], 0.2)
+        r_scale = np.maximum(x[..., RES], 0.2)
+        self.r0 = cell.r0_ohm / live * r_scale
+        self.r1 = cell.r1_ohm / live * r_scale
+        self.extra = x[..., EXTRA]
+        self.hidden = bool(np.any(self.extra != 0.0))
+        self.soc, self.v1 = x[..., SOC].copy(), x[..., V1].copy()
+        self.soc_per_as = 1.0 / (_SECONDS_PER_HOUR * cap_ah)
+        self.gain, self.rate = cell.low_soc_gain, cell.low_soc_rate
+        self.cutoff, self.tau = cell.cutoff_v, cell.tau1_s
+
+    def resistance(self, soc: Array) -> Array:
+        return self.r0 * (1.0 + self.gain * np.exp(-self.rate * np.maximum(soc, -0.05)))
+
+
+@dataclass(frozen=True, slots=True)
+class _Point:
+    """The state at the start of one step of the flight at the base power."""
+
+    t: float
+    fine_until: float
+    soc: Array  # (1, groups)
+    v1: Array
+    i_last: Array  # (1, 1), or (1, groups) with an unsensed draw
+    margin: Array  # (1,)
+
+    def step_s(self, max_step_s: float, coarse_step_s: float) -> float:
+        return max_step_s if self.t < self.fine_until - 1e-6 else coarse_step_s
+
+
+class _BaseFlight:
+    """The mean draw at the base power with no end to it: ``predict_eod``'s piece loop (one
+    draw, one piece), each step's start kept. A trial starting its burst at ``after_s`` flies
+    the same steps as long as ``after_s`` does not cut one short."""
+
+    def __init__(self, pack: _MeanPack, base_power_w: float, *, max_step_s: float,
+                 coarse_step_s: float) -> None:
+        self._pack, self._p = pack, base_power_w
+        self._fine_s, self._coarse_s = max_step_s, coarse_step_s
+        margin = (ocv_v(pack.soc) - pack.extra * pack.resistance(pack.soc) - pack.v1
+                  - pack.cutoff).min(axis=1)
+        self.points = [_Point(t=0.0, fine_until=0.0, soc=pack.soc, v1=pack.v1,
+                              i_last=np.zeros((1, 1)), margin=margin)]
+        self.ended = False  # the base power alone took the draw to cut-off
+
+    def extend(self, until_s: float) -> None:
+        """Fly on until a step starts at or after ``until_s`` (or the draw ends)."""
+        k = self._pack
+        p = self._p
+        while not self.ended and self.points[-1].t < until_s:
+            x = self.points[-1]
+            t, soc, v1 = x.t, x.soc, x.v1
+            if t < x.fine_until - 1e-6:
+                dt = max(self._fine_s, 1e-9)
+                keep = math.exp(-dt / k.tau)
+                z = k.resistance(soc) + k.r1 * (1.0 - keep)
+                free = ocv_v(soc) - v1 * keep
+                if k.hidden:
+                    free -= k.extra * z
+                a = free.sum(axis=1)
+                b = z.sum(axis=1)
+                disc = a * a - 4.0 * b * p
+                collapsed = disc <= 0.0
+                i_load = 2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0)))
+                if collapsed.any():
+                    i_load = np.where(collapsed, a / (2.0 * b), i_load)
+                i = i_load[:, None] + k.extra if k.hidden else i_load[:, None]
+                new_margin = (free - i_load[:, None] * z).min(axis=1) - k.cutoff
+                if bool(new_margin[0] <= 0.0) or bool(collapsed[0]):
+                    self.ended = True
+                    return
+                self.points.append(_Point(
+                    t=t + dt, fine_until=x.fine_until, soc=soc - i * (dt * k.soc_per_as),
+                    v1=v1 * keep + i * k.r1 * (1.0 - keep), i_last=i, margin=new_margin))
+                continue
+            dt = max(self._coarse_s, 1e-9)
+            # The span's mean power and spread as _Load.span computes them for one piece.
+            mean = (p * (t + dt) - p * t) / dt
+            square = (p * p * (t + dt) - p * p * t) / dt
+            spread = max(square - mean * mean, 0.0)
+            keep = math.exp(-dt / k.tau)
+            at = soc - (0.5 * dt) * x.i_last * k.soc_per_as
+            z = k.resistance(at) + k.r1 * (1.0 - keep)
+            free = ocv_v(at) - v1 * keep
+            if k.hidden:
+                free -= k.extra * z
+            a = free.sum(axis=1)
+            b = z.sum(axis=1)
+            disc = a * a - 4.0 * b * mean
+            disc_peak = a * a - 4.0 * b * p
+            rejected = bool(disc_peak[0] <= 0.0) or bool(disc[0] <= 0.0)
+            if not rejected:
+                i_peak = 2.0 * p / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
+                peak_margin = (free - i_peak[:, None] * z).min(axis=1) - k.cutoff
+                root = np.sqrt(np.maximum(disc, 1e-12))
+                i_load = 2.0 * mean / (a + root) + b * spread / root**3
+                i = i_load[:, None] + k.extra if k.hidden else i_load[:, None]
+                new_soc = soc - i * (dt * k.soc_per_as)
+                rejected = bool(peak_margin[0] < GUARD_V) or bool(new_soc.min() < GUARD_SOC)
+            if rejected:
+                self.points.append(_Point(t=t, fine_until=t + dt, soc=soc, v1=v1,
+                                          i_last=x.i_last, margin=x.margin))
+                continue
+            self.points.append(_Point(
+                t=t + dt, fine_until=x.fine_until, soc=new_soc,
+                v1=v1 * keep + i * k.r1 * (1.0 - keep), i_last=i,
+                margin=(free - i_load[:, None] * z).min(axis=1) - k.cutoff))
+
+
+class _DeadlineSearch:
+    """Which burst starts the pack survives, tried in batches and remembered."""
+
+    def __init__(self, estimate: BatteryEstimate, *, base_power_w: float, burst_power_w: float,
+                 burst_s: float, max_step_s: float = 10.0,
+                 coarse_step_s: float = COARSE_STEP_S) -> None:
+        self._pack = _MeanPack(estimate)
+        self._base = _BaseFlight(self._pack, base_power_w, max_step_s=max_step_s,
+                                 coarse_step_s=coarse_step_s)
+        self._base_w, self._burst_w, self._burst_s = base_power_w, burst_power_w, burst_s
+        self._fine_s, self._coarse_s = max_step_s, coarse_step_s
+        self._known: dict[float, bool] = {}
+
+    def tried(self, after_s: float) -> bool:
+        return after_s in self._known
+
+    def survives(self, after_s: float) -> bool:
+        if after_s not in self._known:
+            self.try_ahead([after_s])
+        return self._known[after_s]
+
+    def try_ahead(self, starts: list[float]) -> None:
+        """Fly every start not yet tried, in one batch."""
+        todo = sorted({float(s) for s in starts} - self._known.keys())
+        if not todo:
+            return
+        self._base.extend(max(todo))
+        points = self._base.points
+        begin: list[int] = []
+        fly: list[float] = []
+        for after_s in todo:
+            # The first step that this start cuts short (or that begins at or after it).
+            k = next((j for j, x in enumerate(points)
+                      if after_s - x.t < x.step_s(self._fine_s, self._coarse_s)), None)
+            if k is None:  # the base flight ended before this start: so does the trial's
+                self._known[after_s] = False
+            else:
+                begin.append(k)
+                fly.append(after_s)
+        if fly:
+            ok = _fly_trials(self._pack, [points[k] for k in begin], np.array(fly),
+                             base_power_w=self._base_w, burst_power_w=self._burst_w,
+                             burst_s=self._burst_s, max_step_s=self._fine_s,
+                             coarse_step_s=self._coarse_s)
+            self._known.update(zip(fly, (bool(v) for v in ok), strict=True))
+
+
+def _fly_trials(pack: _MeanPack, starts: list[_Point], after_s: Array, *, base_power_w: float,
+                burst_power_w: float, burst_s: float, max_step_s: float,
+                coarse_step_s: float) -> NDArray[np.bool_]:
+    """Whether each trial still delivers the burst: ``predict_eod`` with one draw through the
+    profile (``after_s`` at the base power, then the burst) to ``after_s + burst_s``, every trial
+    on its own clock from its own start point, all of them at once (one row each)."""
+    n = len(starts)
+    t = np.array([x.t for x in starts])
+    fine_until = np.array([x.fine_until for x in starts])
+    soc = np.concatenate([x.soc for x in starts])
+    v1 = np.concatenate([x.v1 for x in starts])
+    i_last = np.concatenate([np.broadcast_to(x.i_last, x.soc.shape) for x in starts])
+    margin = np.concatenate([x.margin for x in starts])
+    horizon = after_s + burst_s
+    extra, r1, spa, cutoff = pack.extra, pack.r1, pack.soc_per_as, pack.cutoff
+    alive = np.ones(n, dtype=bool)
+    tail_fine = np.zeros(n, dtype=bool)
+    end_s = np.full(n, np.nan)
+    p = base_power_w
+    with np.errstate(all="ignore"):  # rows a step rejects may see a collapsed voltage
+        while alive.any():
+            piece = alive & (t < after_s - 1e-6)
+            tail = alive & ~piece
+            piece_fine = piece & (t < fine_until - 1e-6)
+            coarse = piece & ~piece_fine
+            fine = piece_fine | (tail & tail_fine)
+            dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s),
+                                       np.where(piece, after_s, horizon) - t), 1e-9)
+            # The piece's span (one power: its spread is rounding), as _Load.span computes it.
+            mean = (p * (t + dt) - p * t) / dt
+            square = (p * p * (t + dt) - p * p * t) / dt
+            spread = np.maximum(square - mean * mean, 0.0)
+            power = np.where(tail, burst_power_w, np.where(coarse, mean, p))
+            keep = np.exp(-dt / pack.tau)
+            if piece.any():  # predict_eod's piece loop takes math.exp of its scalar step
+                keep[piece] = [math.exp(v) for v in (-dt[piece] / pack.tau).tolist()]
+            keep = keep[:, None]
+            at = soc - (np.where(fine, 0.0, 0.5 * dt)[:, None] * i_last) * spa
+            z = pack.resistance(at) + r1 * (1.0 - keep)
+            free = ocv_v(at) - v1 * keep
+            if pack.hidden:
+                free -= extra * z
+            a = free.sum(axis=1)
+            b = z.sum(axis=1)
+            disc = a * a - 4.0 * b * power
+            # A coarse step of the piece: rejected near cut-off at the piece's power.
+            disc_peak = a * a - 4.0 * b * p
+            i_peak = 2.0 * p / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
+            peak_margin = (free - i_peak[:, None] * z).min(axis=1) - cutoff
+            root = np.sqrt(np.maximum(disc, 1e-12))
+            i_coarse = 2.0 * power / (a + root) + b * spread / root**3
+            # A fine step, or a step of the burst.
+            collapsed = disc <= 0.0
+            i_fine = np.where(collapsed, a / (2.0 * b),
+                              2.0 * power / (a + np.sqrt(np.maximum(disc, 0.0))))
+            i_load = np.where(coarse, i_coarse, i_fine)
+            i = i_load[:, None] + extra if pack.hidden else i_load[:, None]
+            new_soc = soc - i * (dt[:, None] * spa)
+            new_margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
+            low_soc = new_soc.min(axis=1) < GUARD_SOC
+            reject = coarse & ((disc_peak <= 0.0) | (disc <= 0.0) | (peak_margin < GUARD_V)
+                               | low_soc)
+            refine = tail & ~tail_fine & (collapsed | (new_margin < GUARD_V) | low_soc)
+            fine_until = np.where(reject, t + dt, fine_until)
+            tail_fine |= refine
+            take = alive & ~reject & ~refine
+            ending = take & ~coarse & ((new_margin <= 0.0) | collapsed)
+            if ending.any():
+                drop = margin - new_margin
+                frac = np.where(drop > 0.0,
+                                np.clip(margin / np.where(drop > 0.0, drop, 1.0), 0.0, 1.0), 1.0)
+                frac = np.where(collapsed, 0.0, frac)
+                end_s = np.where(ending, t + frac * dt, end_s)
+            soc = np.where(take[:, None], new_soc, soc)
+            v1 = np.where(take[:, None], v1 * keep + i * r1 * (1.0 - keep), v1)
+            i_last = np.where(take[:, None], i, i_last)
+            margin = np.where(take, new_margin, margin)
+            t = np.where(take, t + dt, t)
+            alive &= ~ending & ~(tail & (t >= horizon - 1e-6))
+    return ~np.isfinite(end_s) | (end_s >= horizon)
