@@ -115,136 +115,200 @@ def predict_eod(
     live = np.array(estimate.parallel_live, dtype=np.float64)[act][None, :]
     cap_ah = live * cell.capacity_ah * np.maximum(x[..., CAP], 0.2)
     r_scale = np.maximum(x[..., RES], 0.2)
-    r0 = cell.r0_ohm / live * r_scale
-    r1 = cell.r1_ohm / live * r_scale
-    extra = x[..., EXTRA]
+    # Per group and draw, a group's draws side by side: (groups, draws).
+    r0 = np.ascontiguousarray((cell.r0_ohm / live * r_scale).T)
+    r1 = np.ascontiguousarray((cell.r1_ohm / live * r_scale).T)
+    extra = np.ascontiguousarray(x[..., EXTRA].T)
     hidden = bool(np.any(extra != 0.0))  # an unsensed draw: its terms, else skip them
-    soc, v1 = x[..., SOC].copy(), x[..., V1].copy()
+    soc, v1 = np.ascontiguousarray(x[..., SOC].T), np.ascontiguousarray(x[..., V1].T)
     load = _Load(profile, horizon_s)
-    soc_per_as = 1.0 / (_SECONDS_PER_HOUR * cap_ah)
+    soc_per_as = np.ascontiguousarray((1.0 / (_SECONDS_PER_HOUR * cap_ah)).T)
     gain, rate, cutoff, tau = cell.low_soc_gain, cell.low_soc_rate, cell.cutoff_v, cell.tau1_s
     end_s = np.full(draws, np.nan)
     alive = np.ones(draws, dtype=bool)
+    total = _group_sum
 
     def resistance(soc: Array) -> Array:
         return r0 * (1.0 + gain * np.exp(-rate * np.maximum(soc, -0.05)))
 
-    margin = (ocv_v(soc) - extra * resistance(soc) - v1 - cutoff).min(axis=1)
+    margin = np.minimum.reduce(ocv_v(soc) - extra * resistance(soc) - v1 - cutoff, axis=0)
     t, fine_until = 0.0, 0.0
-    i_last = np.zeros((draws, 1))
+    i_last: Array = np.zeros(draws)
     tail_s = min(load.tail_start_s, horizon_s)
-    while t < tail_s - 1e-6:
-        fine = t < fine_until - 1e-6
-        if fine:
-            dt, p, spread, p_peak = load.piece(t, min(max_step_s, tail_s - t))
-        else:
-            dt, p, spread, p_peak = load.span(t, min(coarse_step_s, tail_s - t))
-        keep = math.exp(-dt / tau)
-        # A coarse step sees the cell half way through it (at the last step's current).
-        at = soc if fine else soc - (0.5 * dt) * i_last * soc_per_as
-        z = resistance(at) + r1 * (1.0 - keep)
-        free = ocv_v(at) - v1 * keep
-        if hidden:
-            free -= extra * z
-        a = free.sum(axis=1)
-        b = z.sum(axis=1)
-        disc = a * a - 4.0 * b * p
-        if fine:
-            collapsed = disc <= 0.0
-            i_load = 2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0)))
-            if collapsed.any():
-                i_load = np.where(collapsed, a / (2.0 * b), i_load)
-        else:
-            # Reject the span (fly it in fine steps) near cut-off: at its highest power any
-            # draw within GUARD_V of cut-off or unable to deliver, or a group below GUARD_SOC.
-            disc_peak = a * a - 4.0 * b * p_peak
-            if (disc_peak[alive] <= 0.0).any() or (disc[alive] <= 0.0).any():
-                fine_until = t + dt
+    # A draw that has ended is flown on but never read again (its row may go to any value):
+    # the decisions look at the live draws only, which is every draw until the first one ends.
+    every = True
+    steps: dict[float, tuple[float, float, Array, Array]] = {}  # per step length
+    with np.errstate(all="ignore"):
+        while t < tail_s - 1e-6:
+            fine = t < fine_until - 1e-6
+            if fine:
+                dt, p, spread, p_peak = load.piece(t, min(max_step_s, tail_s - t))
+            else:
+                dt, p, spread, p_peak = load.span(t, min(coarse_step_s, tail_s - t))
+            if dt not in steps:
+                k = math.exp(-dt / tau)
+                steps[dt] = (k, 1.0 - k, r1 * (1.0 - k), dt * soc_per_as)
+            keep, lose, r1_lose, dt_soc = steps[dt]
+            # A coarse step sees the cell half way through it (at the last step's current).
+            at = soc if fine else soc - (0.5 * dt) * i_last * soc_per_as
+            z = resistance(at) + r1_lose
+            free = ocv_v(at) - v1 * keep
+            if hidden:
+                free -= extra * z
+            a = total(free)
+            b = total(z)
+            aa, b4 = a * a, 4.0 * b
+            disc = aa - b4 * p
+            if fine:
+                collapsed = disc <= 0.0
+                i_load = 2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0)))
+                any_collapsed = bool(np.count_nonzero(collapsed))
+                if any_collapsed:
+                    i_load = np.where(collapsed, a / (2.0 * b), i_load)
+            else:
+                # Reject the span (fly it in fine steps) near cut-off: at its highest power any
+                # draw within GUARD_V of cut-off or unable to deliver, or a group below GUARD_SOC.
+                disc_peak = aa - b4 * p_peak
+                short = np.minimum(disc_peak, disc) <= 0.0
+                if np.count_nonzero(short if every else short & alive):
+                    fine_until = t + dt
+                    continue
+                i_peak = 2.0 * p_peak / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
+                peak_margin = np.minimum.reduce(free - i_peak * z, axis=0) - cutoff
+                root = np.sqrt(np.maximum(disc, 1e-12))
+                # The span's mean current for a power that varies within it (second order).
+                i_load = 2.0 * p / (a + root)
+                if spread != 0.0:
+                    i_load = i_load + b * spread / root**3
+                i = i_load + extra if hidden else i_load
+                new_soc = soc - i * dt_soc
+                if every:
+                    near = (np.count_nonzero(peak_margin < GUARD_V)
+                            or new_soc.min() < GUARD_SOC)
+                else:
+                    near = (np.count_nonzero((peak_margin < GUARD_V) & alive)
+                            or new_soc[:, alive].min() < GUARD_SOC)
+                if near:
+                    fine_until = t + dt
+                    continue
+                soc, i_last = new_soc, i
+                v1 = v1 * keep + i * r1 * lose
+                margin = np.minimum.reduce(free - i_load * z, axis=0) - cutoff
+                t += dt
                 continue
-            i_peak = 2.0 * p_peak / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
-            peak_margin = (free - i_peak[:, None] * z).min(axis=1) - cutoff
-            root = np.sqrt(np.maximum(disc, 1e-12))
-            # The span's mean current for a power that varies within it (second order).
-            i_load = 2.0 * p / (a + root) + b * spread / root**3
-            i = i_load[:, None] + extra if hidden else i_load[:, None]
-            new_soc = soc - i * (dt * soc_per_as)
-            if (peak_margin[alive] < GUARD_V).any() or new_soc[alive].min() < GUARD_SOC:
-                fine_until = t + dt
-                continue
-            soc = np.where(alive[:, None], new_soc, soc)
-            i_last = np.where(alive[:, None], i, 0.0)
-            v1 = v1 * keep + i * r1 * (1.0 - keep)
-            margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
+            i = i_load + extra if hidden else i_load
+            new_margin = np.minimum.reduce(free - i_load * z, axis=0) - cutoff
+            soc = soc - i * dt_soc
+            v1 = v1 * keep + i * r1 * lose
+            ending = new_margin <= 0.0
+            if any_collapsed:
+                ending |= collapsed
+            if not every:
+                ending &= alive
+            if np.count_nonzero(ending):
+                end_s = _ended(end_s, ending, t, dt, margin, new_margin, collapsed)
+                alive &= ~ending
+                every = False
+            i_last = i
+            margin = new_margin
             t += dt
-            continue
-        i = i_load[:, None] + extra if hidden else i_load[:, None]
-        new_margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
-        # A draw that has ended stays where it ended (flown on, its voltage would collapse).
-        soc = np.where(alive[:, None], soc - i * (dt * soc_per_as), soc)
-        v1 = v1 * keep + i * r1 * (1.0 - keep)
-        ending = alive & ((new_margin <= 0.0) | collapsed)
-        if ending.any():
-            drop = margin - new_margin
-            frac = np.where(drop > 0.0,
-                            np.clip(margin / np.where(drop > 0.0, drop, 1.0), 0.0, 1.0), 1.0)
-            frac = np.where(collapsed, 0.0, frac)
-            end_s = np.where(ending, t + frac * dt, end_s)
-            alive &= ~ending
-        i_last = np.where(alive[:, None], i, 0.0)
-        margin = new_margin
-        t += dt
-        if not alive.any():
-            break
-    # The tail's constant power: each draw on its own clock, coarse until it nears cut-off.
-    clock = np.full(draws, t)
-    fine = np.zeros(draws, dtype=bool)
-    p = profile.tail_power_w
-    while alive.any():
-        dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s), horizon_s - clock),
-                        1e-9)
-        keep = np.exp(-dt / tau)[:, None]
-        at = soc - np.where(fine, 0.0, 0.5 * dt)[:, None] * i_last * soc_per_as
-        z = resistance(at) + r1 * (1.0 - keep)
-        free = ocv_v(at) - v1 * keep
-        if hidden:
-            free -= extra * z
-        a = free.sum(axis=1)
-        b = z.sum(axis=1)
-        disc = a * a - 4.0 * b * p
-        collapsed = disc <= 0.0
-        i_load = np.where(collapsed, a / (2.0 * b),
-                          2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0))))
-        i = i_load[:, None] + extra if hidden else i_load[:, None]
-        new_margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
-        new_soc = soc - i * (dt[:, None] * soc_per_as)
-        refine = alive & ~fine & (collapsed | (new_margin < GUARD_V)
-                                  | (new_soc.min(axis=1) < GUARD_SOC))
-        fine |= refine
-        take = alive & ~refine
-        ending = take & ((new_margin <= 0.0) | collapsed)
-        if ending.any():
-            drop = margin - new_margin
-            frac = np.where(drop > 0.0,
-                            np.clip(margin / np.where(drop > 0.0, drop, 1.0), 0.0, 1.0), 1.0)
-            frac = np.where(collapsed, 0.0, frac)
-            end_s = np.where(ending, clock + frac * dt, end_s)
-        soc = np.where(take[:, None], new_soc, soc)
-        i_last = np.where(take[:, None], i, i_last)
-        v1 = np.where(take[:, None], v1 * keep + i * r1 * (1.0 - keep), v1)
-        margin = np.where(take, new_margin, margin)
-        clock = np.where(take, clock + dt, clock)
-        alive &= ~ending & (clock < horizon_s - 1e-6)
+            if not every and not np.count_nonzero(alive):
+                break
+        # The tail's constant power: each draw on its own clock, coarse until it nears cut-off.
+        clock = np.full(draws, t)
+        fine = np.zeros(draws, dtype=bool)
+        p = profile.tail_power_w
+        p2 = 2.0 * p
+        last_s = horizon_s - 1e-6
+        while np.count_nonzero(alive):
+            dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s),
+                                       horizon_s - clock), 1e-9)
+            keep = np.exp(-dt / tau)
+            lose = 1.0 - keep
+            at = soc - np.where(fine, 0.0, 0.5 * dt) * i_last * soc_per_as
+            z = resistance(at) + r1 * lose
+            free = ocv_v(at) - v1 * keep
+            if hidden:
+                free -= extra * z
+            a = total(free)
+            b = total(z)
+            disc = a * a - 4.0 * b * p
+            collapsed = disc <= 0.0
+            i_load = p2 / (a + np.sqrt(np.maximum(disc, 0.0)))
+            any_collapsed = bool(np.count_nonzero(collapsed))
+            if any_collapsed:
+                i_load = np.where(collapsed, a / (2.0 * b), i_load)
+            i = i_load + extra if hidden else i_load
+            new_margin = np.minimum.reduce(free - i_load * z, axis=0) - cutoff
+            new_soc = soc - i * (dt * soc_per_as)
+            near = (new_margin < GUARD_V) | (np.minimum.reduce(new_soc, axis=0) < GUARD_SOC)
+            if any_collapsed:
+                near |= collapsed
+            refine = near & alive & ~fine
+            new_v1 = v1 * keep + i * r1 * lose
+            if np.count_nonzero(refine):
+                fine |= refine
+                take = alive & ~refine
+                soc = np.where(refine, soc, new_soc)
+                i_last = np.where(refine, i_last, i)
+                v1 = np.where(refine, v1, new_v1)
+                new_margin = np.where(refine, margin, new_margin)
+            else:
+                take = alive
+                soc, i_last, v1 = new_soc, i, new_v1
+            ending = new_margin <= 0.0
+            if any_collapsed:
+                ending |= collapsed
+            ending &= take
+            if np.count_nonzero(ending):
+                end_s = _ended(end_s, ending, clock, dt, margin, new_margin, collapsed)
+                alive &= ~ending
+            margin = new_margin
+            clock = np.where(take, clock + dt, clock)
+            alive &= clock < last_s
     reached = bool(np.isfinite(end_s[0]))
     end_s = np.where(np.isfinite(end_s), end_s, clock)
     energy_wh = load.energy_j(end_s) / _SECONDS_PER_HOUR
+    p05, p95 = np.percentile(end_s, [5.0, 95.0])
     return EodPrediction(
         now_s=estimate.time_s, eod_s=estimate.time_s + float(end_s[0]),
         time_left_s=float(end_s[0]), time_left_std_s=float(np.std(end_s)),
-        time_left_p05_s=float(np.percentile(end_s, 5)),
-        time_left_p95_s=float(np.percentile(end_s, 95)),
+        time_left_p05_s=float(p05), time_left_p95_s=float(p95),
         energy_left_wh=float(energy_wh[0]), energy_left_std_wh=float(np.std(energy_wh)),
         reached_cutoff=reached,
     )
+
+
+def _group_sum(x: Array) -> Array:
+    """Each draw's sum over its groups (``x`` is (groups, draws)), added in the order numpy's
+    ``add.reduce`` adds a row: one by one below 8 terms, else in 8 running sums (pairwise)."""
+    g = x.shape[0]
+    if g < 8:
+        return np.add.reduce(x, axis=0)
+    if g > 128:
+        return np.add.reduce(np.ascontiguousarray(x.T), axis=1)
+    r = [x[j].copy() for j in range(8)]
+    k = 8
+    while k < g - g % 8:
+        for j in range(8):
+            r[j] += x[k + j]
+        k += 8
+    out = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for j in range(k, g):
+        out = out + x[j]
+    return out
+
+
+def _ended(end_s: Array, ending: Array, t: float | Array, dt: float | Array, margin: Array,
+           new_margin: Array, collapsed: Array) -> Array:
+    """The end times of the draws ``ending`` this step: where the margin met cut-off within it
+    (linearly), or its start where the pack could no longer deliver the power."""
+    drop = margin - new_margin
+    frac = np.where(drop > 0.0,
+                    np.clip(margin / np.where(drop > 0.0, drop, 1.0), 0.0, 1.0), 1.0)
+    frac = np.where(collapsed, 0.0, frac)
+    return np.where(ending, t + frac * dt, end_s)
 
 
 class _Load:
@@ -366,7 +430,8 @@ def _midpoints(lo: float, hi: float, resolution_s: float, levels: int) -> list[f
 
 
 class _MeanPack:
-    """The filter's mean state as ``predict_eod``'s first draw sees it, one row."""
+    """The filter's mean state as ``predict_eod``'s first draw sees it: one row of arrays, and
+    the same numbers as plain floats per group for the flight at the base power."""
 
     def __init__(self, estimate: BatteryEstimate) -> None:
         act = np.array(estimate.active)
@@ -383,21 +448,32 @@ class _MeanPack:
         self.soc_per_as = 1.0 / (_SECONDS_PER_HOUR * cap_ah)
         self.gain, self.rate = cell.low_soc_gain, cell.low_soc_rate
         self.cutoff, self.tau = cell.cutoff_v, cell.tau1_s
+        self.groups = self.soc.shape[1]
 
     def resistance(self, soc: Array) -> Array:
         return self.r0 * (1.0 + self.gain * np.exp(-self.rate * np.maximum(soc, -0.05)))
 
 
+def _row_sum(values: list[float]) -> float:
+    """A row's sum as numpy's ``add.reduce`` forms it (in order below 8 terms)."""
+    if len(values) >= 8:
+        return float(np.add.reduce(np.array(values)))
+    total = values[0]
+    for v in values[1:]:
+        total = total + v
+    return total
+
+
 @dataclass(frozen=True, slots=True)
 class _Point:
-    """The state at the start of one step of the flight at the base power."""
+    """The state at the start of one step of the flight at the base power (per group)."""
 
     t: float
     fine_until: float
-    soc: Array  # (1, groups)
-    v1: Array
-    i_last: Array  # (1, 1), or (1, groups) with an unsensed draw
-    margin: Array  # (1,)
+    soc: list[float]
+    v1: list[float]
+    i_last: list[float]
+    margin: float
 
     def step_s(self, max_step_s: float, coarse_step_s: float) -> float:
         return max_step_s if self.t < self.fine_until - 1e-6 else coarse_step_s
@@ -406,80 +482,112 @@ class _Point:
 class _BaseFlight:
     """The mean draw at the base power with no end to it: ``predict_eod``'s piece loop (one
     draw, one piece), each step's start kept. A trial starting its burst at ``after_s`` flies
-    the same steps as long as ``after_s`` does not cut one short."""
+    the same steps as long as ``after_s`` does not cut one short.
+
+    One draw's few groups: plain floats, each operation the one ``predict_eod`` applies to its
+    rows (numpy's own exp, pow and interpolation), so every step lands on the same numbers."""
 
     def __init__(self, pack: _MeanPack, base_power_w: float, *, max_step_s: float,
                  coarse_step_s: float) -> None:
-        self._pack, self._p = pack, base_power_w
+        self._p = base_power_w
         self._fine_s, self._coarse_s = max_step_s, coarse_step_s
-        margin = (ocv_v(pack.soc) - pack.extra * pack.resistance(pack.soc) - pack.v1
-                  - pack.cutoff).min(axis=1)
-        self.points = [_Point(t=0.0, fine_until=0.0, soc=pack.soc, v1=pack.v1,
-                              i_last=np.zeros((1, 1)), margin=margin)]
+        self._r0, self._r1 = pack.r0[0].tolist(), pack.r1[0].tolist()
+        self._extra = pack.extra[0].tolist()
+        self._hidden = pack.hidden
+        self._spa = pack.soc_per_as[0].tolist()
+        self._gain, self._rate = pack.gain, pack.rate
+        self._cutoff, self._tau = pack.cutoff, pack.tau
+        soc, v1 = pack.soc[0].tolist(), pack.v1[0].tolist()
+        ocv = ocv_v(soc).tolist()
+        r = self._resistance(soc)
+        margin = min(o - e * rr - w - pack.cutoff
+                     for o, e, rr, w in zip(ocv, self._extra, r, v1, strict=True))
+        self.points = [_Point(t=0.0, fine_until=0.0, soc=soc, v1=v1,
+                              i_last=[0.0] * len(soc), margin=margin)]
         self.ended = False  # the base power alone took the draw to cut-off
+        self._steps: dict[float, tuple[float, float, list[float], list[float]]] = {}
+
+    def _resistance(self, soc: list[float]) -> list[float]:
+        rate = -self._rate
+        grow = np.exp([rate * max(s, -0.05) for s in soc]).tolist()
+        return [r0 * (1.0 + self._gain * g) for r0, g in zip(self._r0, grow, strict=True)]
+
+    def _step(self, dt: float) -> tuple[float, float, list[float], list[float]]:
+        """(keep, 1 - keep, r1 (1 - keep), dt soc_per_as) for a step of ``dt``."""
+        if dt not in self._steps:
+            keep = math.exp(-dt / self._tau)
+            self._steps[dt] = (keep, 1.0 - keep, [r1 * (1.0 - keep) for r1 in self._r1],
+                               [dt * spa for spa in self._spa])
+        return self._steps[dt]
+
+    def _balance(self, at: list[float], v1: list[float], keep: float, r1_lose: list[float]
+                 ) -> tuple[list[float], list[float], float, float]:
+        """(z, free, a, b): the groups' impedance and open voltage over the step, summed."""
+        z = [r + q for r, q in zip(self._resistance(at), r1_lose, strict=True)]
+        ocv = ocv_v(at).tolist()
+        free = [o - w * keep for o, w in zip(ocv, v1, strict=True)]
+        if self._hidden:
+            free = [f - e * zz for f, e, zz in zip(free, self._extra, z, strict=True)]
+        return z, free, _row_sum(free), _row_sum(z)
 
     def extend(self, until_s: float) -> None:
         """Fly on until a step starts at or after ``until_s`` (or the draw ends)."""
-        k = self._pack
-        p = self._p
+        p, cutoff, hidden, extra = self._p, self._cutoff, self._hidden, self._extra
         while not self.ended and self.points[-1].t < until_s:
             x = self.points[-1]
             t, soc, v1 = x.t, x.soc, x.v1
             if t < x.fine_until - 1e-6:
                 dt = max(self._fine_s, 1e-9)
-                keep = math.exp(-dt / k.tau)
-                z = k.resistance(soc) + k.r1 * (1.0 - keep)
-                free = ocv_v(soc) - v1 * keep
-                if k.hidden:
-                    free -= k.extra * z
-                a = free.sum(axis=1)
-                b = z.sum(axis=1)
+                keep, lose, r1_lose, dt_soc = self._step(dt)
+                z, free, a, b = self._balance(soc, v1, keep, r1_lose)
                 disc = a * a - 4.0 * b * p
                 collapsed = disc <= 0.0
-                i_load = 2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0)))
-                if collapsed.any():
-                    i_load = np.where(collapsed, a / (2.0 * b), i_load)
-                i = i_load[:, None] + k.extra if k.hidden else i_load[:, None]
-                new_margin = (free - i_load[:, None] * z).min(axis=1) - k.cutoff
-                if bool(new_margin[0] <= 0.0) or bool(collapsed[0]):
+                i_load = a / (2.0 * b) if collapsed else 2.0 * p / (a + math.sqrt(disc))
+                new_margin = min(f - i_load * zz for f, zz in zip(free, z, strict=True)) - cutoff
+                if new_margin <= 0.0 or collapsed:
                     self.ended = True
                     return
+                i = [i_load + e for e in extra] if hidden else [i_load] * len(soc)
                 self.points.append(_Point(
-                    t=t + dt, fine_until=x.fine_until, soc=soc - i * (dt * k.soc_per_as),
-                    v1=v1 * keep + i * k.r1 * (1.0 - keep), i_last=i, margin=new_margin))
+                    t=t + dt, fine_until=x.fine_until,
+                    soc=[s - ii * d for s, ii, d in zip(soc, i, dt_soc, strict=True)],
+                    v1=[w * keep + ii * r1 * lose for w, ii, r1 in zip(v1, i, self._r1,
+                                                                       strict=True)],
+                    i_last=i, margin=new_margin))
                 continue
             dt = max(self._coarse_s, 1e-9)
             # The span's mean power and spread as _Load.span computes them for one piece.
             mean = (p * (t + dt) - p * t) / dt
             square = (p * p * (t + dt) - p * p * t) / dt
             spread = max(square - mean * mean, 0.0)
-            keep = math.exp(-dt / k.tau)
-            at = soc - (0.5 * dt) * x.i_last * k.soc_per_as
-            z = k.resistance(at) + k.r1 * (1.0 - keep)
-            free = ocv_v(at) - v1 * keep
-            if k.hidden:
-                free -= k.extra * z
-            a = free.sum(axis=1)
-            b = z.sum(axis=1)
-            disc = a * a - 4.0 * b * mean
-            disc_peak = a * a - 4.0 * b * p
-            rejected = bool(disc_peak[0] <= 0.0) or bool(disc[0] <= 0.0)
-            if not rejected:
-                i_peak = 2.0 * p / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
-                peak_margin = (free - i_peak[:, None] * z).min(axis=1) - k.cutoff
-                root = np.sqrt(np.maximum(disc, 1e-12))
-                i_load = 2.0 * mean / (a + root) + b * spread / root**3
-                i = i_load[:, None] + k.extra if k.hidden else i_load[:, None]
-                new_soc = soc - i * (dt * k.soc_per_as)
-                rejected = bool(peak_margin[0] < GUARD_V) or bool(new_soc.min() < GUARD_SOC)
-            if rejected:
+            keep, lose, r1_lose, dt_soc = self._step(dt)
+            half = 0.5 * dt
+            at = [s - half * il * spa for s, il, spa in zip(soc, x.i_last, self._spa,
+                                                             strict=True)]
+            z, free, a, b = self._balance(at, v1, keep, r1_lose)
+            aa, b4 = a * a, 4.0 * b
+            disc = aa - b4 * mean
+            disc_peak = aa - b4 * p
+            accepted = disc_peak > 0.0 and disc > 0.0
+            if accepted:
+                i_peak = 2.0 * p / (a + math.sqrt(disc_peak))
+                peak_margin = min(f - i_peak * zz for f, zz in zip(free, z, strict=True)) - cutoff
+                root = math.sqrt(max(disc, 1e-12))
+                i_load = 2.0 * mean / (a + root)
+                if spread != 0.0:
+                    i_load = i_load + b * spread / float(np.power(np.array([root]), 3)[0])
+                i = [i_load + e for e in extra] if hidden else [i_load] * len(soc)
+                new_soc = [s - ii * d for s, ii, d in zip(soc, i, dt_soc, strict=True)]
+                accepted = not (peak_margin < GUARD_V or min(new_soc) < GUARD_SOC)
+            if not accepted:
                 self.points.append(_Point(t=t, fine_until=t + dt, soc=soc, v1=v1,
                                           i_last=x.i_last, margin=x.margin))
                 continue
             self.points.append(_Point(
                 t=t + dt, fine_until=x.fine_until, soc=new_soc,
-                v1=v1 * keep + i * k.r1 * (1.0 - keep), i_last=i,
-                margin=(free - i_load[:, None] * z).min(axis=1) - k.cutoff))
+                v1=[w * keep + ii * r1 * lose for w, ii, r1 in zip(v1, i, self._r1, strict=True)],
+                i_last=i,
+                margin=min(f - i_load * zz for f, zz in zip(free, z, strict=True)) - cutoff))
 
 
 class _DeadlineSearch:
@@ -538,10 +646,10 @@ def _fly_trials(pack: _MeanPack, starts: list[_Point], after_s: Array, *, base_p
     n = len(starts)
     t = np.array([x.t for x in starts])
     fine_until = np.array([x.fine_until for x in starts])
-    soc = np.concatenate([x.soc for x in starts])
-    v1 = np.concatenate([x.v1 for x in starts])
-    i_last = np.concatenate([np.broadcast_to(x.i_last, x.soc.shape) for x in starts])
-    margin = np.concatenate([x.margin for x in starts])
+    soc = np.array([x.soc for x in starts])
+    v1 = np.array([x.v1 for x in starts])
+    i_last = np.array([x.i_last for x in starts])
+    margin = np.array([x.margin for x in starts])
     horizon = after_s + burst_s
     extra, r1, spa, cutoff = pack.extra, pack.r1, pack.soc_per_as, pack.cutoff
     alive = np.ones(n, dtype=bool)
