@@ -326,12 +326,12 @@ def outcome(record: FlightRecord) -> FlightOutcome:
     )
 
 
-def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, object]:
-    mission = default_mission()
-    outcomes: list[FlightOutcome] = []
-    cycles: list[float] = []
-    assess: list[float] = []
-    assess_wall: list[float] = []
+def bench_flights(mission: Mission, *, seeds: int, fault_free: int
+                  ) -> list[tuple[FlightSpec, bool]]:
+    """The benchmark's flights, each with whether it is flown on to cut-off: ``seeds`` per fault
+    type (random onset, magnitude, pack age and wind), then ``fault_free`` at 80 past flights in
+    3.5 N of wind (flown to the mission's end)."""
+    flights: list[tuple[FlightSpec, bool]] = []
     for kind in FaultType:
         for seed in range(seeds):
             rng = np.random.default_rng(1000 * (list(FaultType).index(kind) + 1) + seed)
@@ -341,18 +341,23 @@ def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, obj
                               wind_from_deg=float(rng.uniform(0.0, 360.0)))
             spec = FlightSpec(**{**_fields(spec), "fault": _random_fault(kind, rng, mission,
                                                                          spec.parallel_cells)})
-            record = fly(spec, mission=mission)
-            outcomes.append(outcome(record))
-            cycles += record.cycle_s
-            assess += record.assess_s
-            assess_wall += record.assess_wall_s
-            if log:
-                _log(outcomes[-1], spec)
+            flights.append((spec, True))
     for seed in range(fault_free):
         rng = np.random.default_rng(90_000 + seed)
         spec = FlightSpec(seed=int(rng.integers(1 << 30)), past_flights=80, wind_force_n=3.5,
                           wind_from_deg=float(rng.uniform(0.0, 360.0)))
-        record = fly(spec, mission=mission, to_cutoff=False)
+        flights.append((spec, False))
+    return flights
+
+
+def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, object]:
+    mission = default_mission()
+    outcomes: list[FlightOutcome] = []
+    cycles: list[float] = []
+    assess: list[float] = []
+    assess_wall: list[float] = []
+    for spec, to_cutoff in bench_flights(mission, seeds=seeds, fault_free=fault_free):
+        record = fly(spec, mission=mission, to_cutoff=to_cutoff)
         outcomes.append(outcome(record))
         cycles += record.cycle_s
         assess += record.assess_s

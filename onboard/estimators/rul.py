@@ -630,90 +630,167 @@ class _DeadlineSearch:
                 begin.append(k)
                 fly.append(after_s)
         if fly:
-            ok = _fly_trials(self._pack, [points[k] for k in begin], np.array(fly),
+            ok = _fly_trials(self._pack, points, begin, np.array(fly),
                              base_power_w=self._base_w, burst_power_w=self._burst_w,
                              burst_s=self._burst_s, max_step_s=self._fine_s,
                              coarse_step_s=self._coarse_s)
             self._known.update(zip(fly, (bool(v) for v in ok), strict=True))
 
 
-def _fly_trials(pack: _MeanPack, starts: list[_Point], after_s: Array, *, base_power_w: float,
-                burst_power_w: float, burst_s: float, max_step_s: float,
+def _fly_trials(pack: _MeanPack, points: list[_Point], begin: list[int], after_s: Array, *,
+                base_power_w: float, burst_power_w: float, burst_s: float, max_step_s: float,
                 coarse_step_s: float) -> NDArray[np.bool_]:
     """Whether each trial still delivers the burst: ``predict_eod`` with one draw through the
     profile (``after_s`` at the base power, then the burst) to ``after_s + burst_s``, every trial
-    on its own clock from its own start point, all of them at once (one row each)."""
-    n = len(starts)
+    on its own clock from the base flight's point ``begin`` (the step its start cuts short), all
+    of them at once (groups by trials).
+
+    A trial whose first, shortened, coarse step is rejected where the base flight's full one was
+    too flies the same fine steps as the base flight up to its start: it picks the base flight
+    up again at its last fine step before the start instead of flying them itself."""
+    n = len(begin)
+    starts = [points[k] for k in begin]
     t = np.array([x.t for x in starts])
     fine_until = np.array([x.fine_until for x in starts])
-    soc = np.array([x.soc for x in starts])
-    v1 = np.array([x.v1 for x in starts])
-    i_last = np.array([x.i_last for x in starts])
+    soc = np.array([x.soc for x in starts]).T.copy()
+    v1 = np.array([x.v1 for x in starts]).T.copy()
+    i_last = np.array([x.i_last for x in starts]).T.copy()
     margin = np.array([x.margin for x in starts])
-    horizon = after_s + burst_s
-    extra, r1, spa, cutoff = pack.extra, pack.r1, pack.soc_per_as, pack.cutoff
+    r0, r1, extra, spa = pack.r0.T, pack.r1.T, pack.extra.T, pack.soc_per_as.T  # (groups, 1)
+    gain, rate, cutoff, tau = pack.gain, pack.rate, pack.cutoff, pack.tau
+    hidden, total = pack.hidden, _group_sum
     alive = np.ones(n, dtype=bool)
-    tail_fine = np.zeros(n, dtype=bool)
+    failed = np.zeros(n, dtype=bool)  # ended on a step shared with the base flight
     end_s = np.full(n, np.nan)
     p = base_power_w
-    with np.errstate(all="ignore"):  # rows a step rejects may see a collapsed voltage
-        while alive.any():
+
+    def resistance(soc: Array) -> Array:
+        return r0 * (1.0 + gain * np.exp(-rate * np.maximum(soc, -0.05)))
+
+    with np.errstate(all="ignore"):  # trials that are done fly on unread
+        # The rest of the piece at the base power (predict_eod's piece loop, one draw each).
+        first = True
+        while True:
             piece = alive & (t < after_s - 1e-6)
-            tail = alive & ~piece
-            piece_fine = piece & (t < fine_until - 1e-6)
-            coarse = piece & ~piece_fine
-            fine = piece_fine | (tail & tail_fine)
-            dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s),
-                                       np.where(piece, after_s, horizon) - t), 1e-9)
-            # The piece's span (one power: its spread is rounding), as _Load.span computes it.
-            mean = (p * (t + dt) - p * t) / dt
-            square = (p * p * (t + dt) - p * p * t) / dt
-            spread = np.maximum(square - mean * mean, 0.0)
-            power = np.where(tail, burst_power_w, np.where(coarse, mean, p))
-            keep = np.exp(-dt / pack.tau)
-            if piece.any():  # predict_eod's piece loop takes math.exp of its scalar step
-                keep[piece] = [math.exp(v) for v in (-dt[piece] / pack.tau).tolist()]
-            keep = keep[:, None]
-            at = soc - (np.where(fine, 0.0, 0.5 * dt)[:, None] * i_last) * spa
-            z = pack.resistance(at) + r1 * (1.0 - keep)
+            if not np.count_nonzero(piece):
+                break
+            fine = piece & (t < fine_until - 1e-6)
+            coarse = piece & ~fine
+            dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s), after_s - t),
+                            1e-9)
+            # predict_eod's piece loop takes math.exp of its scalar step.
+            keep = np.ones(n)
+            keep[piece] = [math.exp(v) for v in (-dt[piece] / tau).tolist()]
+            lose = 1.0 - keep
+            any_coarse = bool(np.count_nonzero(coarse))
+            at = soc - (np.where(coarse, 0.5 * dt, 0.0) * i_last) * spa if any_coarse else soc
+            z = resistance(at) + r1 * lose
             free = ocv_v(at) - v1 * keep
-            if pack.hidden:
+            if hidden:
                 free -= extra * z
-            a = free.sum(axis=1)
-            b = z.sum(axis=1)
-            disc = a * a - 4.0 * b * power
-            # A coarse step of the piece: rejected near cut-off at the piece's power.
-            disc_peak = a * a - 4.0 * b * p
-            i_peak = 2.0 * p / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
-            peak_margin = (free - i_peak[:, None] * z).min(axis=1) - cutoff
-            root = np.sqrt(np.maximum(disc, 1e-12))
-            i_coarse = 2.0 * power / (a + root) + b * spread / root**3
-            # A fine step, or a step of the burst.
+            a = total(free)
+            b = total(z)
+            aa, b4 = a * a, 4.0 * b
+            if any_coarse:
+                # The piece's span (one power: its spread is rounding), as _Load.span has it.
+                mean = (p * (t + dt) - p * t) / dt
+                square = (p * p * (t + dt) - p * p * t) / dt
+                spread = np.maximum(square - mean * mean, 0.0)
+                power = np.where(coarse, mean, p)
+            else:
+                power = p
+            disc = aa - b4 * power
             collapsed = disc <= 0.0
-            i_fine = np.where(collapsed, a / (2.0 * b),
+            i_load = np.where(collapsed, a / (2.0 * b),
                               2.0 * power / (a + np.sqrt(np.maximum(disc, 0.0))))
-            i_load = np.where(coarse, i_coarse, i_fine)
-            i = i_load[:, None] + extra if pack.hidden else i_load[:, None]
-            new_soc = soc - i * (dt[:, None] * spa)
-            new_margin = (free - i_load[:, None] * z).min(axis=1) - cutoff
-            low_soc = new_soc.min(axis=1) < GUARD_SOC
-            reject = coarse & ((disc_peak <= 0.0) | (disc <= 0.0) | (peak_margin < GUARD_V)
-                               | low_soc)
-            refine = tail & ~tail_fine & (collapsed | (new_margin < GUARD_V) | low_soc)
-            fine_until = np.where(reject, t + dt, fine_until)
-            tail_fine |= refine
-            take = alive & ~reject & ~refine
-            ending = take & ~coarse & ((new_margin <= 0.0) | collapsed)
-            if ending.any():
-                drop = margin - new_margin
-                frac = np.where(drop > 0.0,
-                                np.clip(margin / np.where(drop > 0.0, drop, 1.0), 0.0, 1.0), 1.0)
-                frac = np.where(collapsed, 0.0, frac)
-                end_s = np.where(ending, t + frac * dt, end_s)
-            soc = np.where(take[:, None], new_soc, soc)
-            v1 = np.where(take[:, None], v1 * keep + i * r1 * (1.0 - keep), v1)
-            i_last = np.where(take[:, None], i, i_last)
+            reject = np.zeros(n, dtype=bool)
+            if any_coarse:
+                # A coarse step is rejected near cut-off at the piece's power.
+                disc_peak = aa - b4 * p
+                i_peak = 2.0 * p / (a + np.sqrt(np.maximum(disc_peak, 0.0)))
+                peak_margin = np.minimum.reduce(free - i_peak * z, axis=0) - cutoff
+                root = np.sqrt(np.maximum(disc, 1e-12))
+                i_load = np.where(coarse, 2.0 * power / (a + root) + b * spread / root**3, i_load)
+            i = i_load + extra if hidden else np.broadcast_to(i_load, soc.shape)
+            new_soc = soc - i * (dt * spa)
+            new_margin = np.minimum.reduce(free - i_load * z, axis=0) - cutoff
+            if any_coarse:
+                reject = coarse & ((disc_peak <= 0.0) | (disc <= 0.0) | (peak_margin < GUARD_V)
+                                   | (np.minimum.reduce(new_soc, axis=0) < GUARD_SOC))
+                fine_until = np.where(reject, t + dt, fine_until)
+            take = piece & ~reject
+            ending = take & fine & ((new_margin <= 0.0) | collapsed)
+            if np.count_nonzero(ending):
+                end_s = _ended(end_s, ending, t, dt, margin, new_margin, collapsed)
+                alive &= ~ending
+            soc = np.where(take, new_soc, soc)
+            v1 = np.where(take, v1 * keep + i * r1 * lose, v1)
+            i_last = np.where(take, i, i_last)
             margin = np.where(take, new_margin, margin)
             t = np.where(take, t + dt, t)
-            alive &= ~ending & ~(tail & (t >= horizon - 1e-6))
-    return ~np.isfinite(end_s) | (end_s >= horizon)
+            if first:
+                for j in np.flatnonzero(reject).tolist():
+                    rejoin = _rejoin(points, begin[j], float(after_s[j]), max_step_s,
+                                     coarse_step_s)
+                    if rejoin is None:
+                        continue
+                    if rejoin < 0:
+                        failed[j], alive[j] = True, False
+                        continue
+                    x = points[rejoin]
+                    t[j], margin[j] = x.t, x.margin
+                    soc[:, j], v1[:, j], i_last[:, j] = x.soc, x.v1, x.i_last
+                first = False
+        # The burst: each trial on its own clock, coarse until it nears cut-off.
+        horizon = after_s + burst_s
+        last_s = horizon - 1e-6
+        fine = np.zeros(n, dtype=bool)
+        p = burst_power_w
+        while np.count_nonzero(alive):
+            dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s), horizon - t),
+                            1e-9)
+            keep = np.exp(-dt / tau)
+            lose = 1.0 - keep
+            at = soc - np.where(fine, 0.0, 0.5 * dt) * i_last * spa
+            z = resistance(at) + r1 * lose
+            free = ocv_v(at) - v1 * keep
+            if hidden:
+                free -= extra * z
+            a = total(free)
+            b = total(z)
+            disc = a * a - 4.0 * b * p
+            collapsed = disc <= 0.0
+            i_load = np.where(collapsed, a / (2.0 * b),
+                              2.0 * p / (a + np.sqrt(np.maximum(disc, 0.0))))
+            i = i_load + extra if hidden else np.broadcast_to(i_load, soc.shape)
+            new_margin = np.minimum.reduce(free - i_load * z, axis=0) - cutoff
+            new_soc = soc - i * (dt * spa)
+            refine = alive & ~fine & (collapsed | (new_margin < GUARD_V)
+                                      | (np.minimum.reduce(new_soc, axis=0) < GUARD_SOC))
+            fine |= refine
+            take = alive & ~refine
+            ending = take & ((new_margin <= 0.0) | collapsed)
+            if np.count_nonzero(ending):
+                end_s = _ended(end_s, ending, t, dt, margin, new_margin, collapsed)
+                alive &= ~ending
+            soc = np.where(take, new_soc, soc)
+            i_last = np.where(take, i, i_last)
+            v1 = np.where(take, v1 * keep + i * r1 * lose, v1)
+            margin = np.where(take, new_margin, margin)
+            t = np.where(take, t + dt, t)
+            alive &= t < last_s
+    return ~failed & (~np.isfinite(end_s) | (end_s >= horizon))
+
+
+def _rejoin(points: list[_Point], k: int, after_s: float, max_step_s: float,
+            coarse_step_s: float) -> int | None:
+    """Where a trial whose first coarse step (from base point ``k``) was rejected picks the base
+    flight up again: the base flight's last fine step before ``after_s``, if the base flight
+    rejected its full step there too (else None: the trial flies on by itself); -1 if the base
+    flight ended on one of the fine steps the trial shares."""
+    if k + 1 >= len(points) or points[k + 1].t != points[k].t:
+        return None
+    for m in range(k + 1, len(points)):
+        if after_s - points[m].t < points[m].step_s(max_step_s, coarse_step_s):
+            return m
+    return -1
