@@ -218,13 +218,21 @@ def predict_eod(
         # The tail's constant power: each draw on its own clock, coarse until it nears cut-off.
         clock = np.full(draws, t)
         fine = np.zeros(draws, dtype=bool)
+        coarse = alive.copy()  # live and not yet refined
         p = profile.tail_power_w
-        p2 = 2.0 * p
+        p2, p4 = 2.0 * p, 4.0 * p
         last_s = horizon_s - 1e-6
+        # Both step lengths' decay, from the same exp as a mixed step's (one value per length).
+        both_s = np.array([max_step_s, coarse_step_s])
+        keep_both = np.exp(-both_s / tau)
         while np.count_nonzero(alive):
-            dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s),
-                                       horizon_s - clock), 1e-9)
-            keep = np.exp(-dt / tau)
+            if float((horizon_s - clock).min()) >= coarse_step_s:  # no step cut by the horizon
+                dt = np.where(fine, both_s[0], both_s[1])
+                keep = np.where(fine, keep_both[0], keep_both[1])
+            else:
+                dt = np.maximum(np.minimum(np.where(fine, max_step_s, coarse_step_s),
+                                           horizon_s - clock), 1e-9)
+                keep = np.exp(-dt / tau)
             lose = 1.0 - keep
             at = soc - np.where(fine, 0.0, 0.5 * dt) * i_last * soc_per_as
             z = resistance(at) + r1 * lose
@@ -233,7 +241,7 @@ def predict_eod(
                 free -= extra * z
             a = total(free)
             b = total(z)
-            disc = a * a - 4.0 * b * p
+            disc = a * a - b * p4  # (4 b) p: the factor 4 is exact either way
             collapsed = disc <= 0.0
             i_load = p2 / (a + np.sqrt(np.maximum(disc, 0.0)))
             any_collapsed = bool(np.count_nonzero(collapsed))
@@ -245,10 +253,11 @@ def predict_eod(
             near = (new_margin < GUARD_V) | (np.minimum.reduce(new_soc, axis=0) < GUARD_SOC)
             if any_collapsed:
                 near |= collapsed
-            refine = near & alive & ~fine
+            refine = near & coarse
             new_v1 = v1 * keep + i * r1 * lose
             if np.count_nonzero(refine):
                 fine |= refine
+                coarse &= ~refine
                 take = alive & ~refine
                 soc = np.where(refine, soc, new_soc)
                 i_last = np.where(refine, i_last, i)
@@ -267,6 +276,7 @@ def predict_eod(
             margin = new_margin
             clock = np.where(take, clock + dt, clock)
             alive &= clock < last_s
+            coarse &= alive
     reached = bool(np.isfinite(end_s[0]))
     end_s = np.where(np.isfinite(end_s), end_s, clock)
     energy_wh = load.energy_j(end_s) / _SECONDS_PER_HOUR
