@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gcs.replan.build import BuiltProblem
-from gcs.replan.exact import solve_exact
 from gcs.replan.ga import GAParams, Mods, solve_ga
 from gcs.replan.greedy import solve_greedy
 from gcs.replan.polish import polish_route
@@ -123,6 +122,8 @@ def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
                        runtime_s=time.perf_counter() - t0, generations=res.generations,
                        extra=extra)
     if solver == "exact":
+        from gcs.replan.exact import solve_exact  # scipy's MILP: loaded only when asked for
+
         res_e = solve_exact(space, order=order, time_limit_s=deadline_s or 60.0)  # type: ignore[arg-type]
         return outcome(problem, res_e.route, solver="exact", mods=str(parsed), order=order,
                        seed=None, runtime_s=res_e.runtime_s, optimal=res_e.optimal,

@@ -20,12 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import shortest_path
 
 from missions.environment import Environment
 from missions.geometry import points_inside
 from missions.performance import FlightCondition, PerformanceParams, segment_resources
+from missions.shortest_paths import NO_VERTEX, shortest_paths
 from missions.visibility import (
     STATIC_CACHE_MAX, VERTEX_CLEARANCE_M, StaticGraph, blocked_segments, clear_static_cache,
     static_cache_len, static_graph, xy_key,
@@ -35,9 +34,6 @@ __all__ = [
     "STATIC_CACHE_MAX", "VERTEX_CLEARANCE_M", "LegResources", "Paths", "UnreachableError",
     "build_paths", "clear_static_cache", "ground_nodes", "leg_resources", "static_cache_len",
 ]
-
-NO_VERTEX = -9999  # scipy's predecessor mark for the source itself and unreachable vertices
-
 
 class UnreachableError(ValueError):
     """A node lies inside an inflated obstacle, or no obstacle-free path joins two nodes."""
@@ -264,11 +260,8 @@ def build_paths(env: Environment, node_ids: tuple[str, ...],
         rows = np.concatenate([static.edge_rows, er, ec])
         cols = np.concatenate([static.edge_cols, ec, er])
         weights = np.concatenate([static.edge_m, ew, ew])
-        graph = csr_matrix((weights, (rows, cols)), shape=(k, k))
         sources = k_static + np.arange(len(extras))
-        dist, pred = shortest_path(graph, method="D", directed=True, return_predecessors=True,
-                                   indices=sources)
-        pred = pred.astype(np.int32)
+        dist, pred = shortest_paths(k, rows, cols, weights, sources)
         dist_rows[extras] = dist
         pred_rows[extras] = pred
         for e, v in enumerate(sources):
@@ -355,7 +348,7 @@ def _level_sums(paths: Paths, src: NDArray[np.int64], dst: NDArray[np.int64],
         zero = np.zeros((len(a), 1))
         costs = np.column_stack(segment_resources(np.hstack([a, zero]), np.hstack([b, zero]),
                                                   params, condition))
-        every_pair = static.site_paths @ costs  # cheaper than picking rows out of the matrix
+        every_pair = static.site_paths.sums(costs)  # cheaper than picking rows out of it
         sums[between_sites] = every_pair[vs[between_sites] * static.n_sites + vd[between_sites]]
     rest = ~between_sites
     if rest.any():

@@ -22,11 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import shortest_path
 
 from missions.environment import Environment
 from missions.geometry import points_inside, segments_blocked
+from missions.shortest_paths import shortest_paths
 
 VERTEX_CLEARANCE_M = 0.05
 STATIC_CACHE_MAX = 8
@@ -96,7 +95,7 @@ class StaticGraph:
     edge_m: NDArray[np.float64]
     site_dist_m: NDArray[np.float64]
     site_pred: NDArray[np.int32]
-    site_paths: csr_matrix  # row s * n_sites + t: the edges of the path s -> t, in flying order
+    site_paths: PathEdges  # row s * n_sites + t: the edges of the path s -> t, in flying order
     path_edges: NDArray[np.int64]  # (columns, 2): each column's edge as (from, to) vertices
 
     @property
@@ -110,8 +109,8 @@ class StaticGraph:
     @property
     def nbytes(self) -> int:
         arrays = (self.vertices, self.blocked, self.edge_rows, self.edge_cols, self.edge_m,
-                  self.site_dist_m, self.site_pred, self.path_edges, self.site_paths.data,
-                  self.site_paths.indices, self.site_paths.indptr, *self.obstacles)
+                  self.site_dist_m, self.site_pred, self.path_edges, self.site_paths.columns,
+                  self.site_paths.indptr, *self.obstacles)
         return int(sum(a.nbytes for a in arrays))
 
 
@@ -150,10 +149,7 @@ def make_static_graph(env: Environment) -> StaticGraph:
     rows = np.concatenate([pp[free], qq[free]])
     cols = np.concatenate([qq[free], pp[free]])
     weights = np.concatenate([length, length])
-    graph = csr_matrix((weights, (rows, cols)), shape=(k, k))
-    dist, pred = shortest_path(graph, method="D", directed=True, return_predecessors=True,
-                               indices=np.arange(len(sites)))
-    pred = pred.astype(np.int32)
+    dist, pred = shortest_paths(k, rows, cols, weights, np.arange(len(sites)))
     site_index: dict[bytes, int] = {}
     for idx, xy in enumerate(site_xy):
         site_index.setdefault(xy_key(xy), idx)
@@ -168,9 +164,9 @@ def make_static_graph(env: Environment) -> StaticGraph:
                        path_edges=path_edges)
 
 
-def _site_paths(pred: NDArray[np.int32], k: int) -> tuple[csr_matrix, NDArray[np.int64]]:
-    """Which edges each site-to-site path takes, in flying order: a sparse pairs x edges matrix of
-    ones (its product with the edges' costs sums each path's in flying order) and the edges."""
+def _site_paths(pred: NDArray[np.int32], k: int) -> tuple[PathEdges, NDArray[np.int64]]:
+    """Which edges each site-to-site path takes, in flying order (``PathEdges``), and the edges
+    as (from, to) vertices."""
     n = len(pred)
     src = np.repeat(np.arange(n), n)
     cur = np.tile(np.arange(n), n)
@@ -192,12 +188,33 @@ def _site_paths(pred: NDArray[np.int32], k: int) -> tuple[csr_matrix, NDArray[np
     used[keys] = True
     edges = np.flatnonzero(used)
     column = np.cumsum(used)[keys] - 1
-    # Built from its parts, not from (row, column) pairs: that would sort each row's columns,
-    # and the order within a row is the order the product adds them in.
     indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n * n))])
-    matrix = csr_matrix((np.ones(len(keys)), column.ravel().astype(np.int64), indptr),
-                        shape=(n * n, len(edges)))
-    return matrix, np.column_stack([edges // k, edges % k])
+    columns = column.ravel().astype(np.int64)
+    for a in (indptr, columns):
+        a.setflags(write=False)
+    return (PathEdges(indptr=indptr, columns=columns, n_columns=len(edges)),
+            np.column_stack([edges // k, edges % k]))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PathEdges:
+    """Each row's edges (a path's, in flying order) as compressed rows: row r's columns are
+    ``columns[indptr[r]:indptr[r + 1]]``."""
+
+    indptr: NDArray[np.int64]
+    columns: NDArray[np.int64]
+    n_columns: int
+
+    def sums(self, costs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Each row's total of ``costs`` (n_columns, m), its columns added in row order from
+        zero (a sparse matrix of ones times ``costs`` adds the same terms in the same order)."""
+        n_rows = len(self.indptr) - 1
+        lengths = np.diff(self.indptr)
+        out = np.zeros((n_rows, *costs.shape[1:]))
+        for pos in range(int(lengths.max()) if n_rows else 0):
+            rows = np.flatnonzero(lengths > pos)
+            out[rows] += costs[self.columns[self.indptr[rows] + pos]]
+        return out
 
 
 _static_cache: OrderedDict[bytes, StaticGraph] = OrderedDict()
