@@ -144,7 +144,7 @@ def _pair_segments(paths: Paths, src: NDArray[np.int64], dst: NDArray[np.int64]
     total = int(n_segs.sum())
     starts = np.empty((total, 3))
     ends = np.empty((total, 3))
-    for length in np.unique(n_points):
+    for length in np.flatnonzero(np.bincount(n_points)):  # the lengths there are, ascending
         for kind in (~vertical, into_ground, out_of_ground):
             rows = np.flatnonzero((n_points == length) & kind)
             if not len(rows):

@@ -82,7 +82,8 @@ class ReplanProblem:
         cands = _frozen(self.candidates, np.int64)
         if np.any((cands < 0) | (cands >= n)) or self.start in cands or self.goal in cands:
             raise ValueError("candidates must be node indices other than start and goal")
-        if len(np.unique(cands)) != len(cands):
+        # return_index: a plain unique loads numpy.ma to check for a masked array.
+        if len(np.unique(cands, return_index=True)[0]) != len(cands):
             raise ValueError("candidates must not repeat")
         # Candidates are kept sorted by the ordering rule so that a mask over them is a route.
         cands = _frozen(cands[np.argsort(order[cands], kind="stable")], np.int64)

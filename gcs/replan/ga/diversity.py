@@ -21,7 +21,9 @@ def similarity(masks: Masks) -> float:
     if packed.shape[1] <= 8:
         words = np.zeros((p, 8), dtype=np.uint8)
         words[:, : packed.shape[1]] = packed
-        unique = len(np.unique(words.view(np.uint64).ravel()))
+        # return_index: numpy's plain unique would load numpy.ma (a tenth of a second of a fresh
+        # process) to check for a masked array.
+        unique = len(np.unique(words.view(np.uint64).ravel(), return_index=True)[0])
     else:
-        unique = len(np.unique(packed, axis=0))
+        unique = len(np.unique(packed, axis=0, return_index=True)[0])
     return (p - unique) / (p - 1)
