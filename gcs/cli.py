@@ -17,7 +17,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from gcs.solvers import SOLVER_HELP, SOLVERS
+from gcs.solvers import PLAN_SOLVER_HELP, PLAN_SOLVERS
 from missions.cli_common import CliParser, add_json_option, fail, json_on_stdout, write_json
 from missions.errors import MissionsError
 from missions.exit_codes import ExitCode
@@ -45,14 +45,15 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="replan one scenario once and report the plan",
                        description="Replan one scenario once, in process, and report the plan.")
     p.add_argument("--scenario", default="default", help="shipped scenario name or YAML file")
-    p.add_argument("--solver", choices=SOLVERS, default="ga", help=SOLVER_HELP)
+    p.add_argument("--solver", choices=PLAN_SOLVERS, default=None,
+                   help=PLAN_SOLVER_HELP + " (default: ga, or pyvrp+ls with --order free)")
     p.add_argument("--mods", default="ABCD", help="GA modifications: ABCDE, AB, ..., or vanilla")
     p.add_argument("--order", choices=("ordered", "free"), default="ordered",
                    help="ordered: keep the original waypoints' order (default); free: any order")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="the GA's random seed")
     p.add_argument("--deadline", type=float, default=None, metavar="S",
-                   help="wall-clock limit of the search (ga, ga+ls: anytime, default the "
-                        "scenario's service deadline, 1.5 s; exact: time limit, default 60 s)")
+                   help="wall-clock limit of the search (ga, ga+ls, pyvrp+ls: anytime, default "
+                        "the scenario's service deadline, 1.5 s; exact: time limit, default 60 s)")
     add_json_option(p, "the plan")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
                    help="also draw the plan to this PNG")
@@ -79,11 +80,12 @@ def _plan(args: argparse.Namespace) -> int:
 
         export_problem(built.problem, args.export_problem, mods=args.mods,
                        cutoff_m=scenario.replanning.cutoff_m)
+    solver = args.solver or ("pyvrp+ls" if args.order == "free" else "ga")
     deadline_s = args.deadline
-    if deadline_s is None and args.solver in ("ga", "ga+ls"):
+    if deadline_s is None and solver in ("ga", "ga+ls", "pyvrp+ls"):
         deadline_s = scenario.replanning.deadline_s  # what gcs serve gives the same scenario
     try:
-        result = plan(built.problem, solver=args.solver, mods=args.mods, order=args.order,
+        result = plan(built.problem, solver=solver, mods=args.mods, order=args.order,
                       seed=args.seed, deadline_s=deadline_s,
                       cutoff_m=scenario.replanning.cutoff_m)
     except ValueError as exc:

@@ -16,10 +16,12 @@ from gcs.replan.ga import GAParams, Mods, solve_ga
 from gcs.replan.greedy import solve_greedy
 from gcs.replan.polish import polish_route
 from gcs.replan.problem import ReplanProblem
-from gcs.solvers import SOLVERS as SOLVERS  # re-exported: the names plan() accepts
+from gcs.solvers import FREE_SOLVERS, PLAN_SOLVERS
+from gcs.solvers import SOLVERS as SOLVERS  # re-exported: the names the daemon accepts
 from missions.resources import Resources
 
 GA_SHARE_OF_GA_LS = 0.7  # of a deadline, what ga+ls gives the GA; the polish has the rest
+FREE_DEADLINE_S = 1.5  # pyvrp+ls without a deadline: the service deadline of the scenarios
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -98,11 +100,17 @@ def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
          order: str = "ordered", seed: int = 0, deadline_s: float | None = None,
          params: GAParams | None = None, cutoff_m: float | None = None,
          max_generations: int | None = None) -> PlanOutcome:
-    """Solve with the named solver; mod A (cutoff) applies to every solver that is asked for it."""
-    if solver not in SOLVERS:
-        raise ValueError(f"unknown solver {solver!r}: one of {', '.join(SOLVERS)}")
+    """Solve with the named solver; mod A (cutoff) applies to every solver that is asked for it.
+
+    ``pyvrp+ls`` plans in free order only (``deadline_s`` defaults to 1.5 s for it)."""
+    if solver not in PLAN_SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}: one of {', '.join(PLAN_SOLVERS)}")
+    if solver in FREE_SOLVERS and order != "free":
+        raise ValueError(f"solver {solver} plans in free order only (order 'free', not {order!r})")
     parsed = Mods.parse(mods)
     params = params or GAParams(**({"cutoff_m": cutoff_m} if cutoff_m is not None else {}))
+    if solver == "pyvrp+ls":
+        import gcs.replan.free_plan  # noqa: F401 - PyVRP loads before the deadline's clock starts
     t0 = time.perf_counter()
     space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
     if solver in ("ga", "ga+ls"):
@@ -122,6 +130,14 @@ def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
         return outcome(problem, route, solver=solver, mods=str(parsed), order=order, seed=seed,
                        runtime_s=time.perf_counter() - t0, generations=res.generations,
                        extra=extra)
+    if solver == "pyvrp+ls":
+        from gcs.replan.free_plan import solve_free
+
+        res_f = solve_free(space, seed=seed, deadline_s=deadline_s or FREE_DEADLINE_S)
+        return outcome(problem, res_f.route, solver=solver, mods=str(parsed), order=order,
+                       seed=seed, runtime_s=time.perf_counter() - t0,
+                       extra={"stages": [{"solver": s.solver, "reward": s.reward,
+                                          "seconds": s.seconds} for s in res_f.stages]})
     if solver == "exact":
         res_e = solve_exact(space, order=order, time_limit_s=deadline_s or 60.0)  # type: ignore[arg-type]
         return outcome(problem, res_e.route, solver="exact", mods=str(parsed), order=order,

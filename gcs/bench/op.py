@@ -60,7 +60,15 @@ def _ga(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
     return res.route if res.feasible else None
 
 
-SOLVERS: dict[str, Solver] = {"ga": _ga, "exact": _exact, "ortools": _ortools, "pyvrp": _pyvrp}
+def _pyvrp_ls(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
+    """Our free-order planner (PyVRP and our iterated local search in turn), seed 0."""
+    from gcs.replan.free_plan import solve_free
+
+    return solve_free(problem, seed=0, deadline_s=time_limit_s).route
+
+
+SOLVERS: dict[str, Solver] = {"ga": _ga, "pyvrp+ls": _pyvrp_ls, "exact": _exact,
+                              "ortools": _ortools, "pyvrp": _pyvrp}
 
 
 def _status(problem: ReplanProblem, route: list[int] | None) -> str:

@@ -19,7 +19,8 @@ unit of 1e-6 of a limit per arc for OR-Tools, 1e-5 for PyVRP). Every route is re
   classic OP instances all three resources are the same). The most-originals rule is a load:
   originals deliver 1, the capacity is ``max_originals``.
 
-ortools and pyvrp are optional (the ``bench`` extra); they are imported inside the functions.
+PyVRP is also the engine of the free-order planner (``free_plan``), so it is a dependency; ortools
+is optional (the ``bench`` extra). Both are imported inside the functions.
 """
 
 from __future__ import annotations
@@ -126,12 +127,10 @@ def solve_ortools(problem: ReplanProblem, time_limit_s: float, *,
     return _checked(problem, route, "ortools", check)
 
 
-def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0,
-                check: bool = True) -> list[int] | None:
-    """PyVRP prize-collecting search; None if its best solution is infeasible (in PyVRP's own
-    terms). ``check=False`` returns its route without our re-check."""
-    from pyvrp import Model
-    from pyvrp.stop import MaxRuntime
+def pyvrp_data(problem: ReplanProblem) -> tuple[object, NDArray[np.int64]]:
+    """The problem as PyVRP ``ProblemData`` (prize collecting, as described above) and the local
+    numbering of its locations (0 start, 1..m candidates, m + 1 goal)."""
+    from pyvrp import Client, Depot, Location, ProblemData, VehicleType
 
     nodes = _nodes(problem)
     m = len(nodes)
@@ -145,29 +144,47 @@ def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0,
         problem.energy_wh[sub] / (le if le > 0 else 1e-12),
     )
     dur, max_dur = _scaled(folded, 1.0, units)
-    model = Model()
+    for mat in (dist, dur):
+        np.fill_diagonal(mat, 0)
     xy = problem.positions_enu_m[nodes, :2]
-    locs = [model.add_location(float(x), float(y)) for x, y in xy]
-    start = model.add_depot(locs[0])
-    goal = model.add_depot(locs[-1])
+    locations = [Location(x=float(x), y=float(y)) for x, y in xy]
     is_orig = np.isin(nodes, problem.originals)
     # A prize unit outweighs any feasible route's distance cost (at most ``units``).
     per_reward = _prize_units(problem) * units * 10
-    for local in range(1, m - 1):
-        prize = int(round(max(float(problem.rewards[nodes[local]]), 0.0) * per_reward))
-        model.add_client(
-            locs[local], delivery=[int(is_orig[local]) * _LOAD_UNIT], prize=prize, required=False
-        )
+    clients = [
+        Client(location=local, delivery=[int(is_orig[local]) * _LOAD_UNIT],
+               prize=int(round(max(float(problem.rewards[nodes[local]]), 0.0) * per_reward)),
+               required=False)
+        for local in range(1, m - 1)
+    ]
     cap = (problem.max_originals if problem.max_originals is not None else m) * _LOAD_UNIT
-    model.add_vehicle_type(
-        num_available=1, capacity=[int(cap)], start_depot=start, end_depot=goal,
-        max_distance=max_dist, shift_duration=max_dur,
-    )
-    for a in range(m):
-        for b in range(m):
-            if a != b:
-                model.add_edge(locs[a], locs[b], distance=int(dist[a, b]), duration=int(dur[a, b]))
-    result = model.solve(stop=MaxRuntime(time_limit_s), seed=seed, display=False)
+    vehicle = VehicleType(num_available=1, capacity=[int(cap)], start_depot=0, end_depot=1,
+                          max_distance=max_dist, shift_duration=max_dur)
+    data = ProblemData(locations, clients, [Depot(location=0), Depot(location=m - 1)],
+                       [vehicle], [dist], [dur])
+    return data, nodes
+
+
+def solve_pyvrp(problem: ReplanProblem, time_limit_s: float, *, seed: int = 0,
+                check: bool = True, max_iterations: int | None = None,
+                initial: list[int] | None = None) -> list[int] | None:
+    """PyVRP prize-collecting search; None if its best solution is infeasible (in PyVRP's own
+    terms). ``check=False`` returns its route without our re-check; ``max_iterations`` also
+    stops it after that many iterations (then a seed gives one result); ``initial`` is a route
+    it starts from."""
+    from pyvrp import Route, Solution, solve
+    from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+
+    data, nodes = pyvrp_data(problem)
+    stop = MaxRuntime(time_limit_s)
+    if max_iterations is not None:
+        stop = MultipleCriteria([stop, MaxIterations(max_iterations)])
+    warm = None
+    if initial:
+        local = {int(v): k for k, v in enumerate(nodes)}
+        warm = Solution(data, [Route(data, [local[int(v)] - 1 for v in initial], 0)])
+    result = solve(data, stop=stop, seed=seed, collect_stats=False, display=False,
+                   initial_solution=warm)
     best = result.best
     if not best.is_feasible():
         return None

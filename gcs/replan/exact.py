@@ -29,6 +29,7 @@ from scipy.sparse import coo_matrix, csr_matrix, hstack
 from scipy.sparse.csgraph import shortest_path
 
 from gcs.replan._incumbent import quick_route
+from gcs.replan.free_search import search_free
 from gcs.replan.problem import ReplanProblem, Resources
 
 Order = Literal["ordered", "free"]
@@ -44,6 +45,12 @@ _HIGHS = {"mip_heuristic_effort": 0.0}
 # 2-3 rounds); if subtours keep coming back, the resource flow joins in (classic OP instances
 # needed up to 25 lazy rounds, and one round with the flow).
 _LAZY_ROUNDS = 3
+# The incumbent's budget (at most a fifth of the time limit): the insertion heuristic's share,
+# then (free order) the local search, which also stops after this many perturbations without a
+# better route.
+_INCUMBENT_S = 0.5
+_QUICK_SHARE = 0.2
+_INCUMBENT_STALL = 80
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -150,55 +157,70 @@ def _binding_resource(problem: ReplanProblem, route: list[int] | None) -> int:
 
 
 def _rows(model: _Model, problem: ReplanProblem) -> list[LinearConstraint]:
-    """Flow, resource, resource-flow and most-originals rows."""
+    """Flow, resource, resource-flow and most-originals rows (built with array operations)."""
     arcs, cands, n_arc = model.arcs, model.cands, model.n_arc
-    col_of = model.y_col()
     s, g = problem.start, problem.goal
-    rows: list[int] = []
-    cols: list[int] = []
-    vals: list[float] = []
-    lo: list[float] = []
-    hi: list[float] = []
+    m = len(cands)
+    k = np.arange(n_arc)
+    tail, head = arcs[:, 0], arcs[:, 1]
+    # pos[v]: v's place among the candidates (-1 elsewhere); y of candidate q is n_arc + q.
+    pos = np.full(problem.n, -1, dtype=np.int64)
+    pos[cands] = np.arange(m)
+    parts: list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]] = []
 
-    def add(r_cols: list[int], r_vals: list[float], r_lo: float, r_hi: float) -> None:
-        rows.extend([len(lo)] * len(r_cols))
-        cols.extend(r_cols)
-        vals.extend(r_vals)
-        lo.append(r_lo)
-        hi.append(r_hi)
+    def part(rows: NDArray[np.int64], cols: NDArray[np.int64], vals: NDArray[np.float64] | float
+             ) -> None:
+        parts.append((rows, cols, np.broadcast_to(np.asarray(vals, dtype=np.float64),
+                                                  rows.shape)))
 
-    idx = np.arange(n_arc)
-    out_of = {int(v): idx[arcs[:, 0] == v].tolist() for v in (s, *cands)}
-    into = {int(v): idx[arcs[:, 1] == v].tolist() for v in (g, *cands)}
-    add(out_of[s], [1.0] * len(out_of[s]), 1.0, 1.0)
-    add(into[g], [1.0] * len(into[g]), 1.0, 1.0)
-    for c in cands:
-        for a in (out_of[int(c)], into[int(c)]):
-            add([*a, col_of[int(c)]], [1.0] * len(a) + [-1.0], 0.0, 0.0)
+    # Row 0: one arc leaves the start; row 1: one enters the goal; rows 2 + 2q and 3 + 2q:
+    # candidate q's arcs out and in each sum to y_q.
+    out_row = np.where(tail == s, 0, 2 + 2 * pos[tail])
+    in_row = np.where(head == g, 1, 3 + 2 * pos[head])
+    part(out_row, k, 1.0)
+    part(in_row, k, 1.0)
+    q = np.arange(m)
+    part(np.concatenate([2 + 2 * q, 3 + 2 * q]), np.tile(n_arc + q, 2), -1.0)
+    lo = [1.0, 1.0] + [0.0] * (2 * m)
+    hi = [1.0, 1.0] + [0.0] * (2 * m)
     for r, limit in enumerate(problem.limits.as_array()):
-        add(idx.tolist(), model.costs[r].tolist(), -np.inf, float(limit))
+        part(np.full(n_arc, len(lo)), k, model.costs[r])
+        lo.append(-np.inf)
+        hi.append(float(limit))
     if problem.max_originals is not None:
-        kept = [col_of[int(o)] for o in problem.originals if int(o) in col_of]
-        if kept:
-            add(kept, [1.0] * len(kept), -np.inf, float(problem.max_originals))
+        kept = pos[problem.originals]
+        kept = kept[kept >= 0]
+        if len(kept):
+            part(np.full(len(kept), len(lo)), n_arc + kept, 1.0)
+            lo.append(-np.inf)
+            hi.append(float(problem.max_originals))
     # Resource flow f_ij: the resource used on arrival at j. It rises along the route by each
     # arc's cost, so no cycle can carry it (for positive costs), and its per-arc bounds use
     # the shortest ways from the start and to the goal: far stronger than one aggregate row.
-    for pos, r in enumerate(model.flowed):
-        f0 = model.f_col0(pos)
+    for fpos, r in enumerate(model.flowed):
+        f0 = model.f_col0(fpos)
         cost = model.costs[r]
-        for v in (s, *cands):
-            v = int(v)
-            outs = out_of[v]
-            ins = into.get(v, []) if v != s else []
-            add(
-                [f0 + k for k in outs] + [f0 + k for k in ins] + outs,
-                [1.0] * len(outs) + [-1.0] * len(ins) + [-float(cost[k]) for k in outs],
-                0.0, 0.0,
-            )
-        for k in range(n_arc):
-            add([f0 + k, k], [1.0, -float(model.lower[r, k])], 0.0, np.inf)
-            add([f0 + k, k], [1.0, -float(model.upper[r, k])], -np.inf, 0.0)
+        first = len(lo)
+        # One conservation row per node of (start, *candidates): flow out - flow in = cost out.
+        node_row = np.full(problem.n, -1, dtype=np.int64)
+        node_row[s] = first
+        node_row[cands] = first + 1 + np.arange(m)
+        part(node_row[tail], f0 + k, 1.0)
+        into = (head != g) & (head != s)
+        part(node_row[head[into]], f0 + k[into], -1.0)
+        part(node_row[tail], k, -cost)
+        lo += [0.0] * (m + 1)
+        hi += [0.0] * (m + 1)
+        # Then, per arc, lower and upper bound rows, interleaved.
+        bound0 = len(lo)
+        part(np.concatenate([bound0 + 2 * k, bound0 + 2 * k + 1]), np.tile(f0 + k, 2), 1.0)
+        part(bound0 + 2 * k, k, -model.lower[r])
+        part(bound0 + 2 * k + 1, k, -model.upper[r])
+        lo += [0.0, -np.inf] * n_arc
+        hi += [np.inf, 0.0] * n_arc
+    rows = np.concatenate([p[0] for p in parts])
+    cols = np.concatenate([p[1] for p in parts])
+    vals = np.concatenate([p[2] for p in parts])
     a = coo_matrix((vals, (rows, cols)), shape=(len(lo), model.n_var)).tocsr()
     return [LinearConstraint(a, np.array(lo), np.array(hi))]
 
@@ -207,20 +229,22 @@ def _two_cycle_rows(model: _Model) -> list[LinearConstraint]:
     """x_ij + x_ji <= y_i for every pair: the subtour cuts of size two, added up front."""
     arcs = model.arcs
     n_arc = len(arcs)
-    col_of = {int(c): n_arc + k for k, c in enumerate(model.cands)}
-    pos = {(int(i), int(j)): k for k, (i, j) in enumerate(arcs)}
-    rows, cols, vals = [], [], []
-    r = 0
-    for (i, j), k in pos.items():
-        back = pos.get((j, i))
-        if back is None or i not in col_of or j not in col_of:
-            continue
-        rows += [r, r, r]
-        cols += [k, back, col_of[i]]
-        vals += [1.0, 1.0, -1.0]
-        r += 1
+    top = int(arcs.max()) + 1 if n_arc else 1
+    pos = np.full(top, -1, dtype=np.int64)
+    pos[model.cands] = np.arange(len(model.cands))
+    key = arcs[:, 0] * top + arcs[:, 1]
+    order = np.argsort(key)
+    back_key = arcs[:, 1] * top + arcs[:, 0]
+    at = np.minimum(np.searchsorted(key[order], back_key), n_arc - 1) if n_arc else back_key
+    back = order[at] if n_arc else at
+    keep = (key[back] == back_key) & (pos[arcs[:, 0]] >= 0) & (pos[arcs[:, 1]] >= 0)
+    k = np.flatnonzero(keep)
+    r = len(k)
     if r == 0:
         return []
+    rows = np.repeat(np.arange(r), 3)
+    cols = np.stack([k, back[k], n_arc + pos[arcs[k, 0]]], axis=1).ravel()
+    vals = np.tile([1.0, 1.0, -1.0], r)
     a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_core)).tocsr()
     return [LinearConstraint(a, -np.inf, 0.0)]
 
@@ -330,14 +354,24 @@ def _padded(rows: list[LinearConstraint], n_var: int) -> list[LinearConstraint]:
     return out
 
 
+def _incumbent(problem: ReplanProblem, *, ordered: bool, budget_s: float) -> list[int] | None:
+    """A good feasible route to cut off: the quick insertion heuristic, and in free order our
+    iterated local search from it (the MILP then only has to prove that nothing is better)."""
+    t0 = time.perf_counter()
+    best = quick_route(problem, ordered=ordered, rng=np.random.default_rng(0),
+                       budget_s=budget_s if ordered else _QUICK_SHARE * budget_s)
+    if ordered or best is None:
+        return best
+    found = search_free(problem, rng=np.random.default_rng(0), stop_at_s=t0 + budget_s,
+                        start=best, stall=_INCUMBENT_STALL)
+    return found.route if found.reward > problem.route_reward(best) else best
+
+
 def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) -> ExactResult:
     """The proven optimum of ``problem``, or incumbent, bound and gap at ``time_limit_s``."""
     t0 = time.perf_counter()
     ordered = order == "ordered"
-    best = quick_route(
-        problem, ordered=ordered, rng=np.random.default_rng(0),
-        budget_s=min(0.5, 0.2 * time_limit_s),
-    )
+    best = _incumbent(problem, ordered=ordered, budget_s=min(_INCUMBENT_S, 0.2 * time_limit_s))
     core = _usable_arcs(problem, order, _binding_resource(problem, best))
     flowing = replace(core, flowed=core.flowed if ordered else ())
     cuts = [] if ordered else _two_cycle_rows(core)

@@ -14,7 +14,7 @@ import pytest
 from gcs import planning
 from gcs.cli import build_parser, main
 from gcs.daemon_cli import config_from
-from gcs.solvers import SOLVERS
+from gcs.solvers import FREE_SOLVERS, PLAN_SOLVERS, SOLVERS
 from missions.cli_common import walk_parsers
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -43,6 +43,14 @@ def test_plan_json_file_writes_the_object_and_keeps_the_report_on_stdout(
     assert "kept" in capsys.readouterr().out  # the table
 
 
+def test_free_order_plans_with_the_free_order_planner_by_default(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """`gcs plan --order free` without --solver uses pyvrp+ls, and the plan is feasible."""
+    assert main([*FAST, "--order", "free", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["solver"] == "pyvrp+ls" and doc["order"] == "free" and doc["feasible"] is True
+
+
 def test_a_bad_value_with_json_is_an_error_line_on_stderr(
         capsys: pytest.CaptureFixture[str]) -> None:
     """--json changes the data's form, not the errors': `prog: error: ...` on stderr, exit 2."""
@@ -67,12 +75,13 @@ def test_a_malformed_scenario_names_the_command(capsys: pytest.CaptureFixture[st
 
 
 def test_plan_serve_and_campaign_offer_the_one_solver_list() -> None:
-    """gcs plan --solver, gcs serve --solver and gcs campaign --planner: gcs.solvers.SOLVERS,
-    which is also what gcs.planning.plan accepts."""
+    """gcs serve --solver and gcs campaign --planner: gcs.solvers.SOLVERS (the daemon's); gcs plan
+    --solver: those and the free-order ones, PLAN_SOLVERS."""
     assert planning.SOLVERS is SOLVERS
-    for prog, dest in (("gcs plan", "solver"), ("gcs serve", "solver"),
-                       ("gcs campaign", "planner")):
+    for prog, dest in (("gcs serve", "solver"), ("gcs campaign", "planner")):
         assert tuple(_option(prog, dest).choices) == SOLVERS, prog  # type: ignore[arg-type]
+    assert tuple(_option("gcs plan", "solver").choices) == PLAN_SOLVERS  # type: ignore[arg-type]
+    assert PLAN_SOLVERS == SOLVERS + FREE_SOLVERS
 
 
 @pytest.mark.parametrize("solver", SOLVERS)

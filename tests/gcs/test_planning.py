@@ -174,7 +174,8 @@ def _recheck(scenario: Scenario, built: BuiltProblem, out: PlanOutcome) -> list[
 
 
 _RUNS = (("ga", "ordered"), ("ga+ls", "ordered"), ("exact", "ordered"), ("exact", "free"),
-         ("greedy", "ordered"))
+         ("greedy", "ordered"), ("pyvrp+ls", "free"))
+_DEADLINE_S = {"exact": 5.0, "pyvrp+ls": 0.2}  # the others: their own
 
 
 def _check_all(d: _Draw, runs: tuple[tuple[str, str], ...]) -> int:
@@ -185,7 +186,7 @@ def _check_all(d: _Draw, runs: tuple[tuple[str, str], ...]) -> int:
     checked = 0
     for solver, order in runs:
         out = plan(built.problem, solver=solver, mods=d.mods, order=order, seed=0,
-                   deadline_s=5.0 if solver == "exact" else None, params=_SMALL_GA)
+                   deadline_s=_DEADLINE_S.get(solver), params=_SMALL_GA)
         if not out.feasible:
             assert out.waypoints == () and out.fallback in ("return_to_base", "land")
             continue
@@ -197,7 +198,8 @@ def _check_all(d: _Draw, runs: tuple[tuple[str, str], ...]) -> int:
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_draws())
 def test_every_solver_plan_is_feasible_from_scratch(d: _Draw) -> None:
-    """ga, ga+ls, exact (ordered, free) and greedy: every plan passes the from-scratch check."""
+    """ga, ga+ls, exact (ordered, free), greedy and pyvrp+ls (free): every plan passes the
+    from-scratch check."""
     _check_all(d, _RUNS)
 
 
@@ -266,3 +268,11 @@ def test_recheck_rejects_a_plan_over_its_limits() -> None:
                                                   energy_wh=0.5 * out.resources_used.energy_wh))
     problems = _recheck(scenario, replace(built, problem=tight), out)
     assert any("over the limits" in msg for msg in problems)
+
+
+def test_a_free_order_only_solver_refuses_the_trajectory_order() -> None:
+    """pyvrp+ls with order "ordered" is a clear error, not a plan in the wrong order."""
+    made = _built(_FIXED)
+    assert made is not None
+    with pytest.raises(ValueError, match="free order only"):
+        plan(made[1].problem, solver="pyvrp+ls", order="ordered")
