@@ -13,6 +13,13 @@ the most-originals rule are plain linear rows.
 
 Arcs that cannot lie on any feasible route (shortest start->i plus arc plus shortest j->goal
 exceeds a limit, per resource) are left out before the model is built.
+
+scipy's HiGHS takes no starting solution, so the MILP is only asked for routes better than an
+incumbent: the quick insertion heuristic's route, and in free order our iterated local search
+from it (``free_search``). Before any MILP, the LP relaxation bounds the optimum; when the
+rewards are whole numbers every route's reward is a multiple of their greatest common divisor,
+so the bound rounds down to one, and an incumbent that reaches it is proven optimal without a
+MILP (the replanning scenarios: LP 49.9 over all nodes of `default`, incumbent 49).
 """
 
 from __future__ import annotations
@@ -38,8 +45,8 @@ Order = Literal["ordered", "free"]
 _MIP_REL_GAP = 1e-9
 # Same slack as Resources.within, so pruning never removes an arc check_route would accept.
 _TOL = 1e-9
-# Passed through scipy to HiGHS verbatim. The incumbent comes from quick_route, so HiGHS's own
-# primal heuristics mostly cost time (measured: about 2x slower on the classic instances).
+# Passed through scipy to HiGHS verbatim. The incumbent comes from our heuristics, so HiGHS's
+# own primal heuristics mostly cost time (measured: about 2x slower on the classic instances).
 _HIGHS = {"mip_heuristic_effort": 0.0}
 # Free order starts with lazy subtour cuts alone (small, fast LPs: the replanning scenarios need
 # 2-3 rounds); if subtours keep coming back, the resource flow joins in (classic OP instances
@@ -50,7 +57,10 @@ _LAZY_ROUNDS = 3
 # better route.
 _INCUMBENT_S = 0.5
 _QUICK_SHARE = 0.2
-_INCUMBENT_STALL = 80
+_INCUMBENT_STALL = 15
+# LP values carry HiGHS's tolerances: a value this close (in reward steps) under a step
+# counts as that step.
+_LP_SLACK = 1e-4
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -323,11 +333,13 @@ def _gap(bound: float, reward: float) -> float:
 
 
 def _solve_round(
-    model: _Model, problem: ReplanProblem, extra: list[LinearConstraint], time_limit_s: float
+    model: _Model, problem: ReplanProblem, extra: list[LinearConstraint], time_limit_s: float,
+    *, relaxed: bool = False,
 ) -> OptimizeResult:
+    """The MILP (or with ``relaxed`` its LP relaxation) with the ``extra`` rows."""
     n_var = model.n_var
     integrality = np.zeros(n_var)
-    integrality[: model.n_core] = 1
+    integrality[: model.n_core] = 0 if relaxed else 1
     upper = np.ones(n_var)
     upper[model.n_core :] = np.inf
     c = np.zeros(n_var)
@@ -367,6 +379,28 @@ def _incumbent(problem: ReplanProblem, *, ordered: bool, budget_s: float) -> lis
     return found.route if found.reward > problem.route_reward(best) else best
 
 
+def _granularity(problem: ReplanProblem) -> float:
+    """The step between route rewards: the greatest common divisor of the candidates' rewards
+    when they are all whole numbers, else 0 (no step known)."""
+    rewards = problem.rewards[problem.candidates]
+    rewards = rewards[rewards > 0]
+    if len(rewards) == 0 or np.any(np.abs(rewards - np.round(rewards)) > 1e-9 * rewards.max()):
+        return 0.0
+    return float(np.gcd.reduce(np.round(rewards).astype(np.int64)))
+
+
+def _lp_bound(model: _Model, problem: ReplanProblem, cuts: list[LinearConstraint],
+              time_limit_s: float) -> float:
+    """An upper bound on the optimum from the LP relaxation, rounded down to the reward step."""
+    res = _solve_round(model, problem, cuts, time_limit_s, relaxed=True)
+    if res.status != 0 or res.fun is None:
+        return np.inf
+    value = -float(res.fun)
+    step = _granularity(problem)
+    # Every route's reward is a multiple of the step, so none exceeds the largest one <= value.
+    return step * np.floor(value / step + _LP_SLACK) if step > 0 else value
+
+
 def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) -> ExactResult:
     """The proven optimum of ``problem``, or incumbent, bound and gap at ``time_limit_s``."""
     t0 = time.perf_counter()
@@ -376,6 +410,11 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
     flowing = replace(core, flowed=core.flowed if ordered else ())
     cuts = [] if ordered else _two_cycle_rows(core)
     bound = float(np.sum(np.maximum(problem.rewards[core.cands], 0.0)))
+    if best is not None and core.n_arc and bound > _better(problem.route_reward(best)):
+        # The root LP often proves a good incumbent optimal at once (no MILP at all).
+        left_s = time_limit_s - (time.perf_counter() - t0)
+        if left_s > 0:
+            bound = min(bound, _lp_bound(flowing, problem, cuts, left_s))
     rounds = 0
     status = "time_limit"
     while True:

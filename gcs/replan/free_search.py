@@ -77,22 +77,34 @@ def _space(problem: ReplanProblem) -> _Space:
                   pool=pool.astype(np.int64), original=original, cap=cap)
 
 
+def _top_total(used: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    # Row by row: faster than reductions over a short first axis.
+    top = total = used[0]
+    for row in used[1:]:
+        top = np.maximum(top, row)
+        total = total + row
+    return top, total
+
+
 def _cost(used: NDArray[np.float64]) -> NDArray[np.float64]:
     """Route cost from used shares (resources on axis 0)."""
     if len(used) == 1:
         return used[0]
-    return used.max(axis=0) + _SUM_WEIGHT * used.sum(axis=0)
+    top, total = _top_total(used)
+    return top + _SUM_WEIGHT * total
+
+
+def _priced(used: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Route cost from used shares, +inf where a share is over its limit."""
+    if len(used) == 1:
+        return np.where(used[0] <= _FIT, used[0], np.inf)
+    top, total = _top_total(used)
+    return np.where(top <= _FIT, top + _SUM_WEIGHT * total, np.inf)
 
 
 def _used(sp: _Space, path: list[int]) -> NDArray[np.float64]:
     p = np.asarray(path)
     return sp.share[:, p[:-1], p[1:]].sum(axis=1)
-
-
-def _fits(used: NDArray[np.float64]) -> NDArray[np.bool_]:
-    if len(used) == 1:
-        return used[0] <= _FIT
-    return (used <= _FIT).all(axis=0)
 
 
 @lru_cache(maxsize=256)
@@ -131,7 +143,7 @@ def _tighten_move(sp: _Space, path: list[int]) -> list[int] | None:
     bwd = np.concatenate([zero, np.cumsum(s[:, p[1:], p[:-1]], axis=1)], axis=1)
     after = used[:, None] + (s[:, p[i], p[j]] + s[:, p[i + 1], p[j + 1]] + bwd[:, j]
                              - bwd[:, i + 1] - arc[:, i] - arc[:, j] - fwd[:, j] + fwd[:, i + 1])
-    cost2 = np.where(_fits(after), _cost(after), np.inf)
+    cost2 = _priced(after)
     k2 = int(np.argmin(cost2)) if len(cost2) else -1
     removed = s[:, p[a - 1], p[b + 1]] - arc[:, a - 1] - arc[:, b]
     turned = np.where(rev, (bwd[:, b] - bwd[:, a]) - (fwd[:, b] - fwd[:, a]), 0.0)
@@ -139,7 +151,7 @@ def _tighten_move(sp: _Space, path: list[int]) -> list[int] | None:
     last = np.where(rev, p[a], p[b])
     after = (used[:, None, None] + (removed + turned)[:, :, None] - arc[:, None, :]
              + s[:, p[t][None, :], first[:, None]] + s[:, last[:, None], p[t + 1][None, :]])
-    cost3 = np.where(ok & _fits(after), _cost(after), np.inf)
+    cost3 = np.where(ok, _priced(after), np.inf)
     k3 = int(np.argmin(cost3))
     best2 = cost2[k2] if k2 >= 0 else np.inf
     best3 = cost3.flat[k3]
@@ -188,10 +200,11 @@ def _insert(sp: _Space, path: list[int], rng: np.random.Generator | None, noise:
         delta = (sp.share[:, a[None, :], out[:, None]] + sp.share[:, out[:, None], b[None, :]]
                  - sp.share[:, a, b][:, None, :])
         after = used[:, None, None] + delta
-        fits = _fits(after)
+        priced = _priced(after)
+        fits = priced < np.inf
         if not fits.any():
             return path
-        score = sp.reward[out][:, None] / (np.maximum(_cost(after) - base, 0.0) + 1e-6)
+        score = sp.reward[out][:, None] / (np.maximum(priced - base, 0.0) + 1e-6)
         if rng is not None and noise > 0:
             score *= rng.uniform(1.0 - noise, 1.0 + noise, size=score.shape)
         c, t = divmod(int(np.argmax(np.where(fits, score, -np.inf))), score.shape[1])
@@ -230,12 +243,12 @@ def _swap(sp: _Space, path: list[int]) -> list[int] | None:
     valid = ~touches | place
     after = used[:, None, None, None] + delta
     gain = sp.reward[out][None, :] - sp.reward[p[i]][:, None]
-    ok = valid[:, None, :] & _fits(after)
+    cost = _priced(after)
+    ok = valid[:, None, :] & (cost < np.inf)
     if np.isfinite(sp.cap):
         kept = float(sp.original[p[1:-1]].sum())
         over = kept - sp.original[p[i]][:, None] + sp.original[out][None, :] > sp.cap
         ok &= ~over[:, :, None]
-    cost = _cost(after)
     current = float(_cost(used))
     better = ok & ((gain[:, :, None] > _TIE) | ((np.abs(gain[:, :, None]) <= _TIE)
                                                  & (cost < current - _TIE)))
@@ -287,12 +300,12 @@ def _force_one(sp: _Space, path: list[int], rng: np.random.Generator) -> list[in
     after = _used(sp, path)[:, None, None] + (
         sp.share[:, a[None, :], out[:, None]] + sp.share[:, out[:, None], b[None, :]]
         - sp.share[:, a, b][:, None, :])
-    fits = _fits(after)
-    movable = np.flatnonzero(fits.any(axis=1))
+    priced = _priced(after)
+    movable = np.flatnonzero((priced < np.inf).any(axis=1))
     if len(movable) == 0:
         return path
     c = int(rng.choice(movable))
-    t = int(np.argmin(np.where(fits[c], _cost(after[:, c, :]), np.inf)))
+    t = int(np.argmin(priced[c]))
     return path[: t + 1] + [int(out[c])] + path[t + 1 :]
 
 

@@ -9,8 +9,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gcs.replan.exact import solve_exact
+from gcs.replan.build import build_problem, situation_from_scenario
+from gcs.replan.exact import _granularity, _lp_bound, _two_cycle_rows, _usable_arcs, solve_exact
 from gcs.replan.problem import Resources
+from missions.scenario import Scenario
 from tests.gcs.replan._op_cases import brute_force, random_problem
 
 
@@ -111,3 +113,23 @@ def test_unknown_order_is_rejected() -> None:
     problem = random_problem(np.random.default_rng(0), n=5)
     with pytest.raises(ValueError, match="order"):
         solve_exact(problem, order="sideways", time_limit_s=1)  # type: ignore[arg-type]
+
+
+def test_reward_step_is_the_gcd_of_whole_rewards_and_unknown_otherwise() -> None:
+    """Rewards 5 and 10: routes step by 5; a reward of 2.5 leaves no known step."""
+    problem = random_problem(np.random.default_rng(2), n=6)
+    rewards = np.array([0.0, 0.0, 5.0, 10.0, 15.0, 10.0])
+    assert _granularity(replace(problem, rewards=rewards)) == 5.0
+    rewards[3] = 2.5
+    assert _granularity(replace(problem, rewards=rewards)) == 0.0
+
+
+def test_root_lp_bound_rounds_down_to_the_reward_step(default_scenario: Scenario) -> None:
+    """Default scenario, free order over all nodes: the LP relaxation's value is below 50, so
+    with whole rewards its bound is 49, which the optimum reaches."""
+    problem = build_problem(default_scenario, situation_from_scenario(default_scenario)).problem
+    core = _usable_arcs(problem, "free", 2)
+    bound = _lp_bound(replace(core, flowed=()), problem, _two_cycle_rows(core), 60.0)
+    result = solve_exact(problem, order="free", time_limit_s=60)
+    assert bound == 49.0
+    assert result.optimal and result.reward == bound
