@@ -23,21 +23,20 @@ import platform
 import statistics
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import pyvrp  # noqa: E402,F401 - loaded before any clock starts
-from ortools.constraint_solver import pywrapcp  # noqa: E402,F401
+import pyvrp  # noqa: F401 - loaded before any clock starts
+from ortools.constraint_solver import pywrapcp  # noqa: F401
 
-from gcs.replan.baselines import solve_ortools, solve_pyvrp  # noqa: E402
-from gcs.replan.build import build_problem, situation_from_scenario  # noqa: E402
-from gcs.replan.exact import solve_exact  # noqa: E402
-from gcs.replan.free_plan import solve_free  # noqa: E402
-from gcs.replan.op_instances import data_dir, instance_paths, load_bks, read_instance  # noqa: E402
-from gcs.replan.problem import ReplanProblem  # noqa: E402
-from missions.loader import load_scenario  # noqa: E402
+from gcs.replan.baselines import solve_ortools, solve_pyvrp
+from gcs.replan.build import build_problem, situation_from_scenario
+from gcs.replan.exact import solve_exact
+from gcs.replan.free_plan import solve_free
+from gcs.replan.op_instances import data_dir, instance_paths, load_bks, read_instance
+from gcs.replan.problem import ReplanProblem
+from missions.loader import load_scenario
 
 OURS = "pyvrp+ls"
 SOLVERS = (OURS, "pyvrp", "ortools")

@@ -50,7 +50,8 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mods", default="ABCD", help="GA modifications: ABCDE, AB, ..., or vanilla")
     p.add_argument("--order", choices=("ordered", "free"), default="ordered",
                    help="ordered: keep the original waypoints' order (default); free: any order")
-    p.add_argument("--seed", type=int, default=0, metavar="N", help="the GA's random seed")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="the random seed (ga, ga+ls, pyvrp+ls)")
     p.add_argument("--deadline", type=float, default=None, metavar="S",
                    help="wall-clock limit of the search (ga, ga+ls, pyvrp+ls: anytime, default "
                         "the scenario's service deadline, 1.5 s; exact: time limit, default 60 s)")

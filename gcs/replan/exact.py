@@ -14,12 +14,13 @@ the most-originals rule are plain linear rows.
 Arcs that cannot lie on any feasible route (shortest start->i plus arc plus shortest j->goal
 exceeds a limit, per resource) are left out before the model is built.
 
-scipy's HiGHS takes no starting solution, so the MILP is only asked for routes better than an
-incumbent: the quick insertion heuristic's route, and in free order our iterated local search
-from it (``free_search``). Before any MILP, the LP relaxation bounds the optimum; when the
-rewards are whole numbers every route's reward is a multiple of their greatest common divisor,
-so the bound rounds down to one, and an incumbent that reaches it is proven optimal without a
-MILP (the replanning scenarios: LP 49.9 over all nodes of `default`, incumbent 49).
+scipy's HiGHS takes no starting solution, so HiGHS is instead told to prune every node that
+cannot beat an incumbent (its ``objective_bound``): the quick insertion heuristic's route, and in
+free order our iterated local search from it (``free_search``). When the rewards are whole
+numbers every route's reward is a multiple of their greatest common divisor (the reward step),
+so "beat" means reach the next multiple, and every bound rounds down to a multiple. Before any
+MILP the LP relaxation bounds the optimum, which often proves the incumbent optimal at once (the
+replanning scenarios over all nodes: LP 49.9 on `default`, incumbent 49).
 """
 
 from __future__ import annotations
@@ -312,20 +313,17 @@ def _nogood_row(model: _Model, x: NDArray[np.float64]) -> LinearConstraint:
     return LinearConstraint(a, -np.inf, len(used) - 1.0)
 
 
-def _better(reward: float) -> float:
-    """The least reward that counts as an improvement on ``reward``."""
+def _better(reward: float, step: float = 0.0) -> float:
+    """The least reward that counts as an improvement on ``reward``: the next multiple of the
+    reward step (less a tolerance) when there is one."""
+    if step > 0:
+        return reward + step * (1.0 - _LP_SLACK)
     return reward + 1e-7 * max(1.0, abs(reward))
 
 
-def _cutoff_rows(
-    model: _Model, problem: ReplanProblem, best: list[int] | None
-) -> list[LinearConstraint]:
-    """Ask only for routes strictly better than the incumbent."""
-    if best is None:
-        return []
-    row = np.zeros((1, model.n_core))
-    row[0, model.n_arc : model.n_arc + len(model.cands)] = problem.rewards[model.cands]
-    return [LinearConstraint(row, _better(problem.route_reward(best)), np.inf)]
+def _round_down(value: float, step: float) -> float:
+    """A bound on route rewards, lowered to a multiple of the step (every reward is one)."""
+    return step * np.floor(value / step + _LP_SLACK) if step > 0 else value
 
 
 def _gap(bound: float, reward: float) -> float:
@@ -334,9 +332,13 @@ def _gap(bound: float, reward: float) -> float:
 
 def _solve_round(
     model: _Model, problem: ReplanProblem, extra: list[LinearConstraint], time_limit_s: float,
-    *, relaxed: bool = False,
+    *, relaxed: bool = False, beat: float | None = None,
 ) -> OptimizeResult:
-    """The MILP (or with ``relaxed`` its LP relaxation) with the ``extra`` rows."""
+    """The MILP (or with ``relaxed`` its LP relaxation) with the ``extra`` rows; with ``beat``,
+    HiGHS prunes every node whose bound cannot reach that reward (its ``objective_bound``: far
+    faster to refute than a row asking for that reward, measured 1.5 s against 22 s on a classic
+    instance). It may then return a worse route, or none, and the bound it reports covers only
+    what it did not prune."""
     n_var = model.n_var
     integrality = np.zeros(n_var)
     integrality[: model.n_core] = 0 if relaxed else 1
@@ -352,7 +354,8 @@ def _solve_round(
             constraints=_rows(model, problem) + _padded(extra, n_var),
             integrality=integrality,
             bounds=Bounds(0.0, upper),
-            options={"time_limit": time_limit_s, "mip_rel_gap": _MIP_REL_GAP, **_HIGHS},
+            options={"time_limit": time_limit_s, "mip_rel_gap": _MIP_REL_GAP, **_HIGHS,
+                     **({} if beat is None else {"objective_bound": -beat})},
         )
 
 
@@ -390,15 +393,12 @@ def _granularity(problem: ReplanProblem) -> float:
 
 
 def _lp_bound(model: _Model, problem: ReplanProblem, cuts: list[LinearConstraint],
-              time_limit_s: float) -> float:
+              time_limit_s: float, step: float) -> float:
     """An upper bound on the optimum from the LP relaxation, rounded down to the reward step."""
     res = _solve_round(model, problem, cuts, time_limit_s, relaxed=True)
     if res.status != 0 or res.fun is None:
         return np.inf
-    value = -float(res.fun)
-    step = _granularity(problem)
-    # Every route's reward is a multiple of the step, so none exceeds the largest one <= value.
-    return step * np.floor(value / step + _LP_SLACK) if step > 0 else value
+    return _round_down(-float(res.fun), step)
 
 
 def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) -> ExactResult:
@@ -410,16 +410,17 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
     flowing = replace(core, flowed=core.flowed if ordered else ())
     cuts = [] if ordered else _two_cycle_rows(core)
     bound = float(np.sum(np.maximum(problem.rewards[core.cands], 0.0)))
-    if best is not None and core.n_arc and bound > _better(problem.route_reward(best)):
+    step = _granularity(problem)
+    if best is not None and core.n_arc and bound > _better(problem.route_reward(best), step):
         # The root LP often proves a good incumbent optimal at once (no MILP at all).
         left_s = time_limit_s - (time.perf_counter() - t0)
         if left_s > 0:
-            bound = min(bound, _lp_bound(flowing, problem, cuts, left_s))
+            bound = min(bound, _lp_bound(flowing, problem, cuts, left_s, step))
     rounds = 0
     status = "time_limit"
     while True:
         left_s = time_limit_s - (time.perf_counter() - t0)
-        if best is not None and bound <= _better(problem.route_reward(best)):
+        if best is not None and bound <= _better(problem.route_reward(best), step):
             status = "optimal"
             break
         if core.n_arc == 0:
@@ -430,7 +431,8 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
         rounds += 1
         if rounds > _LAZY_ROUNDS:
             flowing = core
-        res = _solve_round(flowing, problem, cuts + _cutoff_rows(core, problem, best), left_s)
+        beat = None if best is None else _better(problem.route_reward(best), step)
+        res = _solve_round(flowing, problem, cuts, left_s, beat=beat)
         if res.status == 2:
             # Only routes no better than the incumbent, non-simple ones, or ones out of
             # tolerance were cut off, so an incumbent is optimal.
@@ -438,11 +440,18 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
             break
         if res.status not in (0, 1):
             raise RuntimeError(f"HiGHS failed: {res.message}")
-        dual = getattr(res, "mip_dual_bound", None)
-        if dual is not None and np.isfinite(dual):
-            bound = min(bound, -float(dual))
         if res.x is None:
             break
+        if beat is not None and -float(res.fun) < beat:
+            # Nothing reaching the incumbent's next step was found. A finished search pruned
+            # the rest by bound, so the incumbent is optimal; at the time limit the bound HiGHS
+            # reports leaves out what it pruned, so it is not used.
+            if res.status == 0:
+                status = "optimal"
+            break
+        dual = getattr(res, "mip_dual_bound", None)
+        if dual is not None and np.isfinite(dual):
+            bound = min(bound, _round_down(-float(dual), step))
         path, cycles = _split(core, res.x, problem.start, problem.goal)
         fits = not problem.check_route(path, ordered=ordered)
         if fits and (best is None or problem.route_reward(path) > problem.route_reward(best)):

@@ -12,11 +12,14 @@ The local search repeats, until none of them helps:
 - exchange one waypoint of the route for one outside it, at that one's cheapest place, when the
   reward rises (or stays and the route gets cheaper).
 
-Between local searches the route is perturbed (ruin and recreate): a few waypoints, random ones
-or a consecutive stretch, are taken out, and the insertion's scores get random noise. A perturbed
-route replaces the current one when it is no worse; after a run of perturbations without a new
-best the search goes back to the best route. It stops at the stop time, or after ``stall``
-perturbations in a row without a new best.
+Between local searches the route is perturbed (ruin and recreate): up to half its waypoints,
+random ones or a consecutive stretch, are taken out (now and then all of them), often one random
+waypoint that fits is forced in, and the refill's insertion scores get random noise. The
+exchanges run only on a refilled route at least as good as the current one. A perturbed route
+replaces the current one when it is no worse, or with a small probability that falls with its
+loss (simulated annealing); after a run of perturbations without a new best the search goes back
+to the best route. It stops at the stop time, or after ``stall`` perturbations in a row without
+a new best.
 """
 
 from __future__ import annotations
@@ -33,9 +36,13 @@ from gcs.replan.problem import ReplanProblem
 _FIT = 1.0 + 1e-9  # a share of a limit that still fits (Resources.within's relative slack)
 _TIE = 1e-9  # cost changes smaller than this are no change
 _SUM_WEIGHT = 1e-3  # weight of the shares' sum in the route cost (breaks ties of the maximum)
-_MAX_SWAP_CELLS = 400_000
-TEMPERATURE = 0.05
-RUIN_ALL = 0.1  # exchange moves scored per call (routes x outsiders x places)
+_MAX_SWAP_CELLS = 400_000  # exchange moves scored per call (route places x outsiders x places)
+# A worse perturbed route is still taken with probability exp(-loss / (this x best reward)).
+_TEMPERATURE = 0.05
+# Share of perturbations that empty the route (then one random waypoint is forced in): the only
+# way out of a region whose every neighbour is worse (measured on the Tsiligirides instances:
+# 0.1 left 2 of the 11 hardest unsolved at 0.5 s of CPU, 0.2 none).
+_RUIN_ALL = 0.2
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -52,7 +59,7 @@ class FreeSearchResult:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class _Space:
-    share: NDArray[np.float64]  # (3, n, n) arc resources in units of their limits
+    share: NDArray[np.float64]  # (R, n, n) arc resources in units of their limits, R distinct
     reward: NDArray[np.float64]
     start: int
     goal: int
@@ -313,7 +320,7 @@ def _perturb(sp: _Space, path: list[int], rng: np.random.Generator) -> list[int]
     """Take out a few waypoints (a stretch or random ones), or now and then all of them, then
     maybe force a random one in."""
     inner = path[1:-1]
-    if inner and rng.random() < RUIN_ALL:
+    if inner and rng.random() < _RUIN_ALL:
         inner = []
     elif inner:
         k = min(len(inner), int(rng.integers(1, max(2, len(inner) // 2) + 1)))
@@ -369,7 +376,7 @@ def search_free(problem: ReplanProblem, *, rng: np.random.Generator, stop_at_s: 
             since_best += 1
         worse = current_key[0] - trial_key[0]
         if trial_key >= current_key or (
-                worse > 0 and rng.random() < np.exp(-worse / max(TEMPERATURE * best_key[0], 1e-12))):
+                worse > 0 and rng.random() < np.exp(-worse / max(_TEMPERATURE * best_key[0], 1e-12))):
             current, current_key = trial, trial_key
         if since_best and since_best % restart_after == 0:
             current, current_key = best, best_key

@@ -129,7 +129,7 @@ def test_root_lp_bound_rounds_down_to_the_reward_step(default_scenario: Scenario
     with whole rewards its bound is 49, which the optimum reaches."""
     problem = build_problem(default_scenario, situation_from_scenario(default_scenario)).problem
     core = _usable_arcs(problem, "free", 2)
-    bound = _lp_bound(replace(core, flowed=()), problem, _two_cycle_rows(core), 60.0)
+    bound = _lp_bound(replace(core, flowed=()), problem, _two_cycle_rows(core), 60.0, 1.0)
     result = solve_exact(problem, order="free", time_limit_s=60)
     assert bound == 49.0
     assert result.optimal and result.reward == bound
