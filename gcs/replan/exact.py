@@ -13,6 +13,14 @@ the most-originals rule are plain linear rows.
 
 Arcs that cannot lie on any feasible route (shortest start->i plus arc plus shortest j->goal
 exceeds a limit, per resource) are left out before the model is built.
+
+scipy's HiGHS takes no starting solution, so HiGHS is instead told to prune every node that
+cannot beat an incumbent (its ``objective_bound``): the quick insertion heuristic's route, and in
+free order our iterated local search from it (``free_search``). When the rewards are whole
+numbers every route's reward is a multiple of their greatest common divisor (the reward step),
+so "beat" means reach the next multiple, and every bound rounds down to a multiple. Before any
+MILP the LP relaxation bounds the optimum, which often proves the incumbent optimal at once (the
+replanning scenarios over all nodes: LP 49.9 on `default`, incumbent 49).
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ from scipy.sparse import coo_matrix, csr_matrix, hstack
 from scipy.sparse.csgraph import shortest_path
 
 from gcs.replan._incumbent import quick_route
+from gcs.replan.free_search import search_free
 from gcs.replan.problem import ReplanProblem, Resources
 
 Order = Literal["ordered", "free"]
@@ -37,13 +46,22 @@ Order = Literal["ordered", "free"]
 _MIP_REL_GAP = 1e-9
 # Same slack as Resources.within, so pruning never removes an arc check_route would accept.
 _TOL = 1e-9
-# Passed through scipy to HiGHS verbatim. The incumbent comes from quick_route, so HiGHS's own
-# primal heuristics mostly cost time (measured: about 2x slower on the classic instances).
+# Passed through scipy to HiGHS verbatim. The incumbent comes from our heuristics, so HiGHS's
+# own primal heuristics mostly cost time (measured: about 2x slower on the classic instances).
 _HIGHS = {"mip_heuristic_effort": 0.0}
 # Free order starts with lazy subtour cuts alone (small, fast LPs: the replanning scenarios need
 # 2-3 rounds); if subtours keep coming back, the resource flow joins in (classic OP instances
 # needed up to 25 lazy rounds, and one round with the flow).
 _LAZY_ROUNDS = 3
+# The incumbent's budget (at most a fifth of the time limit): the insertion heuristic's share,
+# then (free order) the local search, which also stops after this many perturbations without a
+# better route.
+_INCUMBENT_S = 0.5
+_QUICK_SHARE = 0.2
+_INCUMBENT_STALL = 15
+# LP values carry HiGHS's tolerances: a value this close (in reward steps) under a step
+# counts as that step.
+_LP_SLACK = 1e-4
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -150,55 +168,70 @@ def _binding_resource(problem: ReplanProblem, route: list[int] | None) -> int:
 
 
 def _rows(model: _Model, problem: ReplanProblem) -> list[LinearConstraint]:
-    """Flow, resource, resource-flow and most-originals rows."""
+    """Flow, resource, resource-flow and most-originals rows (built with array operations)."""
     arcs, cands, n_arc = model.arcs, model.cands, model.n_arc
-    col_of = model.y_col()
     s, g = problem.start, problem.goal
-    rows: list[int] = []
-    cols: list[int] = []
-    vals: list[float] = []
-    lo: list[float] = []
-    hi: list[float] = []
+    m = len(cands)
+    k = np.arange(n_arc)
+    tail, head = arcs[:, 0], arcs[:, 1]
+    # pos[v]: v's place among the candidates (-1 elsewhere); y of candidate q is n_arc + q.
+    pos = np.full(problem.n, -1, dtype=np.int64)
+    pos[cands] = np.arange(m)
+    parts: list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]] = []
 
-    def add(r_cols: list[int], r_vals: list[float], r_lo: float, r_hi: float) -> None:
-        rows.extend([len(lo)] * len(r_cols))
-        cols.extend(r_cols)
-        vals.extend(r_vals)
-        lo.append(r_lo)
-        hi.append(r_hi)
+    def part(rows: NDArray[np.int64], cols: NDArray[np.int64], vals: NDArray[np.float64] | float
+             ) -> None:
+        parts.append((rows, cols, np.broadcast_to(np.asarray(vals, dtype=np.float64),
+                                                  rows.shape)))
 
-    idx = np.arange(n_arc)
-    out_of = {int(v): idx[arcs[:, 0] == v].tolist() for v in (s, *cands)}
-    into = {int(v): idx[arcs[:, 1] == v].tolist() for v in (g, *cands)}
-    add(out_of[s], [1.0] * len(out_of[s]), 1.0, 1.0)
-    add(into[g], [1.0] * len(into[g]), 1.0, 1.0)
-    for c in cands:
-        for a in (out_of[int(c)], into[int(c)]):
-            add([*a, col_of[int(c)]], [1.0] * len(a) + [-1.0], 0.0, 0.0)
+    # Row 0: one arc leaves the start; row 1: one enters the goal; rows 2 + 2q and 3 + 2q:
+    # candidate q's arcs out and in each sum to y_q.
+    out_row = np.where(tail == s, 0, 2 + 2 * pos[tail])
+    in_row = np.where(head == g, 1, 3 + 2 * pos[head])
+    part(out_row, k, 1.0)
+    part(in_row, k, 1.0)
+    q = np.arange(m)
+    part(np.concatenate([2 + 2 * q, 3 + 2 * q]), np.tile(n_arc + q, 2), -1.0)
+    lo = [1.0, 1.0] + [0.0] * (2 * m)
+    hi = [1.0, 1.0] + [0.0] * (2 * m)
     for r, limit in enumerate(problem.limits.as_array()):
-        add(idx.tolist(), model.costs[r].tolist(), -np.inf, float(limit))
+        part(np.full(n_arc, len(lo)), k, model.costs[r])
+        lo.append(-np.inf)
+        hi.append(float(limit))
     if problem.max_originals is not None:
-        kept = [col_of[int(o)] for o in problem.originals if int(o) in col_of]
-        if kept:
-            add(kept, [1.0] * len(kept), -np.inf, float(problem.max_originals))
+        kept = pos[problem.originals]
+        kept = kept[kept >= 0]
+        if len(kept):
+            part(np.full(len(kept), len(lo)), n_arc + kept, 1.0)
+            lo.append(-np.inf)
+            hi.append(float(problem.max_originals))
     # Resource flow f_ij: the resource used on arrival at j. It rises along the route by each
     # arc's cost, so no cycle can carry it (for positive costs), and its per-arc bounds use
     # the shortest ways from the start and to the goal: far stronger than one aggregate row.
-    for pos, r in enumerate(model.flowed):
-        f0 = model.f_col0(pos)
+    for fpos, r in enumerate(model.flowed):
+        f0 = model.f_col0(fpos)
         cost = model.costs[r]
-        for v in (s, *cands):
-            v = int(v)
-            outs = out_of[v]
-            ins = into.get(v, []) if v != s else []
-            add(
-                [f0 + k for k in outs] + [f0 + k for k in ins] + outs,
-                [1.0] * len(outs) + [-1.0] * len(ins) + [-float(cost[k]) for k in outs],
-                0.0, 0.0,
-            )
-        for k in range(n_arc):
-            add([f0 + k, k], [1.0, -float(model.lower[r, k])], 0.0, np.inf)
-            add([f0 + k, k], [1.0, -float(model.upper[r, k])], -np.inf, 0.0)
+        first = len(lo)
+        # One conservation row per node of (start, *candidates): flow out - flow in = cost out.
+        node_row = np.full(problem.n, -1, dtype=np.int64)
+        node_row[s] = first
+        node_row[cands] = first + 1 + np.arange(m)
+        part(node_row[tail], f0 + k, 1.0)
+        into = (head != g) & (head != s)
+        part(node_row[head[into]], f0 + k[into], -1.0)
+        part(node_row[tail], k, -cost)
+        lo += [0.0] * (m + 1)
+        hi += [0.0] * (m + 1)
+        # Then, per arc, lower and upper bound rows, interleaved.
+        bound0 = len(lo)
+        part(np.concatenate([bound0 + 2 * k, bound0 + 2 * k + 1]), np.tile(f0 + k, 2), 1.0)
+        part(bound0 + 2 * k, k, -model.lower[r])
+        part(bound0 + 2 * k + 1, k, -model.upper[r])
+        lo += [0.0, -np.inf] * n_arc
+        hi += [np.inf, 0.0] * n_arc
+    rows = np.concatenate([p[0] for p in parts])
+    cols = np.concatenate([p[1] for p in parts])
+    vals = np.concatenate([p[2] for p in parts])
     a = coo_matrix((vals, (rows, cols)), shape=(len(lo), model.n_var)).tocsr()
     return [LinearConstraint(a, np.array(lo), np.array(hi))]
 
@@ -207,20 +240,22 @@ def _two_cycle_rows(model: _Model) -> list[LinearConstraint]:
     """x_ij + x_ji <= y_i for every pair: the subtour cuts of size two, added up front."""
     arcs = model.arcs
     n_arc = len(arcs)
-    col_of = {int(c): n_arc + k for k, c in enumerate(model.cands)}
-    pos = {(int(i), int(j)): k for k, (i, j) in enumerate(arcs)}
-    rows, cols, vals = [], [], []
-    r = 0
-    for (i, j), k in pos.items():
-        back = pos.get((j, i))
-        if back is None or i not in col_of or j not in col_of:
-            continue
-        rows += [r, r, r]
-        cols += [k, back, col_of[i]]
-        vals += [1.0, 1.0, -1.0]
-        r += 1
+    top = int(arcs.max()) + 1 if n_arc else 1
+    pos = np.full(top, -1, dtype=np.int64)
+    pos[model.cands] = np.arange(len(model.cands))
+    key = arcs[:, 0] * top + arcs[:, 1]
+    order = np.argsort(key)
+    back_key = arcs[:, 1] * top + arcs[:, 0]
+    at = np.minimum(np.searchsorted(key[order], back_key), n_arc - 1) if n_arc else back_key
+    back = order[at] if n_arc else at
+    keep = (key[back] == back_key) & (pos[arcs[:, 0]] >= 0) & (pos[arcs[:, 1]] >= 0)
+    k = np.flatnonzero(keep)
+    r = len(k)
     if r == 0:
         return []
+    rows = np.repeat(np.arange(r), 3)
+    cols = np.stack([k, back[k], n_arc + pos[arcs[k, 0]]], axis=1).ravel()
+    vals = np.tile([1.0, 1.0, -1.0], r)
     a = coo_matrix((vals, (rows, cols)), shape=(r, model.n_core)).tocsr()
     return [LinearConstraint(a, -np.inf, 0.0)]
 
@@ -278,20 +313,17 @@ def _nogood_row(model: _Model, x: NDArray[np.float64]) -> LinearConstraint:
     return LinearConstraint(a, -np.inf, len(used) - 1.0)
 
 
-def _better(reward: float) -> float:
-    """The least reward that counts as an improvement on ``reward``."""
+def _better(reward: float, step: float = 0.0) -> float:
+    """The least reward that counts as an improvement on ``reward``: the next multiple of the
+    reward step (less a tolerance) when there is one."""
+    if step > 0:
+        return reward + step * (1.0 - _LP_SLACK)
     return reward + 1e-7 * max(1.0, abs(reward))
 
 
-def _cutoff_rows(
-    model: _Model, problem: ReplanProblem, best: list[int] | None
-) -> list[LinearConstraint]:
-    """Ask only for routes strictly better than the incumbent."""
-    if best is None:
-        return []
-    row = np.zeros((1, model.n_core))
-    row[0, model.n_arc : model.n_arc + len(model.cands)] = problem.rewards[model.cands]
-    return [LinearConstraint(row, _better(problem.route_reward(best)), np.inf)]
+def _round_down(value: float, step: float) -> float:
+    """A bound on route rewards, lowered to a multiple of the step (every reward is one)."""
+    return step * np.floor(value / step + _LP_SLACK) if step > 0 else value
 
 
 def _gap(bound: float, reward: float) -> float:
@@ -299,11 +331,17 @@ def _gap(bound: float, reward: float) -> float:
 
 
 def _solve_round(
-    model: _Model, problem: ReplanProblem, extra: list[LinearConstraint], time_limit_s: float
+    model: _Model, problem: ReplanProblem, extra: list[LinearConstraint], time_limit_s: float,
+    *, relaxed: bool = False, beat: float | None = None,
 ) -> OptimizeResult:
+    """The MILP (or with ``relaxed`` its LP relaxation) with the ``extra`` rows; with ``beat``,
+    HiGHS prunes every node whose bound cannot reach that reward (its ``objective_bound``: far
+    faster to refute than a row asking for that reward, measured 1.5 s against 22 s on a classic
+    instance). It may then return a worse route, or none, and the bound it reports covers only
+    what it did not prune."""
     n_var = model.n_var
     integrality = np.zeros(n_var)
-    integrality[: model.n_core] = 1
+    integrality[: model.n_core] = 0 if relaxed else 1
     upper = np.ones(n_var)
     upper[model.n_core :] = np.inf
     c = np.zeros(n_var)
@@ -316,7 +354,8 @@ def _solve_round(
             constraints=_rows(model, problem) + _padded(extra, n_var),
             integrality=integrality,
             bounds=Bounds(0.0, upper),
-            options={"time_limit": time_limit_s, "mip_rel_gap": _MIP_REL_GAP, **_HIGHS},
+            options={"time_limit": time_limit_s, "mip_rel_gap": _MIP_REL_GAP, **_HIGHS,
+                     **({} if beat is None else {"objective_bound": -beat})},
         )
 
 
@@ -330,23 +369,58 @@ def _padded(rows: list[LinearConstraint], n_var: int) -> list[LinearConstraint]:
     return out
 
 
+def _incumbent(problem: ReplanProblem, *, ordered: bool, budget_s: float) -> list[int] | None:
+    """A good feasible route to cut off: the quick insertion heuristic, and in free order our
+    iterated local search from it (the MILP then only has to prove that nothing is better)."""
+    t0 = time.perf_counter()
+    best = quick_route(problem, ordered=ordered, rng=np.random.default_rng(0),
+                       budget_s=budget_s if ordered else _QUICK_SHARE * budget_s)
+    if ordered or best is None:
+        return best
+    found = search_free(problem, rng=np.random.default_rng(0), stop_at_s=t0 + budget_s,
+                        start=best, stall=_INCUMBENT_STALL)
+    return found.route if found.reward > problem.route_reward(best) else best
+
+
+def _granularity(problem: ReplanProblem) -> float:
+    """The step between route rewards: the greatest common divisor of the candidates' rewards
+    when they are all whole numbers, else 0 (no step known)."""
+    rewards = problem.rewards[problem.candidates]
+    rewards = rewards[rewards > 0]
+    if len(rewards) == 0 or np.any(np.abs(rewards - np.round(rewards)) > 1e-9 * rewards.max()):
+        return 0.0
+    return float(np.gcd.reduce(np.round(rewards).astype(np.int64)))
+
+
+def _lp_bound(model: _Model, problem: ReplanProblem, cuts: list[LinearConstraint],
+              time_limit_s: float, step: float) -> float:
+    """An upper bound on the optimum from the LP relaxation, rounded down to the reward step."""
+    res = _solve_round(model, problem, cuts, time_limit_s, relaxed=True)
+    if res.status != 0 or res.fun is None:
+        return np.inf
+    return _round_down(-float(res.fun), step)
+
+
 def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) -> ExactResult:
     """The proven optimum of ``problem``, or incumbent, bound and gap at ``time_limit_s``."""
     t0 = time.perf_counter()
     ordered = order == "ordered"
-    best = quick_route(
-        problem, ordered=ordered, rng=np.random.default_rng(0),
-        budget_s=min(0.5, 0.2 * time_limit_s),
-    )
+    best = _incumbent(problem, ordered=ordered, budget_s=min(_INCUMBENT_S, 0.2 * time_limit_s))
     core = _usable_arcs(problem, order, _binding_resource(problem, best))
     flowing = replace(core, flowed=core.flowed if ordered else ())
     cuts = [] if ordered else _two_cycle_rows(core)
     bound = float(np.sum(np.maximum(problem.rewards[core.cands], 0.0)))
+    step = _granularity(problem)
+    if best is not None and core.n_arc and bound > _better(problem.route_reward(best), step):
+        # The root LP often proves a good incumbent optimal at once (no MILP at all).
+        left_s = time_limit_s - (time.perf_counter() - t0)
+        if left_s > 0:
+            bound = min(bound, _lp_bound(flowing, problem, cuts, left_s, step))
     rounds = 0
     status = "time_limit"
     while True:
         left_s = time_limit_s - (time.perf_counter() - t0)
-        if best is not None and bound <= _better(problem.route_reward(best)):
+        if best is not None and bound <= _better(problem.route_reward(best), step):
             status = "optimal"
             break
         if core.n_arc == 0:
@@ -357,7 +431,8 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
         rounds += 1
         if rounds > _LAZY_ROUNDS:
             flowing = core
-        res = _solve_round(flowing, problem, cuts + _cutoff_rows(core, problem, best), left_s)
+        beat = None if best is None else _better(problem.route_reward(best), step)
+        res = _solve_round(flowing, problem, cuts, left_s, beat=beat)
         if res.status == 2:
             # Only routes no better than the incumbent, non-simple ones, or ones out of
             # tolerance were cut off, so an incumbent is optimal.
@@ -365,11 +440,18 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
             break
         if res.status not in (0, 1):
             raise RuntimeError(f"HiGHS failed: {res.message}")
-        dual = getattr(res, "mip_dual_bound", None)
-        if dual is not None and np.isfinite(dual):
-            bound = min(bound, -float(dual))
         if res.x is None:
             break
+        if beat is not None and -float(res.fun) < beat:
+            # Nothing reaching the incumbent's next step was found. A finished search pruned
+            # the rest by bound, so the incumbent is optimal; at the time limit the bound HiGHS
+            # reports leaves out what it pruned, so it is not used.
+            if res.status == 0:
+                status = "optimal"
+            break
+        dual = getattr(res, "mip_dual_bound", None)
+        if dual is not None and np.isfinite(dual):
+            bound = min(bound, _round_down(-float(dual), step))
         path, cycles = _split(core, res.x, problem.start, problem.goal)
         fits = not problem.check_route(path, ordered=ordered)
         if fits and (best is None or problem.route_reward(path) > problem.route_reward(best)):
