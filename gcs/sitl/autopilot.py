@@ -8,6 +8,10 @@ scenario's pack (series cells at 4.2 V full, capacity, resistance). A
 parameter file sets the cruise speed and acceleration the scenario's performance model assumes.
 TCP 5760 (SERIAL0) is the GCS port, 5762 (SERIAL1) the companion's, 5763 (SERIAL2) a spare one
 the flight uses to start the vehicle, watch it and inject the fault.
+
+The scenario's fault is injected through ArduPilot SITL's own parameters (``fault_params``): a
+series cell loss as the energy it costs (``SIM_BATT_VOLTAGE``). Other faults are refused before
+the SITL starts.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ import yaml
 
 from missions.mavlink.modes import CopterMode
 from missions.performance import wind_speed_from_force
-from missions.scenario import Scenario
+from missions.scenario import FaultType, Scenario
 
 ARDUPILOT_ENV = "ARDUPILOT_SITL"
 PX4_ENV = "PX4_SITL"
@@ -170,11 +174,27 @@ def vehicle_params(scenario: Scenario) -> str:
     return "".join(f"{name} {value}\n" for name, value in lines.items())
 
 
+def fault_params(scenario: Scenario) -> tuple[ParamSet, ...]:
+    """The scenario's fault as ArduPilot SITL parameters, set in this order at its onset."""
+    fault = scenario.fault
+    if fault is None:
+        return ()
+    if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
+        # ArduPilot keeps the pack's cell count, so a cell loss is injected as the energy it
+        # costs: SIM_BATT_VOLTAGE set to a resting voltage re-bases the simulated pack's state
+        # of charge on it (ArduPilot's SITL battery re-reads it when the parameter changes).
+        return (ParamSet(name="SIM_BATT_VOLTAGE",
+                         value=FAULT_CELL_V * scenario.vehicle.battery.series_cells),)
+    raise SitlError(f"ArduPilot SITL: only a series cell loss is injected (SIM_BATT_VOLTAGE), "
+                    f"not {fault.type.value} ({fault.arrangement})")
+
+
 @contextlib.contextmanager
 def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
               defaults: Path | None = None, ready_timeout_s: float = 120.0) -> Iterator[Sitl]:
     """ArduCopter SITL in its own process group, ready to take a mission; stopped on exit."""
     defaults = defaults or default_params_file(binary)
+    fault = fault_params(scenario)
     if not defaults.is_file():
         raise SitlError(f"{defaults}: no ArduCopter parameter defaults there")
     workdir.mkdir(parents=True, exist_ok=True)
@@ -195,15 +215,10 @@ def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float
             start_new_session=True)
     try:
         wait_for_text(log, "Waiting for connection", proc, timeout_s=ready_timeout_s)
-        # ArduPilot keeps the pack's cell count, so a cell loss is injected as the energy it
-        # costs: SIM_BATT_VOLTAGE set to a resting voltage re-bases the simulated pack's state
-        # of charge on it (ArduPilot's SITL battery re-reads it when the parameter changes).
-        fault = (ParamSet(name="SIM_BATT_VOLTAGE",
-                          value=FAULT_CELL_V * scenario.vehicle.battery.series_cells),)
         yield Sitl(autopilot="ardupilot", gcs_url=GCS_URL, companion_url=COMPANION_URL,
                    spare_url=SPARE_URL, workdir=workdir, log=log,
                    mission_modes=frozenset({COPTER_AUTO}), hold_modes=frozenset({COPTER_BRAKE}),
-                   fault=fault if scenario.fault is not None else ())
+                   fault=fault)
     finally:
         stop_group(proc)
 

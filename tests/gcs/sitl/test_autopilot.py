@@ -9,7 +9,14 @@ import pytest
 
 from gcs.cli import main
 from gcs.sitl.autopilot import (
-    SitlError, base_lla, find_binary, frame_model, sitl_scenario, vehicle_params,
+    SitlError,
+    ardupilot,
+    base_lla,
+    fault_params,
+    find_binary,
+    frame_model,
+    sitl_scenario,
+    vehicle_params,
 )
 from missions.loader import load_scenario
 from missions.performance import level_power_w
@@ -69,3 +76,21 @@ def test_the_vehicle_starts_at_the_base_not_the_map_origin() -> None:
     north_m = (lat - origin.lat_deg) * math.pi / 180 * 6_378_137
     assert north_m == pytest.approx(186.0, abs=1.0) and lon > origin.lon_deg
     assert alt == pytest.approx(origin.alt_amsl_m, abs=0.01)  # ENU up is not quite AMSL
+
+
+def test_a_series_cell_loss_rests_the_pack_at_3_7_v_per_cell() -> None:
+    """default's 4S pack: SIM_BATT_VOLTAGE 14.8 re-bases ArduPilot's simulated charge on it."""
+    (param,) = fault_params(load_scenario("default"))
+    assert (param.name, param.value, param.integer) == ("SIM_BATT_VOLTAGE", pytest.approx(14.8),
+                                                        False)
+
+
+def test_a_fault_without_a_sitl_parameter_is_refused_before_the_sitl_starts(
+        tmp_path: Path) -> None:
+    """city's parasitic load: refused, naming the fault, and no process is started (the binary
+    named here does not exist)."""
+    scenario = load_scenario("city")
+    with pytest.raises(SitlError, match="parasitic_load"), \
+            ardupilot(tmp_path / "arducopter", tmp_path / "run", scenario, speedup=1.0):
+        pass
+    assert not (tmp_path / "run").exists()
