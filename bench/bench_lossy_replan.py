@@ -1,13 +1,16 @@
 """The whole replan path through the impairment proxy: success rate and latency against loss.
 
 Run: .venv/bin/python bench/bench_lossy_replan.py [--n 50] [--levels 0,10,20,30,40,50]
-     [--seed 1] [--gap-s 3.5] [--out out/]
+     [--radio] [--radio-n N] [--seed 1] [--gap-s 3.5] [--out out/] [--tag T]
      (also: bench/bench_lossy.py --whole ...)
 
 Per loss level, one asyncio loop in one process runs:
 - the simulator (mavlink_sim.server.serve, in process so the bench can read its truth): the
   default scenario without its scripted fault, flown from 40 s at speed-up 1, with its GCS and
   companion links each sent through its own ImpairmentProxy (the same loss each way);
+  ``--radio`` adds one more run in which the GCS link is the telemetry radio (300 ms one way,
+  10% loss, 57,600 bit/s each way) and the companion link is a clean wire, as on a vehicle
+  whose companion computer is cabled to its autopilot;
 - the GCS daemon (GcsDaemon, planner workers in a process pool) on the proxied GCS link, its
   store holding the original mission (which the simulator flies from the start);
 - the onboard agent (OnboardAgent on MavlinkVehicleLink) on the proxied companion link.
@@ -19,18 +22,24 @@ the vehicle clock and position); from there everything is the agent's and the GC
 HOLD, REPLAN_REQUEST (re-sent every second until a status), plan, upload (whole-upload retries,
 read back), REPLAN_STATUS (kept alive; a final one repeated for 3 s), the agent's download and
 count/CRC32 check, MISSION_SET_CURRENT, MISSION mode. Latency: from the trigger to the agent's
-MISSION mode command being acknowledged (p50/p95 over every replan that resumed, late or not). Success: within the planner deadline + 10 s, and the
-simulator then flies (truth) the mission whose CRC32 the GCS uploaded. Throughout, a monitor reads
+MISSION mode command being acknowledged (p50/p95 over every replan that resumed, late or
+not). A replan resumes when the agent flies the new mission before its own wait for a plan runs
+out, and the simulator then flies (truth) the mission whose CRC32 the GCS uploaded; the table
+also counts those resumed within the planner deadline + 10 s. Each trial records the agent's
+wait for a plan (``plan_timeout_s`` stretched by ``transfer_budget_s`` of its mission at the
+round trip it measured to the GCS) and the GCS's service bound (the planning deadline plus
+``transfer_budget_s`` of the planned rows at the vehicle's measured round trip) when the
+request is made, so the table shows both scaling with the round trip. Throughout, a monitor reads
 the simulator every 10 ms: whenever it is in MISSION mode its mission must be the original or a
 complete planned one (the CRC32 of a plan the GCS made); anything else (a partial or mixed
 mission) counts as a violation. After a failed trial (RTL) the bench, not the agent, puts the
 vehicle back in MISSION mode on whatever it holds once the GCS is idle, so the trials go on.
 The agent's own battery-shortfall trigger is kept out of the way (min_replan_interval_s 1e9).
 
-Timeouts: the shipped mission-protocol settings (``ProtocolTimeouts()``: the measured
-retransmission timeout) on the GCS and in the agent, commands 0.15 s x 20 attempts in the agent;
-the simulator's own (PX4's) mission-protocol timers. The agent's plan timeout is 60 s so a
-slow trial is measured, not cut.
+Settings: the shipped ones throughout. The mission-protocol client's (``ProtocolTimeouts()``:
+the measured retransmission timeout) on the GCS and in the agent, the agent's command
+timeouts (``CommandTimeouts()``) and plan timeout (``PolicyConfig().plan_timeout_s``, stretched
+as above), the simulator's own (PX4's) mission-protocol timers.
 Between trials the bench waits --gap-s (> the 3 s final-status repeat, see the README).
 Prints a table, writes out/bench_lossy_replan.json.
 """
@@ -50,7 +59,6 @@ import logging  # noqa: E402
 import math  # noqa: E402
 import multiprocessing  # noqa: E402
 import platform  # noqa: E402
-import statistics  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -68,6 +76,7 @@ from gcs.services.original import prepare  # noqa: E402
 from missions.plan_items import original_mission  # noqa: E402
 from gcs.services.planjob import warm_up  # noqa: E402
 from gcs.services.situation import PlanSettings  # noqa: E402
+from gcs.services.uploader import TRANSFER_FLOOR_S  # noqa: E402
 from gcs.services.store import MissionRecord, MissionStore  # noqa: E402
 from mavlink_sim.config import SimConfig  # noqa: E402
 from mavlink_sim.impair import Impairment, ImpairmentProxy  # noqa: E402
@@ -76,18 +85,20 @@ from mavlink_sim.server import build, serve  # noqa: E402
 from missions.items import Flavour, rows_crc32  # noqa: E402
 from missions.loader import load_scenario  # noqa: E402
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
+from missions.mavlink.rtt import transfer_budget_s  # noqa: E402
 from missions.mavlink.transfer import ProtocolTimeouts  # noqa: E402
 from missions.scenario import FaultType  # noqa: E402
 from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
 from onboard.config import AgentConfig  # noqa: E402
 from onboard.link.commands import CommandTimeouts  # noqa: E402
 from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
-from onboard.policy import FaultReport, Phase  # noqa: E402
+from onboard.policy import FaultReport, Phase, PolicyConfig  # noqa: E402
 from tests.gcs.fakes import free_udp_port  # noqa: E402
 
 MISSION_TIMEOUTS = ProtocolTimeouts()  # the shipped mission-protocol settings
-COMMANDS = CommandTimeouts(ack_timeout_s=0.15, attempts=20)
+COMMANDS = CommandTimeouts()  # the agent's shipped command timeouts
 START_AT_S = 40.0
+RADIO = Impairment(drop_p=0.10, delay_ms=300.0, rate_bps=57_600.0)  # telemetry radio, each way
 
 
 @dataclass
@@ -98,7 +109,12 @@ class Trial:
     latency_s: float = math.nan
     outcome: str = ""
     truth_crc_ok: bool = False
+    agent_wait_s: float = math.nan  # the agent's wait for a plan when it asked
+    gcs_bound_s: float = math.nan  # the GCS's service bound for the plan it uploaded
+    agent_rtt_s: float = math.nan  # the agent's measured round trip to the GCS when it asked
+    gcs_rtt_s: float = math.nan  # the GCS's measured round trip to the vehicle when it planned
     phases_s: dict[str, float] = field(default_factory=dict)  # agent events, from the trigger
+    events: list[str] = field(default_factory=list)  # a failed trial's agent events
 
 
 @dataclass
@@ -106,6 +122,7 @@ class Level:
     loss: float
     n: int
     deadline_s: float
+    profile: str = "loopback"
     trials: list[Trial] = field(default_factory=list)
     violations: int = 0
     checks: int = 0
@@ -116,12 +133,16 @@ class Level:
     def summary(self) -> dict[str, Any]:
         # Latency over every replan that ended resumed (in time or late), not only the
         # successes: a percentile of the successes alone would hide the slow tail.
-        lat = sorted(t.latency_s for t in self.trials if t.outcome in ("resumed", "late"))
+        lat = sorted(t.latency_s for t in self.trials if t.ok)
         done = [t for t in self.trials if t.ok]
+        quick = [t for t in done if t.latency_s <= self.deadline_s + 10.0]
         return {
-            "loss": self.loss, "n": len(self.trials), "ok": len(done),
-            "resumed": len(lat),
+            "profile": self.profile, "loss": self.loss, "n": len(self.trials),
+            "ok": len(done), "within_10_s": len(quick),
             "success_rate": len(done) / len(self.trials) if self.trials else math.nan,
+            "agent_wait_s": _range(t.agent_wait_s for t in self.trials),
+            "gcs_bound_s": _range(t.gcs_bound_s for t in self.trials),
+            "agent_rtt_s": _range(t.agent_rtt_s for t in self.trials),
             "p50_s": _pct(lat, 0.5), "p95_s": _pct(lat, 0.95), "max_s": lat[-1] if lat else None,
             "limit_s": self.deadline_s + 10.0, "violations": self.violations,
             "checks": self.checks, "wall_s": round(self.wall_s, 1),
@@ -133,6 +154,11 @@ def _pct(values: list[float], q: float) -> float | None:
         return None
     k = max(0, min(len(values) - 1, math.ceil(q * len(values)) - 1))
     return round(values[k], 3)
+
+
+def _range(values: Any) -> tuple[float, float] | None:
+    got = [v for v in values if math.isfinite(v)]
+    return (round(min(got), 2), round(max(got), 2)) if got else None
 
 
 def _count(items: Any) -> dict[str, int]:
@@ -153,19 +179,22 @@ async def _wait(pred: Any, timeout_s: float, poll_s: float = 0.02) -> bool:
 
 
 async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
-                    pool: ProcessPoolExecutor, state_dir: Path) -> Level:
+                    pool: ProcessPoolExecutor, state_dir: Path, radio: bool = False) -> Level:
+    """``radio``: the GCS link is RADIO and the companion link clean (``loss`` unused)."""
     loop = asyncio.get_running_loop()
     started = loop.time()
     base = load_scenario("default")
     scenario = dataclasses.replace(base, fault=None)
     plan_settings = PlanSettings()
-    level = Level(loss=loss, n=n, deadline_s=plan_settings.deadline_s)
-    imp = Impairment(drop_p=loss)
+    gcs_imp = RADIO if radio else Impairment(drop_p=loss)
+    agent_imp = Impairment() if radio else Impairment(drop_p=loss)
+    level = Level(loss=gcs_imp.drop_p, n=n, deadline_s=plan_settings.deadline_s,
+                  profile="radio" if radio else "loopback")
     gcs_port, agent_port = free_udp_port(), free_udp_port()
-    pg = await ImpairmentProxy(target=("127.0.0.1", gcs_port), to_target=imp, to_client=imp,
-                               seed=seed).start()
-    pc = await ImpairmentProxy(target=("127.0.0.1", agent_port), to_target=imp, to_client=imp,
-                               seed=seed + 1).start()
+    pg = await ImpairmentProxy(target=("127.0.0.1", gcs_port), to_target=gcs_imp,
+                               to_client=gcs_imp, seed=seed).start()
+    pc = await ImpairmentProxy(target=("127.0.0.1", agent_port), to_target=agent_imp,
+                               to_client=agent_imp, seed=seed + 1).start()
     sim_config = SimConfig(scenario=scenario, seed=seed, speedup=1.0, start_at_s=START_AT_S,
                            links=(f"udpout:127.0.0.1:{pg.port}", f"udpout:127.0.0.1:{pc.port}"))
     # GCS: the original mission is on the vehicle from the start (the simulator loads it).
@@ -189,7 +218,7 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
         acfg, link=dataclasses.replace(acfg.link, connect=f"udpin:127.0.0.1:{agent_port}"),
         # Only the bench's triggers: the battery-shortfall trigger is kept out of the way (its
         # own requests late in a long run would interleave with the bench's).
-        policy=dataclasses.replace(acfg.policy, plan_timeout_s=60.0, max_replans=100_000,
+        policy=dataclasses.replace(acfg.policy, max_replans=100_000,
                                    min_replan_interval_s=1e9))
     link = MavlinkVehicleLink(acfg.link, series_cells=acfg.battery.series_cells,
                               mission_timeouts=MISSION_TIMEOUTS, command_timeouts=COMMANDS)
@@ -235,8 +264,9 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
             level.trials.append(await _trial(k, agent, link, daemon, vehicle, events,
                                              deadline_s=plan_settings.deadline_s, gap_s=gap_s))
             t = level.trials[-1]
-            print(f"  loss {loss:.0%} trial {k}: {'ok' if t.ok else 'FAIL'} "
-                  f"{t.latency_s:.2f} s {t.outcome} {t.phases_s}", flush=True)
+            print(f"  {level.profile} loss {loss:.0%} trial {k}: {'ok' if t.ok else 'FAIL'} "
+                  f"{t.latency_s:.2f} s {t.outcome} wait {t.agent_wait_s:.1f} s "
+                  f"bound {t.gcs_bound_s:.1f} s {t.phases_s}", flush=True)
             if vehicle.ended:
                 print(f"  loss {loss:.0%}: the flight ended after {k + 1} trials", flush=True)
                 break
@@ -288,9 +318,36 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
         return next((e for e in events[mark:] if e.kind == "decision"
                      and e.action is not None and e.action.value in ("rtl", "land")), None)
 
-    await _wait(lambda: resumed() is not None or gave_up() is not None, limit + 20.0)
+    gcs_rtt_s = math.nan
+
+    def watch() -> bool:
+        """Done yet? Meanwhile: the agent's wait for a plan while it waits, and the GCS's round
+        trip until it has planned (what its uploader's bound is computed from)."""
+        nonlocal gcs_rtt_s
+        if agent.policy.phase is Phase.WAITING:
+            trial.agent_wait_s = agent._policy_config().plan_timeout_s
+            trial.agent_rtt_s = link.state().gcs_round_trip_s
+        planned = daemon.replanner.last.get(1)
+        if planned is None or planned.request_id != trial.request_id or trial.request_id == 0:
+            gcs_rtt_s = daemon.rtts.get(1).round_trip_s
+        if trial.request_id == 0:
+            decision = next((e for e in events[mark:] if e.kind == "decision"), None)
+            trial.request_id = decision.request_id if decision is not None else 0
+        return resumed() is not None or gave_up() is not None
+
+    # Long enough for the slowest outcome the agent allows itself: its wait, then RTL.
+    wait_limit_s = max(limit, agent._policy_config().plan_timeout_s) + 20.0
+    while not watch() and loop.time() - t0 < wait_limit_s:
+        if math.isfinite(trial.agent_wait_s):
+            wait_limit_s = max(wait_limit_s, trial.agent_wait_s + 20.0)
+        await asyncio.sleep(0.02)
     decision = next((e for e in events[mark:] if e.kind == "decision"), None)
     trial.request_id = decision.request_id if decision is not None else 0
+    planned = daemon.replanner.last.get(1)
+    if planned is not None and planned.request_id == trial.request_id:
+        trial.gcs_rtt_s = gcs_rtt_s
+        trial.gcs_bound_s = deadline_s + transfer_budget_s(len(planned.rows), gcs_rtt_s,
+                                                           floor_s=TRANSFER_FLOOR_S)
     done, failed = resumed(), gave_up()
     for e in events[mark:]:
         name = {"request_sent": "request_sent", "verified": "verified"}.get(e.kind)
@@ -313,15 +370,17 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
         await asyncio.sleep(0.05)
         trial.truth_crc_ok = (want is not None and vehicle.mode is FlightMode.MISSION
                               and rows_crc32(vehicle.rows, Flavour.PX4) == want)
-        trial.ok = trial.latency_s <= limit and trial.truth_crc_ok
-        trial.outcome = "resumed" if trial.ok else (
-            "late" if trial.latency_s > limit else "truth mismatch")
+        trial.ok = trial.truth_crc_ok
+        trial.outcome = "resumed" if trial.ok else "truth mismatch"
     elif failed is not None:
         trial.latency_s = failed.wall_s - t0
         trial.outcome = f"{failed.action.value if failed.action else '?'}: {failed.detail}"
     else:
         trial.outcome = "no outcome in time"
         trial.latency_s = loop.time() - t0
+    if not trial.ok:
+        trial.events = [f"{e.wall_s - t0:.3f} {e.kind} {e.action.value if e.action else ''} "
+                        f"{e.detail}".strip() for e in events[mark:]][:60]
     return trial
 
 
@@ -347,16 +406,21 @@ def agent_mode_mission() -> Any:
 
 
 def _table(levels: list[Level]) -> str:
-    lines = ["| loss each link, each way | replans | ok <= deadline+10 s | success | resumed | "
-             "p50 s | p95 s | max s | mission-mode checks | violations | outcomes |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [("| link | loss each way | replans | resumed | of which within deadline + 10 s | "
+              "p50 s | p95 s | max s | agent RTT s | agent wait s | GCS bound s | "
+              "mission-mode checks | violations | outcomes |"),
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for lv in levels:
         s = lv.summary()
         fmt = (lambda v: "-" if v is None else f"{v:.2f}")
-        lines.append(f"| {lv.loss:.0%} | {s['n']} | {s['ok']} | {s['success_rate']:.0%} | "
-                     f"{s['resumed']} | "
+        span = (lambda r: "-" if r is None else f"{r[0]:.2f}" if r[0] == r[1]
+                else f"{r[0]:.2f}..{r[1]:.2f}")
+        link = ("radio GCS link (300 ms, 57,600 bit/s), wired companion" if lv.profile == "radio"
+                else "loopback, both links")
+        lines.append(f"| {link} | {lv.loss:.0%} | {s['n']} | {s['ok']} | {s['within_10_s']} | "
                      f"{fmt(s['p50_s'])} | {fmt(s['p95_s'])} | {fmt(s['max_s'])} | "
-                     f"{s['checks']} | {s['violations']} | "
+                     f"{span(s['agent_rtt_s'])} | {span(s['agent_wait_s'])} | "
+                     f"{span(s['gcs_bound_s'])} | {s['checks']} | {s['violations']} | "
                      f"{', '.join(f'{k}: {v}' for k, v in s['outcomes'].items())} |")
     return "\n".join(lines)
 
@@ -366,6 +430,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=50)
     ap.add_argument("--levels", default="0,10,20,30,40,50", help="loss percent per link")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--radio", action="store_true",
+                    help="also the telemetry radio on the GCS link: 300 ms one way, 10%% loss, "
+                         "57,600 bit/s")
+    ap.add_argument("--radio-n", type=int, default=None, help="radio replans (default --n)")
     ap.add_argument("--gap-s", type=float, default=3.5)
     ap.add_argument("--out", type=Path, default=Path("out"))
     ap.add_argument("--tag", default="", help="suffix of the JSON file name")
@@ -376,7 +444,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_lossy_replan: --levels {args.levels!r}: expected percents like 0,30",
               file=sys.stderr)
         return 2
-    if args.n < 1 or not all(0.0 <= x < 1.0 for x in levels) or args.gap_s < 0:
+    radio_n = args.n if args.radio_n is None else args.radio_n
+    if args.n < 1 or radio_n < 1 or not all(0.0 <= x < 1.0 for x in levels) or args.gap_s < 0:
         print(f"bench_lossy_replan: bad arguments: n {args.n}, levels {args.levels!r}, "
               f"gap {args.gap_s}", file=sys.stderr)
         return 2
@@ -387,11 +456,13 @@ def main(argv: list[str] | None = None) -> int:
     for f in [pool.submit(warm_up) for _ in range(2)]:
         f.result(timeout=120)
     results: list[Level] = []
+    runs = [(loss, args.n, False) for loss in levels] + ([(RADIO.drop_p, radio_n, True)]
+                                                        if args.radio else [])
     try:
-        for loss in levels:
+        for loss, n, radio in runs:
             with tempfile.TemporaryDirectory() as tmp:
-                lv = asyncio.run(run_level(loss=loss, n=args.n, seed=args.seed,
-                                           gap_s=args.gap_s, pool=pool, state_dir=Path(tmp)))
+                lv = asyncio.run(run_level(loss=loss, n=n, seed=args.seed, gap_s=args.gap_s,
+                                           pool=pool, state_dir=Path(tmp), radio=radio))
             results.append(lv)
             print(_table([lv]).splitlines()[-1], flush=True)
     finally:
@@ -401,7 +472,9 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     out = args.out / f"bench_lossy_replan{args.tag}.json"
     out.write_text(json.dumps({
-        "seed": args.seed, "gap_s": args.gap_s, "timeouts": dataclasses.asdict(MISSION_TIMEOUTS),
+        "seed": args.seed, "gap_s": args.gap_s, "radio": dataclasses.asdict(RADIO),
+        "timeouts": dataclasses.asdict(MISSION_TIMEOUTS),
+        "plan_timeout_s": PolicyConfig().plan_timeout_s,
         "commands": dataclasses.asdict(COMMANDS), "python": platform.python_version(),
         "levels": [lv.summary() | {"trials": [dataclasses.asdict(t) for t in lv.trials],
                                    "violation_samples": lv.violation_samples,

@@ -42,7 +42,8 @@ class VehicleState:
     time_s: float  # vehicle clock
     mission_seq: int
     mission_total: int
-    # The smoothed round trip of REPLAN_REQUEST to its first REPLAN_STATUS (nan: not measured).
+    # The smoothed round trip of REPLAN_REQUEST to its first REPLAN_STATUS; before the first
+    # measurement, an upper bound from answers to resent requests (nan: neither yet).
     gcs_round_trip_s: float = math.nan
 
 

@@ -30,6 +30,10 @@ class CommandTimeouts:
     attempts: int = 3
 
 
+class NoAck(LinkError):
+    """Every attempt went unanswered: the command may or may not have been carried out."""
+
+
 class CommandSender:
     """``await send(command, params)``; feed COMMAND_ACKs to ``on_ack``."""
 
@@ -84,5 +88,5 @@ class CommandSender:
                     continue
                 raise LinkError(f"command {command}: {_RESULT_NAMES.get(result, result)}")
             log.info("event=command_retry command=%d attempt=%d", command, confirmation + 1)
-        raise LinkError(f"command {command}: no COMMAND_ACK after "
+        raise NoAck(f"command {command}: no COMMAND_ACK after "
                         f"{self._timeouts.attempts} attempts")

@@ -10,6 +10,10 @@ system id, component 1) on the vehicle link: mission-protocol answers, command a
 from anyone else are ignored the same way. A request is sent again after the retransmission
 timeout of the link to the GCS (``missions.mavlink.rtt``: measured from each request's first
 status, backed off on every resend) until a status for it arrives or the agent stops waiting.
+The status of a request that was sent more than once is no measurement (Karn), but it bounds the
+round trip from above (at most the time since the first copy); until the first measurement, the
+least such bound stands in for it, so the agent's wait for a plan (``OnboardAgent``) scales with a
+slow link even when its first requests were lost.
 Without ``--gcs`` replan messages reach the GCS through the vehicle's router; STATUSTEXT for the
 operator always goes that way, to every ground station. The telemetry the monitor needs is asked
 for with SET_MESSAGE_INTERVAL (``onboard.link.streams``), since ArduPilot streams nothing until
@@ -35,7 +39,7 @@ from onboard.config import LinkConfig
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
 from onboard.link.assembler import AUTOPILOT_COMPONENT, Home, TelemetryAssembler
 from onboard.link.budgets import BudgetsAssembler
-from onboard.link.commands import CommandSender, CommandTimeouts
+from onboard.link.commands import CommandSender, CommandTimeouts, NoAck
 from onboard.link.connection import Connection, LinkError
 from onboard.link.modes import Mode, set_mode_params
 from onboard.link.streams import StreamRequests
@@ -57,6 +61,9 @@ MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK"
 # Answers to what the agent asks of its autopilot: counted only from the autopilot.
 AUTOPILOT_ANSWERS = MISSION_MESSAGES | {"COMMAND_ACK"}
 HEARTBEAT_S = 1.0
+# How long a mode command without a COMMAND_ACK waits for the autopilot's heartbeat to show the
+# mode: two periods of the usual 1 Hz heartbeat.
+MODE_CONFIRM_S = 2.0
 _SET_CURRENT_WAIT_S = 0.5
 _IDLE_WAKE_S = 0.05
 
@@ -109,6 +116,7 @@ class MavlinkVehicleLink:
         self._pending_first_s = 0.0  # when it was first sent
         self._pending_resent = False
         self._gcs_rtt = RttEstimate(settings=mission_timeouts.rtt)
+        self._gcs_rtt_bound_s = math.nan  # least upper bound from answers to resent requests
         self._mission_rtt = RttEstimate(settings=mission_timeouts.rtt)
         self._ready = asyncio.Event()
         self._current_waiters: list[tuple[int, asyncio.Future[None]]] = []
@@ -125,7 +133,8 @@ class MavlinkVehicleLink:
         rtt = self._gcs_rtt
         return VehicleState(autopilot=t.autopilot, mode=t.mode, armed=t.armed, time_s=t.time_s,
                             mission_seq=t.mission_seq, mission_total=t.mission_total,
-                            gcs_round_trip_s=rtt.srtt_s if rtt.measured else math.nan)
+                            gcs_round_trip_s=rtt.srtt_s if rtt.measured
+                            else self._gcs_rtt_bound_s)
 
     async def run(self) -> None:
         try:
@@ -179,7 +188,19 @@ class MavlinkVehicleLink:
         if autopilot is None:
             raise LinkError("no autopilot heartbeat yet: its mode numbering is unknown")
         log.info("event=mode_command mode=%s", mode)
-        await self._commands.send(MAV_CMD_DO_SET_MODE, set_mode_params(mode, autopilot))
+        try:
+            await self._commands.send(MAV_CMD_DO_SET_MODE, set_mode_params(mode, autopilot))
+        except NoAck as exc:
+            # A lost COMMAND_ACK is not a lost command: the autopilot's heartbeat says which
+            # mode it is in, so the command counts as done once the heartbeat shows the mode.
+            loop = asyncio.get_running_loop()
+            until_s = loop.time() + MODE_CONFIRM_S
+            while self._telemetry.mode is not mode:
+                if loop.time() >= until_s:
+                    raise LinkError(f"{exc}; the heartbeat still shows {self._telemetry.mode} "
+                                    f"after {MODE_CONFIRM_S:g} s") from None
+                await asyncio.sleep(_IDLE_WAKE_S)
+            log.warning("event=mode_confirmed_by_heartbeat mode=%s: %s", mode, exc)
 
     async def set_current(self, seq: int) -> None:
         loop = asyncio.get_running_loop()
@@ -340,9 +361,13 @@ class MavlinkVehicleLink:
                               item_count=int(msg.item_count), mission_crc32=int(msg.mission_crc32),
                               reason=int(msg.reason))
         if self._pending is not None and self._pending[0] == status.request_id:
+            now_s = asyncio.get_running_loop().time()
             if not self._pending_resent:  # Karn: a resent request's answer is ambiguous
-                now_s = asyncio.get_running_loop().time()
                 self._gcs_rtt = self._gcs_rtt.sampled(now_s - self._pending_first_s)
+            else:  # no measurement, but no copy took longer than this to be answered
+                bound_s = now_s - self._pending_first_s
+                if not bound_s >= self._gcs_rtt_bound_s:  # also while no bound is known (nan)
+                    self._gcs_rtt_bound_s = bound_s
             self._pending = None
         log.info("event=replan_status request=%d state=%s items=%d crc32=%08x reason=%d",
                  status.request_id, state.name.lower(), status.item_count,

@@ -103,11 +103,23 @@ def test_set_mode_waits_for_the_ack() -> None:
 
 
 def test_an_unanswered_command_is_retried_then_fails() -> None:
-    """Without an ACK the command is repeated with confirmation 0, 1, 2, then LinkError."""
+    """Without an ACK, and with the heartbeat still showing the old mode, the command is
+    repeated with confirmation 0, 1, 2, then LinkError."""
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
         vehicle.ack_result = None
-        with pytest.raises(LinkError, match="no COMMAND_ACK"):
+        with pytest.raises(LinkError, match="no COMMAND_ACK.*heartbeat still shows MISSION"):
             await link.set_mode(Mode.RTL)
+        assert [c.confirmation for c in _mode_commands(vehicle)] == [0, 1, 2]
+    _with_link(body)
+
+
+def test_a_mode_command_whose_acks_are_lost_counts_once_the_heartbeat_shows_the_mode() -> None:
+    """The autopilot switches but every COMMAND_ACK is lost: set_mode returns once the
+    heartbeat shows HOLD, after the three attempts."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        vehicle.acks_lost = True
+        await link.set_mode(Mode.HOLD)
+        assert link.state().mode is Mode.HOLD
         assert [c.confirmation for c in _mode_commands(vehicle)] == [0, 1, 2]
     _with_link(body)
 
@@ -174,6 +186,43 @@ def test_request_is_resent_until_a_status_for_it_arrives() -> None:
         count = len(vehicle.of_type("REPLAN_REQUEST"))
         await asyncio.sleep(1.5)
         assert len(vehicle.of_type("REPLAN_REQUEST")) == count
+    _with_link(body)
+
+
+def _answer(vehicle: FakeVehicle, request_id: int) -> None:
+    gcs = d.MAVLink(vehicle.conn, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
+    gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id,
+                                      int(StatusState.RECEIVED), 0, 0, 0.0, 0))
+
+
+def test_the_status_of_a_request_sent_once_measures_the_round_trip() -> None:
+    """Answered before any resend: the round trip to the GCS is measured (about 0.3 s here)."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        assert link.state().gcs_round_trip_s != link.state().gcs_round_trip_s  # nan: none yet
+        link.request_replan(_request(5))
+        await asyncio.sleep(0.3)
+        _answer(vehicle, 5)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert 0.3 <= link.state().gcs_round_trip_s < 0.6
+    _with_link(body)
+
+
+def test_the_status_of_a_resent_request_bounds_the_round_trip_until_one_is_measured() -> None:
+    """Answered 1.3 s after the first copy, 0.3 s after the resend: no measurement (Karn), but
+    the round trip is at most 1.3 s, and that stands in for it; the next request answered
+    without a resend replaces it with a measurement."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        await asyncio.sleep(1.3)
+        assert len(vehicle.of_type("REPLAN_REQUEST")) == 2
+        _answer(vehicle, 5)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert 1.3 <= link.state().gcs_round_trip_s < 1.6
+        link.request_replan(_request(6))
+        await asyncio.sleep(0.1)
+        _answer(vehicle, 6)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert 0.1 <= link.state().gcs_round_trip_s < 0.4
     _with_link(body)
 
 

@@ -56,7 +56,8 @@ class FakeVehicle:
     """A PX4-like autopilot (sysid 1 compid 1) sending to the agent's udpin port.
 
     ``tick(now_s)`` sends one round of telemetry at vehicle time ``now_s``; commands are
-    answered with ``ack_result`` (None: never answered); MISSION_SET_CURRENT is echoed in
+    answered with ``ack_result`` (None: never answered; with ``acks_lost`` a mode command is
+    carried out and its ACK lost on the way); MISSION_SET_CURRENT is echoed in
     MISSION_CURRENT; the mission protocol is the real vehicle-side state machine.
     """
 
@@ -71,6 +72,7 @@ class FakeVehicle:
         self.cells_v = [3.9, 3.9, 3.9, 3.9]
         self.current_a = 15.0
         self.ack_result: int | None = 0
+        self.acks_lost = False
         self.received: list[Any] = []
 
     def close(self) -> None:
@@ -99,7 +101,10 @@ class FakeVehicle:
             for out in self.server.on_message(msg, now_wall_s):
                 self.mav.send(out)
             kind = msg.get_type()
-            if kind == "COMMAND_LONG" and self.ack_result is not None:
+            if kind == "COMMAND_LONG" and self.acks_lost:
+                if int(msg.command) == 176:
+                    self.custom_mode = (int(msg.param2) << 16) | (int(msg.param3) << 24)
+            elif kind == "COMMAND_LONG" and self.ack_result is not None:
                 if int(msg.command) == 176 and self.ack_result == 0:
                     self.custom_mode = (int(msg.param2) << 16) | (int(msg.param3) << 24)
                 self.mav.send(self.mav.command_ack_encode(int(msg.command), self.ack_result, 0,
