@@ -115,6 +115,7 @@ class Trial:
     gcs_rtt_s: float = math.nan  # the GCS's measured round trip to the vehicle when it planned
     phases_s: dict[str, float] = field(default_factory=dict)  # agent events, from the trigger
     events: list[str] = field(default_factory=list)  # a failed trial's agent events
+    gcs_status: str = ""  # the GCS's final status for the request, with its reason
 
 
 @dataclass
@@ -359,6 +360,8 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
             trial.phases_s[name] = round(e.wall_s - t0, 3)
     booked = daemon.book.get(1)
     if booked is not None and booked.request_id == trial.request_id:
+        trial.gcs_status = (f"{booked.state.name.lower()} {booked.reason.name.lower()} "
+                            f"{booked.detail}").strip()
         trial.phases_s["gcs_received"] = round(booked.received_at_s - t0, 3)
         planned = daemon.replanner.last.get(1)
         if planned is not None:
@@ -375,6 +378,8 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
     elif failed is not None:
         trial.latency_s = failed.wall_s - t0
         trial.outcome = f"{failed.action.value if failed.action else '?'}: {failed.detail}"
+        if "NO_PLAN" in failed.detail and trial.gcs_status:
+            trial.outcome += f" ({trial.gcs_status.split(':')[0]})"
     else:
         trial.outcome = "no outcome in time"
         trial.latency_s = loop.time() - t0

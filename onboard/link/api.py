@@ -42,8 +42,9 @@ class VehicleState:
     time_s: float  # vehicle clock
     mission_seq: int
     mission_total: int
-    # The smoothed round trip of REPLAN_REQUEST to its first REPLAN_STATUS; before the first
-    # measurement, an upper bound from answers to resent requests (nan: neither yet).
+    # The smoothed round trip of REPLAN_REQUEST to its first REPLAN_STATUS; once the GCS has
+    # answered but before the first measurement, the initial retransmission timeout (nan: no
+    # answer yet).
     gcs_round_trip_s: float = math.nan
 
 
@@ -72,7 +73,8 @@ class VehicleLink(Protocol):
     async def set_current(self, seq: int) -> None: ...
 
     def request_replan(self, request: ReplanRequestFields) -> None:
-        """Send now and again every second until a REPLAN_STATUS for it arrives."""
+        """Send now, again after each retransmission timeout until a REPLAN_STATUS for it
+        arrives, and again whenever its statuses stop before a final one."""
 
     def cancel_request(self) -> None: ...
 

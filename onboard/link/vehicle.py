@@ -10,10 +10,15 @@ system id, component 1) on the vehicle link: mission-protocol answers, command a
 from anyone else are ignored the same way. A request is sent again after the retransmission
 timeout of the link to the GCS (``missions.mavlink.rtt``: measured from each request's first
 status, backed off on every resend) until a status for it arrives or the agent stops waiting.
-The status of a request that was sent more than once is no measurement (Karn), but it bounds the
-round trip from above (at most the time since the first copy); until the first measurement, the
-least such bound stands in for it, so the agent's wait for a plan (``OnboardAgent``) scales with a
-slow link even when its first requests were lost.
+After that, while no final status (UPLOADED, NO_PLAN, REFUSED) has come, a silence of
+``STATUS_SILENCE_S`` (four of the GCS's 0.5 s status periods) sends the request once more: the GCS
+answers a repeated request with its latest status, so a lost final status costs a poll, not the
+agent's whole wait.
+The status of a request that was sent more than once is no measurement (Karn); once the GCS has
+answered, but before the first measurement, the round trip counts as the initial retransmission
+timeout (``initial_rto_s``, 1 s), the GCS's own assumption for a link it has not measured, so the
+agent's wait for a plan (``OnboardAgent``) covers a slow link even when its first requests were
+lost.
 Without ``--gcs`` replan messages reach the GCS through the vehicle's router; STATUSTEXT for the
 operator always goes that way, to every ground station. The telemetry the monitor needs is asked
 for with SET_MESSAGE_INTERVAL (``onboard.link.streams``), since ArduPilot streams nothing until
@@ -65,6 +70,8 @@ HEARTBEAT_S = 1.0
 # mode: two periods of the usual 1 Hz heartbeat.
 MODE_CONFIRM_S = 2.0
 _SET_CURRENT_WAIT_S = 0.5
+STATUS_SILENCE_S = 2.0
+_FINAL_STATES = frozenset({StatusState.UPLOADED, StatusState.NO_PLAN, StatusState.REFUSED})
 _IDLE_WAKE_S = 0.05
 
 
@@ -115,8 +122,12 @@ class MavlinkVehicleLink:
         self._pending_sent_s = 0.0  # when the pending request was last sent
         self._pending_first_s = 0.0  # when it was first sent
         self._pending_resent = False
+        # After its first status, the request still waiting for a final one, and when a status
+        # for it last came (or it was last sent).
+        self._polling: tuple[int, Any] | None = None
+        self._polled_s = 0.0
         self._gcs_rtt = RttEstimate(settings=mission_timeouts.rtt)
-        self._gcs_rtt_bound_s = math.nan  # least upper bound from answers to resent requests
+        self._gcs_answered = False  # a status came for some request (measured or not)
         self._mission_rtt = RttEstimate(settings=mission_timeouts.rtt)
         self._ready = asyncio.Event()
         self._current_waiters: list[tuple[int, asyncio.Future[None]]] = []
@@ -133,8 +144,8 @@ class MavlinkVehicleLink:
         rtt = self._gcs_rtt
         return VehicleState(autopilot=t.autopilot, mode=t.mode, armed=t.armed, time_s=t.time_s,
                             mission_seq=t.mission_seq, mission_total=t.mission_total,
-                            gcs_round_trip_s=rtt.srtt_s if rtt.measured
-                            else self._gcs_rtt_bound_s)
+                            gcs_round_trip_s=rtt.round_trip_s
+                            if rtt.measured or self._gcs_answered else math.nan)
 
     async def run(self) -> None:
         try:
@@ -221,9 +232,10 @@ class MavlinkVehicleLink:
 
     def request_replan(self, request: ReplanRequestFields) -> None:
         msg = self._request_msg(request)
-        self._pending = (request.request_id, msg)
+        self._pending = self._polling = (request.request_id, msg)
         self._send_gcs(msg)
-        self._pending_sent_s = self._pending_first_s = asyncio.get_running_loop().time()
+        self._pending_sent_s = self._pending_first_s = self._polled_s = \
+            asyncio.get_running_loop().time()
         self._pending_resent = False
         log.info("event=replan_request_sent request=%d fault=%s next_seq=%d time_s=%.0f "
                  "time_std_s=%.0f energy_wh=%.2f energy_std_wh=%.2f parasitic_w=%.1f "
@@ -233,7 +245,7 @@ class MavlinkVehicleLink:
                  request.remaining_energy_std_wh, request.parasitic_power_w, request.speed_factor)
 
     def cancel_request(self) -> None:
-        self._pending = None
+        self._pending = self._polling = None
 
     def send_statustext(self, text: OperatorText) -> None:
         self.vehicle.send(self.vehicle.mav.statustext_encode(
@@ -361,14 +373,15 @@ class MavlinkVehicleLink:
                               item_count=int(msg.item_count), mission_crc32=int(msg.mission_crc32),
                               reason=int(msg.reason))
         if self._pending is not None and self._pending[0] == status.request_id:
-            now_s = asyncio.get_running_loop().time()
             if not self._pending_resent:  # Karn: a resent request's answer is ambiguous
+                now_s = asyncio.get_running_loop().time()
                 self._gcs_rtt = self._gcs_rtt.sampled(now_s - self._pending_first_s)
-            else:  # no measurement, but no copy took longer than this to be answered
-                bound_s = now_s - self._pending_first_s
-                if not bound_s >= self._gcs_rtt_bound_s:  # also while no bound is known (nan)
-                    self._gcs_rtt_bound_s = bound_s
+            self._gcs_answered = True
             self._pending = None
+        if self._polling is not None and self._polling[0] == status.request_id:
+            self._polled_s = asyncio.get_running_loop().time()
+            if state in _FINAL_STATES:
+                self._polling = None
         log.info("event=replan_status request=%d state=%s items=%d crc32=%08x reason=%d",
                  status.request_id, state.name.lower(), status.item_count,
                  status.mission_crc32, status.reason)
@@ -435,3 +448,10 @@ class MavlinkVehicleLink:
                 self._pending_sent_s = loop.time()
                 self._pending_resent = True
                 self._gcs_rtt = self._gcs_rtt.backed_off()
+            polling = self._polling
+            if (pending is None and polling is not None
+                    and loop.time() - self._polled_s >= STATUS_SILENCE_S):
+                log.info("event=replan_status_poll request=%d: no status for %.1f s",
+                         polling[0], loop.time() - self._polled_s)
+                self._send_gcs(polling[1])
+                self._polled_s = loop.time()

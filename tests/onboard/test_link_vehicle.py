@@ -189,10 +189,30 @@ def test_request_is_resent_until_a_status_for_it_arrives() -> None:
     _with_link(body)
 
 
-def _answer(vehicle: FakeVehicle, request_id: int) -> None:
+def _answer(vehicle: FakeVehicle, request_id: int,
+            state: StatusState = StatusState.RECEIVED) -> None:
     gcs = d.MAVLink(vehicle.conn, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
-    gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id,
-                                      int(StatusState.RECEIVED), 0, 0, 0.0, 0))
+    gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id, int(state), 0, 0,
+                                      0.0, 0))
+
+
+def test_statuses_that_stop_before_a_final_one_draw_the_request_again() -> None:
+    """PLANNING, then silence: the request goes out once more after 2 s (the GCS answers a
+    repeat with its latest status); after UPLOADED, silence draws nothing."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        await asyncio.sleep(0.1)
+        _answer(vehicle, 5, StatusState.PLANNING)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        await asyncio.sleep(1.5)
+        assert len(vehicle.of_type("REPLAN_REQUEST")) == 1
+        await asyncio.sleep(1.0)
+        assert [m.request_id for m in vehicle.of_type("REPLAN_REQUEST")] == [5, 5]
+        _answer(vehicle, 5, StatusState.UPLOADED)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        await asyncio.sleep(2.5)
+        assert len(vehicle.of_type("REPLAN_REQUEST")) == 2
+    _with_link(body)
 
 
 def test_the_status_of_a_request_sent_once_measures_the_round_trip() -> None:
@@ -207,17 +227,17 @@ def test_the_status_of_a_request_sent_once_measures_the_round_trip() -> None:
     _with_link(body)
 
 
-def test_the_status_of_a_resent_request_bounds_the_round_trip_until_one_is_measured() -> None:
-    """Answered 1.3 s after the first copy, 0.3 s after the resend: no measurement (Karn), but
-    the round trip is at most 1.3 s, and that stands in for it; the next request answered
-    without a resend replaces it with a measurement."""
+def test_a_resent_request_answered_counts_the_initial_timeout_until_one_is_measured() -> None:
+    """Answered 1.3 s after the first copy, 0.3 s after the resend: no measurement (Karn), so
+    the round trip counts as the initial 1 s timeout; the next request answered without a
+    resend replaces it with a measurement."""
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
         link.request_replan(_request(5))
         await asyncio.sleep(1.3)
         assert len(vehicle.of_type("REPLAN_REQUEST")) == 2
         _answer(vehicle, 5)
         await asyncio.wait_for(anext(aiter(link.events())), 2.0)
-        assert 1.3 <= link.state().gcs_round_trip_s < 1.6
+        assert link.state().gcs_round_trip_s == 1.0
         link.request_replan(_request(6))
         await asyncio.sleep(0.1)
         _answer(vehicle, 6)
