@@ -1,7 +1,7 @@
 """Child processes that never outlive the process that started them.
 
 Every launcher in the project goes through here: ``gcs demo``'s simulator, agent and daemon
-(``popen_kwargs``), and the process pools of ``gcs serve``, ``gcs bench`` and ``gcs campaign``
+and the SITL autopilots of ``gcs demo --sitl`` (``popen_kwargs``), and the process pools of ``gcs serve``, ``gcs bench`` and ``gcs campaign``
 (``pool_kwargs``). A parent that stops normally or on SIGINT, SIGTERM or SIGHUP stops its
 children itself; this covers the case it cannot handle, SIGKILL (or a crash): on Linux each
 child asks the kernel, with ``prctl(PR_SET_PDEATHSIG, SIGTERM)``, for a SIGTERM when its parent

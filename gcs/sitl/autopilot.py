@@ -25,6 +25,7 @@ from pathlib import Path
 
 import yaml
 
+from gcs.procs import popen_kwargs
 from missions.mavlink.modes import CopterMode
 from missions.performance import wind_speed_from_force
 from missions.scenario import Scenario
@@ -173,7 +174,8 @@ def vehicle_params(scenario: Scenario) -> str:
 @contextlib.contextmanager
 def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
               defaults: Path | None = None, ready_timeout_s: float = 120.0) -> Iterator[Sitl]:
-    """ArduCopter SITL in its own process group, ready to take a mission; stopped on exit."""
+    """ArduCopter SITL in its own process group, ready to take a mission; stopped on exit, and
+    dying with this process (``gcs.procs.popen_kwargs``) if it is killed."""
     defaults = defaults or default_params_file(binary)
     if not defaults.is_file():
         raise SitlError(f"{defaults}: no ArduCopter parameter defaults there")
@@ -192,7 +194,7 @@ def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float
              "--defaults", f"{defaults},vehicle.parm",
              "--home", f"{lat:.7f},{lon:.7f},{alt:.2f},0", "-I0"],
             cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            start_new_session=True)
+            **popen_kwargs())
     try:
         wait_for_text(log, "Waiting for connection", proc, timeout_s=ready_timeout_s)
         # ArduPilot keeps the pack's cell count, so a cell loss is injected as the energy it

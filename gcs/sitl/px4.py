@@ -33,6 +33,7 @@ from gcs.sitl.autopilot import (
     stop_group,
     wait_for_text,
 )
+from gcs.procs import popen_kwargs
 from gcs.sitl.link import set_params
 from missions.mavlink.modes import Px4AutoSub, Px4Main, px4_custom_mode
 from missions.performance import level_power_w
@@ -161,13 +162,14 @@ def px4(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
 @contextlib.contextmanager
 def _running(binary: Path, etc: Path, workdir: Path, env: dict[str, str], log: Path,
              ready_timeout_s: float) -> Iterator[Path]:
-    """PX4 in its own process group until the block ends; its log's path."""
+    """PX4 in its own process group until the block ends, dying with this process
+    (``gcs.procs.popen_kwargs``) if it is killed; its log's path."""
     with contextlib.suppress(FileNotFoundError):
         LOCK_FILE.unlink()
     with log.open("wb") as out:
         proc = subprocess.Popen([str(binary), "-d", "-w", str(workdir), str(etc)], cwd=workdir,
                                 env=env, stdout=out, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True)
+                                stdin=subprocess.DEVNULL, **popen_kwargs())
     try:
         wait_for_text(log, "Startup script returned", proc, timeout_s=ready_timeout_s)
         yield log
