@@ -73,6 +73,92 @@ def blocked_segments(a: NDArray[np.float64], b: NDArray[np.float64],
     return blocked
 
 
+_REACH_SLACK_M = 1e-6  # distances: far beyond any rounding of coordinates within 50 km
+_ANGLE_SLACK = 1e-9  # radians: far beyond atan2's and arcsin's rounding (about 1e-12 here)
+_ROW_KEY = 8.0  # a pair's sort key: its row times this plus its direction + pi (in 0..2 pi)
+
+
+def blocked_pairs(points: NDArray[np.float64], polygons: Sequence[NDArray[np.float64]]
+                  ) -> NDArray[np.bool_]:
+    """Which segments points[p] -> points[q], p < q, enter some polygon's interior, in the
+    order of ``np.triu_indices(len(points), 1)``: what ``blocked_segments`` says of them.
+
+    Each polygon runs the same exact test on fewer candidates: the segments not yet known blocked
+    whose direction from p lies in the cone from p that the polygon's circumscribed circle spans
+    (every direction, from inside the circle), that reach that circle and whose bounding box
+    meets the polygon's. Each row's segments are sorted by direction once, so a polygon finds
+    its candidates by binary search, row by row, instead of scanning every segment; the polygons
+    that span the widest cones go first, and the blocked segments leave the sorted rows as they
+    accumulate, so later polygons search fewer.
+    """
+    k = len(points)
+    pp, qq = np.triu_indices(k, 1)
+    blocked = np.zeros(len(pp), dtype=bool)
+    if not len(pp):
+        return blocked
+    x, y = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
+    dx, dy = x[qq] - x[pp], y[qq] - y[pp]
+    length = np.hypot(dx, dy)
+    key = pp * _ROW_KEY + (np.arctan2(dy, dx) + np.pi)
+    del dx, dy
+    order = np.argsort(key, kind="stable")  # pair ids, row by row, by direction
+    sorted_key = key[order]
+    del key
+    rows = np.arange(k - 1)  # the rows that hold segments
+    base = rows * _ROW_KEY
+    row_start = np.searchsorted(sorted_key, np.append(base, k * _ROW_KEY))
+    two_pi = 2.0 * np.pi
+    cones = []
+    for poly in polygons:
+        centre = poly.mean(axis=0)
+        radius = float(np.max(np.hypot(*(poly - centre).T))) + 1e-6
+        cx, cy = centre[0] - x[:-1], centre[1] - y[:-1]
+        dist = np.hypot(cx, cy)
+        inside = dist <= radius + _REACH_SLACK_M
+        half = np.arcsin(np.minimum(radius / np.where(inside, 1.0, dist), 1.0)) + _ANGLE_SLACK
+        cones.append((poly, radius, dist, inside, half, np.arctan2(cy, cx) + np.pi))
+    # Widest cones first (only the order of the polygons changes: the result is an OR).
+    width = [float(np.where(c[3], np.pi, c[4]).sum()) for c in cones]
+    newly = 0
+    for index in np.argsort(width, kind="stable")[::-1]:
+        poly, radius, dist, inside, half, mid = cones[index]
+        if newly > len(order) // 20:  # drop the blocked segments from the sorted rows
+            alive = ~blocked[order]
+            order, sorted_key = order[alive], sorted_key[alive]
+            row_start = np.searchsorted(sorted_key, np.append(base, k * _ROW_KEY))
+            newly = 0
+        lo, hi = mid - half, mid + half  # within -pi/2..5 pi/2: at most one end wraps
+        spans = [(np.maximum(lo, 0.0), np.minimum(hi, two_pi), ~inside),
+                 (lo + two_pi, np.full_like(lo, two_pi), ~inside & (lo < 0.0)),
+                 (np.zeros_like(hi), hi - two_pi, ~inside & (hi > two_pi))]
+        starts, stops = [row_start[:-1][inside]], [row_start[1:][inside]]
+        for s_lo, s_hi, use in spans:
+            starts.append(np.searchsorted(sorted_key, base[use] + s_lo[use], side="left"))
+            stops.append(np.searchsorted(sorted_key, base[use] + s_hi[use], side="right"))
+        start, stop = np.concatenate(starts), np.concatenate(stops)
+        count = np.maximum(stop - start, 0)
+        total = int(count.sum())
+        if not total:
+            continue
+        first = np.cumsum(count) - count
+        seg = order[np.repeat(start - first, count) + np.arange(total)]
+        p_of = pp[seg]
+        keep = ~blocked[seg] & (length[seg] >= dist[p_of] - radius - _REACH_SLACK_M)
+        seg, p_of = seg[keep], p_of[keep]
+        q_of = qq[seg]
+        p_lo, p_hi = poly.min(axis=0), poly.max(axis=0)
+        ax, ay, bx, by = x[p_of], y[p_of], x[q_of], y[q_of]
+        keep = ((np.maximum(ax, bx) >= p_lo[0]) & (np.minimum(ax, bx) <= p_hi[0])
+                & (np.maximum(ay, by) >= p_lo[1]) & (np.minimum(ay, by) <= p_hi[1]))
+        seg, p_of, q_of = seg[keep], p_of[keep], q_of[keep]
+        if not len(seg):
+            continue
+        hit = segments_blocked(points[p_of], points[q_of], poly)
+        blocked[seg[hit]] = True
+        newly += int(hit.sum())
+    return blocked
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class StaticGraph:
     """An environment's shared visibility graph.
@@ -141,7 +227,7 @@ def make_static_graph(env: Environment) -> StaticGraph:
     # A request tests a segment from its lower-numbered end and keeps this vertex order (sites,
     # then corners), so the upper triangle is every test a request would make.
     pp, qq = np.triu_indices(k, 1)
-    hit = blocked_segments(vertices[pp], vertices[qq], obstacles)
+    hit = blocked_pairs(vertices, obstacles)
     blocked = np.zeros((k, k), dtype=bool)
     blocked[pp, qq] = hit
     blocked[qq, pp] = hit
@@ -170,33 +256,54 @@ def make_static_graph(env: Environment) -> StaticGraph:
 
 def _site_paths(pred: NDArray[np.int32], k: int) -> tuple[csr_matrix, NDArray[np.int64]]:
     """Which edges each site-to-site path takes, in flying order: a sparse pairs x edges matrix of
-    ones (its product with the edges' costs sums each path's in flying order) and the edges."""
+    ones (its product with the edges' costs sums each path's in flying order) and the edges.
+
+    The paths are walked back from their ends all at once, only the pairs still walking taking
+    part in each step; each step's edge goes straight to its place in its row, which is known
+    once the path's length is: the j-th edge from the end of a path of h edges is its
+    (h - 1 - j)-th in flying order."""
     n = len(pred)
-    src = np.repeat(np.arange(n), n)
-    cur = np.tile(np.arange(n), n)
-    reachable = (pred[src, cur] >= 0) | (src == cur)
-    cur = np.where(reachable, cur, src)  # an unreachable pair gets no edges
-    steps = [cur]
-    while True:
-        active = cur != src
-        if not active.any():
-            break
-        cur = np.where(active, pred[src, cur], cur).astype(np.int64)
-        steps.append(cur)
-    back = np.stack(steps, axis=1)  # end, ..., start, then start repeated
-    prev, nxt = back[:, 1:][:, ::-1], back[:, :-1][:, ::-1]  # flying order
-    live = prev != nxt
-    rows, along = np.nonzero(live)
-    keys = prev[rows, along] * k + nxt[rows, along]
+    # Pair and edge numbers in 32 bits while they fit (they do up to k = 46,340 vertices).
+    index = np.int32 if k * k < 2**31 and n * n < 2**31 else np.int64
+    flat = pred.ravel().astype(index)
+    pair = np.arange(n * n, dtype=index)
+    src, cur = pair // n, pair % n
+    walking = (src != cur) & (flat[src * k + cur] >= 0)  # an unreachable pair gets no edges
+    pair, src, cur = pair[walking], src[walking], cur[walking]
+    del walking
+    owners, steps, keys = [], [], []
+    step = 0
+    while len(pair):
+        prev = flat[src * k + cur]
+        owners.append(pair)
+        steps.append(np.full(len(pair), step, dtype=index))
+        keys.append(prev * k + cur)
+        go_on = prev != src
+        pair, src, cur = pair[go_on], src[go_on], prev[go_on]
+        step += 1
+    owner = np.concatenate(owners) if owners else np.zeros(0, dtype=index)
+    del owners
+    hops = np.bincount(owner, minlength=n * n).astype(index)
+    indptr = np.zeros(n * n + 1, dtype=np.int64)
+    np.cumsum(hops, out=indptr[1:])
+    place = indptr[owner].astype(index if indptr[-1] < 2**31 else np.int64)
+    place += hops[owner] - 1
+    del owner, hops
+    place -= np.concatenate(steps) if steps else np.zeros(0, dtype=index)
+    del steps
+    key = np.concatenate(keys) if keys else np.zeros(0, dtype=index)
+    del keys
+    keys_in_order = np.empty_like(key)
+    keys_in_order[place] = key
+    del key, place
     used = np.zeros(k * k, dtype=bool)  # a mask, not a sort: k^2 is small beside the keys
-    used[keys] = True
+    used[keys_in_order] = True
     edges = np.flatnonzero(used)
-    column = np.cumsum(used)[keys] - 1
+    column = np.cumsum(used, dtype=index)[keys_in_order] - 1
+    del keys_in_order
     # Built from its parts, not from (row, column) pairs: that would sort each row's columns,
     # and the order within a row is the order the product adds them in.
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n * n))])
-    matrix = csr_matrix((np.ones(len(keys)), column.ravel().astype(np.int64), indptr),
-                        shape=(n * n, len(edges)))
+    matrix = csr_matrix((np.ones(len(column)), column, indptr), shape=(n * n, len(edges)))
     return matrix, np.column_stack([edges // k, edges % k])
 
 
