@@ -39,7 +39,7 @@ from onboard.monitor import HealthMonitor
 from onboard.operator import operator_messages
 from onboard.policy import (
     Action, ActionKind, Decision, DownloadedMission, Health, Phase, PolicyConfig, PolicyState,
-    ReplanStatus, decide,
+    ReplanStatus, StatusState, decide,
 )
 from onboard.telemetry import TelemetrySample
 
@@ -125,6 +125,7 @@ class OnboardAgent:
         self._sample: TelemetrySample | None = None
         self._last_decision = ""
         self._fetched: VehicleMission | None = None
+        self._planned_items = 0  # the item count the GCS announced for the awaited plan
         self._said_unsensed = False
 
     # --- the service -------------------------------------------------------------------------
@@ -297,6 +298,9 @@ class OnboardAgent:
             elif isinstance(item, Health):
                 await self._decide(item.time_s, health=item)
             elif isinstance(item, ReplanStatus):
+                if (item.request_id == self.policy.request_id and item.item_count > 0
+                        and item.state is StatusState.PLANNING):
+                    self._planned_items = item.item_count
                 self._emit("status", f"state={item.state.name.lower()} items={item.item_count} "
                                      f"crc32={item.mission_crc32:08x}", request_id=item.request_id)
                 await self._decide(now_s, status=item)
@@ -316,12 +320,13 @@ class OnboardAgent:
             await self._carry_out(decision, now_s)
 
     def _policy_config(self) -> PolicyConfig:
-        """The policy's settings, with the wait for a plan stretched by the time an upload of a
-        mission as long as this one with its readback needs at the GCS link's measured round
-        trip (``missions.mavlink.rtt.transfer_budget_s``): a slow radio link gets the time its
-        round trips take; an unmeasured one, none."""
+        """The policy's settings, with the wait for a plan stretched by the time an upload with
+        its readback needs at the GCS link's round trip (``missions.mavlink.rtt.
+        transfer_budget_s``) for a mission as long as this one or, once the GCS has said so, as
+        the plan it is uploading, whichever is longer: a slow radio link gets the time its round
+        trips take; a link the GCS never answered on, none."""
         policy = self.config.policy
-        items = self.mission.count if self.mission is not None else 0
+        items = max(self.mission.count if self.mission is not None else 0, self._planned_items)
         extra_s = transfer_budget_s(items, self.link.state().gcs_round_trip_s)
         if extra_s <= 0.0:
             return policy
@@ -349,6 +354,7 @@ class OnboardAgent:
 
     async def _hold_and_request(self, action: Action) -> None:
         assert action.request is not None
+        self._planned_items = 0
         async with asyncio.TaskGroup() as tg:
             tg.create_task(self._command(Mode.HOLD))
             await asyncio.sleep(0)  # the HOLD goes out first; its ACK is awaited meanwhile

@@ -148,6 +148,17 @@ class Replies:
         for text in operator_messages(decision):
             self.router.send_to(system_id, statustext_msg(text))
 
+    def revise(self, system_id: int, request_id: int, *, now_s: float, **changes: object) -> bool:
+        """The booked request's status with ``changes``, booked and sent, if it is still the
+        latest; no new log line or history entry (the state stays). Whether it was."""
+        current = self.book.get(system_id)
+        if current is None or current.request_id != request_id:
+            return False
+        revised = replace(current, **changes)  # type: ignore[arg-type]
+        self.book.set(revised, now_s=now_s)
+        self.resend(revised)
+        return True
+
     def advance(self, system_id: int, request_id: int, *, now_s: float, **changes: object) -> bool:
         """Move a booked request on (planning, uploaded, no_plan), if it is still the latest;
         whether it was."""

@@ -1,5 +1,8 @@
 """Uploader: a planned mission onto its vehicle, verified by readback, then REPLAN_STATUS uploaded.
 
+As the upload begins, the PLANNING status carries the planned mission's item count, so the agent
+can size its wait by it.
+
 The upload is retried until the replan's service deadline: the planning deadline from the
 request's receipt, plus the time an upload of these rows with its readback takes over the
 vehicle's link at its measured round trip (``missions.mavlink.rtt.transfer_budget_s``, with a
@@ -65,6 +68,9 @@ class Uploader:
         round_trip_s = self.rtts.get(result.system_id).round_trip_s
         give_up_s = received_s + self.deadline_s + transfer_budget_s(
             len(result.rows), round_trip_s, floor_s=TRANSFER_FLOOR_S)
+        # The agent sizes its wait for the plan by the longer of its mission and this one.
+        self.replies.revise(result.system_id, result.request_id, now_s=loop.time(),
+                            item_count=len(result.rows))
         try:
             done = await upload_verified(self.router, result.rows, target,
                                          give_up_at_s=give_up_s, rtts=self.rtts)

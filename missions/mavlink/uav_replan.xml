@@ -103,7 +103,7 @@
       <field type="uint8_t" name="target_component">Component ID of the agent.</field>
       <field type="uint16_t" name="request_id">request_id of the REPLAN_REQUEST this answers.</field>
       <field type="uint8_t" name="state" enum="UAV_REPLAN_STATE">Where the request stands.</field>
-      <field type="uint16_t" name="item_count">UPLOADED: number of mission items uploaded; 0 otherwise.</field>
+      <field type="uint16_t" name="item_count">UPLOADED: number of mission items uploaded; PLANNING: number of items of the planned mission once its upload has begun (0 before); 0 otherwise.</field>
       <field type="uint32_t" name="mission_crc32">UPLOADED: CRC32 of what the autopilot keeps of the items uploaded (missions.items.rows_crc32, per flavour); 0 otherwise.</field>
       <field type="float" name="reward">UPLOADED: total reward of the plan; NaN otherwise.</field>
       <field type="uint8_t" name="reason" enum="UAV_REPLAN_REASON">Why there is no plan (NONE when uploaded or in progress).</field>

@@ -127,6 +127,34 @@ def test_request_ends_with_the_plan_on_the_vehicle(
         asyncio.run(scenario_run())
 
 
+def test_the_planning_status_announces_the_plan_being_uploaded(
+        default_scenario: Scenario, process_pool: ProcessPoolExecutor,  # noqa: F811
+        tmp_path: Path) -> None:
+    """Before UPLOADED, a PLANNING status carries the item count of the plan being uploaded
+    (the agent sizes its wait by it); the first PLANNING, before the plan exists, carries 0."""
+    port = free_udp_port()
+    vehicle, agent = FakeVehicle(port, flavour=Flavour.PX4), FakeAgent(port)
+    store = MissionStore(tmp_path)
+    req = hover_request(default_scenario, next_seq=seq_after(default_scenario, Flavour.PX4, 3))
+
+    async def scenario_run() -> None:
+        daemon = make_daemon(default_scenario, port=port, executor=process_pool, store=store)
+        async with serving(daemon):
+            await upload_original(daemon, default_scenario, system_id=1, flavour=Flavour.PX4,
+                                  store=store)
+            agent.request(req)
+            assert await wait_until(lambda: agent.final_for(1) is not None, timeout_s=6.0)
+        final = agent.final_for(1)
+        assert final is not None and final.msg.state == ReplanState.UPLOADED
+        planning = [h.msg.item_count for h in agent.statuses_for(1)
+                    if h.msg.state == ReplanState.PLANNING]
+        assert planning[0] == 0 and final.msg.item_count in planning
+        assert set(planning) == {0, final.msg.item_count}
+
+    with endpoints(vehicle, agent):
+        asyncio.run(scenario_run())
+
+
 def test_an_upload_is_told_to_the_operator_in_statustext(
         default_scenario: Scenario, process_pool: ProcessPoolExecutor,  # noqa: F811
         tmp_path: Path) -> None:

@@ -443,3 +443,24 @@ def test_the_plan_wait_grows_with_the_measured_round_trip_to_the_gcs() -> None:
         [rtl] = [e for e in r.kinds("decision") if e.action is ActionKind.RTL]
         assert rtl.vehicle_s - decided == pytest.approx(20.0 + extra_s, abs=1.0)
     _run(body, link=SlowGcsLink())
+
+
+def test_the_plan_wait_grows_with_the_plan_the_gcs_says_it_is_uploading() -> None:
+    """At a 0.5 s round trip, a PLANNING status announcing a plan three times as long as the
+    mission on board: RTL after 20 s plus that plan's transfer budget, not the mission's."""
+    longer = 3 * len(ROWS)
+    extra_s = transfer_budget_s(longer, 0.5)
+    assert extra_s > transfer_budget_s(len(ROWS), 0.5) + 10.0
+
+    async def body(r: Run) -> None:
+        request = await r.fault_and_hold()
+        decided = r.kinds("decision")[-1].vehicle_s
+        r.link.event_q.put_nowait(ReplanStatus(request_id=request.request_id,
+                                               state=StatusState.PLANNING, item_count=longer,
+                                               mission_crc32=0, reason=0))
+        await r.fly(113.0, decided + 20.0 + extra_s - 2.0)
+        assert r.link.commands[-1][0] is Mode.HOLD
+        await r.fly(decided + 20.0 + extra_s - 1.0, decided + 20.0 + extra_s + 2.0)
+        [rtl] = [e for e in r.kinds("decision") if e.action is ActionKind.RTL]
+        assert rtl.vehicle_s - decided == pytest.approx(20.0 + extra_s, abs=1.0)
+    _run(body, link=SlowGcsLink())
