@@ -5,6 +5,8 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import math
+import random
+import socket
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -17,6 +19,7 @@ from gcs.link.messages import ReplanReason, ReplanRequest, ReplanState
 from gcs.link.transfers import Target
 from gcs.services.original import prepare
 from gcs.services.preflight import preflight, wait_for_vehicle
+from gcs.services.situation import PlanSettings
 from gcs.services.store import MissionStore
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour, ItemRow, f32, mission_to_rows, rows_crc32, same_mission
@@ -150,6 +153,38 @@ def test_the_planning_status_announces_the_plan_being_uploaded(
                     if h.msg.state == ReplanState.PLANNING]
         assert planning[0] == 0 and final.msg.item_count in planning
         assert set(planning) == {0, final.msg.item_count}
+
+    with endpoints(vehicle, agent):
+        asyncio.run(scenario_run())
+
+
+def test_a_garbage_burst_at_the_daemon_delays_no_request_past_its_deadline(
+        default_scenario: Scenario, process_pool: ProcessPoolExecutor,  # noqa: F811
+        tmp_path: Path) -> None:
+    """100 random 60 KB datagrams at the daemon's port, then a request: its first status comes
+    within the planning deadline + 1 s and the plan is uploaded (each datagram is parsed on
+    its own, so the good frames do not queue behind the junk)."""
+    port = free_udp_port()
+    vehicle, agent = FakeVehicle(port, flavour=Flavour.PX4), FakeAgent(port)
+    store = MissionStore(tmp_path)
+    req = hover_request(default_scenario, next_seq=seq_after(default_scenario, Flavour.PX4, 3))
+    rng = random.Random(7)
+    junk = [bytes(rng.getrandbits(8) for _ in range(60_000)) for _ in range(4)]
+
+    async def scenario_run() -> None:
+        daemon = make_daemon(default_scenario, port=port, executor=process_pool, store=store)
+        async with serving(daemon):
+            await upload_original(daemon, default_scenario, system_id=1, flavour=Flavour.PX4,
+                                  store=store)
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as flood:
+                for k in range(100):
+                    flood.sendto(junk[k % 4], ("127.0.0.1", port))
+            sent_s = agent.request(req)
+            assert await wait_until(lambda: agent.final_for(1) is not None, timeout_s=8.0)
+        statuses = agent.statuses_for(1)
+        assert statuses[0].at_s - sent_s <= PlanSettings().deadline_s + 1.0
+        final = agent.final_for(1)
+        assert final is not None and final.msg.state == ReplanState.UPLOADED
 
     with endpoints(vehicle, agent):
         asyncio.run(scenario_run())

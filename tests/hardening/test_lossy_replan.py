@@ -1,7 +1,8 @@
-"""The replan path under loss: a lost final REPLAN_STATUS is repeated (the
-agent stops re-sending its request at the first status, so nothing else would recover it), and
-whole replans through the impairment proxy at 30% loss per link end with the vehicle flying the
-planned mission. bench/bench_lossy_replan.py measures rates and latency at 0-50%."""
+"""The replan path under loss: a lost final REPLAN_STATUS is repeated (and the agent asks
+again when statuses stop), whole replans through the impairment proxy at 30% loss per link end
+with the vehicle flying the planned mission, and one over the telemetry radio resumes with the
+waits stretched to its round trip. bench/bench_lossy_replan.py measures rates and latency at
+0-50% and on the radio."""
 
 from __future__ import annotations
 
@@ -74,6 +75,22 @@ def test_whole_replans_at_30_percent_loss_resume_the_planned_mission(
     level = asyncio.run(run_level(loss=0.3, n=2, seed=3, gap_s=3.5, pool=process_pool,
                                   state_dir=tmp_path))
     # Resumed, in time or not: the time target belongs to the benchmark.
-    assert all(t.outcome in ("resumed", "late") and t.truth_crc_ok for t in level.trials), \
+    assert all(t.outcome == "resumed" and t.truth_crc_ok for t in level.trials), \
         [(t.outcome, t.phases_s) for t in level.trials]
     assert level.violations == 0 and level.checks > 0
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_a_replan_over_the_radio_resumes_with_waits_stretched_to_its_round_trip(
+        process_pool: ProcessPoolExecutor, tmp_path: Path) -> None:  # noqa: F811
+    """The GCS link a telemetry radio (300 ms each way, 10% loss, 57,600 bit/s), at the shipped
+    settings: a 40-odd-item upload with readback takes far longer than the 30 s plan timeout, yet
+    the replan resumes, because the agent's wait and the GCS's bound both grew past it."""
+    level = asyncio.run(run_level(loss=0.0, n=1, seed=1, gap_s=3.5, pool=process_pool,
+                                  state_dir=tmp_path, radio=True))
+    [trial] = level.trials
+    assert trial.outcome == "resumed" and trial.truth_crc_ok, (trial.outcome, trial.events)
+    assert trial.latency_s > 30.0  # what the unstretched plan timeout would have allowed
+    assert trial.agent_wait_s > trial.latency_s and trial.gcs_bound_s > trial.latency_s
+    assert level.violations == 0

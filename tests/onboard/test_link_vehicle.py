@@ -5,6 +5,8 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
+import random
+import socket
 from collections.abc import Awaitable, Callable
 from typing import Any
 
@@ -194,6 +196,21 @@ def _answer(vehicle: FakeVehicle, request_id: int,
     gcs = d.MAVLink(vehicle.conn, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
     gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id, int(state), 0, 0,
                                       0.0, 0))
+
+
+def test_a_garbage_burst_at_the_agent_does_not_hold_back_the_next_status() -> None:
+    """100 random 60 KB datagrams at the agent's port, then a REPLAN_STATUS: it arrives within
+    a second (each datagram is parsed on its own)."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        junk = random.Random(3).randbytes(60_000)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as flood:
+            for _ in range(100):
+                flood.sendto(junk, vehicle.conn.destination_addr)
+        _answer(vehicle, 5)
+        event = await asyncio.wait_for(anext(aiter(link.events())), 1.0)
+        assert isinstance(event, ReplanStatus) and event.request_id == 5
+    _with_link(body)
 
 
 def test_statuses_that_stop_before_a_final_one_draw_the_request_again() -> None:

@@ -9,6 +9,7 @@ from typing import Any
 import pytest
 
 from gcs.link import Dispatcher, MavLink, Router, Target, UploadError, upload_verified
+from gcs.link.transfers import RttBook
 from gcs.link.connection import check_url
 from missions.plan_items import original_mission
 from missions.items import Flavour, mission_to_rows, same_mission
@@ -78,6 +79,33 @@ def test_no_answer_times_out_with_an_upload_error(default_scenario: Scenario) ->
     rows = mission_to_rows(original_mission(default_scenario).mission, Flavour.PX4)
     with endpoints(vehicle), pytest.raises(UploadError, match="timeout"):
         asyncio.run(_with_router(port, lambda r: upload_verified(r, rows, TARGET)))
+
+
+@pytest.mark.integration
+def test_the_round_trip_measured_by_one_upload_is_kept_for_the_next(
+        default_scenario: Scenario) -> None:
+    """Two uploads with one RttBook (as gcs serve keeps it per vehicle): the first starts at the
+    initial 1 s timeout and measures the loopback round trip; the second starts from that
+    estimate and adds measurements to it; round_trip_s reports the smoothed value."""
+    port = free_udp_port()
+    vehicle = FakeVehicle(port)
+    rows = mission_to_rows(original_mission(default_scenario).mission, Flavour.PX4)
+    book = RttBook(FAST)
+    seen: list[tuple[int, float, float]] = []
+
+    async def body(router: Router) -> None:
+        assert not book.get(1).measured and book.get(1).rto_s == 1.0
+        for _ in range(2):
+            done = await upload_verified(router, rows, TARGET, rtts=book)
+            estimate = book.get(1)
+            seen.append((estimate.samples, estimate.srtt_s, done.round_trip_s))
+
+    with endpoints(vehicle):
+        asyncio.run(_with_router(port, body))
+    (first, srtt1, reported1), (second, _, reported2) = seen
+    assert 0 < first < second
+    assert 0.0 < srtt1 < 0.5 and reported1 == srtt1 and 0.0 < reported2 < 0.5
+    assert not book.get(2).measured  # another vehicle's link is its own
 
 
 @pytest.mark.parametrize("url", ["udpin:0.0.0.0:14550", "udpout:127.0.0.1:14540",
