@@ -29,6 +29,7 @@ from pathlib import Path
 
 import yaml
 
+from gcs.procs import popen_kwargs
 from missions.mavlink.modes import CopterMode
 from missions.performance import wind_speed_from_force
 from missions.scenario import FaultType, Scenario
@@ -192,7 +193,8 @@ def fault_params(scenario: Scenario) -> tuple[ParamSet, ...]:
 @contextlib.contextmanager
 def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float,
               defaults: Path | None = None, ready_timeout_s: float = 120.0) -> Iterator[Sitl]:
-    """ArduCopter SITL in its own process group, ready to take a mission; stopped on exit."""
+    """ArduCopter SITL in its own process group, ready to take a mission; stopped on exit, and
+    dying with this process (``gcs.procs.popen_kwargs``) if it is killed."""
     defaults = defaults or default_params_file(binary)
     fault = fault_params(scenario)
     if not defaults.is_file():
@@ -212,7 +214,7 @@ def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float
              "--defaults", f"{defaults},vehicle.parm",
              "--home", f"{lat:.7f},{lon:.7f},{alt:.2f},0", "-I0"],
             cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            start_new_session=True)
+            **popen_kwargs())
     try:
         wait_for_text(log, "Waiting for connection", proc, timeout_s=ready_timeout_s)
         yield Sitl(autopilot="ardupilot", gcs_url=GCS_URL, companion_url=COMPANION_URL,

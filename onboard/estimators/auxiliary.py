@@ -9,7 +9,6 @@ power has been running above the model (``power_scale``), plus any parasitic dra
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

@@ -22,6 +22,10 @@ __all__ = ["CommandSender", "CommandTimeouts"]
 log = logging.getLogger(__name__)
 
 
+class NoAck(LinkError):
+    """Every attempt went unanswered: the command may or may not have been carried out."""
+
+
 class CommandSender:
     """``await send(command, params)``; feed COMMAND_ACKs to ``on_ack``."""
 
@@ -54,8 +58,7 @@ class CommandSender:
         assert outcome is not None
         if outcome.result is None:
             log.info("event=command_retry command=%d attempt=%d", command, outcome.attempts)
-            raise LinkError(f"command {command}: no COMMAND_ACK after {outcome.attempts} "
-                            f"attempts")
+            raise NoAck(f"command {command}: no COMMAND_ACK after {outcome.attempts} attempts")
         if not outcome.accepted:
             raise LinkError(f"command {command}: {outcome.result_name}")
 

@@ -10,6 +10,15 @@ system id, component 1) on the vehicle link: mission-protocol answers, command a
 from anyone else are ignored the same way. A request is sent again after the retransmission
 timeout of the link to the GCS (``missions.mavlink.rtt``: measured from each request's first
 status, backed off on every resend) until a status for it arrives or the agent stops waiting.
+After that, while no final status (UPLOADED, NO_PLAN, REFUSED) has come, a silence of
+``STATUS_SILENCE_S`` (four of the GCS's 0.5 s status periods) sends the request once more: the GCS
+answers a repeated request with its latest status, so a lost final status costs a poll, not the
+agent's whole wait.
+The status of a request that was sent more than once is no measurement (Karn); once the GCS has
+answered, but before the first measurement, the round trip counts as the initial retransmission
+timeout (``initial_rto_s``, 1 s), the GCS's own assumption for a link it has not measured, so the
+agent's wait for a plan (``OnboardAgent``) covers a slow link even when its first requests were
+lost.
 Without ``--gcs`` replan messages reach the GCS through the vehicle's router; STATUSTEXT for the
 operator always goes that way, to every ground station. The telemetry the monitor needs is asked
 for with SET_MESSAGE_INTERVAL (``onboard.link.streams``), since ArduPilot streams nothing until
@@ -29,7 +38,7 @@ from missions.items import ItemRow
 from missions.mavlink.driver import drive
 from missions.mavlink.mission_client import DownloadClient
 from missions.mavlink.peers import PeerPolicy
-from missions.mavlink.replan import ReplanFault, ReplanRequest
+from missions.mavlink.replan import ReplanFault, ReplanRequest, ReplanState
 from missions.mavlink.replan_codec import request_msg, status_from_msg
 from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.signing import SigningKey
@@ -39,7 +48,7 @@ from onboard.config import LinkConfig
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
 from onboard.link.assembler import AUTOPILOT_COMPONENT, TelemetryAssembler
 from onboard.link.budgets import BudgetsAssembler
-from onboard.link.commands import CommandSender, CommandTimeouts
+from onboard.link.commands import CommandSender, CommandTimeouts, NoAck
 from onboard.link.connection import Connection, LinkError
 from onboard.link.modes import Mode, set_mode_params
 from onboard.link.streams import StreamRequests
@@ -57,7 +66,12 @@ MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK"
 # Answers to what the agent asks of its autopilot: counted only from the autopilot.
 AUTOPILOT_ANSWERS = MISSION_MESSAGES | {"COMMAND_ACK"}
 HEARTBEAT_S = 1.0
+# How long a mode command without a COMMAND_ACK waits for the autopilot's heartbeat to show the
+# mode: two periods of the usual 1 Hz heartbeat.
+MODE_CONFIRM_S = 2.0
 _SET_CURRENT_WAIT_S = 0.5
+STATUS_SILENCE_S = 2.0
+_FINAL_STATES = frozenset({ReplanState.UPLOADED, ReplanState.NO_PLAN, ReplanState.REFUSED})
 _IDLE_WAKE_S = 0.05
 
 
@@ -107,7 +121,12 @@ class MavlinkVehicleLink:
         self._pending_sent_s = 0.0  # when the pending request was last sent
         self._pending_first_s = 0.0  # when it was first sent
         self._pending_resent = False
+        # After its first status, the request still waiting for a final one, and when a status
+        # for it last came (or it was last sent).
+        self._polling: tuple[int, Any] | None = None
+        self._polled_s = 0.0
         self._gcs_rtt = RttEstimate(settings=mission_timeouts.rtt)
+        self._gcs_answered = False  # a status came for some request (measured or not)
         self._mission_rtt = RttEstimate(settings=mission_timeouts.rtt)
         self._ready = asyncio.Event()
         self._current_waiters: list[tuple[int, asyncio.Future[None]]] = []
@@ -124,7 +143,8 @@ class MavlinkVehicleLink:
         rtt = self._gcs_rtt
         return VehicleState(autopilot=t.autopilot, mode=t.mode, armed=t.armed, time_s=t.time_s,
                             mission_seq=t.mission_seq, mission_total=t.mission_total,
-                            gcs_round_trip_s=rtt.srtt_s if rtt.measured else math.nan)
+                            gcs_round_trip_s=rtt.round_trip_s
+                            if rtt.measured or self._gcs_answered else math.nan)
 
     async def run(self) -> None:
         try:
@@ -178,7 +198,19 @@ class MavlinkVehicleLink:
         if autopilot is None:
             raise LinkError("no autopilot heartbeat yet: its mode numbering is unknown")
         log.info("event=mode_command mode=%s", mode)
-        await self._commands.send(MavCmd.DO_SET_MODE, set_mode_params(mode, autopilot))
+        try:
+            await self._commands.send(MavCmd.DO_SET_MODE, set_mode_params(mode, autopilot))
+        except NoAck as exc:
+            # A lost COMMAND_ACK is not a lost command: the autopilot's heartbeat says which
+            # mode it is in, so the command counts as done once the heartbeat shows the mode.
+            loop = asyncio.get_running_loop()
+            until_s = loop.time() + MODE_CONFIRM_S
+            while self._telemetry.mode is not mode:
+                if loop.time() >= until_s:
+                    raise LinkError(f"{exc}; the heartbeat still shows {self._telemetry.mode} "
+                                    f"after {MODE_CONFIRM_S:g} s") from None
+                await asyncio.sleep(_IDLE_WAKE_S)
+            log.warning("event=mode_confirmed_by_heartbeat mode=%s: %s", mode, exc)
 
     async def set_current(self, seq: int) -> None:
         loop = asyncio.get_running_loop()
@@ -200,9 +232,10 @@ class MavlinkVehicleLink:
     def request_replan(self, request: ReplanRequest) -> None:
         msg = request_msg(request, target_system=self._gcs_ids[0],
                           target_component=self._gcs_ids[1])
-        self._pending = (request.request_id, msg)
+        self._pending = self._polling = (request.request_id, msg)
         self._send_gcs(msg)
-        self._pending_sent_s = self._pending_first_s = asyncio.get_running_loop().time()
+        self._pending_sent_s = self._pending_first_s = self._polled_s = \
+            asyncio.get_running_loop().time()
         self._pending_resent = False
         log.info("event=replan_request_sent request=%d fault=%s next_seq=%d time_s=%.0f "
                  "time_std_s=%.0f energy_wh=%.2f energy_std_wh=%.2f parasitic_w=%.1f "
@@ -212,7 +245,7 @@ class MavlinkVehicleLink:
                  request.remaining_energy_std_wh, request.parasitic_power_w, request.speed_factor)
 
     def cancel_request(self) -> None:
-        self._pending = None
+        self._pending = self._polling = None
 
     def send_statustext(self, text: OperatorText) -> None:
         self.vehicle.send(self.vehicle.mav.statustext_encode(
@@ -325,7 +358,12 @@ class MavlinkVehicleLink:
             if not self._pending_resent:  # Karn: a resent request's answer is ambiguous
                 now_s = asyncio.get_running_loop().time()
                 self._gcs_rtt = self._gcs_rtt.sampled(now_s - self._pending_first_s)
+            self._gcs_answered = True
             self._pending = None
+        if self._polling is not None and self._polling[0] == status.request_id:
+            self._polled_s = asyncio.get_running_loop().time()
+            if status.state in _FINAL_STATES:
+                self._polling = None
         log.info("event=replan_status request=%d state=%s items=%d crc32=%08x reason=%d",
                  status.request_id, status.state.name.lower(), status.item_count,
                  status.mission_crc32, status.reason)
@@ -381,3 +419,10 @@ class MavlinkVehicleLink:
                 self._pending_sent_s = loop.time()
                 self._pending_resent = True
                 self._gcs_rtt = self._gcs_rtt.backed_off()
+            polling = self._polling
+            if (pending is None and polling is not None
+                    and loop.time() - self._polled_s >= STATUS_SILENCE_S):
+                log.info("event=replan_status_poll request=%d: no status for %.1f s",
+                         polling[0], loop.time() - self._polled_s)
+                self._send_gcs(polling[1])
+                self._polled_s = loop.time()

@@ -5,6 +5,8 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
+import random
+import socket
 from collections.abc import Awaitable, Callable
 from typing import Any
 
@@ -103,11 +105,23 @@ def test_set_mode_waits_for_the_ack() -> None:
 
 
 def test_an_unanswered_command_is_retried_then_fails() -> None:
-    """Without an ACK the command is repeated with confirmation 0, 1, 2, then LinkError."""
+    """Without an ACK, and with the heartbeat still showing the old mode, the command is
+    repeated with confirmation 0, 1, 2, then LinkError."""
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
         vehicle.ack_result = None
-        with pytest.raises(LinkError, match="no COMMAND_ACK"):
+        with pytest.raises(LinkError, match="no COMMAND_ACK.*heartbeat still shows MISSION"):
             await link.set_mode(Mode.RTL)
+        assert [c.confirmation for c in _mode_commands(vehicle)] == [0, 1, 2]
+    _with_link(body)
+
+
+def test_a_mode_command_whose_acks_are_lost_counts_once_the_heartbeat_shows_the_mode() -> None:
+    """The autopilot switches but every COMMAND_ACK is lost: set_mode returns once the
+    heartbeat shows HOLD, after the three attempts."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        vehicle.acks_lost = True
+        await link.set_mode(Mode.HOLD)
+        assert link.state().mode is Mode.HOLD
         assert [c.confirmation for c in _mode_commands(vehicle)] == [0, 1, 2]
     _with_link(body)
 
@@ -174,6 +188,78 @@ def test_request_is_resent_until_a_status_for_it_arrives() -> None:
         count = len(vehicle.of_type("REPLAN_REQUEST"))
         await asyncio.sleep(1.5)
         assert len(vehicle.of_type("REPLAN_REQUEST")) == count
+    _with_link(body)
+
+
+def _answer(vehicle: FakeVehicle, request_id: int,
+            state: ReplanState = ReplanState.RECEIVED) -> None:
+    gcs = d.MAVLink(vehicle.conn, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
+    gcs.send(gcs.replan_status_encode(1, AGENT_COMPONENT_ID, request_id, int(state), 0, 0,
+                                      0.0, 0))
+
+
+def test_a_garbage_burst_at_the_agent_does_not_hold_back_the_next_status() -> None:
+    """100 random 60 KB datagrams at the agent's port, then a REPLAN_STATUS: it arrives within
+    a second (each datagram is parsed on its own)."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        junk = random.Random(3).randbytes(60_000)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as flood:
+            for _ in range(100):
+                flood.sendto(junk, vehicle.conn.destination_addr)
+        _answer(vehicle, 5)
+        event = await asyncio.wait_for(anext(aiter(link.events())), 1.0)
+        assert isinstance(event, ReplanStatus) and event.request_id == 5
+    _with_link(body)
+
+
+def test_statuses_that_stop_before_a_final_one_draw_the_request_again() -> None:
+    """PLANNING, then silence: the request goes out once more after 2 s (the GCS answers a
+    repeat with its latest status); after UPLOADED, silence draws nothing."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        await asyncio.sleep(0.1)
+        _answer(vehicle, 5, ReplanState.PLANNING)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        await asyncio.sleep(1.5)
+        assert len(vehicle.of_type("REPLAN_REQUEST")) == 1
+        await asyncio.sleep(1.0)
+        assert [m.request_id for m in vehicle.of_type("REPLAN_REQUEST")] == [5, 5]
+        _answer(vehicle, 5, ReplanState.UPLOADED)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        await asyncio.sleep(2.5)
+        assert len(vehicle.of_type("REPLAN_REQUEST")) == 2
+    _with_link(body)
+
+
+def test_the_status_of_a_request_sent_once_measures_the_round_trip() -> None:
+    """Answered before any resend: the round trip to the GCS is measured (about 0.3 s here)."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        assert link.state().gcs_round_trip_s != link.state().gcs_round_trip_s  # nan: none yet
+        link.request_replan(_request(5))
+        await asyncio.sleep(0.3)
+        _answer(vehicle, 5)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert 0.3 <= link.state().gcs_round_trip_s < 0.6
+    _with_link(body)
+
+
+def test_a_resent_request_answered_counts_the_initial_timeout_until_one_is_measured() -> None:
+    """Answered 1.3 s after the first copy, 0.3 s after the resend: no measurement (Karn), so
+    the round trip counts as the initial 1 s timeout; the next request answered without a
+    resend replaces it with a measurement."""
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        link.request_replan(_request(5))
+        await asyncio.sleep(1.3)
+        assert len(vehicle.of_type("REPLAN_REQUEST")) == 2
+        _answer(vehicle, 5)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert link.state().gcs_round_trip_s == 1.0
+        link.request_replan(_request(6))
+        await asyncio.sleep(0.1)
+        _answer(vehicle, 6)
+        await asyncio.wait_for(anext(aiter(link.events())), 2.0)
+        assert 0.1 <= link.state().gcs_round_trip_s < 0.4
     _with_link(body)
 
 
