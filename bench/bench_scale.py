@@ -6,7 +6,8 @@ waypoints (the `default`, `district` and `city` scenarios), against the best kno
 
 Per scenario, from its one-shot replan point (what `gcs plan` solves):
 - build: the environment's visibility graph and all-pairs resources, cold (empty cache) and warm
-  (cached graph: what every request after a daemon's warm-up pays), median of ``--rounds``;
+  (cached graph: what every request after a daemon's warm-up pays), median of ``--rounds``, in
+  wall and in CPU seconds (on shared cores the wall time follows the load);
   the cached graph's size and the peak memory traced during a cold build;
 - the shipped planner (`gcs plan` defaults: GA, mods ABCD, the scenario's 1.5 s deadline), seeds
   0..``--seeds``-1: reward and search time, medians;
@@ -42,24 +43,31 @@ from missions.scenario import Scenario  # noqa: E402
 from missions.visibility import static_graph  # noqa: E402
 
 
-def _build(scenario: Scenario) -> tuple[BuiltProblem, float]:
-    t0 = time.perf_counter()
+def _build(scenario: Scenario) -> tuple[BuiltProblem, float, float]:
+    """The problem, the wall seconds and the CPU seconds its build took."""
+    t0, c0 = time.perf_counter(), time.process_time()
     built = build_problem(scenario, situation_from_scenario(scenario))
-    return built, time.perf_counter() - t0
+    return built, time.perf_counter() - t0, time.process_time() - c0
 
 
 def measure_build(scenario: Scenario, rounds: int) -> dict[str, float]:
-    cold, warm = [], []
+    cold, warm, cold_cpu, warm_cpu = [], [], [], []
     for _ in range(rounds):
         clear_static_cache()
-        cold.append(_build(scenario)[1])
-        warm.append(_build(scenario)[1])
+        _, wall_s, cpu_s = _build(scenario)
+        cold.append(wall_s)
+        cold_cpu.append(cpu_s)
+        _, wall_s, cpu_s = _build(scenario)
+        warm.append(wall_s)
+        warm_cpu.append(cpu_s)
     clear_static_cache()
     tracemalloc.start()
     _build(scenario)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return {"build_cold_s": statistics.median(cold), "build_warm_s": statistics.median(warm),
+            "build_cold_cpu_s": statistics.median(cold_cpu),
+            "build_warm_cpu_s": statistics.median(warm_cpu),
             "graph_mb": static_graph(scenario.environment).nbytes / 1e6,
             "cold_peak_mb": peak / 1e6}
 
@@ -97,7 +105,7 @@ def main() -> None:
     rows = []
     for name in args.scenarios:
         scenario = load_scenario(name)
-        built, _ = _build(scenario)
+        built, _, _ = _build(scenario)
         row: dict[str, object] = {"scenario": name, "nodes": len(built.problem.node_ids),
                                   **measure_build(scenario, args.rounds)}
         shipped = measure_planner(scenario, built, mods="ABCD", seeds=args.seeds)
@@ -112,7 +120,8 @@ def main() -> None:
                    ga_share_of_best=ga_median / best if best else float("nan"))
         rows.append(row)
         print(f"{name}: done", file=sys.stderr, flush=True)
-    header = ("scenario", "nodes", "build cold s", "build warm s", "graph MB", "cold peak MB",
+    header = ("scenario", "nodes", "build cold s (CPU)", "build warm s (CPU)", "graph MB",
+              "cold peak MB",
               "GA reward (median)", "GA search s", "gens", "vanilla reward (median)",
               "best known", "exact s", "GA / best")
     print(" | ".join(header))
@@ -120,8 +129,10 @@ def main() -> None:
         ga, va = r["ga"], r["vanilla"]
         proof = "optimal" if r["exact_optimal"] else "not proved"
         print(" | ".join([
-            str(r["scenario"]), str(r["nodes"]), f"{r['build_cold_s']:.2f}",
-            f"{r['build_warm_s']:.2f}", f"{r['graph_mb']:.1f}", f"{r['cold_peak_mb']:.0f}",
+            str(r["scenario"]), str(r["nodes"]),
+            f"{r['build_cold_s']:.2f} ({r['build_cold_cpu_s']:.2f})",
+            f"{r['build_warm_s']:.2f} ({r['build_warm_cpu_s']:.2f})",
+            f"{r['graph_mb']:.1f}", f"{r['cold_peak_mb']:.0f}",
             f"{statistics.median(ga['rewards']):.0f} {ga['rewards']}",  # type: ignore[index]
             f"{ga['search_s']:.2f}", f"{ga['generations']:.0f}",  # type: ignore[index]
             f"{statistics.median(va['rewards']):.0f} {va['rewards']}",  # type: ignore[index]
