@@ -27,7 +27,7 @@ def _documented_code() -> str:
     return str(found[0])
 
 
-def test_the_documented_command_sets_the_fault_and_prints_the_echo(tmp_path: Path) -> None:
+def test_the_documented_command_sets_the_ardupilot_fault_and_prints_its_echo(tmp_path: Path) -> None:
     code = _documented_code()
     with ardupilot(tmp_path / "ardupilot"):
         res = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True,
