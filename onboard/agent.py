@@ -5,7 +5,7 @@
   ``period_s`` of *vehicle* time, and at once when a fault is isolated;
 - listen: REPLAN_STATUS, LEG_BUDGETS and mission changes off the link;
 - act: the policy on each of those, with the vehicle clock as ``now_s`` (so the wait-for-plan
-  timeout is vehicle time), and whatever it decides carried out on the link; a hold, a resume,
+  timeout is vehicle time, never less than ``min_plan_wait_wall_s`` of wall time), and whatever it decides carried out on the link; a hold, a resume,
   an RTL or a LAND is also told to the operator in STATUSTEXT (``onboard/operator.py``).
 
 On start it downloads the vehicle's mission and rebuilds from it and from telemetry (a restart
@@ -18,6 +18,7 @@ import asyncio
 import dataclasses
 import logging
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -103,7 +104,8 @@ def _ignore(_: AgentEvent) -> None:
 class OnboardAgent:
     def __init__(self, link: VehicleLink, config: AgentConfig, *, params: PerformanceParams,
                  cell: CellModel | None = None, observer: Observer = _ignore,
-                 ready_timeout_s: float = READY_TIMEOUT_S) -> None:
+                 ready_timeout_s: float = READY_TIMEOUT_S,
+                 wall_clock: Callable[[], float] = time.monotonic) -> None:
         self.link = link
         self.config = config
         self._log = _SysidLog(log, {"sysid": config.link.system_id})
@@ -115,6 +117,7 @@ class OnboardAgent:
                                            current_noise_a=b.current_noise_a)
         self._observer = observer
         self._ready_timeout_s = ready_timeout_s
+        self._wall_clock = wall_clock
         self._rng = np.random.default_rng(config.seed)
         self.monitor: HealthMonitor | None = None
         self.mission: VehicleMission | None = None
@@ -317,7 +320,7 @@ class OnboardAgent:
                       status: ReplanStatus | None = None,
                       downloaded: DownloadedMission | None = None) -> None:
         decision = decide(self.policy, now_s=now_s, config=self._policy_config(), health=health,
-                          status=status, downloaded=downloaded)
+                          status=status, downloaded=downloaded, wall_s=self._wall_clock())
         self.policy = decision.state
         if decision.action.kind is not ActionKind.CONTINUE:
             await self._carry_out(decision, now_s)

@@ -58,6 +58,7 @@ FILE_BOUNDS: dict[str, tuple[float, float]] = {
     "policy.hysteresis_frac": (0.0, 0.5),
     "policy.max_replans": (0, 20),
     "policy.plan_timeout_s": (0.1, 3600.0),
+    "policy.min_plan_wait_wall_s": (0.0, 3600.0),
     "policy.min_replan_interval_s": (0.0, 3600.0),
     "policy.home_margin_frac": (0.0, 1.0),
     "policy.resume_seq": (0, 65535),

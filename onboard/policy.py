@@ -54,14 +54,17 @@ class PolicyConfig:
     margin_frac: float = 0.05
     hysteresis_frac: float = 0.03
     max_replans: int = 2
-    plan_timeout_s: float = 30.0
+    plan_timeout_s: float = 30.0  # vehicle time: holding costs the battery
+    # ... and never less wall time than this: planning and the upload are wall-time work, and a
+    # simulator's sped-up clock would otherwise leave the GCS a fraction of a second.
+    min_plan_wait_wall_s: float = 5.0
     min_replan_interval_s: float = 60.0
     home_margin_frac: float = 0.15
     resume_seq: int = 0  # PX4 flavour: the new mission's first item
 
     def __post_init__(self) -> None:
         for name in ("margin_frac", "hysteresis_frac", "home_margin_frac",
-                     "min_replan_interval_s"):
+                     "min_replan_interval_s", "min_plan_wait_wall_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"PolicyConfig.{name} must be >= 0, got {value!r}")
@@ -143,6 +146,7 @@ class PolicyState:
     handled_faults: frozenset[str] = field(default_factory=frozenset)
     shortfall_armed: bool = True
     waiting_since_s: float = math.nan
+    waiting_since_wall_s: float = math.nan
     last_resume_s: float = -math.inf
     expected_count: int = 0
     expected_crc32: int = 0
@@ -159,8 +163,10 @@ CONTINUE = Action(kind=ActionKind.CONTINUE)
 
 def decide(state: PolicyState, *, now_s: float, config: PolicyConfig,
            health: Health | None = None, status: ReplanStatus | None = None,
-           downloaded: DownloadedMission | None = None) -> Decision:
-    """The next state and action; call with whatever is new (any of the inputs may be None)."""
+           downloaded: DownloadedMission | None = None, wall_s: float = math.nan) -> Decision:
+    """The next state and action; call with whatever is new (any of the inputs may be None).
+    ``now_s`` is the vehicle clock; ``wall_s`` a monotonic wall clock, for the least wall time
+    a plan is waited for (nan: vehicle time alone, as in a co-simulation)."""
     if state.phase in (Phase.RETURNING, Phase.LANDING):
         if state.phase is Phase.RETURNING and health is not None and not _home_reachable(
                 health, 0.0):
@@ -168,11 +174,11 @@ def decide(state: PolicyState, *, now_s: float, config: PolicyConfig,
                             action=Action(kind=ActionKind.LAND, reason="home out of reach"))
         return Decision(state=state, action=CONTINUE)
     if state.phase in (Phase.WAITING, Phase.FETCHING):
-        return _waiting(state, now_s, config, health, status, downloaded)
-    return _flying(state, now_s, config, health)
+        return _waiting(state, now_s, wall_s, config, health, status, downloaded)
+    return _flying(state, now_s, wall_s, config, health)
 
 
-def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
+def _flying(state: PolicyState, now_s: float, wall_s: float, config: PolicyConfig,
             health: Health | None) -> Decision:
     if health is None:
         return Decision(state=state, action=CONTINUE)
@@ -216,14 +222,16 @@ def _flying(state: PolicyState, now_s: float, config: PolicyConfig,
     )
     new_state = replace(state, phase=Phase.WAITING, request_id=request_id,
                         replans=state.replans + 1, handled_faults=handled,
-                        shortfall_armed=False, waiting_since_s=now_s)
+                        shortfall_armed=False, waiting_since_s=now_s,
+                        waiting_since_wall_s=wall_s)
     return Decision(state=new_state, action=Action(
         kind=ActionKind.HOLD_AND_REQUEST_REPLAN, reason=reason, request=request,
         request_id=request_id))
 
 
-def _waiting(state: PolicyState, now_s: float, config: PolicyConfig, health: Health | None,
-             status: ReplanStatus | None, downloaded: DownloadedMission | None) -> Decision:
+def _waiting(state: PolicyState, now_s: float, wall_s: float, config: PolicyConfig,
+             health: Health | None, status: ReplanStatus | None,
+             downloaded: DownloadedMission | None) -> Decision:
     if status is not None and status.request_id < state.request_id:
         # The GCS repeats a final status for a few seconds (lossy links): a late repeat for an
         # earlier request says nothing about this one.
@@ -250,7 +258,8 @@ def _waiting(state: PolicyState, now_s: float, config: PolicyConfig, health: Hea
             action=Action(kind=ActionKind.RESUME, reason="mission verified",
                           request_id=state.request_id, item_count=downloaded.item_count,
                           mission_crc32=downloaded.mission_crc32, resume_seq=config.resume_seq))
-    if now_s - state.waiting_since_s >= config.plan_timeout_s:
+    wall_left = wall_s - state.waiting_since_wall_s < config.min_plan_wait_wall_s  # nan: False
+    if now_s - state.waiting_since_s >= config.plan_timeout_s and not wall_left:
         return _fallback(state, health, config, "no plan before the timeout")
     if health is not None and not _home_reachable(health, config.home_margin_frac):
         return _fallback(state, health, config, "holding longer would strand the vehicle")

@@ -39,6 +39,7 @@ policy:
   hysteresis_frac: 0.03          # re-arm the shortfall trigger only past margin + this
   max_replans: 2                 # per flight; then RTL (or LAND) instead, 0..20
   plan_timeout_s: 30.0           # wait for a plan, vehicle seconds; then RTL or LAND
+  min_plan_wait_wall_s: 5.0      # ... and never less wall time (a sped-up simulator's clock)
   min_replan_interval_s: 60.0    # no shortfall replan sooner after a resume, vehicle seconds
   home_margin_frac: 0.15         # end a wait for a plan once home is this close to out of reach
   resume_seq: 0                  # the item to resume at (PX4 numbering; ArduPilot: +1)

@@ -144,11 +144,13 @@ class Run:
 
 
 def _run(body: Callable[[Run], Awaitable[None]], *, link: FakeLink | None = None,
-         config: AgentConfig = CONFIG) -> None:
+         config: AgentConfig = CONFIG, pace: float = 1.0) -> None:
+    """Run the agent on ``link``; its wall clock runs at 1/``pace`` of the vehicle clock."""
     async def main() -> None:
         fake = link or FakeLink()
         events: list[AgentEvent] = []
-        agent = OnboardAgent(fake, config, params=PLANNER_ESTIMATE, observer=events.append)
+        agent = OnboardAgent(fake, config, params=PLANNER_ESTIMATE, observer=events.append,
+                             wall_clock=lambda: fake.time_s / pace)
         task = asyncio.create_task(agent.run())
         await asyncio.sleep(0.01)
         try:
@@ -378,6 +380,20 @@ def test_the_plan_timeout_runs_on_vehicle_time() -> None:
         [rtl] = [e for e in r.kinds("decision") if e.action is ActionKind.RTL]
         assert rtl.vehicle_s - decided == pytest.approx(20.0, abs=1.0)
     _run(body)
+
+
+def test_a_fast_vehicle_clock_still_gives_the_gcs_its_wall_time() -> None:
+    """A vehicle clock ten times wall time (a simulator's speed-up): no RTL at the 20 s of
+    vehicle time, only once 5 s of wall time (50 s of vehicle time) have passed."""
+    async def body(r: Run) -> None:
+        await r.fault_and_hold()
+        decided = r.kinds("decision")[-1].vehicle_s
+        await r.fly(decided + 1.0, decided + 48.0)
+        assert r.link.commands[-1][0] is Mode.HOLD
+        await r.fly(decided + 49.0, decided + 52.0)
+        [rtl] = [e for e in r.kinds("decision") if e.action is ActionKind.RTL]
+        assert rtl.vehicle_s - decided == pytest.approx(50.0, abs=1.0)
+    _run(body, pace=10.0)
 
 
 def test_a_restart_during_rtl_keeps_returning() -> None:

@@ -149,6 +149,17 @@ def test_timeout_rtl_on_vehicle_time() -> None:
     assert decide(state, now_s=130.0, config=CONFIG).action.kind is ActionKind.RTL
 
 
+def test_timeout_waits_for_the_least_wall_time() -> None:
+    """The vehicle-time wait is over after 1 s of wall time (a sped-up clock): keep holding
+    until min_plan_wait_wall_s of wall time have passed too."""
+    state = decide(PolicyState(), now_s=100.0, config=CONFIG, health=health(faults=(FAULT,)),
+                   wall_s=1000.0).state
+    late = decide(state, now_s=140.0, config=CONFIG, wall_s=1001.0)
+    assert late.action.kind is ActionKind.CONTINUE
+    over = decide(state, now_s=140.0, config=CONFIG, wall_s=1000.0 + CONFIG.min_plan_wait_wall_s)
+    assert over.action.kind is ActionKind.RTL
+
+
 def test_home_out_of_reach_lands() -> None:
     """A fallback with too little battery to reach home lands where it is."""
     d = decide(waiting(), now_s=200.0, config=CONFIG, health=health(battery_s=50.0, home_s=90.0))
