@@ -411,8 +411,11 @@ def solve_exact(problem: ReplanProblem, *, order: Order, time_limit_s: float) ->
     cuts = [] if ordered else _two_cycle_rows(core)
     bound = float(np.sum(np.maximum(problem.rewards[core.cands], 0.0)))
     step = _granularity(problem)
-    if best is not None and core.n_arc and bound > _better(problem.route_reward(best), step):
-        # The root LP often proves a good incumbent optimal at once (no MILP at all).
+    if (not ordered and best is not None and core.n_arc
+            and bound > _better(problem.route_reward(best), step)):
+        # The root LP often proves a good incumbent optimal at once (no MILP at all). Ordered,
+        # it did not on the scenarios' cutoff sets (the MILP's first round, with the flow,
+        # proves them in a few tenths of a second), so it is not tried there.
         left_s = time_limit_s - (time.perf_counter() - t0)
         if left_s > 0:
             bound = min(bound, _lp_bound(flowing, problem, cuts, left_s, step))
