@@ -27,6 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import numpy as np
 import pyvrp  # noqa: F401 - loaded before any clock starts
 from ortools.constraint_solver import pywrapcp  # noqa: F401
 
@@ -34,12 +35,14 @@ from gcs.replan.baselines import solve_ortools, solve_pyvrp
 from gcs.replan.build import build_problem, situation_from_scenario
 from gcs.replan.exact import solve_exact
 from gcs.replan.free_plan import solve_free
+from gcs.replan.free_search import search_free
 from gcs.replan.op_instances import data_dir, instance_paths, load_bks, read_instance
 from gcs.replan.problem import ReplanProblem
 from missions.loader import load_scenario
 
 OURS = "pyvrp+ls"
 SOLVERS = (OURS, "pyvrp", "ortools")
+EXTRA = ("ils",)  # our local search alone (free_search, from scratch): --solvers only
 SEEDLESS = ("ortools",)
 _OPT_TOL = 1e-6
 
@@ -54,7 +57,11 @@ def _run(solver: str, problem: ReplanProblem, limit_s: float, seed: int
         return solve_pyvrp(problem, limit_s, seed=seed, check=False), []
     if solver == "ortools":
         return solve_ortools(problem, limit_s, check=False), []
-    raise ValueError(f"unknown solver {solver!r}: one of {', '.join(SOLVERS)}")
+    if solver == "ils":
+        found = search_free(problem, rng=np.random.default_rng(seed),
+                            stop_at_s=time.perf_counter() + limit_s)
+        return found.route, []
+    raise ValueError(f"unknown solver {solver!r}: one of {', '.join(SOLVERS + EXTRA)}")
 
 
 def _instances(pattern: str, scenarios: list[str]) -> list[tuple[str, str, ReplanProblem, float]]:
@@ -139,7 +146,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--time-limits", default="1,5", help="seconds, comma-separated")
     parser.add_argument("--seeds", default="0,1,2", help="comma-separated")
-    parser.add_argument("--solvers", default=",".join(SOLVERS), help=", ".join(SOLVERS))
+    parser.add_argument("--solvers", default=",".join(SOLVERS),
+                        help=f"from {', '.join(SOLVERS + EXTRA)} (default: {', '.join(SOLVERS)})")
     parser.add_argument("--instances", default="*", help="glob on classic instance names "
                         "('' for none)")
     parser.add_argument("--scenarios", default="default,figure5,harder",
@@ -152,9 +160,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError:
         parser.error("--time-limits and --seeds take comma-separated numbers")
     solvers = [s for s in args.solvers.split(",") if s]
-    unknown = [s for s in solvers if s not in SOLVERS]
+    unknown = [s for s in solvers if s not in SOLVERS + EXTRA]
     if unknown:
-        parser.error(f"unknown solver(s) {', '.join(unknown)}: one of {', '.join(SOLVERS)}")
+        parser.error(f"unknown solver(s) {', '.join(unknown)}: one of "
+                     f"{', '.join(SOLVERS + EXTRA)}")
     if args.instances and not data_dir().is_dir():
         parser.error(f"classic OP data not found at {data_dir()} (set UAV_REPLAN_OP_DATA, or "
                      "--instances '')")
