@@ -31,6 +31,7 @@ from missions.mavlink.transfer import (
     ProtocolTimeouts,
     Succeeded,
     TransferResult,
+    refusal_backoff_s,
 )
 
 log = logging.getLogger(__name__)
@@ -111,19 +112,44 @@ def _download_client(t: Target, rtt: RttEstimate, give_up_at_s: float) -> Downlo
 
 async def download(router: Router, target: Target, *, rtts: RttBook | None = None,
                    give_up_at_s: float | None = None) -> TransferResult:
+    """Download the vehicle's mission; a vehicle busy with another client's transfer is asked
+    again after a pause, until ``give_up_at_s``."""
     book = RttBook(target.timeouts) if rtts is None else rtts
-    end_s = (asyncio.get_running_loop().time() + target.timeouts.transfer_timeout_s
-             if give_up_at_s is None else give_up_at_s)
+    loop = asyncio.get_running_loop()
+    end_s = (loop.time() + target.timeouts.transfer_timeout_s if give_up_at_s is None
+             else give_up_at_s)
+    refusals = 0
     async with router.lock_for(target.system_id):
-        return await _drive(router, _download_client(target, book.get(target.system_id), end_s),
-                            target, book)
+        while True:
+            result = await _drive(router, _download_client(target, book.get(target.system_id),
+                                                           end_s), target, book)
+            if not (isinstance(result, Failed) and result.refused_for_now):
+                return result
+            refusals += 1
+            if not await _pause_after_refusal(loop, refusals, end_s, target, result):
+                return result
+
+
+async def _pause_after_refusal(loop: asyncio.AbstractEventLoop, refusals: int, end_s: float,
+                               target: Target, failure: Failed) -> bool:
+    """Wait before asking a vehicle that is busy with another client again; False when the
+    deadline leaves no room for another attempt."""
+    pause_s = refusal_backoff_s(refusals)
+    if loop.time() + pause_s >= end_s:
+        return False
+    log.info("vehicle %d busy (%s): asking again in %.1f s", target.system_id,
+             failure.describe(), pause_s)
+    await asyncio.sleep(pause_s)
+    return True
 
 
 async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Target, *,
                           give_up_at_s: float | None = None,
                           rtts: RttBook | None = None) -> VerifiedUpload:
     """Upload, read back, compare; repeat the whole transfer until it is verified or
-    ``give_up_at_s`` (loop time; None: ``target.timeouts.transfer_timeout_s`` from now)."""
+    ``give_up_at_s`` (loop time; None: ``target.timeouts.transfer_timeout_s`` from now). A
+    vehicle busy with another client's transfer (QGroundControl's, say) is asked again after a
+    pause; a refusal of the mission itself ends it."""
     loop = asyncio.get_running_loop()
     book = RttBook(target.timeouts) if rtts is None else rtts
     end_s = (loop.time() + target.timeouts.transfer_timeout_s if give_up_at_s is None
@@ -133,7 +159,7 @@ async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Targe
     last = "no attempt made"
     differs: str | None = None  # what a readback that did not match showed, if one did
     failure: Failed | None = None
-    sent = repeated = 0
+    sent = repeated = refusals = 0
     attempt = 0
     async with router.lock_for(target.system_id):
         while loop.time() < end_s:
@@ -146,8 +172,14 @@ async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Targe
             if isinstance(up, Failed) and not up.outcome_unknown:
                 failure, last = up, up.describe()
                 log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
+                if up.refused_for_now:
+                    refusals += 1
+                    if await _pause_after_refusal(loop, refusals, end_s, target, up):
+                        continue
+                    break
                 if up.reason is FailureReason.ACK_ERROR:
-                    break  # the vehicle refused it: asking again gets the same answer
+                    break  # the vehicle refused the mission: asking again gets the same answer
+                refusals = 0
                 continue
             reader = _download_client(target, book.get(target.system_id), end_s)
             back = await _drive(router, reader, target, book)

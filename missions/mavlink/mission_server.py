@@ -3,7 +3,8 @@
 Pure state machine, driven like the clients: ``on_message(msg, now_s)`` for every received
 message, ``on_tick(now_s)`` periodically; both return the messages to send. Downloads are served
 statelessly from the stored rows (any number of clients at once); an upload is one transaction
-with one client at a time, and the stored rows change only when its last item has arrived, so an
+with one client at a time (another client's COUNT or item is refused as the flavour refuses it:
+ERROR on PX4, DENIED otherwise), and the stored rows change only when its last item has arrived, so an
 abandoned or cancelled upload leaves the old mission in place. With a flavour
 (``ServerConfig.for_flavour``, as the simulator runs it) items are stored as an autopilot of
 that flavour stores them (``missions.stored.stored_row``: params it does not use zeroed,
@@ -193,6 +194,12 @@ class MissionServer:
             now_s=now_s,
         ))
 
+    @property
+    def _busy_result(self) -> MissionResult:
+        """What a client hears while another one uploads: PX4 says MAV_MISSION_ERROR
+        ("Busy"), ArduPilot MAV_MISSION_DENIED."""
+        return MissionResult.ERROR if self.config.flavour is Flavour.PX4 else MissionResult.DENIED
+
     def _busy_for(self, who: tuple[int, int]) -> bool:
         return self._upload is not None and self._upload.owner != who
 
@@ -201,7 +208,7 @@ class MissionServer:
         if mission_type not in MISSION_TYPES:
             return self._ack(who, MissionResult.UNSUPPORTED, mission_type)
         if self._busy_for(who):
-            return self._ack(who, MissionResult.DENIED, mission_type)
+            return self._ack(who, self._busy_result, mission_type)
         # From here a COUNT from the uploader itself restarts its upload.
         self._upload = None
         if n > self.config.max_items:
@@ -224,7 +231,7 @@ class MissionServer:
                 return self._ack(who, MissionResult.ACCEPTED, mission_type)
             return []
         if up.owner != who:
-            return self._ack(who, MissionResult.DENIED, mission_type)
+            return self._ack(who, self._busy_result, mission_type)
         if mission_type != up.mission_type:
             return []
         up.heard_s = now_s
@@ -270,7 +277,7 @@ class MissionServer:
         if mission_type not in MISSION_TYPES | {MISSION_TYPE_ALL}:
             return self._ack(who, MissionResult.UNSUPPORTED, mission_type)
         if self._busy_for(who):
-            return self._ack(who, MissionResult.DENIED, mission_type)
+            return self._ack(who, self._busy_result, mission_type)
         self._upload = None
         self._last_commit = None
         cleared = sorted(MISSION_TYPES) if mission_type == MISSION_TYPE_ALL else [mission_type]

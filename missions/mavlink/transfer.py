@@ -60,6 +60,19 @@ class Stage(StrEnum):
     CLEAR = "clear"
 
 
+# Refusals that mean "not now": while another client's transfer is in progress PX4 answers
+# MAV_MISSION_ERROR and ArduPilot MAV_MISSION_DENIED; a cancelled transfer may be started again.
+REFUSED_FOR_NOW = frozenset({MissionResult.ERROR, MissionResult.DENIED,
+                             MissionResult.OPERATION_CANCELLED})
+# The first pause before asking again after such a refusal; it doubles up to the last.
+REFUSAL_BACKOFF_S = (0.5, 1.0, 2.0)
+
+
+def refusal_backoff_s(refusals: int) -> float:
+    """The pause before the next attempt after ``refusals`` (>= 1) refusals in a row."""
+    return REFUSAL_BACKOFF_S[min(refusals, len(REFUSAL_BACKOFF_S)) - 1]
+
+
 class MissionTransferError(RuntimeError):
     """A mission upload, download or clear failed; ``failure`` says how."""
 
@@ -99,6 +112,12 @@ class Failed:
     @property
     def outcome_unknown(self) -> bool:
         return self.reason is FailureReason.TIMEOUT and self.stage is Stage.ACK
+
+    @property
+    def refused_for_now(self) -> bool:
+        """The other side refused with an ACK that a later attempt may get past (it is busy
+        with another client's transfer); other refusals (no space, an invalid item) stand."""
+        return self.reason is FailureReason.ACK_ERROR and self.ack_code in REFUSED_FOR_NOW
 
     def describe(self) -> str:
         code = ""

@@ -43,7 +43,7 @@ from missions.mavlink.replan_codec import request_msg, status_from_msg
 from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.signing import SigningKey
 from missions.mavlink.statustext import OperatorText
-from missions.mavlink.transfer import ProtocolTimeouts, Succeeded
+from missions.mavlink.transfer import Failed, ProtocolTimeouts, Succeeded, refusal_backoff_s
 from onboard.config import LinkConfig
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
 from onboard.link.assembler import AUTOPILOT_COMPONENT, TelemetryAssembler
@@ -252,22 +252,39 @@ class MavlinkVehicleLink:
             int(text.severity), text.text.encode("ascii", errors="replace")))
 
     async def download_mission(self) -> tuple[ItemRow, ...]:
+        """The vehicle's mission; an autopilot busy with another client's transfer (a GCS
+        uploading) is asked again after a pause, within the transfer timeout."""
+        loop = asyncio.get_running_loop()
+        end_s = loop.time() + self._mission_timeouts.transfer_timeout_s
+        refusals = 0
         async with self._mission_lock:
-            inbox: asyncio.Queue[Any] = asyncio.Queue()
-            machine = DownloadClient(target_system=self._sysid,
-                                     target_component=AUTOPILOT_COMPONENT,
-                                     timeouts=self._mission_timeouts, source_system=self._sysid,
-                                     source_component=self._compid, rtt=self._mission_rtt)
-            self._mission_inbox = inbox
-            try:
-                await drive(machine, inbox=inbox, send=self.vehicle.send)
-            finally:
-                self._mission_inbox = None
-                self._mission_rtt = machine.rtt
-            result = machine.result
-            if not isinstance(result, Succeeded):
+            while True:
+                result = await self._download_once(end_s)
+                if isinstance(result, Succeeded):
+                    return result.rows
+                if isinstance(result, Failed) and result.refused_for_now:
+                    refusals += 1
+                    pause_s = refusal_backoff_s(refusals)
+                    if loop.time() + pause_s < end_s:
+                        log.info("event=mission_download_refused %s; again in %.1f s",
+                                 result.describe(), pause_s)
+                        await asyncio.sleep(pause_s)
+                        continue
                 raise LinkError(f"mission download: {result.describe() if result else 'no result'}")
-            return result.rows
+
+    async def _download_once(self, give_up_at_s: float) -> Succeeded | Failed | None:
+        inbox: asyncio.Queue[Any] = asyncio.Queue()
+        machine = DownloadClient(target_system=self._sysid, target_component=AUTOPILOT_COMPONENT,
+                                 timeouts=self._mission_timeouts, source_system=self._sysid,
+                                 source_component=self._compid, rtt=self._mission_rtt,
+                                 give_up_at_s=give_up_at_s)
+        self._mission_inbox = inbox
+        try:
+            await drive(machine, inbox=inbox, send=self.vehicle.send)
+        finally:
+            self._mission_inbox = None
+            self._mission_rtt = machine.rtt
+        return machine.result
 
     def close(self) -> None:
         for conn in (self.vehicle, self.gcs):

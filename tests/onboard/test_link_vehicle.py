@@ -21,6 +21,7 @@ from missions.mavlink.identity import (
 from missions.mavlink.replan import ReplanFault, ReplanRequest, ReplanState, ReplanStatus
 from missions.mavlink.signing import SigningKey, secure_link
 from missions.mavlink.statustext import OperatorText, Severity
+from missions.mavlink.transfer import REFUSAL_BACKOFF_S, MissionResult
 from onboard.config import LinkConfig
 from onboard.link.budgets import MissionBudgets
 from onboard.link.commands import CommandTimeouts
@@ -157,6 +158,29 @@ def test_download_returns_the_rows_on_the_vehicle() -> None:
     async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
         got = await link.download_mission()
         assert len(got) == len(rows) and all(a.same_content(b) for a, b in zip(got, rows))
+    _with_link(body, rows=rows)
+
+
+def test_a_download_refused_while_the_autopilot_is_busy_is_asked_again() -> None:
+    """The first REQUEST_LIST draws MAV_MISSION_DENIED (ArduPilot's answer while a GCS uploads):
+    the link pauses, asks again and gets the rows."""
+    rows = _rows()
+
+    async def body(link: MavlinkVehicleLink, vehicle: FakeVehicle) -> None:
+        real = vehicle.server.on_message
+        asked: list[float] = []
+
+        def busy_once(msg: Any, now_s: float) -> list[Any]:
+            if msg.get_type() == "MISSION_REQUEST_LIST":
+                asked.append(now_s)
+                if len(asked) == 1:
+                    return vehicle.server._ack(  # noqa: SLF001
+                        (msg.get_srcSystem(), msg.get_srcComponent()), MissionResult.DENIED, 0)
+            return real(msg, now_s)
+        vehicle.server.on_message = busy_once  # type: ignore[method-assign]
+        got = await link.download_mission()
+        assert len(got) == len(rows) and all(a.same_content(b) for a, b in zip(got, rows))
+        assert len(asked) == 2 and asked[1] - asked[0] >= REFUSAL_BACKOFF_S[0]
     _with_link(body, rows=rows)
 
 

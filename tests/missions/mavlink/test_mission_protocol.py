@@ -16,7 +16,7 @@ from missions.mavlink.mission_client import (
     DownloadClient,
     UploadClient,
 )
-from missions.mavlink.mission_server import MissionServer
+from missions.mavlink.mission_server import MissionServer, ServerConfig
 from missions.mavlink.rtt import RttEstimate, RttSettings
 from missions.mavlink.transfer import (
     Failed,
@@ -280,6 +280,25 @@ def test_busy_vehicle_denies_a_second_uploader(
     assert intruder.result.ack_code == MissionResult.DENIED
     bus.run(until_s=10.0, stop=lambda: first.done)
     assert isinstance(first.result, Succeeded) and same(server.stored(), new_rows)
+
+
+def test_a_px4_flavoured_vehicle_refuses_a_second_uploader_with_error(
+    new_rows: list[ItemRow],
+) -> None:
+    """PX4 answers a COUNT from another client during an upload MAV_MISSION_ERROR ("Busy")."""
+    px4 = MissionServer(ServerConfig.for_flavour(Flavour.PX4, system_id=VEHICLE[0],
+                                                 component_id=VEHICLE[1]))
+    bus = Bus()
+    bus.add("vehicle", px4, system=VEHICLE[0], component=VEHICLE[1])
+    first = UploadClient(
+        new_rows, target_system=1, target_component=1, source_system=GCS[0], source_component=GCS[1]
+    )
+    bus.add("gcs", first, system=GCS[0], component=GCS[1])
+    bus.drop = drop_first("MISSION_ITEM_INT", sender="gcs", seq=2)
+    bus.send("gcs", first.start(0.0))
+    intruder = upload(bus, make_rows(2), name="other", ids=(250, 190), until_s=0.01)
+    assert isinstance(intruder.result, Failed) and intruder.result.refused_for_now
+    assert intruder.result.ack_code == MissionResult.ERROR
 
 
 def test_mission_types_are_stored_apart(
