@@ -137,8 +137,8 @@ async def _pause_after_refusal(loop: asyncio.AbstractEventLoop, refusals: int, e
     pause_s = refusal_backoff_s(refusals)
     if loop.time() + pause_s >= end_s:
         return False
-    log.info("vehicle %d busy (%s): asking again in %.1f s", target.system_id,
-             failure.describe(), pause_s)
+    log.warning("vehicle %d busy (%s): asking again in %.1f s", target.system_id,
+                failure.describe(), pause_s)
     await asyncio.sleep(pause_s)
     return True
 
@@ -171,15 +171,14 @@ async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Targe
             t1 = loop.time()
             if isinstance(up, Failed) and not up.outcome_unknown:
                 failure, last = up, up.describe()
-                log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
                 if up.refused_for_now:
                     refusals += 1
                     if await _pause_after_refusal(loop, refusals, end_s, target, up):
                         continue
                     break
+                log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)
                 if up.reason is FailureReason.ACK_ERROR:
                     break  # the vehicle refused the mission: asking again gets the same answer
-                refusals = 0
                 continue
             reader = _download_client(target, book.get(target.system_id), end_s)
             back = await _drive(router, reader, target, book)

@@ -266,7 +266,7 @@ class MavlinkVehicleLink:
                     refusals += 1
                     pause_s = refusal_backoff_s(refusals)
                     if loop.time() + pause_s < end_s:
-                        log.info("event=mission_download_refused %s; again in %.1f s",
+                        log.warning("event=mission_download_refused %s; again in %.1f s",
                                  result.describe(), pause_s)
                         await asyncio.sleep(pause_s)
                         continue
