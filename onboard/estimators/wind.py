@@ -10,7 +10,6 @@ long dwells.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,8 +39,9 @@ class WindEstimator:
 
     def __init__(self, *, moving_window: int = 150, hover_window: int = 30,
                  prior_weight: float = 2.0) -> None:
-        self._moving: deque[tuple[float, float, float]] = deque(maxlen=moving_window)
-        self._hover: deque[tuple[float, float, float]] = deque(maxlen=hover_window)
+        # Rows (v_east, v_north, airspeed), oldest first: the moving ones, then the hovering.
+        self._moving = _Window(moving_window)
+        self._hover = _Window(hover_window)
         self._prior_weight = prior_weight
         self._wind = np.zeros(2)
         self._std = 5.0
@@ -57,7 +57,7 @@ class WindEstimator:
             return self._estimate
         row = (sample.velocity_enu_m_s[0], sample.velocity_enu_m_s[1], sample.airspeed_m_s)
         (self._moving if sample.ground_speed_m_s > MOVING_M_S else self._hover).append(row)
-        data = np.array([*self._moving, *self._hover])
+        data = np.concatenate((self._moving.rows, self._hover.rows))
         w = self._wind.copy()
         for _ in range(3):
             rel = w[None, :] - data[:, :2]
@@ -76,3 +76,28 @@ class WindEstimator:
         self._estimate = WindEstimate(time_s=now_s, east_m_s=float(w[0]), north_m_s=float(w[1]),
                                       std_m_s=max(self._std, 0.05), samples=len(data))
         return self._estimate
+
+
+class _Window:
+    """The last ``size`` rows of three floats, oldest first, kept in one array (a solve per
+    sample reads them all, and rebuilding an array from tuples each time cost more than it)."""
+
+    def __init__(self, size: int) -> None:
+        if size < 1:
+            raise ValueError(f"a wind sample window needs at least one row, got {size!r}")
+        self._buf = np.empty((size, 3))
+        self._n = 0
+
+    def append(self, row: tuple[float, float, float]) -> None:
+        if self._n == len(self._buf):
+            self._buf[:-1] = self._buf[1:]
+            self._n -= 1
+        self._buf[self._n] = row
+        self._n += 1
+
+    def __len__(self) -> int:
+        return self._n
+
+    @property
+    def rows(self) -> np.ndarray:
+        return self._buf[: self._n]
