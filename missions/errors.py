@@ -3,6 +3,24 @@
 from __future__ import annotations
 
 
+SHOWN_CHARS = 60
+
+
+def quoted(value: object) -> str:
+    """A bad value as an error message shows it: its repr, or for one longer than
+    ``SHOWN_CHARS`` its start and end with its length (a 5,000-digit integer or a whole
+    document must not flood the terminal)."""
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):  # an int past Python's digit limit, or deep nesting
+        if isinstance(value, int):
+            return f"<an integer of about {int(value.bit_length() * 0.30103) + 1} digits>"
+        return f"<a {type(value).__name__} too deeply nested to show>"
+    if len(text) <= SHOWN_CHARS:
+        return text
+    return f"{text[:40]}...{text[-8:]} ({len(text)} characters)"
+
+
 class MissionsError(ValueError):
     """Base of every input error the domain raises; CLIs map it to exit code 2."""
 
@@ -18,7 +36,7 @@ class ScenarioError(MissionsError):
         self.field = field
         self.problem = problem
         self.value = value
-        shown = "" if value is None else f" (got {value!r})"
+        shown = "" if value is None else f" (got {quoted(value)})"
         super().__init__(f"{file}: {field}: {problem}{shown}")
 
 
@@ -34,7 +52,7 @@ class MissionFormatError(MissionsError):
         self.problem = problem
         self.value = value
         where = f"{file}:{line}" if line is not None else file
-        shown = "" if value is None else f" (got {value!r})"
+        shown = "" if value is None else f" (got {quoted(value)})"
         super().__init__(f"{where}: {field}: {problem}{shown}")
 
 

@@ -18,7 +18,7 @@ class Fields:
     def __init__(self, data: object, *, file: str, path: str = "") -> None:
         if not isinstance(data, dict):
             raise ScenarioError(file=file, field=path or "<top>", problem="must be a mapping",
-                                value=_short(data))
+                                value=data)
         self.data: dict[str, Any] = data
         self.file = file
         self.path = path
@@ -50,7 +50,7 @@ class Fields:
         """A finite number within the field's physical range (both ends are required)."""
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise self.error(key, "must be a finite number", _short(value))
+            raise self.error(key, "must be a finite number", value)
         too_low = value <= min_value if exclusive_min else value < min_value
         if too_low or value > max_value:
             raise self.error(key, _range_text(min_value, max_value, exclusive_min), value)
@@ -61,7 +61,7 @@ class Fields:
         """An integer within the field's range (both ends are required)."""
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(key, "must be an integer", _short(value))
+            raise self.error(key, "must be an integer", value)
         if not min_value <= value <= max_value:
             raise self.error(key, _range_text(min_value, max_value, False), value)
         return value
@@ -70,7 +70,7 @@ class Fields:
                ) -> str:
         value = self.raw(key, default)
         if not isinstance(value, str) or not value:
-            raise self.error(key, "must be a non-empty string", _short(value))
+            raise self.error(key, "must be a non-empty string", value)
         if choices is not None and value not in choices:
             raise self.error(key, f"must be one of {', '.join(choices)}", value)
         return value
@@ -78,7 +78,7 @@ class Fields:
     def items(self, key: str, default: object = _MISSING) -> list[Any]:
         value = self.raw(key, default)
         if not isinstance(value, list):
-            raise self.error(key, "must be a list", _short(value))
+            raise self.error(key, "must be a list", value)
         return value
 
     def each(self, key: str, read: Callable[[Fields], T], default: object = _MISSING) -> list[T]:
@@ -89,15 +89,10 @@ class Fields:
         """Refuse keys nobody read: a typo must not silently fall back to a default."""
         unknown = sorted(set(self.data) - self._read, key=str)
         if unknown:
-            raise self.error(str(unknown[0]), "is not a known field", _short(self.data[unknown[0]]))
+            raise self.error(str(unknown[0]), "is not a known field", self.data[unknown[0]])
 
 
 def _range_text(lo: float, hi: float, exclusive_min: bool) -> str:
     if exclusive_min:
         return f"must be > {lo:g} and <= {hi:g}"
     return f"must be within {lo:g}..{hi:g}"
-
-
-def _short(value: object) -> object:
-    text = repr(value)
-    return value if len(text) <= 60 else text[:57] + "..."

@@ -99,7 +99,7 @@ def _building(f: Fields, area: tuple[float, float, float, float]) -> Building:
                       len(corners))
     poly, problem = check_footprint(corners)
     if poly is None:
-        raise f.error("footprint_enu_m", problem or "invalid", _short(corners))
+        raise f.error("footprint_enu_m", problem or "invalid", corners)
     far = _outside_area(area, poly)
     if far is not None:
         raise f.error("footprint_enu_m", f"has a corner more than {OUTSIDE_AREA_M:g} m outside "
@@ -158,7 +158,7 @@ def load_environment(path: Path) -> Environment:
         seq = t.items(tname)
         for k, wp in enumerate(seq):
             if not isinstance(wp, str) or wp not in known:
-                raise t.error(f"{tname}[{k}]", "is not a waypoint id", _short(wp))
+                raise t.error(f"{tname}[{k}]", "is not a waypoint id", wp)
         if len(set(seq)) != len(seq):
             raise t.error(tname, "repeats a waypoint", seq)
         if not seq:
@@ -290,7 +290,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if keep is not None and (isinstance(keep, bool) or not isinstance(keep, int)
                              or not 0 <= keep <= MAX_KEEP_MINUS):
         raise r.error("keep_originals_minus",
-                      f"must be an integer within 0..{MAX_KEEP_MINUS} or null", _short(keep))
+                      f"must be an integer within 0..{MAX_KEEP_MINUS} or null", keep)
     settings = ReplanSettings(
         reward_original=r.number("reward_original", 5.0, min_value=0.0, max_value=MAX_REWARD),
         reward_alternate=r.number("reward_alternate", 1.0, min_value=0.0, max_value=MAX_REWARD),
@@ -357,10 +357,6 @@ def _outside_area(area: tuple[float, float, float, float], points: np.ndarray
            | (points[:, 1] < n0 - m) | (points[:, 1] > n1 + m))
     return None if not far.any() else [float(v) for v in points[int(np.flatnonzero(far)[0])]]
 
-
-def _short(value: object) -> object:
-    text = repr(value)
-    return value if len(text) <= 60 else text[:57] + "..."
 
 
 def _is_ccw(env: Environment, ids: tuple[str, ...]) -> bool:

@@ -45,7 +45,7 @@ from typing import Any, TypeVar
 import yaml
 
 from missions.bounded import MAX_INT_DIGITS, read_bounded, yaml_load_with_lines
-from missions.errors import MissionsError
+from missions.errors import MissionsError, quoted
 
 T = TypeVar("T")
 
@@ -65,7 +65,7 @@ class ConfigError(MissionsError):
     def __init__(self, problem: str, *, field: str = "", value: object = NO_VALUE,
                  source: str = "") -> None:
         self.problem, self.field, self.value, self.source = problem, field, value, source
-        shown = "" if value is NO_VALUE else f" (got {_short(value)})"
+        shown = "" if value is NO_VALUE else f" (got {quoted(value)})"
         super().__init__(": ".join([*(p for p in (source, field) if p), problem + shown]))
 
     def located(self, source: str, *, section: str = "") -> ConfigError:
@@ -358,8 +358,3 @@ def _build(start: Any, values: Mapping[str, object], origins: Mapping[str, str],
     except (TypeError, ValueError) as exc:
         given = sorted({origins[k] for k in values if k.startswith(within) and k in origins})
         raise ConfigError(str(exc), field=within, source=", ".join(given)) from exc
-
-
-def _short(value: object) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else f"{text[:40]}...{text[-8:]} ({len(text)} characters)"

@@ -134,12 +134,12 @@ class JsonSource:
 
     def obj(self, value: object, path: Path) -> dict[str, object]:
         if not isinstance(value, dict):
-            raise self.error(path, "must be an object", _short(value))
+            raise self.error(path, "must be an object", value)
         return value
 
     def arr(self, value: object, path: Path, length: int | None = None) -> list[object]:
         if not isinstance(value, list):
-            raise self.error(path, "must be an array", _short(value))
+            raise self.error(path, "must be an array", value)
         if length is not None and len(value) != length:
             raise self.error(path, f"must have exactly {length} values", len(value))
         return value
@@ -148,7 +148,7 @@ class JsonSource:
         if value is None and null_is_nan:
             return float("nan")
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.error(path, "must be a number", _short(value))
+            raise self.error(path, "must be a number", value)
         out = float(value)
         if out in (float("inf"), float("-inf")):
             raise self.error(path, "must be finite", value)
@@ -156,17 +156,17 @@ class JsonSource:
 
     def int_(self, value: object, path: Path, lo: int, hi: int) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-            raise self.error(path, f"must be an integer in {lo}..{hi}", _short(value))
+            raise self.error(path, f"must be an integer in {lo}..{hi}", value)
         return value
 
     def bool_(self, value: object, path: Path) -> bool:
         if not isinstance(value, bool):
-            raise self.error(path, "must be true or false", _short(value))
+            raise self.error(path, "must be true or false", value)
         return value
 
     def str_(self, value: object, path: Path) -> str:
         if not isinstance(value, str):
-            raise self.error(path, "must be a string", _short(value))
+            raise self.error(path, "must be a string", value)
         return value
 
     def plain(self, value: object, path: Path) -> object:
@@ -182,11 +182,3 @@ class JsonSource:
         elif isinstance(value, float) and value in (float("inf"), float("-inf")):
             raise self.error(path, "must be finite", value)
         return value
-
-
-def _short(value: object) -> object:
-    if isinstance(value, dict | list):
-        return type(value).__name__
-    if isinstance(value, str) and len(value) > 40:
-        return value[:40] + "..."
-    return value

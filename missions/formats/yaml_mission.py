@@ -86,7 +86,7 @@ class _Reader:
         elif isinstance(where, _Seq):
             line = where.item_lines[key] if isinstance(key, int) and key < len(where) else where.line
         return MissionFormatError(file=self.file, line=line or 1, field=field, problem=problem,
-                                  value=_short(value))
+                                  value=value)
 
     def map(self, value: object, parent: object, key: object, field: str,
             allowed: frozenset[str]) -> _Map:
@@ -433,11 +433,3 @@ def dumps(doc: PlanDocument) -> str:
     rest = {k: data[k] for k in ("fence", "rally") if k in data}
     tail = yaml.dump(rest, Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=100) if rest else ""
     return "\n".join(out) + "\n" + tail
-
-
-def _short(value: object) -> object:
-    if isinstance(value, dict | list):
-        return type(value).__name__
-    if isinstance(value, str) and len(value) > 40:
-        return value[:40] + "..."
-    return value
