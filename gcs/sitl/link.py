@@ -12,12 +12,11 @@ from typing import Any
 from gcs.demo_run import DemoError
 from gcs.services.store import MissionStore
 from gcs.sitl.autopilot import ParamSet, Sitl
+from missions.commands import MavCmd
+from missions.mavlink import uav_replan_dialect as dialect
 from missions.scenario import Scenario
 
-MAV_SEVERITY = ("EMERGENCY", "ALERT", "CRITICAL", "ERROR", "WARNING", "NOTICE", "INFO", "DEBUG")
-MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32 = 6, 9
 WATCH_SOURCE = (255, 158)  # sysid/compid of the watcher: not the GCS tools' 255/195
-GLOBAL_POSITION_INT_ID, SET_MESSAGE_INTERVAL = 33, 511
 
 
 @dataclass(slots=True, kw_only=True)
@@ -66,7 +65,7 @@ def set_params(url: str, params: tuple[ParamSet, ...], *, timeout_s: float = 30.
 
 def _set_one(conn: Any, param: ParamSet, *, timeout_s: float) -> None:
     wire = param_wire_value(param)
-    kind = MAV_PARAM_TYPE_INT32 if param.integer else MAV_PARAM_TYPE_REAL32
+    kind = _param_type(param)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         conn.mav.param_set_send(1, 1, param.name.encode(), wire, kind)
@@ -88,8 +87,9 @@ def watch(sitl: Sitl, scenario: Scenario, state: Path, *, wall_limit_s: float) -
             raise DemoError(f"no heartbeat on {sitl.spare_url}")
         # ArduPilot streams on request; PX4 takes a message interval (2 Hz of position).
         conn.mav.request_data_stream_send(1, 1, mavutil.mavlink.MAV_DATA_STREAM_ALL, 4, 1)
-        conn.mav.command_long_send(1, 1, SET_MESSAGE_INTERVAL, 0, GLOBAL_POSITION_INT_ID,
-                                   500_000, 0, 0, 0, 0, 0)
+        conn.mav.command_long_send(1, 1, MavCmd.SET_MESSAGE_INTERVAL, 0,
+                                   dialect.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 500_000, 0, 0, 0, 0,
+                                   0)
         seen, store, was_held = Watch(), MissionStore(state), False
         fault = scenario.fault
         deadline = time.monotonic() + wall_limit_s
@@ -103,7 +103,7 @@ def watch(sitl: Sitl, scenario: Scenario, state: Path, *, wall_limit_s: float) -
                 for param in sitl.fault:
                     conn.mav.param_set_send(
                         1, 1, param.name.encode(), param_wire_value(param),
-                        MAV_PARAM_TYPE_INT32 if param.integer else MAV_PARAM_TYPE_REAL32)
+                        _param_type(param))
                 seen.fault_injected_at = time.time()
         if not seen.disarmed:
             raise DemoError(f"the vehicle was still flying after {wall_limit_s:.0f} s wall")
@@ -135,5 +135,15 @@ def _observe(watch: Watch, msg: Any, store: MissionStore, was_held: bool, sitl: 
     elif kind == "GLOBAL_POSITION_INT":
         watch.position_lla = (msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3)
     elif kind == "STATUSTEXT":
-        watch.texts.append(f"{MAV_SEVERITY[min(msg.severity, 7)]} {msg.text}")
+        watch.texts.append(f"{_severity_name(msg.severity)} {msg.text}")
     return was_held
+
+
+def _param_type(param: ParamSet) -> int:
+    return dialect.MAV_PARAM_TYPE_INT32 if param.integer else dialect.MAV_PARAM_TYPE_REAL32
+
+
+def _severity_name(severity: int) -> str:
+    """MAV_SEVERITY_WARNING -> WARNING; an unknown value by its number."""
+    entry = dialect.enums["MAV_SEVERITY"].get(int(severity))
+    return entry.name.removeprefix("MAV_SEVERITY_") if entry is not None else str(severity)
