@@ -33,6 +33,7 @@ from mavlink_sim.battery import (
     apply_fault, new_pack, step,
 )
 from mavlink_sim.battery.cell import CellParams
+from mavlink_sim.battery.faults import Fault
 from mavlink_sim.vehicle_world import pack_spec_for
 from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
 from missions.loader import load_scenario
@@ -82,6 +83,11 @@ class FlightSpec:
     wind_force_n: float = 2.5
     wind_from_deg: float = 250.0
     fault: InjectedFault | None = None
+    # A pack fault the agent has no type for (a ChargeLoss), applied as is at its onset; the
+    # prediction is then taken ``predict_after_s`` after that onset.
+    pack_fault: Fault | None = None
+    pack_fault_onset_s: float = math.inf
+    predict_after_s: float = EOD_AFTER_S
     # The shipped scenarios' pack: 4S4P of 2.2 Ah cells to a 2.5 V cut-off.
     series_cells: int = 4
     parallel_cells: int = 4
@@ -210,9 +216,12 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
     vehicle = Vehicle(pos=np.array(mission.launch_enu_m, dtype=np.float64))
     record = FlightRecord(spec=spec)
     fault = spec.fault
+    onset_s = fault.onset_s if fault is not None else spec.pack_fault_onset_s
+    predict_at_s = onset_s + spec.predict_after_s
     until = agent_until_s if agent_until_s is not None else (
-        fault.onset_s + EOD_AFTER_S if fault is not None else math.inf)
+        predict_at_s if math.isfinite(onset_s) else math.inf)
     applied, speed_factor, next_assess = False, 1.0, PERIOD_S
+    pack_fault_applied = False
     n = spec.noise
     # A few seconds on the ground first: the agent starts from a rested pack.
     for _ in range(5):
@@ -223,6 +232,9 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
         if fault is not None and not applied and t >= fault.onset_s:
             pack, speed_factor = _apply(pack, fault)
             applied = True
+        if spec.pack_fault is not None and not pack_fault_applied and t >= onset_s:
+            pack = apply_fault(pack, spec.pack_fault)
+            pack_fault_applied = True
         vel = vehicle.advance(mission.items, spec.dt_s, TRUTH.cruise_speed_m_s * speed_factor)
         if vehicle.seq >= len(mission.items) and not math.isfinite(record.mission_end_s):
             record.mission_end_s = t
@@ -236,7 +248,7 @@ def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: floa
         sample = _sample(pack, vehicle, vel, air, "MISSION", n, noise_rng)
         now = sample.time_s
         _observe(monitor, sample, record)
-        at_eod_point = fault is not None and record.prediction is None and now >= fault.onset_s + EOD_AFTER_S
+        at_eod_point = record.prediction is None and now >= predict_at_s
         if now >= next_assess or at_eod_point:
             c0, w0 = time.thread_time(), time.perf_counter()
             assessment = monitor.assess(now)

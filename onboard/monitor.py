@@ -18,7 +18,7 @@ from missions.scenario import FaultType
 from onboard.estimators.auxiliary import (
     AuxiliaryEstimator, LegBudget, MissionItemPlan, RemainingMission,
 )
-from onboard.estimators.battery import BatteryEstimator, BatteryFilterParams
+from onboard.estimators.battery import BatteryEstimate, BatteryEstimator, BatteryFilterParams
 from onboard.estimators.cell_model import CellModel
 from onboard.estimators.power import modelled_current_a
 from onboard.estimators.rul import EodPrediction, power_deadline_s, predict_eod
@@ -34,6 +34,9 @@ BATTERY_SETTLE_S = 180.0
 # numbers), so the band moves with the estimate, not with the sampling; the 5th percentile of a
 # few dozen fresh draws jumped by +-5 % between assessments and called shortfalls on that alone.
 EOD_DRAWS = 64
+# Evidence that ends the wait between the two readings of an unsensed draw (draw or charge
+# step): a likelihood ratio of e^EVIDENCE_NATS over the samples since.
+EVIDENCE_NATS = 20.0
 # What the pack must still deliver near the end of a plan: the remaining profile's hungriest
 # sustained piece (10 s or more: not a turn or a climb's first seconds), for as long as that piece
 # lasts, at POWER_RESERVE_FRAC more power than modelled (the model is a few per cent off the
@@ -110,6 +113,12 @@ class HealthMonitor:
         self._speed_factor = 1.0
         self._parasitic_a = 0.0
         self._sensed = True
+        # After an unsensed draw is isolated: the same samples read as a charge step instead
+        # (at its onset the two look alike: every group's voltage drops, the current does not
+        # change). Until the voltages that follow favour one reading by EVIDENCE_NATS, the time
+        # left is the shorter of the two; then the other is dropped.
+        self._charge_step: BatteryEstimator | None = None
+        self._evidence = 0.0  # log-likelihood of the draw reading minus the charge step's
 
     def update(self, sample: TelemetrySample, now_s: float) -> tuple[DetectedFault, ...]:
         """Per sample; returns the faults isolated by this sample. A sample whose current the
@@ -120,6 +129,13 @@ class HealthMonitor:
             amps = modelled_current_a(sample, self._params, (wind.east_m_s, wind.north_m_s))
             sample = dataclasses.replace(sample, current_a=amps)
         battery = self.battery.update(sample, now_s)
+        if self._charge_step is not None:
+            step = self._charge_step.update(sample, now_s)
+            self._evidence += _log_likelihood(battery) - _log_likelihood(step)
+            if abs(self._evidence) >= EVIDENCE_NATS:
+                if self._evidence < 0.0:  # the charge step explains the voltages better
+                    self.battery, battery = self._charge_step, step
+                self._charge_step = None
         cruising, track = self.mission.cruise_state(sample, now_s)
         new = self.detector.update(
             sample, now_s, battery=battery,
@@ -140,8 +156,14 @@ class HealthMonitor:
                                     speed_factor=self._speed_factor, extra_power_w=extra_w)
         scale = self.detector.power_bias
         mission = self.mission.update(self._sample, now_s, condition=condition, power_scale=scale)
-        eod = predict_eod(self.battery.estimate, mission.profile,
-                          rng=np.random.default_rng(self._eod_seed), draws=EOD_DRAWS)
+        pack = self.battery.estimate
+        eod = predict_eod(pack, mission.profile, rng=np.random.default_rng(self._eod_seed),
+                          draws=EOD_DRAWS)
+        if self._charge_step is not None and self._charge_step.estimate is not None:
+            step_eod = predict_eod(self._charge_step.estimate, mission.profile,
+                                   rng=np.random.default_rng(self._eod_seed), draws=EOD_DRAWS)
+            if step_eod.time_left_s < eod.time_left_s:
+                pack, eod = self._charge_step.estimate, step_eod
         amps = self._parasitic_a if self._sensed else self.battery.estimate.extra_current_a
         profile = mission.profile
         pieces = [(w, d) for w, d in zip(profile.power_w, profile.durations_s) if d >= SUSTAINED_S]
@@ -150,7 +172,7 @@ class HealthMonitor:
                   if mission.flight_time_s > 0 else profile.tail_power_w)
         # The deadline is when the piece must start; the plan may run on for the piece itself.
         burst_in_s = power_deadline_s(
-            self.battery.estimate, base_power_w=base_w,
+            pack, base_power_w=base_w,
             burst_power_w=peak_w * (1.0 + POWER_RESERVE_FRAC), burst_s=peak_s,
             horizon_s=eod.time_left_s, guess_s=self._burst_deadline_at_s - now_s)
         self._burst_deadline_at_s = now_s + burst_in_s
@@ -160,20 +182,32 @@ class HealthMonitor:
                           parasitic_power_w=amps * volts, power_scale=scale,
                           position_enu_m=self._sample.position_enu_m,
                           cruise_speed_m_s=self._params.cruise_speed_m_s,
-                          battery_age_s=self.battery.estimate.age_s,
+                          battery_age_s=pack.age_s,
                           power_deadline_s=deadline)
 
     def _reconfigure(self, fault: DetectedFault) -> None:
+        filters = [self.battery, *([self._charge_step] if self._charge_step else [])]
         if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
-            self.battery.apply_series_loss(fault.group, onset_s=fault.onset_s)
+            for each in filters:
+                each.apply_series_loss(fault.group, onset_s=fault.onset_s)
         elif fault.type is FaultType.CELL_LOSS:
-            self.battery.apply_parallel_loss(fault.group, int(fault.magnitude),
-                                             onset_s=fault.onset_s)
+            for each in filters:
+                each.apply_parallel_loss(fault.group, int(fault.magnitude), onset_s=fault.onset_s)
         elif fault.type is FaultType.PARASITIC_LOAD:
             self._parasitic_a, self._sensed = fault.magnitude, fault.sensed
             if not fault.sensed:
+                self._charge_step, self._evidence = self.battery.fork(), 0.0
+                self._charge_step.apply_charge_step(onset_s=fault.onset_s)
                 self.battery.apply_unsensed_draw(fault.magnitude, onset_s=fault.onset_s)
         elif fault.type is FaultType.SPEED_LOSS:
             self._speed_factor = min(max(1.0 - fault.magnitude, 0.05), 1.0)
         if not math.isfinite(self._parasitic_a):
             self._parasitic_a = 0.0
+
+
+def _log_likelihood(estimate: BatteryEstimate) -> float:
+    """How likely this sample's group voltages were under the filter's prediction."""
+    innov, std = estimate.innovation_v, estimate.innovation_std_v
+    act = np.array(estimate.active) & (std > 0.0)
+    z = innov[act] / std[act]
+    return float(-0.5 * np.sum(z * z) - np.sum(np.log(std[act])))

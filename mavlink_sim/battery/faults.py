@@ -12,6 +12,11 @@
   heater). ``sensed=False`` puts it upstream of the current sensor: the measured current and
   the coulomb count then miss it while the true charge still drains. A later ``ParasiticLoad``
   replaces the earlier one (``current_a=0`` clears it).
+- ``ChargeLoss``: every cell loses ``fraction`` of its capacity in charge at once, at an
+  unchanged current and wiring: the voltage steps down to a lower state of charge. No pack
+  does this by itself; it is what ArduPilot SITL's battery does when ``SIM_BATT_VOLTAGE`` is
+  changed in flight (it re-bases its state of charge on the new voltage), so the agent can be
+  tried against that injection here.
 """
 
 from __future__ import annotations
@@ -47,13 +52,24 @@ class ParasiticLoad:
             )
 
 
-Fault = SeriesCellLoss | ParallelCellLoss | ParasiticLoad
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ChargeLoss:
+    fraction: float  # of each cell's capacity
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.fraction) and 0.0 < self.fraction < 1.0):
+            raise ValueError(f"ChargeLoss.fraction must be in (0, 1), got {self.fraction!r}")
+
+
+Fault = SeriesCellLoss | ParallelCellLoss | ParasiticLoad | ChargeLoss
 
 
 def apply_fault(state: PackState, fault: Fault) -> PackState:
     """``state`` with ``fault`` in effect from now on."""
     if isinstance(fault, ParasiticLoad):
         return evolve(state, parasitic_a=fault.current_a, parasitic_sensed=fault.sensed)
+    if isinstance(fault, ChargeLoss):
+        return _lose_charge(state, fault.fraction)
     series, parallel = state.spec.series_cells, state.spec.parallel_cells
     if not 0 <= fault.group < series:
         raise ValueError(f"fault group must be in 0..{series - 1}, got {fault.group!r}")
@@ -83,3 +99,15 @@ def _group_voltages(state: PackState, wiring: Wiring) -> tuple[float, ...]:
         total = sum(state.cell_terminal_v[k] for k in cells if wiring.live_f[k])
         out.append(total / count if count else 0.0)
     return tuple(out)
+
+
+def _lose_charge(state: PackState, fraction: float) -> PackState:
+    b = state.bank
+    qb = tuple(max(q - fraction * b.capacity_c[k], 0.0) for k, q in enumerate(state.qb_c))
+    soc = tuple(b.soc(k, q) for k, q in enumerate(qb))
+    cb = tuple(b.bulk_capacitance_f(k, s) for k, s in enumerate(soc))
+    terminal = tuple(q / c - vcp - vcs for q, c, vcp, vcs
+                     in zip(qb, cb, state.vcp_v, state.vcs_v, strict=True))
+    changed = evolve(state, qb_c=qb, cell_soc=soc, cell_cb_f=cb, cell_terminal_v=terminal)
+    groups = _group_voltages(changed, state.wiring)
+    return evolve(changed, cell_voltages_v=groups, voltage_v=sum(groups))

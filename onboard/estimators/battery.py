@@ -20,6 +20,7 @@ lower soc, a higher resistance) does not linger in the estimates.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from collections import deque
@@ -45,6 +46,8 @@ SHORTED_GROUP_V = 1.5
 # under load, plus the uncertainty of the I R drop added back, up to the loaded maximum.
 INIT_SOC_STD = 0.03
 LOADED_INIT_SOC_STD = 0.08
+# How far a charge step may have moved the soc: most of a pack (the voltage then pins it).
+CHARGE_STEP_SOC_STD = 0.3
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -181,6 +184,19 @@ class BatteryEstimator:
             self._cov[:, :, EXTRA] = 0.0
             self._cov[:, EXTRA, EXTRA] = (0.25 * current_a + 0.5) ** 2
         self._rewound(onset_s, change)
+
+    def apply_charge_step(self, *, onset_s: float | None = None) -> None:
+        """Let the filter find that the pack lost charge at once (its soc as uncertain as at a
+        start from a loaded voltage): the other reading of a voltage step at an unchanged
+        current, which ``apply_unsensed_draw`` takes for a draw the sensor misses."""
+        def change() -> None:
+            if self._cov is not None:
+                self._cov[:, SOC, SOC] += CHARGE_STEP_SOC_STD**2
+        self._rewound(onset_s, change)
+
+    def fork(self) -> BatteryEstimator:
+        """An independent copy, to follow another reading of the same samples."""
+        return copy.deepcopy(self)
 
     def _rewound(self, onset_s: float | None, change: Callable[[], None]) -> None:
         """Apply ``change`` as of ``onset_s`` (rewind, change, replay), or now without one."""

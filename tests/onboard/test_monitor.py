@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from campaigns.onboard_bench import FlightRecord
+from campaigns.onboard_bench import FlightRecord, FlightSpec, InjectedFault, fly
+from mavlink_sim.battery.faults import ChargeLoss
+from missions.scenario import FaultType
 from onboard.policy import ActionKind, Health, PolicyConfig, PolicyState, decide
 from onboard.telemetry import Home
 from tests.onboard.conftest import FAULTS
@@ -16,6 +18,32 @@ HOME = Home(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 def test_eod_within_10_percent_or_60_s(name: str, faulty_flights: dict[str, FlightRecord]) -> None:
     """|predicted - true| <= max(10 % of the true time left, 60 s)."""
     record = faulty_flights[name]
+    assert record.prediction is not None
+    left = record.true_eod_s - record.prediction.now_s
+    assert abs(record.prediction.eod_s - record.true_eod_s) <= max(0.1 * left, 60.0)
+
+
+@pytest.mark.parametrize("after_s", [60.0, 400.0])
+def test_a_charge_step_taken_for_an_unsensed_draw_still_predicts_the_eod(after_s: float) -> None:
+    """30 % of the charge lost at once (ArduPilot SITL's SIM_BATT_VOLTAGE re-base): isolated as
+    an unsensed draw, yet the end of discharge is within max(10 %, 60 s) of the truth both soon
+    after and long after, where reading it as a draw alone over-stated the time left by a third
+    and then by half."""
+    record = fly(FlightSpec(seed=3, pack_fault=ChargeLoss(fraction=0.3), pack_fault_onset_s=250.0,
+                            predict_after_s=after_s))
+    assert [(d.type.value, d.sensed) for d in record.detections] == [("parasitic_load", False)]
+    assert record.prediction is not None
+    left = record.true_eod_s - record.prediction.now_s
+    assert abs(record.prediction.eod_s - record.true_eod_s) <= max(0.1 * left, 60.0)
+
+
+def test_a_real_unsensed_draw_is_still_read_as_a_draw_long_after() -> None:
+    """A 8 A draw the sensor misses, 400 s on: the charge-step reading is dropped for it, so the
+    end of discharge stays within max(10 %, 60 s) of the truth (kept as the shorter reading, it
+    under-stated the time left by two thirds)."""
+    fault = InjectedFault(type=FaultType.PARASITIC_LOAD, onset_s=250.0, magnitude=8.0,
+                          sensed=False)
+    record = fly(FlightSpec(seed=3, fault=fault, predict_after_s=400.0))
     assert record.prediction is not None
     left = record.true_eod_s - record.prediction.now_s
     assert abs(record.prediction.eod_s - record.true_eod_s) <= max(0.1 * left, 60.0)

@@ -1,4 +1,4 @@
-"""Pack faults: series cell loss, parallel cell loss, parasitic load seen or unseen."""
+"""Pack faults: series cell loss, parallel cell loss, parasitic load seen or unseen, charge loss."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from mavlink_sim.battery import (
     new_pack,
     step,
 )
-from mavlink_sim.battery.faults import Fault
+from mavlink_sim.battery.faults import ChargeLoss, Fault
 
 from .conftest import discharge
 
@@ -131,3 +131,27 @@ def test_parasitic_current_must_be_plausible(current_a: float) -> None:
     """Parasitic currents outside 0..50 A raise ValueError."""
     with pytest.raises(ValueError):
         ParasiticLoad(current_a=current_a, sensed=False)
+
+
+def test_a_charge_loss_steps_the_voltage_down_at_an_unchanged_wiring(flown_pack: PackState) -> None:
+    """30 % of each cell's capacity gone: lower voltage, every group alike, nothing bypassed."""
+    lost = apply_fault(flown_pack, ChargeLoss(fraction=0.3))
+    assert lost.voltage_v < flown_pack.voltage_v - 0.2
+    drops = np.subtract(flown_pack.cell_voltages_v, lost.cell_voltages_v)
+    assert np.ptp(drops) < 0.05 and lost.wiring == flown_pack.wiring
+    assert sum(lost.qb_c) < sum(flown_pack.qb_c)
+
+
+def test_a_charge_loss_shortens_the_flight_by_about_its_share() -> None:
+    """At a light load a 30 % charge loss from full takes about 30 % of the time to cut-off."""
+    pack = new_pack(PackSpec(), past_flights=40, rng=np.random.default_rng(9))
+    healthy = endurance(pack, power_w=40.0, dt_s=5.0).time_s
+    faulty = endurance(apply_fault(pack, ChargeLoss(fraction=0.3)), power_w=40.0, dt_s=5.0).time_s
+    assert faulty / healthy == pytest.approx(0.7, abs=0.05)
+
+
+@pytest.mark.parametrize("fraction", [0.0, 1.0, -0.1, float("nan")])
+def test_a_charge_loss_must_be_a_fraction(fraction: float) -> None:
+    """Nothing lost, everything lost or not a number: ValueError."""
+    with pytest.raises(ValueError):
+        ChargeLoss(fraction=fraction)
