@@ -53,6 +53,7 @@ from mavlink_sim.impair import Impairment, ImpairmentProxy  # noqa: E402
 from missions.commands import MavCmd, MavFrame  # noqa: E402
 from missions.items import ItemRow, mission_to_rows  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
+from missions.mavlink.driver import drive  # noqa: E402
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.mavlink.mission_client import DownloadClient, UploadClient  # noqa: E402
 from missions.mavlink.mission_server import (  # noqa: E402
@@ -81,7 +82,6 @@ VEHICLE = (1, 1)
 SHIPPED = ProtocolTimeouts()  # what gcs serve and gcs upload run with
 PLANNING_DEADLINE_S = 1.5  # the shipped scenarios' replan deadline
 RADIO = Impairment(drop_p=0.10, delay_ms=300.0, rate_bps=57_600.0)  # telemetry radio, each way
-_IDLE_WAKE_S = 0.02
 
 
 class UdpLink:
@@ -188,34 +188,16 @@ class VehicleEndpoint:
 
 
 async def run_machine(link: UdpLink, machine: Any, *, limit_s: float) -> TransferResult | None:
-    """Drive one mission-protocol client over ``link``; cancel it if ``limit_s`` runs out."""
-    loop = asyncio.get_running_loop()
-    finished = asyncio.Event()
-
-    def feed(msg: Any) -> None:
-        for out in machine.on_message(msg, loop.time()):
-            link.send(out)
-        if machine.done:
-            finished.set()
-
-    link.handler = feed
-    end_s = loop.time() + limit_s
+    """Drive one mission-protocol client over ``link`` with the loop the GCS and the agent use
+    (``missions.mavlink.driver.drive``); cancel it if ``limit_s`` runs out."""
+    inbox: asyncio.Queue[Any] = asyncio.Queue()
+    link.handler = inbox.put_nowait
     try:
-        for out in machine.start(loop.time()):
-            link.send(out)
-        while not machine.done and loop.time() < end_s:
-            due = machine.next_deadline_s
-            now_s = loop.time()
-            wait_s = min(_IDLE_WAKE_S, end_s - now_s,
-                         _IDLE_WAKE_S if due is None else max(due - now_s, 0.0))
-            try:
-                await asyncio.wait_for(finished.wait(), timeout=max(wait_s, 0.0))
-            except TimeoutError:
-                pass
-            for out in machine.on_tick(loop.time()):
-                link.send(out)
-        if not machine.done:
-            for out in machine.cancel(loop.time()):
+        try:
+            async with asyncio.timeout(limit_s):
+                await drive(machine, inbox=inbox, send=link.send)
+        except TimeoutError:
+            for out in machine.cancel(asyncio.get_running_loop().time()):
                 link.send(out)
     finally:
         link.handler = None

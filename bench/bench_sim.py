@@ -32,6 +32,7 @@ from pymavlink import mavutil  # noqa: E402
 from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 
+from gcs.procs import popen_kwargs  # noqa: E402
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
@@ -52,7 +53,8 @@ def _start(args: list[str], gcs_port: int) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "mavlink_sim", "run", "--gcs-port", str(gcs_port),
          "--companion-port", str(_free_port()), *args],
-        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        **popen_kwargs())  # dies with the benchmark if it is killed
 
 
 def _client(port: int) -> Any:
