@@ -36,7 +36,7 @@ from gcs.replan.build import build_problem, situation_from_scenario
 from gcs.replan.exact import solve_exact
 from gcs.replan.free_plan import solve_free
 from gcs.replan.free_search import search_free
-from gcs.replan.op_instances import data_dir, instance_paths, load_bks, read_instance
+from gcs.bench.op_instances import data_dir, instance_paths, load_bks, read_instance
 from gcs.replan.problem import ReplanProblem
 from missions.loader import load_scenario
 

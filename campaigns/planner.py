@@ -1,9 +1,9 @@
 """The GCS side of a replan, in process: a request's limits, the problem, the plan, the rows.
 
-The same arithmetic as ``gcs/services/situation.py`` (which cannot be imported here without
-pymavlink): what the agent says is left, minus the hover until the new mission starts, shrunk
-by the safety margin. The hover is modelled, not measured (the round trip plus the planner's
-nominal time), and the GA stops by generation count, so a seed always gives the same plan.
+The daemon's limits (``gcs.replan.limits``): what the agent says is left, minus the hover until
+the new mission starts, shrunk by the safety margin. The hover is modelled, not measured (the
+round trip plus the planner's nominal time), and the GA stops by generation count, so a seed
+always gives the same plan.
 """
 
 from __future__ import annotations
@@ -17,15 +17,12 @@ import numpy as np
 from gcs.planning import plan, route_ids
 from gcs.replan.build import Situation, build_problem
 from gcs.replan.ga import GAParams
+from gcs.replan.limits import condition_of, limits_for
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
 from missions.mavlink.replan import ReplanRequest
-from missions.performance import FlightCondition, PerformanceParams, hover_power_w
 from missions.plan_items import plan_to_mission
 from missions.resources import Resources
 from missions.scenario import Scenario
-
-LOW_TIME_SIGMAS = 1.645  # gcs/services/situation.py's: the agent compares its 5th percentile
-
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlannerSettings:
@@ -72,37 +69,14 @@ class PlannedMission:
     reason: str = ""
 
 
-def condition_of(req: ReplanRequest) -> FlightCondition:
-    return FlightCondition(wind_east_m_s=req.wind_east_m_s, wind_north_m_s=req.wind_north_m_s,
-                           speed_factor=req.speed_factor, extra_power_w=req.parasitic_power_w)
-
-
-def planning_limits(req: ReplanRequest, *, params: PerformanceParams,
-                    condition: FlightCondition, hover_s: float, margin: float) -> Resources:
-    """As ``gcs serve`` does: the low end of the agent's estimate (energy minus one sigma,
-    flight time at the 5th percentile, distance minus one sigma), minus the planning hover,
-    shrunk by the margin."""
-    hover_wh = hover_power_w(params, condition) * hover_s / 3600.0
-    keep = 1.0 - margin
-    energy_wh = req.remaining_energy_wh - max(req.remaining_energy_std_wh, 0.0)
-    time_s = req.remaining_flight_time_s - LOW_TIME_SIGMAS * max(
-        req.remaining_flight_time_std_s, 0.0)
-    distance_m = req.remaining_distance_m - max(req.remaining_distance_std_m, 0.0)
-    return Resources(
-        distance_m=max(distance_m, 0.0) * keep,
-        time_s=max(time_s - hover_s, 0.0) * keep,
-        energy_wh=max(energy_wh - hover_wh, 0.0) * keep,
-    )
-
-
 def replan(scenario: Scenario, req: ReplanRequest, *, position_enu_m: tuple[float, ...],
            reached: tuple[str, ...], ahead: tuple[str, ...], settings: PlannerSettings,
            seed: int) -> PlannedMission:
     """Plan from ``position_enu_m`` for the originals still ``ahead``; rows in PX4 flavour."""
     params = scenario.vehicle.planner_params
     condition = condition_of(req)
-    limits = planning_limits(req, params=params, condition=condition, hover_s=settings.hover_s,
-                             margin=settings.margin_frac(scenario))
+    limits = limits_for(req, params=params, condition=condition, hover_s=settings.hover_s,
+                        margin=settings.margin_frac(scenario))
     view = dataclasses.replace(scenario, waypoint_ids=reached + ahead)
     situation = Situation(position_enu_m=np.asarray(position_enu_m, dtype=np.float64),
                           next_index=len(reached), limits=limits, condition=condition)

@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
-from gcs.replan.op_instances import instance_paths, load_bks, read_instance
+from gcs.bench.op_instances import instance_paths, load_bks, read_instance
 from gcs.replan.problem import ReplanProblem
 
 Solver = Callable[[ReplanProblem, float], "list[int] | None"]

@@ -1,4 +1,4 @@
-"""The solvers people use, as free-order baselines: OR-Tools routing and PyVRP.
+"""External routing solvers: PyVRP (the free-order engine) and OR-Tools (a baseline).
 
 Both take integer costs, so every arc cost is scaled and rounded UP and every limit rounded
 DOWN: a plan they call feasible is feasible in real units (a little conservative, at most one

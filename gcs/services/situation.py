@@ -16,15 +16,13 @@ import numpy as np
 
 from gcs.link.messages import ReceivedRequest
 from gcs.replan.build import Situation
+from gcs.replan.limits import condition_of, limits_for
 from gcs.services.store import MissionRecord
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour
-from missions.performance import FlightCondition, PerformanceParams, hover_power_w
+from missions.performance import FlightCondition, PerformanceParams
 from missions.resources import Resources
 from missions.scenario import Scenario
-
-
-LOW_TIME_SIGMAS = 1.645  # one-sided 5%: the agent compares flight time at its 5th percentile
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -62,11 +60,6 @@ class PlanJob:
     flight_time_s: float = math.nan
 
 
-def condition_of(req: ReceivedRequest) -> FlightCondition:
-    return FlightCondition(wind_east_m_s=req.wind_east_m_s, wind_north_m_s=req.wind_north_m_s,
-                           speed_factor=req.speed_factor, extra_power_w=req.parasitic_power_w)
-
-
 def margin_frac(settings: PlanSettings, scenario: Scenario) -> float:
     return max(settings.margin_frac, scenario.replanning.agent_margin_frac)
 
@@ -80,20 +73,10 @@ def hover_s(settings: PlanSettings, transfer_s: float = 0.0) -> float:
 def planning_limits(req: ReceivedRequest, *, params: PerformanceParams,
                     condition: FlightCondition, settings: PlanSettings,
                     margin: float, transfer_s: float = 0.0) -> Resources:
-    hover = hover_s(settings, transfer_s)
-    hover_wh = hover_power_w(params, condition) * hover / 3600.0
-    keep = 1.0 - margin
-    # Plan on the low end of the agent's estimate, the same end its triggers compare (energy
-    # minus one sigma; flight time at the 5th percentile): planning on the mean while the agent
-    # judges by the low end would hand back a plan the agent itself calls short.
-    energy_wh = req.remaining_energy_wh - max(req.remaining_energy_std_wh, 0.0)
-    time_s = req.remaining_flight_time_s - LOW_TIME_SIGMAS * max(req.remaining_flight_time_std_s, 0.0)
-    distance_m = req.remaining_distance_m - max(req.remaining_distance_std_m, 0.0)
-    return Resources(
-        distance_m=max(distance_m, 0.0) * keep,
-        time_s=max(time_s - hover, 0.0) * keep,
-        energy_wh=max(energy_wh - hover_wh, 0.0) * keep,
-    )
+    """The request's limits (``gcs.replan.limits.limits_for``) with the hover the daemon
+    expects: its deadline, the round trip and ``transfer_s`` for the upload."""
+    return limits_for(req, params=params, condition=condition,
+                      hover_s=hover_s(settings, transfer_s), margin=margin)
 
 
 def mission_view(scenario: Scenario, record: MissionRecord,

@@ -9,7 +9,7 @@ import pytest
 
 from gcs.bench.op import run_export_bench, run_op_bench, summarize
 from gcs.bench.op import main as op_main
-from gcs.replan.op_instances import DATA_ENV
+from gcs.bench.op_instances import DATA_ENV
 from gcs.replan.problem import ReplanProblem
 
 
