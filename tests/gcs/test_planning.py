@@ -239,8 +239,9 @@ def test_every_solver_plan_is_feasible_from_scratch_long(d: _Draw) -> None:
         return
     scenario, built = made
     for solver, order in _RUNS:
+        # pyvrp+ls runs to its deadline: the short variant's, or 150 examples outlast the timeout
         out = plan(built.problem, solver=solver, mods=d.mods, order=order, seed=0,
-                   deadline_s=10.0 if solver == "exact" else None)
+                   deadline_s=10.0 if solver == "exact" else _DEADLINE_S.get(solver))
         if out.feasible:
             assert _recheck(scenario, built, out) == [], (solver, order, out.waypoints)
 
