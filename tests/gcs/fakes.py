@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import math
 import multiprocessing
 import os
 import socket
@@ -177,9 +178,11 @@ class FakeAgent(_Endpoint):
     def statuses_for(self, request_id: int) -> list[Heard]:
         return [h for h in list(self.statuses) if h.msg.request_id == request_id]
 
-    def final_for(self, request_id: int) -> Heard | None:
+    def final_for(self, request_id: int, *, since_s: float = -math.inf) -> Heard | None:
+        """The first final status for ``request_id`` heard at or after ``since_s``
+        (``time.monotonic()``): a fuzzer may have used the same id before."""
         for h in self.statuses_for(request_id):
-            if h.msg.state in (2, 3, 4):
+            if h.msg.state in (2, 3, 4) and h.at_s >= since_s:
                 return h
         return None
 

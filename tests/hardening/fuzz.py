@@ -443,23 +443,39 @@ async def _gcs_still_serves(daemon: GcsDaemon, task: asyncio.Task[None], agent: 
                             scenario: Any, store: MissionStore, next_seq: int) -> tuple[bool, str]:
     if task.done():
         return False, f"daemon task ended: {task.exception() if not task.cancelled() else 'cancelled'}"
-    # Fuzzed requests that got into planning finish first (a new one would be BUSY).
-    if not await wait_until(lambda: not daemon.book.active(), timeout_s=15.0):
-        return False, "timed out: a fuzzed request still in progress after 15 s"
+    # Fuzzed requests that got into planning finish first (a new one would be BUSY), and those
+    # still queued are answered: until the daemon has sent no status for a second.
+    if not await _quiet(daemon, agent, timeout_s=15.0):
+        return False, "timed out: fuzzed requests still in progress after 15 s"
     # Fuzzed requests may have been planned and uploaded: the operator's original goes back.
     await upload_original(daemon, scenario, system_id=1, flavour=Flavour.PX4, store=store)
     last = daemon.book.get(1)
     request_id = ((last.request_id if last else 0) + 1) & 0xFFFF
+    sent_s = time.monotonic()
     agent.request(hover_request(scenario, request_id=request_id, next_seq=next_seq))
-    if not await wait_until(lambda: agent.final_for(request_id) is not None, timeout_s=10.0):
+    if not await wait_until(lambda: agent.final_for(request_id, since_s=sent_s) is not None,
+                            timeout_s=10.0):
         return False, f"timed out: no final status for the real request {request_id} in 10 s"
-    final = agent.final_for(request_id)
+    final = agent.final_for(request_id, since_s=sent_s)
     assert final is not None
     state = ReplanState(final.msg.state)
     if state is not ReplanState.UPLOADED:
         return False, f"real request {request_id}: {state.name} reason {final.msg.reason}"
     return True, (f"real request {request_id} uploaded: {final.msg.item_count} items, "
                   f"crc32 {final.msg.mission_crc32:08x}")
+
+
+async def _quiet(daemon: GcsDaemon, agent: FakeAgent, *, timeout_s: float) -> bool:
+    """No request in progress and no status heard for 1 s, within ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    heard, since = len(agent.statuses), time.monotonic()
+    while time.monotonic() < deadline:
+        await asyncio.sleep(0.1)
+        if len(agent.statuses) != heard or daemon.book.active():
+            heard, since = len(agent.statuses), time.monotonic()
+        elif time.monotonic() - since >= 1.0:
+            return True
+    return False
 
 
 # --- the onboard agent -------------------------------------------------------------------------
