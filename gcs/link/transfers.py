@@ -18,11 +18,12 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from gcs.link.router import Router
 from missions.items import Flavour, ItemRow, rows_crc32, same_mission
+from missions.mavlink.driver import asked_until_free, paused_after_refusal
 from missions.mavlink.mission_client import DownloadClient, UploadClient
 from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.transfer import (
@@ -31,7 +32,6 @@ from missions.mavlink.transfer import (
     ProtocolTimeouts,
     Succeeded,
     TransferResult,
-    refusal_backoff_s,
 )
 
 log = logging.getLogger(__name__)
@@ -118,29 +118,20 @@ async def download(router: Router, target: Target, *, rtts: RttBook | None = Non
     loop = asyncio.get_running_loop()
     end_s = (loop.time() + target.timeouts.transfer_timeout_s if give_up_at_s is None
              else give_up_at_s)
-    refusals = 0
     async with router.lock_for(target.system_id):
-        while True:
-            result = await _drive(router, _download_client(target, book.get(target.system_id),
-                                                           end_s), target, book)
-            if not (isinstance(result, Failed) and result.refused_for_now):
-                return result
-            refusals += 1
-            if not await _pause_after_refusal(loop, refusals, end_s, target, result):
-                return result
+        result = await asked_until_free(
+            lambda: _drive(router, _download_client(target, book.get(target.system_id), end_s),
+                           target, book),
+            give_up_at_s=end_s, note=_busy_note(target))
+    assert result is not None  # _drive always ends with a result
+    return result
 
 
-async def _pause_after_refusal(loop: asyncio.AbstractEventLoop, refusals: int, end_s: float,
-                               target: Target, failure: Failed) -> bool:
-    """Wait before asking a vehicle that is busy with another client again; False when the
-    deadline leaves no room for another attempt."""
-    pause_s = refusal_backoff_s(refusals)
-    if loop.time() + pause_s >= end_s:
-        return False
-    log.warning("vehicle %d busy (%s): asking again in %.1f s", target.system_id,
-                failure.describe(), pause_s)
-    await asyncio.sleep(pause_s)
-    return True
+def _busy_note(target: Target) -> Callable[[Failed, float], None]:
+    def note(failure: Failed, pause_s: float) -> None:
+        log.warning("vehicle %d busy (%s): asking again in %.1f s", target.system_id,
+                    failure.describe(), pause_s)
+    return note
 
 
 async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Target, *,
@@ -173,7 +164,8 @@ async def upload_verified(router: Router, rows: Sequence[ItemRow], target: Targe
                 failure, last = up, up.describe()
                 if up.refused_for_now:
                     refusals += 1
-                    if await _pause_after_refusal(loop, refusals, end_s, target, up):
+                    if await paused_after_refusal(up, refusals, give_up_at_s=end_s,
+                                                  note=_busy_note(target)):
                         continue
                     break
                 log.warning("upload to %d attempt %d: %s", target.system_id, attempt, last)

@@ -14,8 +14,10 @@ machine's ``result``.
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from typing import Any, Protocol
+
+from missions.mavlink.transfer import Failed, TransferResult, refusal_backoff_s
 
 IDLE_WAKE_S = 0.05
 
@@ -57,3 +59,32 @@ async def drive(machine: Machine, *, inbox: asyncio.Queue[Any],
         out = [] if msg is None else machine.on_message(msg, now_s)
         for m in out + machine.on_tick(now_s):  # tick even while messages keep the inbox busy
             send(m)
+
+
+async def paused_after_refusal(failure: Failed, refusals: int, *, give_up_at_s: float,
+                               note: Callable[[Failed, float], None]) -> bool:
+    """After the ``refusals``-th "not now" in a row (``Failed.refused_for_now``: the vehicle is
+    busy with another client's transfer): ``note`` it, wait the back-off and say True; False
+    when ``give_up_at_s`` (loop time) leaves no room for another attempt."""
+    pause_s = refusal_backoff_s(refusals)
+    if asyncio.get_running_loop().time() + pause_s >= give_up_at_s:
+        return False
+    note(failure, pause_s)
+    await asyncio.sleep(pause_s)
+    return True
+
+
+async def asked_until_free(attempt: Callable[[], Awaitable[TransferResult | None]], *,
+                           give_up_at_s: float,
+                           note: Callable[[Failed, float], None]) -> TransferResult | None:
+    """``attempt`` (one transfer), made again after each "not now" refusal until
+    ``give_up_at_s``; its last result."""
+    refusals = 0
+    while True:
+        result = await attempt()
+        if not (isinstance(result, Failed) and result.refused_for_now):
+            return result
+        refusals += 1
+        if not await paused_after_refusal(result, refusals, give_up_at_s=give_up_at_s,
+                                          note=note):
+            return result

@@ -35,7 +35,7 @@ from typing import Any
 
 from missions.commands import MavCmd
 from missions.items import ItemRow
-from missions.mavlink.driver import drive
+from missions.mavlink.driver import asked_until_free, drive
 from missions.mavlink.mission_client import DownloadClient
 from missions.mavlink.peers import PeerPolicy
 from missions.mavlink.replan import ReplanFault, ReplanRequest, ReplanState
@@ -43,7 +43,7 @@ from missions.mavlink.replan_codec import request_msg, status_from_msg
 from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.signing import SigningKey
 from missions.mavlink.statustext import OperatorText
-from missions.mavlink.transfer import Failed, ProtocolTimeouts, Succeeded, refusal_backoff_s
+from missions.mavlink.transfer import Failed, ProtocolTimeouts, Succeeded, TransferResult
 from onboard.config import LinkConfig
 from onboard.link.api import LinkEvent, MissionChanged, VehicleState
 from onboard.link.assembler import AUTOPILOT_COMPONENT, TelemetryAssembler
@@ -254,25 +254,15 @@ class MavlinkVehicleLink:
     async def download_mission(self) -> tuple[ItemRow, ...]:
         """The vehicle's mission; an autopilot busy with another client's transfer (a GCS
         uploading) is asked again after a pause, within the transfer timeout."""
-        loop = asyncio.get_running_loop()
-        end_s = loop.time() + self._mission_timeouts.transfer_timeout_s
-        refusals = 0
+        end_s = asyncio.get_running_loop().time() + self._mission_timeouts.transfer_timeout_s
         async with self._mission_lock:
-            while True:
-                result = await self._download_once(end_s)
-                if isinstance(result, Succeeded):
-                    return result.rows
-                if isinstance(result, Failed) and result.refused_for_now:
-                    refusals += 1
-                    pause_s = refusal_backoff_s(refusals)
-                    if loop.time() + pause_s < end_s:
-                        log.warning("event=mission_download_refused %s; again in %.1f s",
-                                 result.describe(), pause_s)
-                        await asyncio.sleep(pause_s)
-                        continue
-                raise LinkError(f"mission download: {result.describe() if result else 'no result'}")
+            result = await asked_until_free(lambda: self._download_once(end_s),
+                                            give_up_at_s=end_s, note=_note_refusal)
+        if not isinstance(result, Succeeded):
+            raise LinkError(f"mission download: {result.describe() if result else 'no result'}")
+        return result.rows
 
-    async def _download_once(self, give_up_at_s: float) -> Succeeded | Failed | None:
+    async def _download_once(self, give_up_at_s: float) -> TransferResult | None:
         inbox: asyncio.Queue[Any] = asyncio.Queue()
         machine = DownloadClient(target_system=self._sysid, target_component=AUTOPILOT_COMPONENT,
                                  timeouts=self._mission_timeouts, source_system=self._sysid,
@@ -443,3 +433,7 @@ class MavlinkVehicleLink:
                          polling[0], loop.time() - self._polled_s)
                 self._send_gcs(polling[1])
                 self._polled_s = loop.time()
+
+
+def _note_refusal(failure: Failed, pause_s: float) -> None:
+    log.warning("event=mission_download_refused %s; again in %.1f s", failure.describe(), pause_s)

@@ -21,6 +21,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -145,3 +146,34 @@ def _wait_for_text(log: Path, text: str, proc: subprocess.Popen[bytes], *,
         time.sleep(0.2)
     pytest.fail(f"no {text!r} from the autopilot within {timeout_s:g} s: "
                 f"{log.read_text(errors='replace')[-2000:]}")
+
+
+def plain_download(url: str) -> list[Any]:
+    """The vehicle's mission as a plain pymavlink client (254/158) sees it, not our protocol
+    code."""
+    from pymavlink import mavutil
+
+    conn = mavutil.mavlink_connection(url, source_system=254, source_component=158)
+    try:
+        assert conn.wait_heartbeat(timeout=30) is not None, f"no heartbeat on {url}"
+        count = None
+        for _ in range(5):
+            conn.mav.mission_request_list_send(1, 1, 0)
+            count = conn.recv_match(type="MISSION_COUNT", blocking=True, timeout=3)
+            if count is not None:
+                break
+        assert count is not None, "no MISSION_COUNT"
+        items = []
+        for seq in range(count.count):
+            item = None
+            for _ in range(5):
+                conn.mav.mission_request_int_send(1, 1, seq, 0)
+                item = conn.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=3)
+                if item is not None and item.seq == seq:
+                    break
+            assert item is not None and item.seq == seq, f"no item {seq}"
+            items.append(item)
+        conn.mav.mission_ack_send(1, 1, 0, 0)
+        return items
+    finally:
+        conn.close()

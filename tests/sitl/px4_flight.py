@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ from gcs.sitl.link import watch
 from gcs.sitl.px4 import px4
 from missions.loader import load_scenario
 from missions.scenario import Scenario
+from tests.sitl import docs_commands
 
 SPEEDUP = 3.0  # as docs/sitl.md runs the demo: the machine is shared
 WALL_LIMIT_S = 2400.0 / SPEEDUP + 120.0
@@ -130,3 +132,13 @@ def replan_crcs(serve_log: str) -> list[int]:
     """The CRC32 (our canonical form) of every replan the daemon uploaded and verified."""
     return [int(m.group(1), 16) for line in serve_log.splitlines()
             if (m := UPLOADED.search(line))]
+
+
+def start_gcs_instance() -> None:
+    """PX4's second MAVLink instance for our GCS (UDP 14560), by the command docs/sitl.md gives
+    ("Beside QGroundControl")."""
+    command = docs_commands.one(docs_commands.section("Beside QGroundControl"), "mavlink start")
+    res = subprocess.run(docs_commands.argv(command, px4_build=px4_binary().parents[1]),
+                         capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL,
+                         check=False)
+    assert res.returncode == 0, res.stdout + res.stderr

@@ -11,16 +11,14 @@ the replan. One flight; each test reads one thing from it.
 from __future__ import annotations
 
 import json
-import subprocess
 from dataclasses import dataclass
 
 import pytest
 
 from gcs.sitl.autopilot import Sitl
 from missions.items import Flavour, ItemRow, rows_crc32
-from tests.sitl import docs_commands
 from tests.sitl.autopilots import ORIGIN_LAT_DEG, ORIGIN_LON_DEG
-from tests.sitl.px4_flight import FlightResult, fly, px4_binary, replan_crcs
+from tests.sitl.px4_flight import FlightResult, fly, px4_binary, replan_crcs, start_gcs_instance
 from tests.sitl.qgc_client import MISSION, RALLY, Download, QgcClient, Seen
 
 pytestmark = [pytest.mark.sitl, pytest.mark.integration, pytest.mark.timeout(1800)]
@@ -36,15 +34,6 @@ class QgcFlight:
     failure: BaseException | None
 
 
-def _start_gcs_instance(sitl: Sitl) -> None:
-    """The second MAVLink instance, by the command docs/sitl.md gives."""
-    command = docs_commands.one(docs_commands.section("Beside QGroundControl"), "mavlink start")
-    build = px4_binary().parents[1]
-    res = subprocess.run(docs_commands.argv(command, px4_build=build), capture_output=True,
-                         text=True, timeout=30, stdin=subprocess.DEVNULL, check=False)
-    assert res.returncode == 0, res.stdout + res.stderr
-
-
 @pytest.fixture(scope="module")
 def qgc_flight(tmp_path_factory: pytest.TempPathFactory) -> QgcFlight:
     px4_binary()  # skips naming PX4_SITL when unset
@@ -52,7 +41,7 @@ def qgc_flight(tmp_path_factory: pytest.TempPathFactory) -> QgcFlight:
     clients: list[QgcClient] = []
 
     def after_boot(sitl: Sitl) -> None:
-        _start_gcs_instance(sitl)
+        start_gcs_instance()
         client = QgcClient(QGC_URL, rally_lat_lon_e7=(round(ORIGIN_LAT_DEG * 1e7),
                                                        round(ORIGIN_LON_DEG * 1e7)))
         client.start()

@@ -18,16 +18,16 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import pytest
 
 from missions.items import Flavour, mission_to_rows
 from missions.loader import load_scenario
 from missions.plan_items import original_mission
-from tests.sitl import docs_commands
-from tests.sitl.autopilots import ORIGIN_LAT_DEG, ORIGIN_LON_DEG, Autopilot, ardupilot, px4
-from tests.sitl.px4_flight import px4_binary
+from tests.sitl.autopilots import (
+    ORIGIN_LAT_DEG, ORIGIN_LON_DEG, Autopilot, ardupilot, plain_download, px4,
+)
+from tests.sitl.px4_flight import start_gcs_instance
 
 pytestmark = [pytest.mark.sitl, pytest.mark.integration, pytest.mark.timeout(300)]
 
@@ -81,15 +81,6 @@ def _slow_upload(url: str, seen: SlowUpload) -> None:
         conn.close()
 
 
-def _start_px4_instance() -> None:
-    """PX4's second MAVLink instance for the GCS, by the command docs/sitl.md gives."""
-    command = docs_commands.one(docs_commands.section("Beside QGroundControl"), "mavlink start")
-    res = subprocess.run(docs_commands.argv(command, px4_build=px4_binary().parents[1]),
-                         capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL,
-                         check=False)
-    assert res.returncode == 0, res.stdout + res.stderr
-
-
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Ports:
     autopilot: Autopilot
@@ -102,40 +93,11 @@ def ports(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Ports]:
     if request.param == "px4":
         with px4(tmp_path / "px4") as ap:
             time.sleep(5.0)  # the mavlink module takes commands once the startup script ran
-            _start_px4_instance()
+            start_gcs_instance()
             yield Ports(autopilot=ap, qgc_url=ap.gcs_url, gcs_url="udpin:127.0.0.1:14560")
     else:
         with ardupilot(tmp_path / "ardupilot") as ap:
             yield Ports(autopilot=ap, qgc_url=ap.companion_url, gcs_url=ap.gcs_url)
-
-
-def _plain_download(url: str) -> list[Any]:
-    from pymavlink import mavutil
-
-    conn = mavutil.mavlink_connection(url, source_system=254, source_component=158)
-    try:
-        assert conn.wait_heartbeat(timeout=30) is not None, f"no heartbeat on {url}"
-        count = None
-        for _ in range(5):
-            conn.mav.mission_request_list_send(1, 1, 0)
-            count = conn.recv_match(type="MISSION_COUNT", blocking=True, timeout=3)
-            if count is not None:
-                break
-        assert count is not None, "no MISSION_COUNT"
-        items = []
-        for seq in range(count.count):
-            item = None
-            for _ in range(5):
-                conn.mav.mission_request_int_send(1, 1, seq, 0)
-                item = conn.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=3)
-                if item is not None and item.seq == seq:
-                    break
-            assert item is not None and item.seq == seq, f"no item {seq}"
-            items.append(item)
-        conn.mav.mission_ack_send(1, 1, 0, 0)
-        return items
-    finally:
-        conn.close()
 
 
 def test_an_upload_refused_while_another_client_uploads_goes_up_after_it(
@@ -158,6 +120,6 @@ def test_an_upload_refused_while_another_client_uploads_goes_up_after_it(
     assert seen.ack_at_s < done_at_s
     flavour = Flavour.ARDUPILOT if ports.autopilot.name == "ardupilot" else Flavour.PX4
     want = mission_to_rows(original_mission(load_scenario("default")).mission, flavour)
-    got = _plain_download(ports.qgc_url)
+    got = plain_download(ports.qgc_url)
     assert len(got) == len(want)
     assert [g.command for g in got[1:]] == [w.command for w in want[1:]]

@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-import signal
 import subprocess
 import sys
 import time
@@ -22,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from gcs.sitl.autopilot import stop_group
 from gcs.sitl.px4 import fault_params, vehicle_params
 from tests.sitl import docs_commands
 from tests.sitl.px4_flight import px4_binary, scenario_for_px4
@@ -124,13 +124,7 @@ class _Walk:
                              + self.logs[name].read_text(errors="replace")[-3000:])
 
     def stop(self, proc: subprocess.Popen[bytes]) -> None:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
+        stop_group(proc, grace_s=15.0)
 
     def boot(self, step: str) -> subprocess.Popen[bytes]:
         with contextlib.suppress(FileNotFoundError):

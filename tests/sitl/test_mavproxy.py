@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import re
-import signal
 import subprocess
 import time
 from collections.abc import Iterator
@@ -23,6 +21,7 @@ from typing import Any
 import pytest
 
 from gcs.demo_run import ProcessGroup, free_udp_ports
+from gcs.sitl.autopilot import stop_group
 from missions.mavlink.dialect import mavlink_for
 from tests.sitl import docs_commands, mavproxy
 from tests.sitl.px4_flight import AgentRoute, fly, px4_binary, replan_crcs
@@ -44,13 +43,7 @@ def _running(command: list[str], log: Path) -> Iterator[subprocess.Popen[bytes]]
     try:
         yield proc
     finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
+        stop_group(proc)
 
 
 def _endpoint(url: str, who: tuple[int, int]) -> Any:

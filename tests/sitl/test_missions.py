@@ -21,7 +21,9 @@ import pytest
 from missions.plan_items import original_mission
 from missions.items import Flavour, mission_to_rows
 from missions.loader import load_scenario
-from tests.sitl.autopilots import ORIGIN_LAT_DEG, ORIGIN_LON_DEG, Autopilot, ardupilot, px4
+from tests.sitl.autopilots import (
+    ORIGIN_LAT_DEG, ORIGIN_LON_DEG, Autopilot, ardupilot, plain_download, px4,
+)
 
 pytestmark = [pytest.mark.sitl, pytest.mark.integration, pytest.mark.timeout(300)]
 
@@ -46,34 +48,6 @@ def _upload(ap: Autopilot, state: Path, *extra: str) -> dict[str, Any]:
                timeout_s=150)
     assert res.returncode == 0, res.stdout + res.stderr
     return json.loads(res.stdout.strip().splitlines()[-1])
-
-
-def _plain_download(url: str) -> list[Any]:
-    """The vehicle's mission as a plain pymavlink client sees it (not our protocol code)."""
-    from pymavlink import mavutil
-
-    conn = mavutil.mavlink_connection(url, source_system=254, source_component=158)
-    try:
-        assert conn.wait_heartbeat(timeout=30) is not None, f"no heartbeat on {url}"
-        for _ in range(5):
-            conn.mav.mission_request_list_send(1, 1, 0)
-            count = conn.recv_match(type="MISSION_COUNT", blocking=True, timeout=3)
-            if count is not None:
-                break
-        assert count is not None, "no MISSION_COUNT"
-        items = []
-        for seq in range(count.count):
-            for _ in range(5):
-                conn.mav.mission_request_int_send(1, 1, seq, 0)
-                item = conn.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=3)
-                if item is not None and item.seq == seq:
-                    break
-            assert item is not None and item.seq == seq, f"no item {seq}"
-            items.append(item)
-        conn.mav.mission_ack_send(1, 1, 0, 0)
-        return items
-    finally:
-        conn.close()
 
 
 def _five_item_plan(path: Path) -> Path:
@@ -117,7 +91,7 @@ def test_a_five_item_plan_is_uploaded_and_kept(autopilot: Autopilot, tmp_path: P
     """`gcs upload --mission FILE.plan` exits 0 and the autopilot holds those five items."""
     plan = _five_item_plan(tmp_path / "five.plan")
     report = _upload(autopilot, tmp_path / "state", "--mission", str(plan))
-    got = _mission_part(autopilot, _plain_download(autopilot.gcs_url))
+    got = _mission_part(autopilot, plain_download(autopilot.gcs_url))
     doc = json.loads(plan.read_text())["mission"]["items"]
     want = [(it["command"], round(it["params"][4] * 1e7), round(it["params"][5] * 1e7),
              float(it["params"][6])) for it in doc]
@@ -128,7 +102,7 @@ def test_a_five_item_plan_is_uploaded_and_kept(autopilot: Autopilot, tmp_path: P
 def test_the_scenario_mission_is_uploaded_and_kept(autopilot: Autopilot, tmp_path: Path) -> None:
     """`gcs upload --scenario default` exits 0; the autopilot holds the scenario's mission."""
     _upload(autopilot, tmp_path / "state")
-    got = _mission_part(autopilot, _plain_download(autopilot.gcs_url))
+    got = _mission_part(autopilot, plain_download(autopilot.gcs_url))
     flavour = Flavour.ARDUPILOT if autopilot.name == "ardupilot" else Flavour.PX4
     rows = _mission_part(autopilot, mission_to_rows(original_mission(load_scenario("default")).mission,
                                                     flavour))
