@@ -9,11 +9,12 @@ Per scenario, from its one-shot replan point (what `gcs plan` solves):
   (cached graph: what every request after a daemon's warm-up pays), median of ``--rounds``, in
   wall and in CPU seconds (on shared cores the wall time follows the load);
   the cached graph's size and the peak memory traced during a cold build;
-- the shipped planner (`gcs plan` defaults: GA, mods ABCD, the scenario's 1.5 s deadline), seeds
-  0..``--seeds``-1: reward and search time, medians;
+- the shipped planner (`gcs plan` defaults: beam+ga, mods ABCD, the scenario's 1.5 s deadline),
+  seeds 0..``--seeds``-1: reward, search time (median and longest) and generations, medians;
+  the paper's GA alone (solver ga, ABCD) the same way;
 - the best known: the exact solver with ``--exact-limit`` (proved optimal or not, as it reports),
   or the best GA plan if the exact solver finds less; every plan re-checked from scratch;
-- the paper's ablation at Table 1: vanilla against ABCD at the same deadline and seeds.
+- the paper's ablation at Table 1: the GA vanilla against ABCD at the same deadline and seeds.
 Prints a table and writes JSON (default out/bench_scale.json).
 """
 
@@ -37,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gcs.planning import PlanOutcome, plan  # noqa: E402
 from gcs.replan.build import BuiltProblem, build_problem, situation_from_scenario  # noqa: E402
+from gcs.solvers import DEFAULT_SOLVER  # noqa: E402
 from missions.graph import clear_static_cache  # noqa: E402
 from missions.loader import load_scenario  # noqa: E402
 from missions.scenario import Scenario  # noqa: E402
@@ -83,13 +85,14 @@ def _checked(scenario: Scenario, result: PlanOutcome) -> float:
     return float(problem.route_reward(route))
 
 
-def measure_planner(scenario: Scenario, built: BuiltProblem, *, mods: str, seeds: int
-                    ) -> dict[str, object]:
-    runs = [plan(built.problem, solver="ga", mods=mods, seed=seed,
+def measure_planner(scenario: Scenario, built: BuiltProblem, *, solver: str, mods: str,
+                    seeds: int) -> dict[str, object]:
+    runs = [plan(built.problem, solver=solver, mods=mods, seed=seed,
                  deadline_s=scenario.replanning.deadline_s, cutoff_m=scenario.replanning.cutoff_m)
             for seed in range(seeds)]
     return {"rewards": [_checked(scenario, r) for r in runs],
             "search_s": statistics.median(r.runtime_s for r in runs),
+            "search_max_s": max(r.runtime_s for r in runs),
             "generations": statistics.median(r.generations or 0 for r in runs)}
 
 
@@ -108,36 +111,43 @@ def main() -> None:
         built, _, _ = _build(scenario)
         row: dict[str, object] = {"scenario": name, "nodes": len(built.problem.node_ids),
                                   **measure_build(scenario, args.rounds)}
-        shipped = measure_planner(scenario, built, mods="ABCD", seeds=args.seeds)
-        vanilla = measure_planner(scenario, built, mods="vanilla", seeds=args.seeds)
+        shipped = measure_planner(scenario, built, solver=DEFAULT_SOLVER, mods="ABCD",
+                                  seeds=args.seeds)
+        ga = measure_planner(scenario, built, solver="ga", mods="ABCD", seeds=args.seeds)
+        vanilla = measure_planner(scenario, built, solver="ga", mods="vanilla", seeds=args.seeds)
         exact = plan(built.problem, solver="exact", deadline_s=args.exact_limit,
                      cutoff_m=scenario.replanning.cutoff_m)
         best = max(_checked(scenario, exact) if exact.feasible else 0.0,
-                   *shipped["rewards"], *vanilla["rewards"])  # type: ignore[arg-type]
-        ga_median = statistics.median(shipped["rewards"])  # type: ignore[arg-type]
-        row.update(ga=shipped, vanilla=vanilla, exact_reward=exact.reward,
+                   *shipped["rewards"], *ga["rewards"], *vanilla["rewards"])  # type: ignore[arg-type]
+        row.update(shipped=shipped, ga=ga, vanilla=vanilla, exact_reward=exact.reward,
                    exact_optimal=bool(exact.optimal), exact_s=exact.runtime_s, best_known=best,
-                   ga_share_of_best=ga_median / best if best else float("nan"))
+                   **{f"{k}_share_of_best": statistics.median(v["rewards"]) / best  # type: ignore[arg-type]
+                      if best else float("nan")
+                      for k, v in (("shipped", shipped), ("ga", ga), ("vanilla", vanilla))})
         rows.append(row)
         print(f"{name}: done", file=sys.stderr, flush=True)
     header = ("scenario", "nodes", "build cold s (CPU)", "build warm s (CPU)", "graph MB",
               "cold peak MB",
-              "GA reward (median)", "GA search s", "gens", "vanilla reward (median)",
-              "best known", "exact s", "GA / best")
+              f"{DEFAULT_SOLVER} reward (median)", "search s (max)", "gens",
+              "GA ABCD reward", "GA gens", "vanilla reward (median)",
+              "best known", "exact s", f"{DEFAULT_SOLVER} / best", "GA / best")
     print(" | ".join(header))
     for r in rows:
-        ga, va = r["ga"], r["vanilla"]
+        sh, ga, va = r["shipped"], r["ga"], r["vanilla"]
         proof = "optimal" if r["exact_optimal"] else "not proved"
         print(" | ".join([
             str(r["scenario"]), str(r["nodes"]),
             f"{r['build_cold_s']:.2f} ({r['build_cold_cpu_s']:.2f})",
             f"{r['build_warm_s']:.2f} ({r['build_warm_cpu_s']:.2f})",
             f"{r['graph_mb']:.1f}", f"{r['cold_peak_mb']:.0f}",
+            f"{statistics.median(sh['rewards']):.0f} {sh['rewards']}",  # type: ignore[index]
+            f"{sh['search_s']:.2f} ({sh['search_max_s']:.2f})",  # type: ignore[index]
+            f"{sh['generations']:.0f}",  # type: ignore[index]
             f"{statistics.median(ga['rewards']):.0f} {ga['rewards']}",  # type: ignore[index]
-            f"{ga['search_s']:.2f}", f"{ga['generations']:.0f}",  # type: ignore[index]
+            f"{ga['generations']:.0f}",  # type: ignore[index]
             f"{statistics.median(va['rewards']):.0f} {va['rewards']}",  # type: ignore[index]
             f"{r['best_known']:.0f} ({proof})", f"{r['exact_s']:.1f}",
-            f"{r['ga_share_of_best']:.1%}"]))
+            f"{r['shipped_share_of_best']:.1%}", f"{r['ga_share_of_best']:.1%}"]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"machine": platform.platform(), "cpus": os.cpu_count(),
                                     "rows": rows}, indent=1, default=float))

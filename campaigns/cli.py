@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from campaigns.policy_names import CampaignPolicy
-from gcs.solvers import SOLVERS
+from gcs.solvers import DEFAULT_SOLVER, SOLVERS
 from missions.cli_common import add_json_option, json_on_stdout, write_json
 from missions.exit_codes import ExitCode
 
@@ -45,8 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", nargs="+", default=["replan", "rtl", "none"],
                    choices=[c.value for c in CampaignPolicy],
                    help="policies to fly each draw under (default: all three)")
-    p.add_argument("--planner", choices=SOLVERS, default="ga",
-                   help="the GCS model's solver (default ga)")
+    p.add_argument("--planner", choices=SOLVERS, default=DEFAULT_SOLVER,
+                   help=f"the GCS model's solver (default {DEFAULT_SOLVER})")
     p.add_argument("--generations", type=int, default=100, help="the GA's generation cap")
     p.add_argument("--margin", type=float, default=None, help="GCS margin (default: scenario's)")
     p.add_argument("--margins", type=float, nargs="+", default=None, help="risk: margins to try")

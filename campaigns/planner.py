@@ -18,15 +18,17 @@ from gcs.planning import plan, route_ids
 from gcs.replan.build import Situation, build_problem
 from gcs.replan.ga import GAParams
 from gcs.replan.limits import condition_of, limits_for
+from gcs.solvers import DEFAULT_SOLVER
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
 from missions.mavlink.replan import ReplanRequest
 from missions.plan_items import plan_to_mission
 from missions.resources import Resources
 from missions.scenario import Scenario
 
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlannerSettings:
-    solver: str = "ga"
+    solver: str = DEFAULT_SOLVER
     mods: str = "ABCD"
     max_generations: int = 100  # Table 1's theta_N; early stop (D) may end sooner
     population_size: int = 1000

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gcs.link.connection import check_url, split_urls
-from gcs.solvers import SOLVERS
+from gcs.solvers import DEFAULT_SOLVER, SOLVERS
 from missions.items import Flavour
 from missions.logs import LOG_FORMATS
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, check_id
@@ -42,7 +42,7 @@ class GcsConfig:
     system_id: int = GCS_SYSTEM_ID
     component_id: int = GCS_COMPONENT_ID
     scenario: str = "default"  # the environment and vehicle this GCS plans for
-    solver: str = "ga"
+    solver: str = DEFAULT_SOLVER
     mods: str = "ABCD"
     seed: int = 0
     deadline_s: float | None = None  # None: the scenario's (1.5 s by default)

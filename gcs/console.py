@@ -15,7 +15,7 @@ def print_plan(scenario: Scenario, result: PlanOutcome, *, plot: Path | None = N
                console: Console | None = None) -> None:
     console = console or Console()
     title = (f"{scenario.name}: {result.solver}"
-             + (f" [{result.mods}]" if result.solver == "ga" else "")
+             + (f" [{result.mods}]" if "ga" in result.solver.split("+") else "")
              + f", order {result.order}")
     table = Table(title=title)
     table.add_column("waypoints")

@@ -10,8 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcs.replan.beam import beam_search
 from gcs.replan.build import BuiltProblem
 from gcs.replan.ga import GAParams, Mods, solve_ga
+from gcs.replan.ga.evaluate import make_space
 from gcs.replan.greedy import solve_greedy
 from gcs.replan.polish import polish_route
 from gcs.replan.problem import ReplanProblem
@@ -20,6 +22,9 @@ from gcs.solvers import SOLVERS as SOLVERS  # re-exported: the names the daemon 
 from missions.resources import Resources
 
 GA_SHARE_OF_GA_LS = 0.7  # of a deadline, what ga+ls gives the GA; the polish has the rest
+# Of a deadline, the most beam+ga lets the beam take (it stops there with the plans it has);
+# the GA has the rest. Without a deadline the beam walks every column.
+BEAM_SHARE_OF_BEAM_GA = 0.6
 FREE_DEADLINE_S = 1.5  # pyvrp+ls without a deadline: the service deadline of the scenarios
 
 
@@ -112,15 +117,26 @@ def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
         import gcs.replan.free_plan  # noqa: F401 - PyVRP loads before the deadline's clock starts
     t0 = time.perf_counter()
     space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
-    if solver in ("ga", "ga+ls"):
+    if solver in ("ga", "ga+ls", "beam+ga"):
         rng = np.random.default_rng(seed)
         polishing = solver == "ga+ls" and order == "ordered"
         ga_deadline_s = (deadline_s * GA_SHARE_OF_GA_LS if polishing and deadline_s is not None
                          else deadline_s)
+        extra: dict[str, object] = {}
+        seeds: list[list[int]] = []
+        if solver == "beam+ga":
+            if order != "ordered":
+                raise ValueError("solver beam+ga plans in the mission's order only (order "
+                                 f"'ordered', not {order!r})")
+            seeds, beam_reward = _beam_seeds(space, t0, deadline_s)
+            extra["beam_reward"] = beam_reward
+            if deadline_s is not None:
+                ga_deadline_s = max(deadline_s - (time.perf_counter() - t0), 0.0)
         res = solve_ga(problem, params=params, mods=parsed, rng=rng, deadline_s=ga_deadline_s,
-                       max_generations=max_generations, order=order)  # type: ignore[arg-type]
+                       max_generations=max_generations, order=order,  # type: ignore[arg-type]
+                       seed_routes=seeds)
         route = res.route if res.feasible else None
-        extra: dict[str, object] = {"stop_reason": res.stop_reason, "restarts": res.restarts}
+        extra.update(stop_reason=res.stop_reason, restarts=res.restarts)
         if polishing and route is not None:
             polished = polish_route(space, route, stop_at_s=(
                 None if deadline_s is None else t0 + deadline_s))
@@ -147,6 +163,16 @@ def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
     route = solve_greedy(space)
     return outcome(problem, route, solver="greedy", mods=str(parsed), order="ordered", seed=None,
                    runtime_s=time.perf_counter() - t0)
+
+
+def _beam_seeds(search: ReplanProblem, t0: float, deadline_s: float | None
+                ) -> tuple[list[list[int]], float]:
+    """The beam's best plans over the GA's candidates, as routes, and the best one's reward."""
+    space = make_space(search)
+    stop = None if deadline_s is None else t0 + BEAM_SHARE_OF_BEAM_GA * deadline_s
+    plans = beam_search(space, stop_at_s=stop)
+    routes = [space.route(mask) for mask in plans]
+    return routes, (search.route_reward(routes[0]) if routes else 0.0)
 
 
 def route_ids(built: BuiltProblem, result: PlanOutcome) -> list[str]:

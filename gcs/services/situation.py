@@ -18,6 +18,7 @@ from gcs.link.messages import ReceivedRequest
 from gcs.replan.build import Situation
 from gcs.replan.limits import condition_of, limits_for
 from gcs.services.store import MissionRecord
+from gcs.solvers import DEFAULT_SOLVER
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour
 from missions.performance import FlightCondition, PerformanceParams
@@ -27,7 +28,7 @@ from missions.scenario import Scenario
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlanSettings:
-    solver: str = "ga"
+    solver: str = DEFAULT_SOLVER
     mods: str = "ABCD"
     seed: int = 0
     deadline_s: float = 1.5

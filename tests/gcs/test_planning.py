@@ -173,7 +173,7 @@ def _recheck(scenario: Scenario, built: BuiltProblem, out: PlanOutcome) -> list[
     return problems
 
 
-_RUNS = (("ga", "ordered"), ("ga+ls", "ordered"), ("exact", "ordered"), ("exact", "free"),
+_RUNS = (("beam+ga", "ordered"), ("ga", "ordered"), ("ga+ls", "ordered"), ("exact", "ordered"), ("exact", "free"),
          ("greedy", "ordered"), ("pyvrp+ls", "free"))
 _DEADLINE_S = {"exact": 5.0, "pyvrp+ls": 0.2}  # the others: their own
 
@@ -198,7 +198,7 @@ def _check_all(d: _Draw, runs: tuple[tuple[str, str], ...]) -> int:
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_draws())
 def test_every_solver_plan_is_feasible_from_scratch(d: _Draw) -> None:
-    """ga, ga+ls, exact (ordered, free), greedy and pyvrp+ls (free): every plan passes the
+    """beam+ga, ga, ga+ls, exact (ordered, free), greedy and pyvrp+ls (free): every plan passes the
     from-scratch check."""
     _check_all(d, _RUNS)
 
@@ -277,3 +277,20 @@ def test_a_free_order_only_solver_refuses_the_trajectory_order() -> None:
     assert made is not None
     with pytest.raises(ValueError, match="free order only"):
         plan(made[1].problem, solver="pyvrp+ls", order="ordered")
+
+
+def test_beam_ga_plans_in_the_missions_order_only() -> None:
+    """beam+ga with order "free" is a clear error (the beam walks the trajectory order)."""
+    made = _built(_FIXED)
+    assert made is not None
+    with pytest.raises(ValueError, match="beam\\+ga plans in the mission's order only"):
+        plan(made[1].problem, solver="beam+ga", order="free")
+
+
+def test_beam_ga_is_at_least_as_good_as_its_beam() -> None:
+    """The GA starts from the beam's plans and keeps the best it has seen."""
+    made = _built(_FIXED)
+    assert made is not None
+    out = plan(made[1].problem, solver="beam+ga", mods="ABCD", params=_SMALL_GA)
+    assert out.feasible
+    assert out.reward >= out.extra["beam_reward"]

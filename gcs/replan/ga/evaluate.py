@@ -7,6 +7,7 @@ order, between start and goal.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,17 @@ class Space:
 
     def route(self, mask: NDArray[np.bool_]) -> list[int]:
         return [int(i) for i in self.nodes[mask]]
+
+    def masks(self, routes: Sequence[Sequence[int]]) -> Masks:
+        """One mask per route; every node of a route must be one of the columns."""
+        column = {int(n): j for j, n in enumerate(self.nodes)}
+        out = np.zeros((len(routes), self.m), dtype=bool)
+        for k, route in enumerate(routes):
+            try:
+                out[k, [column[int(n)] for n in route]] = True
+            except KeyError as exc:
+                raise ValueError(f"route {k} visits node {exc.args[0]}, not a candidate") from None
+        return out
 
 
 def make_space(problem: ReplanProblem) -> Space:

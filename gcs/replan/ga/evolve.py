@@ -99,8 +99,13 @@ class Run:
 
 def evolve(space: Space, *, params: GAParams, mods: Mods, rng: np.random.Generator,
            t0: float, deadline_s: float | None, n_gen: int, first_generation: int = 1,
-           on_generation: Callable[[GenerationStats], None] | None = None) -> Run:
-    """Algorithm 4 (lines 1-35); ``t0`` and ``deadline_s`` are perf_counter wall-clock times."""
+           on_generation: Callable[[GenerationStats], None] | None = None,
+           seeds: Masks | None = None) -> Run:
+    """Algorithm 4 (lines 1-35); ``t0`` and ``deadline_s`` are perf_counter wall-clock times.
+
+    ``seeds`` (not in the paper): plans found by another search, which take the first places of
+    the initial population (restarts draw theirs afresh; C* keeps the best seed).
+    """
     target = target_fitness(space)
 
     def initial() -> Masks:
@@ -110,6 +115,8 @@ def evolve(space: Space, *, params: GAParams, mods: Mods, rng: np.random.Generat
         return random_population(space, params.population_size, rng)
 
     population = initial()
+    if seeds is not None and len(seeds):
+        population[: min(len(seeds), len(population))] = seeds[: len(population)]
     ev = evaluate(space, population)
     # Anytime: the initial population's best counts, so an early deadline still returns a plan.
     best = better_candidate(None, population, ev)
@@ -117,8 +124,12 @@ def evolve(space: Space, *, params: GAParams, mods: Mods, rng: np.random.Generat
     since_improvement, resets, restarts = 1, 0, 0
     history: list[GenerationStats] = []
     stop_reason = "generations"
+    # A generation starts only if it should end by the deadline (at the last one's duration),
+    # so a run with a deadline ends within it rather than a generation past it.
+    last_generation_s = 0.0
     for j in range(first_generation, first_generation + n_gen):
-        if deadline_s is not None and time.perf_counter() - t0 >= deadline_s:
+        started_s = time.perf_counter()
+        if deadline_s is not None and started_s - t0 + last_generation_s >= deadline_s:
             stop_reason = "deadline"
             break
         mean_fitness = float(ev.fitness.mean())
@@ -160,5 +171,6 @@ def evolve(space: Space, *, params: GAParams, mods: Mods, rng: np.random.Generat
         history.append(stats)
         if on_generation is not None:
             on_generation(stats)
+        last_generation_s = time.perf_counter() - started_s
     return Run(best=best, target=target, restarts=restarts, stop_reason=stop_reason,
                history=tuple(history))

@@ -25,9 +25,11 @@ def _try_insert(space: Space, masks: Masks, used: NDArray[np.float64], kept: NDA
     """
     p, m = masks.shape
     rows = np.arange(p)
-    idx = np.arange(m)
-    prev = np.where(masks & (idx < cols[:, None]), idx, -1).max(axis=1)
-    nxt = np.where(masks & (idx > cols[:, None]), idx, m).min(axis=1)
+    # The narrowest index type: these (p, m) passes are most of the fast start's time.
+    idx = np.arange(m, dtype=np.int16 if m < np.iinfo(np.int16).max else np.int64)
+    at = cols.astype(idx.dtype)[:, None]
+    prev = np.where(masks & (idx < at), idx, idx.dtype.type(-1)).max(axis=1).astype(np.int64)
+    nxt = np.where(masks & (idx > at), idx, idx.dtype.type(m)).min(axis=1).astype(np.int64)
     a = space.arcs
     new_used = used + a[prev + 1, cols] + a[cols + 1, nxt] - a[prev + 1, nxt]
     orig = space.is_original[cols]

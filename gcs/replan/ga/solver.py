@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Literal
 
@@ -31,6 +31,7 @@ def solve_ga(
     max_generations: int | None = None,
     on_generation: Callable[[GenerationStats], None] | None = None,
     order: Literal["ordered", "free"] = "ordered",
+    seed_routes: Sequence[Sequence[int]] = (),
 ) -> GAResult:
     """Run the GA; anytime: at ``deadline_s`` (wall clock, checked between generations) it returns
     the best so far. ``max_generations`` caps theta_N. Same rng state => same result.
@@ -40,22 +41,29 @@ def solve_ga(
     one over the previous best plan with the other candidates inserted where they cost least.
     Every round's best plan gets its visiting order 2-opted and is filled by cheapest insertion;
     rounds stop when one does not improve. Its route is checked with ``ordered=False``.
+
+    ``seed_routes`` (ordered only): routes over the candidates the GA searches (after the
+    cutoff) that take the first places of its initial population.
     """
     if order not in ("ordered", "free"):
         raise ValueError(f"order must be 'ordered' or 'free', got {order!r}")
+    if seed_routes and order != "ordered":
+        raise ValueError("seed_routes apply to the ordered GA only")
     t0 = time.perf_counter()
     search = problem.within_cutoff(params.cutoff_m) if mods.cutoff else problem
     n_gen = params.generations if max_generations is None else min(params.generations,
                                                                    max_generations)
 
-    def run(p: ReplanProblem, first: int) -> tuple[Run, list[int]]:
+    def run(p: ReplanProblem, first: int, seeds: Sequence[Sequence[int]] = ()
+            ) -> tuple[Run, list[int]]:
         space = make_space(p)
         out = evolve(space, params=params, mods=mods, rng=rng, t0=t0, deadline_s=deadline_s,
-                     n_gen=n_gen, first_generation=first, on_generation=on_generation)
+                     n_gen=n_gen, first_generation=first, on_generation=on_generation,
+                     seeds=space.masks(seeds) if seeds else None)
         return out, [] if out.best is None else space.route(out.best.mask)
 
     if order == "ordered":
-        result, route = run(search, 1)
+        result, route = run(search, 1, seed_routes)
         runs = [result]
     else:
         runs, route, rank = [], [], giant_tour_order(search)

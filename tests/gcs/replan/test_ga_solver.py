@@ -145,3 +145,34 @@ def test_elites_are_the_fittest_distinct_candidates() -> None:
     fitness = np.array([5.0, 5.0, 3.0, 5.0, 1.0, 3.0])
     elite = distinct_elites(population, fitness, 3)
     assert [tuple(population[k]) for k in elite] == [tuple(a), tuple(b), tuple(c)]
+
+
+def test_seed_routes_join_the_first_population() -> None:
+    """A one-generation GA of two, seeded with the optimum, returns it; unseeded (same random
+    stream) it does not, so the seed is what found it."""
+    import itertools
+
+    problem = make_problem([(0, 0), (10, 0), (1, 3), (2, -3), (4, 3), (5, -3), (6, 3), (8, -3)],
+                           [0, 0, 1, 2, 3, 4, 5, 6], limit=16.0)
+    best = max((list(r) for k in range(7) for r in itertools.combinations(range(2, 8), k)
+                if problem.check_route(list(r), ordered=True) == []), key=problem.route_reward)
+    params = GAParams(population_size=2, generations=1)
+
+    def run(seeds: list[list[int]]) -> float:
+        return solve_ga(problem, params=params, mods=Mods.parse("vanilla"),
+                        rng=np.random.default_rng(0), seed_routes=seeds).reward
+
+    assert run([best]) == problem.route_reward(best)
+    assert run([]) < problem.route_reward(best)
+
+
+def test_a_seed_route_off_the_candidates_is_refused() -> None:
+    with pytest.raises(ValueError, match="visits node 1, not a candidate"):
+        solve_ga(_LINE, params=_SMALL, mods=Mods.parse("B"), rng=np.random.default_rng(0),
+                 seed_routes=[[2, 1]])
+
+
+def test_seed_routes_are_for_the_ordered_ga_only() -> None:
+    with pytest.raises(ValueError, match="ordered GA only"):
+        solve_ga(_LINE, params=_SMALL, mods=Mods.parse("B"), rng=np.random.default_rng(0),
+                 order="free", seed_routes=[[2]])
