@@ -33,20 +33,19 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from campaigns.onboard_bench import (  # noqa: E402,F401 (re-exported)
-    EOD_AFTER_S, PERIOD_S, CellFit, FlightRecord, FlightSpec, InjectedFault, Mission, Noise,
-    Vehicle, bench_flights, characterise_cell, default_mission, fit_cell, fly, main, outcome,
-    run_bench,
+    EOD_AFTER_S, PERIOD_S, CellFit, FlightRecord, FlightSpec, InjectedFault, bench_flights,
+    characterise_cell, fit_cell, fly, main, outcome, run_bench,
 )
 from tests.onboard.estimators._reference_rul import reference_estimators  # noqa: E402
 
 VARIANTS = ("reference", "shipped")
 
 
-def _fly(variant: str, spec: FlightSpec, mission: Mission, to_cutoff: bool) -> FlightRecord:
+def _fly(variant: str, spec: FlightSpec, to_cutoff: bool) -> FlightRecord:
     if variant == "reference":
         with reference_estimators():
-            return fly(spec, mission=mission, to_cutoff=to_cutoff)
-    return fly(spec, mission=mission, to_cutoff=to_cutoff)
+            return fly(spec, to_cutoff=to_cutoff)
+    return fly(spec, to_cutoff=to_cutoff)
 
 
 def _same_flight(a: FlightRecord, b: FlightRecord) -> bool:
@@ -63,9 +62,8 @@ def _ms(values: list[float]) -> dict[str, float]:
 
 def cycle(*, seeds: int, fault_free: int, out: str | None) -> dict[str, object]:
     """Fly every benchmark flight with both estimator variants; the timing summary."""
-    mission = default_mission()
-    flights = bench_flights(mission, seeds=seeds, fault_free=fault_free)
-    fly(flights[0][0], mission=mission, agent_until_s=60.0)  # imports, first calls
+    flights = bench_flights(seeds=seeds, fault_free=fault_free)
+    fly(flights[0][0], agent_until_s=60.0)  # imports, first calls
     load_before = os.getloadavg()
     assess: dict[str, list[float]] = {v: [] for v in VARIANTS}
     wall: dict[str, list[float]] = {v: [] for v in VARIANTS}
@@ -75,7 +73,7 @@ def cycle(*, seeds: int, fault_free: int, out: str | None) -> dict[str, object]:
     t0 = time.perf_counter()
     for k, (spec, to_cutoff) in enumerate(flights):
         order = VARIANTS if k % 2 == 0 else VARIANTS[::-1]
-        records = {v: _fly(v, spec, mission, to_cutoff) for v in order}
+        records = {v: _fly(v, spec, to_cutoff) for v in order}
         for v, r in records.items():
             assess[v] += r.assess_s
             wall[v] += r.assess_wall_s

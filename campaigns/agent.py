@@ -20,7 +20,7 @@ from onboard.config import AgentConfig
 from onboard.estimators.auxiliary import AuxiliaryEstimator, MissionItemPlan
 from onboard.estimators.cell_model import NEW_CELL
 from onboard.faults import DetectedFault
-from onboard.monitor import HealthMonitor
+from onboard.monitor import Assessment, HealthMonitor
 from onboard.policy import Decision, PolicyState, decide
 from onboard.telemetry import Home, TelemetrySample
 
@@ -98,7 +98,11 @@ class Agent:
         return new
 
     def decide(self, now_s: float) -> Decision:
-        health = self.monitor.assess(now_s).health(home=self._origin)
+        return self.decide_on(self.monitor.assess(now_s), now_s)
+
+    def decide_on(self, assessment: Assessment, now_s: float) -> Decision:
+        """The policy's step on an assessment already made at ``now_s``."""
+        health = assessment.health(home=self._origin)
         decision = decide(self.state, now_s=now_s, config=self.config, health=health)
         self.state = decision.state
         return decision

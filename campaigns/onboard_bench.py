@@ -4,14 +4,15 @@
     onboard bench --json out/bench_onboard.json --seeds 6
     .venv/bin/python bench/bench_onboard.py fit-cell   # re-derive the agent's cell model
 
-It lives in ``campaigns`` (the in-process composition root) because it flies the simulator's
-battery, which ``onboard`` may not import; the scoring is ``onboard.bench``.
-The vehicle is a simple kinematic loop (straight legs at the cruise ground speed times the speed
-factor, climbs at the climb rate, dwells hovering) whose electrical load is the performance
-model's TRUTH parameters in the flight's wind; the pack is ``mavlink_sim.battery`` (the truth).
-The agent (``onboard.monitor`` + ``onboard.policy``) sees only noisy telemetry and plans with
-PLANNER_ESTIMATE. The policy is observed, never obeyed, so one flight carries on to cut-off and
-gives the true end of discharge that the prediction made at fault + 60 s is scored against.
+It lives in ``campaigns`` (the in-process composition root) because it flies the simulator,
+which ``onboard`` may not import; the scoring is ``onboard.bench``.
+The vehicle is the simulator's (``mavlink_sim.SimVehicle``: its physics, gusts, battery truth)
+flying the default scenario's original mission; the agent is the campaigns' in-process one
+(``campaigns.agent.Agent``: noisy telemetry into ``onboard.monitor`` and ``onboard.policy``).
+The fault is the benchmark's own draw (any group or cell, any onset), injected through
+``SimVehicle.inject``. The policy is observed, never obeyed, so a flight to cut-off flies its
+mission without the final landing and then hovers above base until the pack reaches cut-off:
+that is the true end of discharge the prediction made at fault + 60 s is scored against.
 The estimator cycle (``cycle_ms_median``) is the 10 s assessment's CPU time.
 """
 
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import math
 import statistics
@@ -28,41 +30,38 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from campaigns.agent import Agent, SensorNoise
+from mavlink_sim import SimVehicle, world_for
 from mavlink_sim.battery import (
-    AgingParams, PackSpec, PackState, ParallelCellLoss, ParasiticLoad, SeriesCellLoss,
-    apply_fault, new_pack, step,
+    AgingParams,
+    PackSpec,
+    ParallelCellLoss,
+    ParasiticLoad,
+    SeriesCellLoss,
+    new_pack,
+    step,
 )
 from mavlink_sim.battery.cell import CellParams
 from mavlink_sim.battery.faults import Fault
-from mavlink_sim.vehicle_world import pack_spec_for
+from mavlink_sim.plan import original_rows
+from mavlink_sim.vehicle_faults import FlightPenalty, describe, flight_penalty
+from mavlink_sim.vehicle_items import Step
 from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
+from missions.items import ItemRow
 from missions.loader import load_scenario
-from missions.performance import (
-    PLANNER_ESTIMATE, TRUTH, level_power_w, power_at_airspeed_w, segment_resources,
-    wind_speed_from_force,
-)
-from missions.scenario import BatterySpec, FaultType, Scenario
-from missions.trajectory import original_nodes, original_route_ids
+from missions.scenario import BatterySpec, FaultType, Scenario, Wind
+from missions.scenario import Fault as ScenarioFault
 from onboard.bench import FlightOutcome, summarise
-from onboard.estimators.auxiliary import LegBudget, MissionItemPlan
-from onboard.estimators.cell_model import NEW_CELL
 from onboard.estimators.rul import EodPrediction
 from onboard.faults import DetectedFault
-from onboard.monitor import HealthMonitor
-from onboard.policy import ActionKind, PolicyConfig, PolicyState, decide
-from onboard.telemetry import Home, TelemetrySample
+from onboard.policy import ActionKind
 
 PERIOD_S = 10.0
 EOD_AFTER_S = 60.0
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Noise:
-    cell_v: float = 0.010
-    current_a: float = 0.20
-    velocity_m_s: float = 0.10
-    airspeed_m_s: float = 0.20
-    position_m: float = 0.5
+GROUND_REST_S = 5.0  # the agent starts from a rested pack, as it would before take-off
+SAMPLE_S = 1.0  # telemetry period (the vehicle's physics steps at its own 0.1 s within it)
+LONG_LEG_M = 40.0  # a speed loss starts as a leg at least this long begins (it shows cruising)
+SPEED_ONSET_BEFORE_S = 900.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -93,80 +92,7 @@ class FlightSpec:
     parallel_cells: int = 4
     cell_capacity_ah: float = 2.2
     cell_cutoff_v: float = 2.5
-    noise: Noise = field(default_factory=Noise)
-    dt_s: float = 1.0
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Mission:
-    items: tuple[MissionItemPlan, ...]
-    launch_enu_m: tuple[float, float, float]
-    budgets: tuple[LegBudget, ...]
-    home: Home  # the origin of the items' positions
-
-
-def default_mission(scenario: Scenario | None = None) -> Mission:
-    """The scenario's original loop as mission items: bends, waypoints with dwell, land at base."""
-    scenario = scenario or load_scenario("default")
-    env = scenario.environment
-    nodes = original_nodes(scenario)
-    route = original_route_ids(scenario)
-    items: list[MissionItemPlan] = []
-    for k, (a, b) in enumerate(zip(route, route[1:])):
-        path = nodes.paths.path(nodes.index(a), nodes.index(b))
-        items += [MissionItemPlan(position_enu_m=tuple(map(float, p))) for p in path[1:-1]]
-        last = k == len(route) - 2
-        end = path[-1].copy()
-        if last:
-            end[2] = 0.0
-        items.append(MissionItemPlan(position_enu_m=tuple(map(float, end)),
-                                     dwell_s=0.0 if last else env.dwell_s(b, scenario.replanning.dwell_s)))
-    launch = tuple(float(v) for v in env.base.enu_m)
-    condition = scenario.wind.condition(PLANNER_ESTIMATE)
-    starts = np.array([launch] + [i.position_enu_m for i in items[:-1]])
-    ends = np.array([i.position_enu_m for i in items])
-    _, t, e = segment_resources(starts, ends, PLANNER_ESTIMATE, condition)
-    hold_w = float(level_power_w(condition.wind_speed_m_s, PLANNER_ESTIMATE))
-    budgets = tuple(LegBudget(time_s=float(tk + i.dwell_s),
-                              energy_wh=float(ek + hold_w * i.dwell_s / 3600.0))
-                    for tk, ek, i in zip(t, e, items))
-    o = env.origin
-    home = Home(lat_deg=o.lat_deg, lon_deg=o.lon_deg, alt_amsl_m=o.alt_amsl_m)
-    return Mission(items=tuple(items), launch_enu_m=launch, budgets=budgets,  # type: ignore[arg-type]
-                   home=home)
-
-
-@dataclass(slots=True)
-class Vehicle:
-    """The kinematic truth: position, the item flown to, the dwell left there."""
-
-    pos: np.ndarray
-    seq: int = 0
-    dwell_left_s: float = math.nan
-
-    def advance(self, items: tuple[MissionItemPlan, ...], dt: float, speed_m_s: float) -> np.ndarray:
-        """Move for ``dt``; returns the ground velocity over the step."""
-        start = self.pos.copy()
-        if self.seq >= len(items):
-            return np.zeros(3)
-        if math.isfinite(self.dwell_left_s):
-            self.dwell_left_s -= dt
-            if self.dwell_left_s <= 0:
-                self.seq, self.dwell_left_s = self.seq + 1, math.nan
-            return np.zeros(3)
-        target = np.array(items[self.seq].position_enu_m)
-        delta = target - self.pos
-        h = float(np.hypot(delta[0], delta[1]))
-        if h > 0:
-            self.pos[:2] += delta[:2] / h * min(h, speed_m_s * dt)
-        rate = PLANNER_ESTIMATE.climb_speed_m_s if delta[2] > 0 else PLANNER_ESTIMATE.descent_speed_m_s
-        self.pos[2] += math.copysign(min(abs(delta[2]), rate * dt), delta[2])
-        if np.linalg.norm(target - self.pos) < 1e-6:
-            if items[self.seq].dwell_s > 0:
-                self.dwell_left_s = items[self.seq].dwell_s
-            else:
-                self.seq += 1
-        return (self.pos - start) / dt
+    noise: SensorNoise = field(default_factory=SensorNoise)
 
 
 @dataclass(slots=True)
@@ -182,116 +108,102 @@ class FlightRecord:
     assess_wall_s: list[float] = field(default_factory=list)
 
 
-def _apply(pack: PackState, fault: InjectedFault) -> tuple[PackState, float]:
-    """The pack with the fault in effect, and the speed factor it leaves."""
-    if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
-        return apply_fault(pack, SeriesCellLoss(group=fault.group)), 1.0
-    if fault.type is FaultType.CELL_LOSS:
-        return apply_fault(pack, ParallelCellLoss(group=fault.group, cell=fault.cell)), 1.0
-    if fault.type is FaultType.PARASITIC_LOAD:
-        return apply_fault(pack, ParasiticLoad(current_a=fault.magnitude, sensed=fault.sensed)), 1.0
-    return pack, 1.0 - fault.magnitude
-
-
-def fly(spec: FlightSpec, *, mission: Mission | None = None, agent_until_s: float | None = None,
-        to_cutoff: bool = True, max_s: float = 4 * 3600.0) -> FlightRecord:
-    """One flight; the agent watches until ``agent_until_s`` (default: fault + 60 s or the end)."""
-    mission = mission or default_mission()
-    rng = np.random.default_rng(spec.seed)
-    noise_rng = np.random.default_rng(spec.seed + 10_000)
+def bench_scenario(spec: FlightSpec, base: Scenario | None = None) -> Scenario:
+    """The default scenario with the flight's pack, age and wind, and no fault of its own."""
+    base = base or _default_scenario()
     battery = BatterySpec(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
                           cell_capacity_ah=spec.cell_capacity_ah, cell_cutoff_v=spec.cell_cutoff_v)
-    pack = new_pack(pack_spec_for(battery), past_flights=spec.past_flights, rng=rng)
-    # The agent knows the datasheet (capacity, cut-off), never the truth pack's aged parameters.
-    cell = dataclasses.replace(NEW_CELL, capacity_ah=spec.cell_capacity_ah,
-                               cutoff_v=spec.cell_cutoff_v)
-    speed = wind_speed_from_force(spec.wind_force_n, TRUTH)
-    toward = math.radians(spec.wind_from_deg + 180.0)
-    wind = np.array([speed * math.sin(toward), speed * math.cos(toward)])
-    monitor = HealthMonitor(series_cells=spec.series_cells, parallel_cells=spec.parallel_cells,
-                            cell=cell, items=mission.items, launch_enu_m=mission.launch_enu_m,
-                            params=PLANNER_ESTIMATE, budgets=mission.budgets,
-                            rng=np.random.default_rng(spec.seed + 20_000))
-    policy, policy_config = PolicyState(), PolicyConfig()
-    vehicle = Vehicle(pos=np.array(mission.launch_enu_m, dtype=np.float64))
+    vehicle = dataclasses.replace(base.vehicle, battery=battery, past_flights=spec.past_flights)
+    return dataclasses.replace(base, vehicle=vehicle, fault=None,
+                               wind=Wind(force_n=spec.wind_force_n, from_deg=spec.wind_from_deg))
+
+
+@functools.cache
+def _default_scenario() -> Scenario:
+    return load_scenario("default")
+
+
+def _mission_rows(scenario: Scenario, *, lands: bool) -> tuple[ItemRow, ...]:
+    """The original mission; without its final landing for a flight on to cut-off."""
+    rows = original_rows(scenario)
+    return rows if lands else rows[:-1]
+
+
+def _injected(fault: InjectedFault, vehicle: SimVehicle) -> tuple[Fault | FlightPenalty, str]:
+    """The benchmark's fault as the simulator applies it, and its description."""
+    if fault.type is FaultType.CELL_LOSS and fault.arrangement == "series":
+        return SeriesCellLoss(group=fault.group), f"series cell loss, group {fault.group}"
+    if fault.type is FaultType.CELL_LOSS:
+        return (ParallelCellLoss(group=fault.group, cell=fault.cell),
+                f"parallel cell loss, group {fault.group} cell {fault.cell}")
+    as_scenario = ScenarioFault(type=fault.type, onset_s=fault.onset_s,
+                                magnitude=fault.magnitude, sensed=fault.sensed)
+    if fault.type is FaultType.PARASITIC_LOAD:
+        return ParasiticLoad(current_a=fault.magnitude, sensed=fault.sensed), describe(as_scenario)
+    return flight_penalty(as_scenario, vehicle.world.truth), describe(as_scenario)
+
+
+def fly(spec: FlightSpec, *, agent_until_s: float | None = None, to_cutoff: bool = True,
+        max_s: float = 4 * 3600.0) -> FlightRecord:
+    """One flight; the agent watches until ``agent_until_s`` (default: fault + 60 s or the end)."""
+    scenario = bench_scenario(spec)
+    vehicle = SimVehicle(world_for(scenario, fault=False), rng=np.random.default_rng(spec.seed))
+    vehicle.replace_mission(_mission_rows(scenario, lands=not to_cutoff))
+    agent = Agent(scenario, vehicle, seed=spec.seed, noise=spec.noise)
     record = FlightRecord(spec=spec)
     fault = spec.fault
     onset_s = fault.onset_s if fault is not None else spec.pack_fault_onset_s
     predict_at_s = onset_s + spec.predict_after_s
     until = agent_until_s if agent_until_s is not None else (
         predict_at_s if math.isfinite(onset_s) else math.inf)
-    applied, speed_factor, next_assess = False, 1.0, PERIOD_S
-    pack_fault_applied = False
-    n = spec.noise
-    # A few seconds on the ground first: the agent starts from a rested pack.
-    for _ in range(5):
-        pack = step(pack, power_w=TRUTH.avionics_power_w, dt_s=spec.dt_s)
-        _observe(monitor, _sample(pack, vehicle, np.zeros(3), math.nan, "", n, noise_rng), record)
-    while not pack.at_cutoff and pack.time_s < max_s:
-        t = pack.time_s
-        if fault is not None and not applied and t >= fault.onset_s:
-            pack, speed_factor = _apply(pack, fault)
-            applied = True
+    fault_applied, pack_fault_applied, next_assess = False, False, PERIOD_S
+    while not vehicle.ended and vehicle.time_s < max_s:
+        if vehicle.time_s >= GROUND_REST_S and not vehicle.armed:
+            vehicle.arm()
+            vehicle.start_mission()
+        t = vehicle.time_s
+        if fault is not None and not fault_applied and t >= fault.onset_s:
+            what, text = _injected(fault, vehicle)
+            vehicle.inject(what, description=text)
+            fault_applied = True
         if spec.pack_fault is not None and not pack_fault_applied and t >= onset_s:
-            pack = apply_fault(pack, spec.pack_fault)
+            vehicle.inject(spec.pack_fault, description="charge loss")
             pack_fault_applied = True
-        vel = vehicle.advance(mission.items, spec.dt_s, TRUTH.cruise_speed_m_s * speed_factor)
-        if vehicle.seq >= len(mission.items) and not math.isfinite(record.mission_end_s):
-            record.mission_end_s = t
-            if not to_cutoff:
-                break
-        air = float(np.hypot(vel[0] - wind[0], vel[1] - wind[1]))
-        power = power_at_airspeed_w(air, float(vel[2]), TRUTH)
-        pack = step(pack, power_w=power, dt_s=spec.dt_s)
+        vehicle.step(SAMPLE_S)
+        if vehicle.mission_finished and not math.isfinite(record.mission_end_s):
+            record.mission_end_s = vehicle.time_s
         if t > until:
             continue
-        sample = _sample(pack, vehicle, vel, air, "MISSION", n, noise_rng)
-        now = sample.time_s
-        _observe(monitor, sample, record)
+        _observe(agent, vehicle, record)
+        now = vehicle.time_s
         at_eod_point = record.prediction is None and now >= predict_at_s
         if now >= next_assess or at_eod_point:
             c0, w0 = time.thread_time(), time.perf_counter()
-            assessment = monitor.assess(now)
+            assessment = agent.monitor.assess(now)
             record.assess_s.append(time.thread_time() - c0)
             record.assess_wall_s.append(time.perf_counter() - w0)
             if at_eod_point:
                 record.prediction = assessment.battery
             if now >= next_assess:
                 next_assess += PERIOD_S
-                decision = decide(policy, now_s=now, config=policy_config, health=assessment.health(home=mission.home))
-                policy = decision.state
-                if decision.action.kind is not ActionKind.CONTINUE:
-                    record.triggers.append((now, decision.action.kind.value, decision.action.reason))
-    record.true_eod_s = pack.time_s if pack.at_cutoff else math.nan
+                action = agent.decide_on(assessment, now).action
+                if action.kind is not ActionKind.CONTINUE:
+                    record.triggers.append((now, action.kind.value, action.reason))
+    record.true_eod_s = vehicle.time_s if vehicle.pack.at_cutoff else math.nan
     return record
 
 
-def _observe(monitor: HealthMonitor, sample: TelemetrySample, record: FlightRecord) -> None:
+def _observe(agent: Agent, vehicle: SimVehicle, record: FlightRecord) -> None:
     c0 = time.thread_time()
-    new = monitor.update(sample, sample.time_s)
+    new = agent.observe(vehicle)
     record.cycle_s.append(time.thread_time() - c0)
     record.detections += new
 
 
-def _sample(pack: PackState, vehicle: Vehicle, vel: np.ndarray, air: float, mode: str, n: Noise,
-            rng: np.random.Generator) -> TelemetrySample:
-    cells = np.array(pack.cell_voltages_v) + rng.normal(0.0, n.cell_v, len(pack.cell_voltages_v))
-    return TelemetrySample(
-        time_s=pack.time_s,
-        voltage_v=float(cells.sum()), cell_voltages_v=tuple(cells),
-        current_a=pack.measured_current_a + float(rng.normal(0.0, n.current_a)),
-        position_enu_m=tuple(vehicle.pos + rng.normal(0.0, n.position_m, 3)),
-        velocity_enu_m_s=tuple(vel + rng.normal(0.0, n.velocity_m_s, 3)),
-        airspeed_m_s=air + float(rng.normal(0.0, n.airspeed_m_s)) if math.isfinite(air) else math.nan,
-        mode=mode, mission_seq=min(vehicle.seq, 10_000),
-    )
-
-
-def _random_fault(kind: FaultType, rng: np.random.Generator, mission: Mission,
-                  spec_p: int) -> InjectedFault:
+def _random_fault(kind: FaultType, rng: np.random.Generator, spec_p: int) -> InjectedFault:
     if kind is FaultType.SPEED_LOSS:
-        # A speed loss shows only while cruising, so it starts as a leg of >= 40 m begins.
-        starts = _long_leg_starts(mission)
+        # A speed loss shows only while cruising, so it starts as a long leg begins.
+        starts = long_leg_starts()
         return InjectedFault(type=kind, onset_s=float(rng.choice(starts)),
                              magnitude=float(rng.uniform(0.1, 0.4)))
     onset = float(rng.uniform(150.0, 500.0))
@@ -303,22 +215,30 @@ def _random_fault(kind: FaultType, rng: np.random.Generator, mission: Mission,
                          sensed=bool(rng.random() < 0.5))
 
 
-def _long_leg_starts(mission: Mission) -> list[float]:
-    """Vehicle times (s) at which a leg of at least 40 m horizontal starts, flown fault-free."""
-    vehicle = Vehicle(pos=np.array(mission.launch_enu_m, dtype=np.float64))
-    t, starts, prev_moving = 5.0, [], False
-    while vehicle.seq < len(mission.items):
-        seq = vehicle.seq
-        vel = vehicle.advance(mission.items, 1.0, TRUTH.cruise_speed_m_s)
-        t += 1.0
-        moving = bool(np.hypot(vel[0], vel[1]) > 0.5)
-        if moving and not prev_moving and seq < len(mission.items):
-            a = np.array(mission.launch_enu_m if seq == 0 else mission.items[seq - 1].position_enu_m)
-            b = np.array(mission.items[seq].position_enu_m)
-            if np.hypot(*(b - a)[:2]) >= 40.0 and t < 900:
-                starts.append(t - 1.0)
-        prev_moving = moving
-    return starts
+@functools.cache
+def long_leg_starts() -> tuple[float, ...]:
+    """Vehicle times (s) at which a waypoint at least LONG_LEG_M away horizontally becomes the
+    current item, flown fault-free in still air (the default flight's own timeline)."""
+    spec = FlightSpec(seed=0, wind_force_n=0.0)
+    scenario = bench_scenario(spec)
+    vehicle = SimVehicle(world_for(scenario, fault=False, gust_sigma_m_s=0.0),
+                         rng=np.random.default_rng(0))
+    vehicle.replace_mission(_mission_rows(scenario, lands=True))
+    starts: list[float] = []
+    seq = -1
+    while not vehicle.ended and vehicle.time_s < SPEED_ONSET_BEFORE_S:
+        if vehicle.time_s >= GROUND_REST_S and not vehicle.armed:
+            vehicle.arm()
+            vehicle.start_mission()
+        vehicle.step(SAMPLE_S)
+        if vehicle.armed and vehicle.current_seq != seq:
+            seq = vehicle.current_seq
+            item = vehicle.items[seq] if seq < len(vehicle.items) else None
+            if item is not None and item.step is Step.WAYPOINT and item.has_position:
+                e, n, _ = vehicle.position_enu_m
+                if math.hypot(item.east_m - e, item.north_m - n) >= LONG_LEG_M:
+                    starts.append(vehicle.time_s)
+    return tuple(starts)
 
 
 def outcome(record: FlightRecord) -> FlightOutcome:
@@ -342,8 +262,7 @@ def outcome(record: FlightRecord) -> FlightOutcome:
     )
 
 
-def bench_flights(mission: Mission, *, seeds: int, fault_free: int
-                  ) -> list[tuple[FlightSpec, bool]]:
+def bench_flights(*, seeds: int, fault_free: int) -> list[tuple[FlightSpec, bool]]:
     """The benchmark's flights, each with whether it is flown on to cut-off: ``seeds`` per fault
     type (random onset, magnitude, pack age and wind), then ``fault_free`` at 80 past flights in
     3.5 N of wind (flown to the mission's end)."""
@@ -355,7 +274,7 @@ def bench_flights(mission: Mission, *, seeds: int, fault_free: int
                               past_flights=int(rng.integers(40, 81)),
                               wind_force_n=float(rng.uniform(1.5, 3.5)),
                               wind_from_deg=float(rng.uniform(0.0, 360.0)))
-            spec = FlightSpec(**{**_fields(spec), "fault": _random_fault(kind, rng, mission,
+            spec = FlightSpec(**{**_fields(spec), "fault": _random_fault(kind, rng,
                                                                          spec.parallel_cells)})
             flights.append((spec, True))
     for seed in range(fault_free):
@@ -367,13 +286,12 @@ def bench_flights(mission: Mission, *, seeds: int, fault_free: int
 
 
 def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, object]:
-    mission = default_mission()
     outcomes: list[FlightOutcome] = []
     cycles: list[float] = []
     assess: list[float] = []
     assess_wall: list[float] = []
-    for spec, to_cutoff in bench_flights(mission, seeds=seeds, fault_free=fault_free):
-        record = fly(spec, mission=mission, to_cutoff=to_cutoff)
+    for spec, to_cutoff in bench_flights(seeds=seeds, fault_free=fault_free):
+        record = fly(spec, to_cutoff=to_cutoff)
         outcomes.append(outcome(record))
         cycles += record.cycle_s
         assess += record.assess_s

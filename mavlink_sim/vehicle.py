@@ -17,6 +17,8 @@ from missions.graph import UnreachableError, build_paths
 from missions.items import ItemRow
 from missions.mission import GeoPoint
 from missions.performance import AIR_DENSITY_KG_M3, GRAVITY_M_S2, FlightCondition, hover_power_w
+from mavlink_sim.battery import Fault as PackFault
+from mavlink_sim.battery import apply_fault as apply_pack_fault
 from mavlink_sim.battery import endurance, step as step_pack
 from mavlink_sim.physics import (
     ARRIVAL_M,
@@ -270,6 +272,15 @@ class SimVehicle:
         self.penalty = flight_penalty(self.world.fault, self.world.truth)
         self.fault_onset_s = self.time_s
         self._event("fault", f"Fault: {describe(self.world.fault)}", Severity.WARNING)
+
+    def inject(self, fault: PackFault | FlightPenalty, *, description: str) -> None:
+        """A fault from now on, beside the world's own: one on the pack (any group or cell, as
+        the onboard benchmark draws them) or a flight penalty (a propulsion fault)."""
+        if isinstance(fault, FlightPenalty):
+            self.penalty = fault
+        else:
+            self.pack = apply_pack_fault(self.pack, fault)
+        self._event("fault", f"Fault: {description}", Severity.WARNING)
 
     def _power(self) -> float:
         p = self.world.truth

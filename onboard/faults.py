@@ -118,14 +118,17 @@ class Cusum:
     def push(self, residual: float, now_s: float) -> None:
         nxt = self.value + residual - self.k
         if nxt <= 0.0:
-            self.value, self.count, self.acc, self.started_s = 0.0, 0, 0.0, math.nan
-            self.first = math.nan
+            self.reset()
             return
         if self.value == 0.0:
             self.started_s, self.first = now_s, residual
         self.value = nxt
         self.count += 1
         self.acc += residual
+
+    def reset(self) -> None:
+        self.value, self.count, self.acc, self.started_s = 0.0, 0, 0.0, math.nan
+        self.first = math.nan
 
     def fired(self, min_samples: int) -> bool:
         return self.value > self.h and self.count >= min_samples
@@ -326,7 +329,8 @@ class SpeedLossDetector:
     pushed into the CUSUM only while cruising (``cruise_speed_m_s`` given) and steady: a sample
     between ``window`` and ``3 * window`` old exists, and the horizontal ground speed differs from
     it by at most ``speed_steady_accel_m_s2`` times their separation. A real speed loss is steady
-    at its lower speed a second after it sets in; accelerating and braking are not.
+    at its lower speed a second after it sets in; accelerating and braking are not. The CUSUM
+    starts again from zero on every sample that is not cruising (a dwell, a hover, a landing).
     """
 
     def __init__(self, params: DetectorParams) -> None:
@@ -361,7 +365,12 @@ class SpeedLossDetector:
         while self._history and self._history[0][0] < now_s - 3.0 * window:
             self._history.popleft()
         self.verified_normal = False
-        if self._latched or cruise_speed_m_s is None or cruise_speed_m_s <= 0 or not steady:
+        if cruise_speed_m_s is None or cruise_speed_m_s <= 0:
+            # A build-up does not outlive its leg: carried across a dwell, a few noisy samples
+            # before it would set the onset estimate of a loss that begins on the next leg.
+            self._cusum.reset()
+            return None
+        if self._latched or not steady:
             return None
         along = ve * track_en[0] + vn * track_en[1]
         residual = 1.0 - along / cruise_speed_m_s

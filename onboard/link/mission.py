@@ -78,13 +78,18 @@ def model_budgets(items: Sequence[MissionItemPlan], launch_enu_m: tuple[float, f
                   resume_from_enu_m: tuple[float, float, float] | None = None
                   ) -> tuple[LegBudget, ...]:
     """Leg k: from item k-1 (the launch point for k = 0) to item k, plus the dwell there; leg
-    ``resume_seq`` from ``resume_from_enu_m`` instead, when given."""
+    ``resume_seq`` from ``resume_from_enu_m`` instead, when given. A landing leg is costed as
+    the auxiliary estimator flies it: the transit at the start's altitude, then the descent."""
     calm = FlightCondition()
     ends = np.array([i.position_enu_m for i in items], dtype=np.float64)
     starts = np.vstack([np.asarray(launch_enu_m, dtype=np.float64)[None, :], ends[:-1]])
     if resume_from_enu_m is not None and 0 <= resume_seq < len(items):
         starts[resume_seq] = np.asarray(resume_from_enu_m, dtype=np.float64)
-    _, time_s, energy_wh = segment_resources(starts, ends, params, calm)
+    lands = np.array([i.lands for i in items], dtype=bool)
+    turn = np.where(lands[:, None], np.column_stack([ends[:, :2], starts[:, 2]]), ends)
+    _, time_a, energy_a = segment_resources(starts, turn, params, calm)
+    _, time_b, energy_b = segment_resources(turn, ends, params, calm)
+    time_s, energy_wh = time_a + time_b, energy_a + energy_b
     hover_w = hover_power_w(params, calm)
     return tuple(LegBudget(time_s=float(t + i.dwell_s),
                            energy_wh=float(e + hover_w * i.dwell_s / 3600.0))

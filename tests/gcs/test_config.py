@@ -12,11 +12,11 @@ from missions.errors import MissionsError
 
 
 def test_defaults_match_design() -> None:
-    """udpin:0.0.0.0:14550, sysid 255, compid 195 (not QGroundControl's 190), GA ABCD, deadline
-    from the scenario."""
+    """udpin:0.0.0.0:14550, sysid 255, compid 195 (not QGroundControl's 190), beam+ga with mods
+    ABCD, deadline from the scenario."""
     c = load_config(None, {})
     assert (c.connect, c.system_id, c.component_id, c.solver, c.mods, c.deadline_s) == (
-        ("udpin:0.0.0.0:14550",), 255, 195, "ga", "ABCD", None)
+        ("udpin:0.0.0.0:14550",), 255, 195, "beam+ga", "ABCD", None)
 
 
 def test_env_overrides_yaml_and_flags_override_env(tmp_path: Path) -> None:

@@ -29,7 +29,9 @@ def test_replanning_brings_the_vehicle_home_where_flying_on_fails(tmp_path: Path
     without, with_ = doc["runs"]
     assert not without["replanning"] and without["outcome"] == "failed"
     assert len(without["waypoints_reached"]) == 12
-    assert with_["replanning"] and with_["outcome"] == "landed_at_base"
+    assert with_["replanning"] and with_["outcome"] == "landed_at_base", (
+        {k: v for k, v in with_.items() if k != "track"},
+        (tmp_path / "logs" / "onboard_agent.log").read_text()[-3000:])
     assert with_["margin_s"] > 60.0
     assert with_["replan_latency_s"] is not None and with_["replan_latency_s"] < 2.5
     agent_log = (tmp_path / "logs" / "onboard_agent.log").read_text()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from campaigns.onboard_bench import FlightRecord, FlightSpec, InjectedFault, default_mission, fly
+from campaigns.onboard_bench import FlightRecord, FlightSpec, InjectedFault, fly
 from missions.scenario import FaultType
 
 FAULTS = {
@@ -16,26 +16,20 @@ FAULTS = {
                                       sensed=True),
     "unsensed_parasitic": InjectedFault(type=FaultType.PARASITIC_LOAD, onset_s=250.0,
                                         magnitude=3.0, sensed=False),
-    "speed_loss": InjectedFault(type=FaultType.SPEED_LOSS, onset_s=269.0, magnitude=0.2),
+    "speed_loss": InjectedFault(type=FaultType.SPEED_LOSS, onset_s=293.0, magnitude=0.2),
 }
 
 
 @pytest.fixture(scope="session")
-def mission():  # type: ignore[no-untyped-def]
-    return default_mission()
-
-
-@pytest.fixture(scope="session")
-def faulty_flights(mission) -> dict[str, FlightRecord]:  # type: ignore[no-untyped-def]
+def faulty_flights() -> dict[str, FlightRecord]:
     """One flight per fault kind: 60 past flights, 2.5 N wind, sensor noise."""
-    return {name: fly(FlightSpec(seed=3 + k, past_flights=60, wind_force_n=2.5, fault=fault),
-                      mission=mission)
+    return {name: fly(FlightSpec(seed=3 + k, past_flights=60, wind_force_n=2.5, fault=fault))
             for k, (name, fault) in enumerate(FAULTS.items())}
 
 
 @pytest.fixture(scope="session")
-def fault_free_flights(mission) -> list[FlightRecord]:  # type: ignore[no-untyped-def]
+def fault_free_flights() -> list[FlightRecord]:
     """Whole missions at 80 past flights in a 3.5 N wind from three directions."""
     return [fly(FlightSpec(seed=40 + k, past_flights=80, wind_force_n=3.5,
-                           wind_from_deg=120.0 * k), mission=mission, to_cutoff=False)
+                           wind_from_deg=120.0 * k), to_cutoff=False)
             for k in range(3)]

@@ -4,32 +4,42 @@ from __future__ import annotations
 
 import pytest
 
+from mavlink_sim.plan import original_rows
 from missions.loader import load_scenario
-from missions.performance import PLANNER_ESTIMATE
+from missions.performance import PLANNER_ESTIMATE, FlightCondition
 from onboard.estimators.auxiliary import AuxiliaryEstimator
-from onboard.telemetry import TelemetrySample
+from onboard.link.mission import VehicleMission, vehicle_mission
+from onboard.telemetry import Home, TelemetrySample
 
 
-def _sample(mission, seq: int = 0) -> TelemetrySample:  # type: ignore[no-untyped-def]
+@pytest.fixture(scope="module")
+def mission() -> VehicleMission:
+    """The default scenario's original mission as the agent sees it once downloaded."""
+    scenario = load_scenario("default")
+    o = scenario.environment.origin
+    home = Home(lat_deg=o.lat_deg, lon_deg=o.lon_deg, alt_amsl_m=o.alt_amsl_m)
+    return vehicle_mission(original_rows(scenario), home, PLANNER_ESTIMATE, flavour="px4")
+
+
+def _sample(mission: VehicleMission, seq: int = 0) -> TelemetrySample:
     return TelemetrySample(time_s=0.0, voltage_v=15.0, cell_voltages_v=(3.8,) * 4, current_a=1.0,
                            position_enu_m=mission.launch_enu_m, velocity_enu_m_s=(0.0, 0.0, 0.0),
                            mode="MISSION", mission_seq=seq)
 
 
-def test_start_of_mission_matches_the_budgets(mission) -> None:  # type: ignore[no-untyped-def]
-    """At launch, in the planned wind, the remaining time and energy equal the budgets' sums."""
+def test_start_of_mission_matches_the_budgets(mission: VehicleMission) -> None:
+    """At launch, in the calm air the budgets assume, the remaining time and energy equal the
+    budgets' sums."""
     aux = AuxiliaryEstimator(items=mission.items, launch_enu_m=mission.launch_enu_m,
                              params=PLANNER_ESTIMATE, budgets=mission.budgets)
-    condition = load_scenario("default").wind.condition(PLANNER_ESTIMATE)
-    rest = aux.update(_sample(mission), 0.0, condition=condition)
+    rest = aux.update(_sample(mission), 0.0, condition=FlightCondition())
     assert rest.flight_time_s == pytest.approx(rest.budget_time_s, rel=1e-6)
     assert rest.energy_wh == pytest.approx(rest.budget_energy_wh, rel=0.01)
     assert rest.profile.energy_wh(rest.flight_time_s) == pytest.approx(rest.energy_wh, rel=1e-6)
 
 
-def test_speed_loss_lengthens_the_rest(mission) -> None:  # type: ignore[no-untyped-def]
+def test_speed_loss_lengthens_the_rest(mission: VehicleMission) -> None:
     """A speed factor below 1 adds travel time (dwells unchanged)."""
-    from missions.performance import FlightCondition
     aux = AuxiliaryEstimator(items=mission.items, launch_enu_m=mission.launch_enu_m,
                              params=PLANNER_ESTIMATE)
     normal = aux.update(_sample(mission), 0.0, condition=FlightCondition())
