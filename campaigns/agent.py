@@ -15,7 +15,7 @@ import numpy as np
 
 from missions.scenario import Scenario
 from mavlink_sim import SimVehicle
-from mavlink_sim.vehicle_items import NavItem, Step
+from mavlink_sim.vehicle.nav_items import NavItem, Step
 from onboard.config import AgentConfig
 from onboard.estimators.auxiliary import AuxiliaryEstimator, MissionItemPlan
 from onboard.estimators.cell_model import NEW_CELL

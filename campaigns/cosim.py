@@ -39,7 +39,7 @@ from missions.mavlink.replan import ReplanState, ReplanStatus
 from missions.scenario import Scenario
 from mavlink_sim import FlightMode, Result, SimVehicle, world_for
 from mavlink_sim.plan import original_rows
-from mavlink_sim.vehicle_items import Step
+from mavlink_sim.vehicle.nav_items import Step
 from onboard.faults import DetectedFault
 from onboard.policy import Action, ActionKind, Decision, DownloadedMission, Phase, decide
 

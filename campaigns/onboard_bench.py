@@ -34,7 +34,7 @@ from mavlink_sim.battery import (
 )
 from mavlink_sim.battery.cell import CellParams
 from mavlink_sim.battery.faults import Fault
-from mavlink_sim.vehicle_world import pack_spec_for
+from mavlink_sim.vehicle.world import pack_spec_for
 from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
 from missions.loader import load_scenario
 from missions.performance import (

@@ -21,25 +21,25 @@ if TYPE_CHECKING:
     from mavlink_sim.headless import fly as fly
     from mavlink_sim.headless import new_vehicle as new_vehicle
     from mavlink_sim.headless import run_headless as run_headless
-    from mavlink_sim.vehicle import CommandResult as CommandResult
-    from mavlink_sim.vehicle import SimVehicle as SimVehicle
-    from mavlink_sim.vehicle_records import Event as Event
-    from mavlink_sim.vehicle_records import FlightMode as FlightMode
-    from mavlink_sim.vehicle_records import Outcome as Outcome
-    from mavlink_sim.vehicle_records import Result as Result
-    from mavlink_sim.vehicle_records import Snapshot as Snapshot
-    from mavlink_sim.vehicle_world import World as World
-    from mavlink_sim.vehicle_world import world_for as world_for
+    from mavlink_sim.vehicle.model import CommandResult as CommandResult
+    from mavlink_sim.vehicle.model import SimVehicle as SimVehicle
+    from mavlink_sim.vehicle.records import Event as Event
+    from mavlink_sim.vehicle.records import FlightMode as FlightMode
+    from mavlink_sim.vehicle.records import Outcome as Outcome
+    from mavlink_sim.vehicle.records import Result as Result
+    from mavlink_sim.vehicle.records import Snapshot as Snapshot
+    from mavlink_sim.vehicle.world import World as World
+    from mavlink_sim.vehicle.world import world_for as world_for
 
 _EXPORTS = {
     "HeadlessRun": "mavlink_sim.headless", "autostart": "mavlink_sim.headless",
     "fly": "mavlink_sim.headless", "new_vehicle": "mavlink_sim.headless",
     "run_headless": "mavlink_sim.headless",
-    "CommandResult": "mavlink_sim.vehicle", "SimVehicle": "mavlink_sim.vehicle",
-    "Event": "mavlink_sim.vehicle_records", "FlightMode": "mavlink_sim.vehicle_records",
-    "Outcome": "mavlink_sim.vehicle_records", "Result": "mavlink_sim.vehicle_records",
-    "Snapshot": "mavlink_sim.vehicle_records",
-    "World": "mavlink_sim.vehicle_world", "world_for": "mavlink_sim.vehicle_world",
+    "CommandResult": "mavlink_sim.vehicle.model", "SimVehicle": "mavlink_sim.vehicle.model",
+    "Event": "mavlink_sim.vehicle.records", "FlightMode": "mavlink_sim.vehicle.records",
+    "Outcome": "mavlink_sim.vehicle.records", "Result": "mavlink_sim.vehicle.records",
+    "Snapshot": "mavlink_sim.vehicle.records",
+    "World": "mavlink_sim.vehicle.world", "world_for": "mavlink_sim.vehicle.world",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -26,7 +26,7 @@ from mavlink_sim.ports import COMPANION_PORT, GCS_PORT
 
 if TYPE_CHECKING:
     from mavlink_sim.config import SimConfig
-    from mavlink_sim.vehicle_records import Outcome
+    from mavlink_sim.vehicle.records import Outcome
 
 log = logging.getLogger("mavlink_sim")
 

@@ -22,8 +22,8 @@ from mavlink_sim.endpoint_commands import Commands
 from mavlink_sim.endpoint_links import UdpLink, new_parser, parse_datagram
 from mavlink_sim.endpoint_telemetry import Message, Telemetry
 from mavlink_sim.truth_log import TruthLog
-from mavlink_sim.vehicle import SimVehicle
-from mavlink_sim.vehicle_records import Event, Snapshot
+from mavlink_sim.vehicle.model import SimVehicle
+from mavlink_sim.vehicle.records import Event, Snapshot
 
 log = logging.getLogger(__name__)
 AUTOPILOT_COMPONENT = 1

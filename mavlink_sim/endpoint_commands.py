@@ -19,8 +19,8 @@ from missions.items import Flavour
 from missions.mavlink import uav_replan_dialect as mavlink
 from mavlink_sim.endpoint_telemetry import Message, Telemetry
 from mavlink_sim.modes import mode_from_command, mode_from_custom
-from mavlink_sim.vehicle import CommandResult, SimVehicle
-from mavlink_sim.vehicle_records import FlightMode
+from mavlink_sim.vehicle.model import CommandResult, SimVehicle
+from mavlink_sim.vehicle.records import FlightMode
 
 FORCE_DISARM_MAGIC = 21196
 CMD_GET_HOME_POSITION = 410

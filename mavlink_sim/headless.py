@@ -15,9 +15,9 @@ from missions.items import Flavour
 from missions.scenario import Scenario
 from mavlink_sim.plan import original_rows
 from mavlink_sim.truth_log import TruthLog
-from mavlink_sim.vehicle import SimVehicle
-from mavlink_sim.vehicle_records import Event, Outcome
-from mavlink_sim.vehicle_world import World, world_for
+from mavlink_sim.vehicle.model import SimVehicle
+from mavlink_sim.vehicle.records import Event, Outcome
+from mavlink_sim.vehicle.world import World, world_for
 
 Policy = Callable[[SimVehicle, Sequence[Event]], None]
 MAX_FLIGHT_S = 4 * 3600.0

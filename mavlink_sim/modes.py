@@ -8,7 +8,7 @@ asks for BRAKE on hold, mavsdk_server 4.0.5 for LOITER (see notes/mavlink-client
 
 from __future__ import annotations
 
-from mavlink_sim.vehicle_records import FlightMode
+from mavlink_sim.vehicle.records import FlightMode
 from missions.items import Flavour
 from missions.mavlink.modes import CopterMode, Px4AutoSub, Px4Main, px4_custom_mode, px4_main_sub
 

@@ -22,8 +22,8 @@ from mavlink_sim.endpoint_links import LinkSpec, UdpLink
 from mavlink_sim.headless import autostart, fly, new_vehicle
 from mavlink_sim.plan import original_rows
 from mavlink_sim.truth_log import TruthLog
-from mavlink_sim.vehicle_records import Event, Outcome, Snapshot
-from mavlink_sim.vehicle_world import world_for
+from mavlink_sim.vehicle.records import Event, Outcome, Snapshot
+from mavlink_sim.vehicle.world import world_for
 
 log = logging.getLogger(__name__)
 HEARTBEAT_PERIOD_S = 1.0

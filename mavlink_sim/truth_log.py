@@ -11,8 +11,8 @@ import math
 from collections.abc import Sequence
 from typing import TextIO
 
-from mavlink_sim.vehicle import SimVehicle
-from mavlink_sim.vehicle_records import Event, Outcome
+from mavlink_sim.vehicle.model import SimVehicle
+from mavlink_sim.vehicle.records import Event, Outcome
 
 
 def _num(value: float, digits: int) -> float | None:

@@ -112,7 +112,7 @@ def _may_use_rich(rel: str) -> bool:
 
 
 PURE_PREFIXES = ("gcs/replan/", "onboard/estimators/", "onboard/faults", "onboard/policy",
-                 "mavlink_sim/vehicle", "mavlink_sim/battery/", "mavlink_sim/physics")
+                 "mavlink_sim/vehicle/", "mavlink_sim/battery/")
 
 
 def _is_pure(rel: str) -> bool:

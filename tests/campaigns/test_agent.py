@@ -6,7 +6,7 @@ from campaigns.agent import item_plans
 from campaigns.cosim import CosimSettings, _Flight
 from campaigns.draws import draw
 from campaigns.policies import CampaignPolicy
-from mavlink_sim.vehicle_items import Step
+from mavlink_sim.vehicle.nav_items import Step
 
 
 def test_the_landing_item_is_marked_as_a_landing() -> None:

@@ -19,7 +19,7 @@ from missions.scenario import Scenario
 from mavlink_sim.config import SimConfig
 from mavlink_sim.endpoint_links import LinkSpec
 from mavlink_sim.plan import original_rows
-from mavlink_sim.vehicle_records import FlightMode
+from mavlink_sim.vehicle.records import FlightMode
 from missions.mavlink.signing import signing_counters
 from missions.mavlink.transfer import Succeeded
 from tests.hardening.signed import (FORGERIES, KEY, REASONS, WRONG_KEY, Recorder, client,

@@ -9,8 +9,8 @@ import pytest
 
 from missions.scenario import Scenario
 from mavlink_sim.headless import HeadlessRun, run_headless
-from mavlink_sim.vehicle import SimVehicle
-from mavlink_sim.vehicle_world import World, world_for
+from mavlink_sim.vehicle.model import SimVehicle
+from mavlink_sim.vehicle.world import World, world_for
 
 VehicleFactory = Callable[..., SimVehicle]
 

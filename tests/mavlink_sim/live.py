@@ -23,7 +23,7 @@ from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E
 from mavlink_sim.config import SimConfig  # noqa: E402
 from mavlink_sim.endpoint import VehicleEndpoint  # noqa: E402
 from mavlink_sim.server import build, serve  # noqa: E402
-from mavlink_sim.vehicle_records import Outcome  # noqa: E402
+from mavlink_sim.vehicle.records import Outcome  # noqa: E402
 
 
 def free_udp_port() -> int:

@@ -12,7 +12,7 @@ from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_
 from missions.mavlink.mission_client import UploadClient
 from missions.scenario import Scenario
 from mavlink_sim.plan import original_rows
-from mavlink_sim.vehicle_records import FlightMode
+from mavlink_sim.vehicle.records import FlightMode
 from tests.mavlink_sim.wire import Client, FakeLink, make_endpoint
 
 NAN = math.nan

@@ -14,8 +14,8 @@ from missions.mavlink.signing import SigningKey, secure_link
 from missions.scenario import Scenario
 from mavlink_sim.endpoint import VehicleEndpoint
 from mavlink_sim.endpoint_links import LinkSpec, UdpLink, new_parser, parse_datagram
-from mavlink_sim.vehicle import SimVehicle
-from mavlink_sim.vehicle_world import world_for
+from mavlink_sim.vehicle.model import SimVehicle
+from mavlink_sim.vehicle.world import world_for
 
 
 @pytest.mark.parametrize(("url", "mode", "port"), [("udpout:127.0.0.1:14550", "udpout", 14550),

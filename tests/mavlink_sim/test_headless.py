@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 from missions.scenario import Scenario
 from mavlink_sim.headless import run_headless
-from mavlink_sim.vehicle import SimVehicle
-from mavlink_sim.vehicle_records import Event, FlightMode, Result
+from mavlink_sim.vehicle.model import SimVehicle
+from mavlink_sim.vehicle.records import Event, FlightMode, Result
 
 
 def test_until_stops_a_flight_early(default_scenario: Scenario) -> None:

@@ -6,7 +6,7 @@ import pytest
 
 from missions.items import Flavour
 from mavlink_sim.modes import custom_mode, mode_from_command, mode_from_custom
-from mavlink_sim.vehicle_records import FlightMode
+from mavlink_sim.vehicle.records import FlightMode
 
 
 def test_px4_hold_is_auto_loiter() -> None:

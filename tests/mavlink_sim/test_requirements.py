@@ -6,8 +6,8 @@ import pytest
 
 from missions.loader import load_scenario
 from mavlink_sim.headless import HeadlessRun, run_headless
-from mavlink_sim.vehicle_records import Result
-from mavlink_sim.vehicle_world import world_for
+from mavlink_sim.vehicle.records import Result
+from mavlink_sim.vehicle.world import world_for
 
 
 @pytest.mark.parametrize("name", ["default", "figure5", "harder"])

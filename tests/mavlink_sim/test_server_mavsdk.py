@@ -12,7 +12,7 @@ import pytest
 
 from missions.scenario import Scenario
 from mavlink_sim.config import SimConfig
-from mavlink_sim.vehicle_records import FlightMode
+from mavlink_sim.vehicle.records import FlightMode
 from tests.mavlink_sim.live import SimThread, free_udp_port
 
 mavsdk = pytest.importorskip("mavsdk.asyncio")

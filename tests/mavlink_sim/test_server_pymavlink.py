@@ -18,7 +18,7 @@ from missions.mavlink.identity import AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_
 from missions.scenario import Scenario
 from mavlink_sim.config import SimConfig
 from mavlink_sim.plan import original_rows
-from mavlink_sim.vehicle_records import FlightMode
+from mavlink_sim.vehicle.records import FlightMode
 from tests.mavlink_sim.live import SimThread, free_udp_port, gcs_client, say_hello, wait_for
 
 pytestmark = pytest.mark.integration

@@ -15,8 +15,8 @@ from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E
 from missions.scenario import Scenario  # noqa: E402
 from mavlink_sim.endpoint import VehicleEndpoint  # noqa: E402
 from mavlink_sim.endpoint_links import LinkSpec, new_parser, parse_datagram  # noqa: E402
-from mavlink_sim.vehicle import SimVehicle  # noqa: E402
-from mavlink_sim.vehicle_world import world_for  # noqa: E402
+from mavlink_sim.vehicle.model import SimVehicle  # noqa: E402
+from mavlink_sim.vehicle.world import world_for  # noqa: E402
 
 
 class FakeLink:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bench.bench_onboard import FlightRecord
-from mavlink_sim.physics import Kinematics, Limits, move_toward, turn_speed_m_s
+from mavlink_sim.vehicle.physics import Kinematics, Limits, move_toward, turn_speed_m_s
 from missions.performance import PLANNER_ESTIMATE, level_power_w
 from missions.scenario import FaultType
 from onboard.estimators.auxiliary import AuxiliaryEstimator, MissionItemPlan

@@ -18,8 +18,8 @@ from missions.performance import PerformanceParams
 from missions.scenario import BatterySpec, Fault, Scenario
 from mavlink_sim.battery import PackSpec, PackState, new_pack
 from mavlink_sim.battery.cell import CellParams
-from mavlink_sim.physics import ConvexObstacle
-from mavlink_sim.physics_wind import WindModel
+from mavlink_sim.vehicle.physics import ConvexObstacle
+from mavlink_sim.vehicle.wind import WindModel
 
 DEFAULT_GUST_SIGMA_M_S = 0.3
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mavlink_sim.physics_wind import Gust, WindModel, step_gust, wind_at
+from mavlink_sim.vehicle.wind import Gust, WindModel, step_gust, wind_at
 
 
 def test_no_gusts_means_the_steady_wind() -> None:

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from missions.performance import TRUTH, level_power_w
-from mavlink_sim.physics import (
+from mavlink_sim.vehicle.physics import (
     ConvexObstacle,
     Kinematics,
     Limits,

@@ -18,7 +18,9 @@ from missions.items import ItemRow
 from missions.mission import GeoPoint
 from missions.performance import AIR_DENSITY_KG_M3, GRAVITY_M_S2, FlightCondition, hover_power_w
 from mavlink_sim.battery import endurance, step as step_pack
-from mavlink_sim.physics import (
+from mavlink_sim.vehicle.faults import FlightPenalty, apply_to_pack, describe, flight_penalty
+from mavlink_sim.vehicle.nav_items import NavItem, Step, to_nav_items
+from mavlink_sim.vehicle.physics import (
     ARRIVAL_M,
     Kinematics,
     Limits,
@@ -31,10 +33,7 @@ from mavlink_sim.physics import (
     stopping_distance_m,
     turn_speed_m_s,
 )
-from mavlink_sim.physics_wind import Gust, step_gust, wind_at
-from mavlink_sim.vehicle_faults import FlightPenalty, apply_to_pack, describe, flight_penalty
-from mavlink_sim.vehicle_items import NavItem, Step, to_nav_items
-from mavlink_sim.vehicle_records import (
+from mavlink_sim.vehicle.records import (
     Event,
     FlightMode,
     Outcome,
@@ -42,7 +41,8 @@ from mavlink_sim.vehicle_records import (
     Severity,
     Snapshot,
 )
-from mavlink_sim.vehicle_world import World
+from mavlink_sim.vehicle.wind import Gust, step_gust, wind_at
+from mavlink_sim.vehicle.world import World
 
 DEFAULT_TAKEOFF_ALT_M = 2.5  # PX4's MIS_TAKEOFF_ALT
 ARMED_IDLE_W = 20.0  # props spinning on the ground, on top of the avionics

@@ -11,7 +11,7 @@ from missions.items import ItemRow, mission_to_rows
 from missions.mission import Mission, MissionItem
 from missions.scenario import Scenario
 from mavlink_sim.plan import original_rows
-from mavlink_sim.vehicle_items import Step, to_nav_item, to_nav_items
+from mavlink_sim.vehicle.nav_items import Step, to_nav_item, to_nav_items
 
 
 def _row(**kw: object) -> ItemRow:

@@ -12,9 +12,9 @@ from missions.items import ItemRow, mission_to_rows
 from missions.mission import Mission, MissionItem, waypoint
 from missions.scenario import Fault, FaultType, Scenario
 from mavlink_sim.battery import new_pack
-from mavlink_sim.vehicle import CommandResult, SimVehicle
-from mavlink_sim.vehicle_world import pack_spec_for
-from mavlink_sim.vehicle_records import FlightMode, Result
+from mavlink_sim.vehicle.model import CommandResult, SimVehicle
+from mavlink_sim.vehicle.world import pack_spec_for
+from mavlink_sim.vehicle.records import FlightMode, Result
 from tests.mavlink_sim.conftest import VehicleFactory, airborne_at
 
 
