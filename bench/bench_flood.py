@@ -66,7 +66,7 @@ from missions.mavlink.identity import (  # noqa: E402
     AGENT_COMPONENT_ID, GCS_COMPONENT_ID, GCS_SYSTEM_ID,
 )
 from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
-from mavlink_sim.endpoint_links import new_parser, parse_datagram  # noqa: E402
+from mavlink_sim.endpoint.links import new_parser, parse_datagram  # noqa: E402
 from tests.hardening.procs import Proc, Procs  # noqa: E402
 from tests.hardening.signed import KEY, PASSPHRASE, WRONG_KEY, key_file  # noqa: E402
 from tests.mavlink_sim.live import free_udp_port  # noqa: E402

@@ -36,8 +36,8 @@ from gcs.procs import popen_kwargs  # noqa: E402
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
-from mavlink_sim.endpoint_fuzz import Fuzzer  # noqa: E402
-from mavlink_sim.endpoint_telemetry import DEFAULT_RATES_HZ  # noqa: E402
+from mavlink_sim.endpoint.fuzz import Fuzzer  # noqa: E402
+from mavlink_sim.endpoint.telemetry import DEFAULT_RATES_HZ  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from missions.items import Flavour
 from missions.scenario import Scenario
 from missions.mavlink.signing import SigningKey
-from mavlink_sim.endpoint_links import LinkSpec
+from mavlink_sim.endpoint.links import LinkSpec
 from mavlink_sim.ports import COMPANION_PORT as COMPANION_PORT  # re-exported
 from mavlink_sim.ports import GCS_PORT as GCS_PORT  # re-exported
 

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 from mavlink_sim.clock import SimClock
 from mavlink_sim.config import SimConfig
-from mavlink_sim.endpoint import VehicleEndpoint
-from mavlink_sim.endpoint_links import LinkSpec, UdpLink
+from mavlink_sim.endpoint.links import LinkSpec, UdpLink
+from mavlink_sim.endpoint.vehicle_endpoint import VehicleEndpoint
 from mavlink_sim.headless import autostart, fly, new_vehicle
 from mavlink_sim.plan import original_rows
 from mavlink_sim.truth_log import TruthLog

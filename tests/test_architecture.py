@@ -103,7 +103,7 @@ def _rel(path: Path) -> str:
 def _may_use_pymavlink(rel: str) -> bool:
     name = rel.rsplit("/", 1)[-1]
     return (rel.startswith("missions/mavlink/") or "link" in name or "/link/" in rel
-            or rel.startswith("mavlink_sim/server") or rel.startswith("mavlink_sim/endpoint"))
+            or rel.startswith("mavlink_sim/server") or rel.startswith("mavlink_sim/endpoint/"))
 
 
 def _may_use_rich(rel: str) -> bool:

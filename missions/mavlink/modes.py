@@ -4,7 +4,7 @@ PX4 packs ``main << 16 | sub << 24`` into HEARTBEAT.custom_mode (px4_custom_mode
 DO_SET_MODE carries main in param2 and sub in param3. ArduPilot Copter sends its plain mode
 number (ArduCopter/mode.h) in custom_mode and in DO_SET_MODE's param2. What each side makes of
 them (which modes count as a hold, what a request for one means) is its own: the simulator's
-``mavlink_sim/modes.py``, the agent's ``onboard/link/modes.py``.
+``mavlink_sim/endpoint/modes.py``, the agent's ``onboard/link/modes.py``.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ import pytest
 from missions.items import Flavour
 from missions.scenario import Scenario
 from mavlink_sim.config import SimConfig
-from mavlink_sim.endpoint_links import LinkSpec
+from mavlink_sim.endpoint.links import LinkSpec
 from mavlink_sim.plan import original_rows
 from mavlink_sim.vehicle.records import FlightMode
 from missions.mavlink.signing import signing_counters

@@ -21,7 +21,7 @@ from pymavlink import mavutil  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from mavlink_sim.config import SimConfig  # noqa: E402
-from mavlink_sim.endpoint import VehicleEndpoint  # noqa: E402
+from mavlink_sim.endpoint.vehicle_endpoint import VehicleEndpoint  # noqa: E402
 from mavlink_sim.server import build, serve  # noqa: E402
 from mavlink_sim.vehicle.records import Outcome  # noqa: E402
 

@@ -13,8 +13,8 @@ from missions.items import Flavour  # noqa: E402
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E402
 from missions.scenario import Scenario  # noqa: E402
-from mavlink_sim.endpoint import VehicleEndpoint  # noqa: E402
-from mavlink_sim.endpoint_links import LinkSpec, new_parser, parse_datagram  # noqa: E402
+from mavlink_sim.endpoint.links import LinkSpec, new_parser, parse_datagram  # noqa: E402
+from mavlink_sim.endpoint.vehicle_endpoint import VehicleEndpoint  # noqa: E402
 from mavlink_sim.vehicle.model import SimVehicle  # noqa: E402
 from mavlink_sim.vehicle.world import world_for  # noqa: E402
 

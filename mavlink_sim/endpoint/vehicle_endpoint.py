@@ -1,5 +1,5 @@
 """One vehicle's MAVLink face: its links, the router between them, the mission protocol,
-commands and telemetry. Synchronous: the asyncio service (server.py) feeds it.
+commands and telemetry. Synchronous: the asyncio service (``mavlink_sim/server.py``) feeds it.
 
 Routing follows the MAVLink routing rules: every (sysid, compid) heard on a link is remembered
 there; a message is forwarded unchanged (same bytes, signature included) to the other links that
@@ -18,9 +18,9 @@ from missions.items import Flavour, ItemRow
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.mission_server import MissionReplaced, MissionServer, ServerConfig
 from missions.mavlink.signing import SigningKey, secure_link
-from mavlink_sim.endpoint_commands import Commands
-from mavlink_sim.endpoint_links import UdpLink, new_parser, parse_datagram
-from mavlink_sim.endpoint_telemetry import Message, Telemetry
+from mavlink_sim.endpoint.commands import Commands
+from mavlink_sim.endpoint.links import UdpLink, new_parser, parse_datagram
+from mavlink_sim.endpoint.telemetry import Message, Telemetry
 from mavlink_sim.truth_log import TruthLog
 from mavlink_sim.vehicle.model import SimVehicle
 from mavlink_sim.vehicle.records import Event, Snapshot

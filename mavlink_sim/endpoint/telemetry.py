@@ -14,7 +14,7 @@ from typing import Any
 
 from missions.items import Flavour
 from missions.mavlink import uav_replan_dialect as mavlink
-from mavlink_sim.modes import custom_mode
+from mavlink_sim.endpoint.modes import custom_mode
 from mavlink_sim.vehicle.records import Event, FlightMode, Snapshot
 
 Message = mavlink.MAVLink_message

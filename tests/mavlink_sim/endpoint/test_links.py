@@ -12,8 +12,8 @@ from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.signing import SigningKey, secure_link
 from missions.scenario import Scenario
-from mavlink_sim.endpoint import VehicleEndpoint
-from mavlink_sim.endpoint_links import LinkSpec, UdpLink, new_parser, parse_datagram
+from mavlink_sim.endpoint.links import LinkSpec, UdpLink, new_parser, parse_datagram
+from mavlink_sim.endpoint.vehicle_endpoint import VehicleEndpoint
 from mavlink_sim.vehicle.model import SimVehicle
 from mavlink_sim.vehicle.world import world_for
 

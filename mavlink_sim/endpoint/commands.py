@@ -17,8 +17,8 @@ from missions.commands import GLOBAL_FRAMES, MavCmd, MavFrame
 from missions.geo import geodetic_to_enu
 from missions.items import Flavour
 from missions.mavlink import uav_replan_dialect as mavlink
-from mavlink_sim.endpoint_telemetry import Message, Telemetry
-from mavlink_sim.modes import mode_from_command, mode_from_custom
+from mavlink_sim.endpoint.modes import mode_from_command, mode_from_custom
+from mavlink_sim.endpoint.telemetry import Message, Telemetry
 from mavlink_sim.vehicle.model import CommandResult, SimVehicle
 from mavlink_sim.vehicle.records import FlightMode
 

@@ -12,7 +12,7 @@ from missions.items import ItemRow
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.scenario import Scenario
 from mavlink_sim.config import SimConfig
-from mavlink_sim.endpoint_fuzz import Fuzzer
+from mavlink_sim.endpoint.fuzz import Fuzzer
 from mavlink_sim.plan import original_rows
 from tests.mavlink_sim.live import SimThread, free_udp_port, gcs_client, say_hello, wait_for
 from tests.mavlink_sim.wire import Client, make_endpoint

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from missions.items import Flavour
-from mavlink_sim.modes import custom_mode, mode_from_command, mode_from_custom
+from mavlink_sim.endpoint.modes import custom_mode, mode_from_command, mode_from_custom
 from mavlink_sim.vehicle.records import FlightMode
 
 
