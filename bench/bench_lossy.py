@@ -23,7 +23,7 @@ show: after every attempt, and on every commit, the vehicle's rows must be exact
 mission or exactly the new one. Prints a table, writes out/bench_lossy.json.
 
 The endpoint pieces (UdpLink, VehicleEndpoint, run_machine, upload_with_retries) are reused by
-tests/missions/mavlink/test_signing.py and tests/mavlink_sim/test_impair.py.
+tests/missions/mavlink/test_signing.py and tests/mavlink_sim/impair/test_proxy.py.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ from typing import Any  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 from gcs.services.uploader import TRANSFER_FLOOR_S  # noqa: E402
-from mavlink_sim.impair import Impairment, ImpairmentProxy  # noqa: E402
+from mavlink_sim.impair.proxy import Impairment, ImpairmentProxy  # noqa: E402
 from missions.commands import MavCmd, MavFrame  # noqa: E402
 from missions.items import ItemRow, mission_to_rows  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402

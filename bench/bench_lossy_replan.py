@@ -79,7 +79,7 @@ from gcs.services.situation import PlanSettings  # noqa: E402
 from gcs.services.uploader import TRANSFER_FLOOR_S  # noqa: E402
 from gcs.services.store import MissionRecord, MissionStore  # noqa: E402
 from mavlink_sim.config import SimConfig  # noqa: E402
-from mavlink_sim.impair import Impairment, ImpairmentProxy  # noqa: E402
+from mavlink_sim.impair.proxy import Impairment, ImpairmentProxy  # noqa: E402
 from mavlink_sim.vehicle.records import FlightMode  # noqa: E402
 from mavlink_sim.server import build, serve  # noqa: E402
 from missions.items import Flavour, rows_crc32  # noqa: E402

@@ -370,8 +370,3 @@ class ImpairmentProxy:
             (client.up if direction == "up" else client.down).count_send_error()
             log.debug("impairment proxy: send %s failed: %s", direction, exc)
 
-
-if __name__ == "__main__":
-    from mavlink_sim.impair_cli import main
-
-    raise SystemExit(main())

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import json
 import random
 import socket
 import time
@@ -14,8 +13,7 @@ from typing import Any
 import pytest
 
 from bench.bench_lossy import run_level, same_rows
-from mavlink_sim.impair import Impairer, Impairment, ImpairmentProxy, sent_by_s
-from mavlink_sim.impair_cli import main as cli_main
+from mavlink_sim.impair.proxy import Impairer, Impairment, ImpairmentProxy, sent_by_s
 from missions.mavlink import uav_replan_dialect as mavlink
 from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from missions.mavlink.mission_server import MissionServer, ServerConfig
@@ -241,24 +239,6 @@ def test_uploads_through_30_percent_loss_complete_and_never_mix() -> None:
     r = asyncio.run(run_level(loss=0.3, n=3, seed=3, n_items=16, extra=extra, slack_s=10.0,
                               key=None))
     assert r.ok_within_bound == 3 and r.violations == 0 and r.integrity_checks >= 9
-
-
-def test_cli_runs_for_a_bounded_time_and_prints_counters(
-        capsys: pytest.CaptureFixture[str]) -> None:
-    """``python -m mavlink_sim.impair ... --duration-s`` exits 0 with one JSON object."""
-    assert cli_main(["--listen", "127.0.0.1:0", "--forward", "127.0.0.1:9", "--loss", "0.3,0.1",
-                     "--duration-s", "0.1"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"to_target", "to_client", "clients", "refused_clients"}
-
-
-def test_cli_bad_arguments_exit_2() -> None:
-    """A non-loopback address or a probability above 1 is an argument error (exit 2)."""
-    for argv in (["--listen", "10.0.0.1:0", "--forward", "127.0.0.1:9"],
-                 ["--listen", "127.0.0.1:0", "--forward", "127.0.0.1:9", "--loss", "1.5"]):
-        with pytest.raises(SystemExit) as info:
-            cli_main(argv)
-        assert info.value.code == 2
 
 
 def test_held_datagram_goes_after_the_one_that_overtook_it_despite_jitter() -> None:

@@ -14,7 +14,7 @@ import json
 import sys
 from collections.abc import Sequence
 
-from mavlink_sim.impair import Address, Impairment, ImpairmentProxy
+from mavlink_sim.impair.proxy import Address, Impairment, ImpairmentProxy
 from missions.cli_common import CliParser
 
 _OPTIONS = {  # flag -> Impairment field
