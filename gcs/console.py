@@ -1,4 +1,5 @@
-"""Rich views for the ground station (the only gcs modules besides cli.py that import rich)."""
+"""Rich views for the ground station (with gcs/services/console.py and the benchmarks, the only
+gcs modules that import rich)."""
 
 from __future__ import annotations
 

@@ -4,7 +4,7 @@
                           └► request listener ──jobs──► replanner (executor) ──plans──► uploader
     heartbeat ──► links ◄── REPLAN_STATUS (listener, replanner, uploader through Replies)
 
-Everything it uses is built by the caller (gcs/daemon_cli.py) and passed in.
+Everything it uses is built by the caller (gcs/cli/serve_commands.py) and passed in.
 """
 
 from __future__ import annotations

@@ -108,7 +108,8 @@ def _may_use_pymavlink(rel: str) -> bool:
 
 def _may_use_rich(rel: str) -> bool:
     name = rel.rsplit("/", 1)[-1]
-    return name in ("cli.py", "console.py", "__main__.py") or "/bench/" in f"/{rel}"
+    return (name in ("cli.py", "console.py", "__main__.py")
+            or any(f"/{part}/" in f"/{rel}" for part in ("cli", "bench")))
 
 
 PURE_PREFIXES = ("gcs/replan/", "onboard/estimators/", "onboard/faults", "onboard/policy",
@@ -162,7 +163,7 @@ def test_pure_cores_import_no_io_frameworks(path: Path) -> None:
 # part, and no part imports it, except for one hook each in the gcs and onboard command lines:
 # `gcs campaign` and `onboard bench` import one campaigns module, inside a function, so that
 # building either parser (and --help) never loads it.
-CAMPAIGN_HOOKS = {"gcs/cli.py": "campaigns.cli", "onboard/cli.py": "campaigns.onboard_bench"}
+CAMPAIGN_HOOKS = {"gcs/cli/__init__.py": "campaigns.cli", "onboard/cli.py": "campaigns.onboard_bench"}
 
 
 def _is_hook(rel: str, site: ImportSite) -> bool:

@@ -58,7 +58,7 @@ def _rel(path: Path) -> str:
 def test_the_scan_sees_the_docs_and_the_code() -> None:
     """A broken glob would pass every test below vacuously."""
     names = {_rel(p) for p in SOURCES}
-    assert {"README.md", "docs/architecture.md", "docs/results.md", "gcs/cli.py"} <= names
+    assert {"README.md", "docs/architecture.md", "docs/results.md", "gcs/cli/__init__.py"} <= names
     assert not any(n.startswith(("tests/", ".venv/")) for n in names)
 
 

@@ -1,4 +1,4 @@
-"""The planner benchmarks' implementations (`gcs bench ...`; the arguments are in gcs.bench.cli).
+"""The planner benchmarks' implementations (`gcs bench ...`; the arguments are in gcs.cli.bench).
 
 Tables on stdout; progress and "wrote FILE" notices on stderr; JSON on disk under --out.
 """

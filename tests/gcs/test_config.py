@@ -84,7 +84,7 @@ def test_a_malformed_trusted_identity_names_the_variable_and_value() -> None:
 
 def test_the_daemons_links_answer_the_configured_peers() -> None:
     """`gcs serve --trust 0:158 --peer HOST:PORT`: its listening link's policy holds both."""
-    from gcs.daemon_cli import _router
+    from gcs.cli.serve_commands import _router
     from tests.gcs.fakes import free_udp_port
 
     config = GcsConfig(connect=(f"udpin:127.0.0.1:{free_udp_port()}",),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gcs.demo import _planned_waypoints, _run_record
+from gcs.cli.demo import _planned_waypoints, _run_record
 from gcs.demo_figure import read_flight
 from missions.scenario import Scenario
 

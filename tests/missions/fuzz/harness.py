@@ -58,7 +58,7 @@ TOOLS: tuple[Tool, ...] = (
     Tool(name="missions convert", script="missions", main="missions.cli:main",
          kinds=frozenset({"mission"}), accept=frozenset({0}), refuse=frozenset({2}),
          args=_convert_args),
-    # gcs plan: 3 = no feasible plan for a valid scenario (gcs/cli.py): the input was taken.
+    # gcs plan: 3 = no feasible plan for a valid scenario (gcs/cli/__init__.py): the input was taken.
     Tool(name="gcs plan", script="gcs", main="gcs.cli:main", kinds=frozenset({"scenario"}),
          accept=frozenset({0, 3}), refuse=frozenset({2}),
          args=lambda p, o: ["plan", "--scenario", str(p), "--deadline", "0.1", "--json"]),

@@ -13,11 +13,11 @@ import pytest
 
 from gcs import planning
 from gcs.cli import build_parser, main
-from gcs.daemon_cli import config_from
+from gcs.cli.serve_commands import config_from
 from gcs.solvers import FREE_SOLVERS, PLAN_SOLVERS, SOLVERS
 from missions.cli_common import walk_parsers
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 FAST = ["plan", "--deadline", "0.3"]  # the default scenario, a short GA search
 
 
@@ -95,7 +95,7 @@ def test_plan_does_not_load_the_other_subcommands() -> None:
     """``gcs plan`` skips the daemon, bench and campaign modules (seconds of imports)."""
     code = ("import sys; from gcs.cli import build_parser; "
             "build_parser(['plan']).parse_args(['plan', '--solver', 'greedy']); "
-            "print(sorted(m for m in ('gcs.daemon_cli', 'gcs.bench.cli', 'campaigns.cli') "
+            "print(sorted(m for m in ('gcs.cli.serve_commands', 'gcs.cli.bench', 'campaigns.cli') "
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                          timeout=60, check=True)

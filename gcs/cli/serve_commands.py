@@ -1,5 +1,5 @@
 """`gcs serve` and `gcs upload`: arguments and config in, link, planner pool and daemon built
-(their arguments are in gcs.daemon_args, which imports none of this).
+(their arguments are in gcs.cli.serve, which imports none of this).
 
 Exit codes (missions.exit_codes): OK when done; BAD_INPUT on bad arguments, config or mission
 file, or a listening port another process holds; LINK when the vehicle did not answer or the

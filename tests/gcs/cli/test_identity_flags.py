@@ -10,7 +10,7 @@ import pytest
 
 from gcs.cli import build_parser, main
 from gcs.config import ConfigError, GcsConfig, load_config
-from gcs.daemon_cli import _router, config_from
+from gcs.cli.serve_commands import _router, config_from
 from tests.gcs.fakes import free_udp_port
 
 COMMANDS = ["serve", "upload", "start"]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from gcs.daemon_args import add_identity_flags
+from gcs.cli.serve import add_identity_flags
 from missions.cli_common import add_json_option, add_signing_flags, fail, json_on_stdout, write_json
 from missions.exit_codes import ExitCode
 from missions.logs import add_log_format_flag
@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _start(args: argparse.Namespace) -> int:
-    from gcs.daemon_cli import config_from, setup_logging, signing_key
+    from gcs.cli.serve_commands import config_from, setup_logging, signing_key
     from gcs.cli import ArgumentError
     from gcs.link.operator import OperatorError, arm_and_start
     from missions.mavlink.ports import PortInUseError

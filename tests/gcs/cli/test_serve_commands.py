@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from gcs.cli import build_parser, main
-from gcs.daemon_cli import config_from
+from gcs.cli.serve_commands import config_from
 from gcs.link import operator
 from gcs.link.operator import StartResult
 from tests.services import (

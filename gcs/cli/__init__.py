@@ -3,8 +3,9 @@
 Exit codes (missions.exit_codes.ExitCode): OK when done; BAD_INPUT on bad arguments, malformed
 input or a listening port another process holds; NO_PLAN when no plan is feasible; INTERRUPTED
 on Ctrl-C.
-Subcommands register themselves from their own modules (plan here; serve/upload, start, bench,
-demo, campaign in theirs) so each stays small. Building the parser imports only light modules
+Subcommands register themselves from their own modules (plan here; serve and upload in
+gcs.cli.serve, start, bench and demo in gcs.cli.start, .bench and .demo; campaign in
+campaigns.cli) so each stays small. Building the parser imports only light modules
 (argparse, the solver names, the flag helpers): each handler imports its implementation, so
 ``gcs --help`` does not load the daemon, the planner or the MAVLink dialect, and ``gcs plan``
 does not even load the other subcommands' parser modules.
@@ -109,10 +110,10 @@ BUILTIN_COMMANDS = frozenset({"plan"})  # registered here: no other module neede
 
 def _registrars() -> list[Registrar]:
     """Every subcommand's registrar, in the order `gcs --help` lists them."""
-    from gcs.bench.cli import register as bench
-    from gcs.daemon_args import register as serve_and_upload
-    from gcs.demo import register as demo
-    from gcs.operator_cli import register as start
+    from gcs.cli.bench import register as bench
+    from gcs.cli.demo import register as demo
+    from gcs.cli.serve import register as serve_and_upload
+    from gcs.cli.start import register as start
 
     # campaigns is the in-process composition root (simulator, agent and planner): no gcs module
     # imports it but this one, lazily, to offer `gcs campaign` (tests/test_architecture.py).

@@ -1,6 +1,6 @@
 """The arguments of `gcs serve` and `gcs upload` (and the identity and signing flags they share
 with `gcs start`). Light: the daemon, the planner and the dialect load in the handlers, from
-gcs.daemon_cli, once a command has been chosen."""
+gcs.cli.serve_commands, once a command has been chosen."""
 
 from __future__ import annotations
 
@@ -56,13 +56,13 @@ def _add_upload(sub: argparse._SubParsersAction) -> None:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from gcs.daemon_cli import serve
+    from gcs.cli.serve_commands import serve
 
     return serve(args)
 
 
 def _upload(args: argparse.Namespace) -> int:
-    from gcs.daemon_cli import upload
+    from gcs.cli.serve_commands import upload
 
     return upload(args)
 
