@@ -44,7 +44,7 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from gcs.config import load_config  # noqa: E402
 from gcs.cli.serve_commands import plan_settings  # noqa: E402
-from gcs.demo_run import DemoError, _bin, processes, wait_for_line  # noqa: E402
+from gcs.demo.processes import DemoError, _bin, processes, wait_for_line  # noqa: E402
 from gcs.link.messages import ReceivedRequest, received_request  # noqa: E402
 from gcs.services.original import prepare  # noqa: E402
 from missions.plan_items import original_mission  # noqa: E402

@@ -24,7 +24,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from gcs.demo_run import DemoError, _bin, free_udp_ports, processes, wait_for_line
+from gcs.demo.processes import DemoError, _bin, free_udp_ports, processes, wait_for_line
 from missions.plan_items import original_mission
 from gcs.services.store import MissionRecord, MissionStore
 from missions.items import Flavour, mission_to_rows, rows_crc32

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import signal
-import time
 from pathlib import Path
 from typing import Any
 
@@ -62,56 +61,21 @@ def _write_record(doc: dict[str, object], path: Path, args: argparse.Namespace) 
         write_json(doc, args.json)
 
 
-def _reward(scenario: object, waypoints: list[str]) -> float:
-    originals = set(scenario.waypoint_ids)  # type: ignore[attr-defined]
-    r = scenario.replanning  # type: ignore[attr-defined]
-    return sum(r.reward_original if w in originals else r.reward_alternate for w in waypoints)
-
-
-def _run_record(scenario: object, outcome: dict[str, object], *, replanning: bool,
-                latency: list[float]) -> dict[str, object]:
-    result = str(outcome["result"])
-    reached = [str(w) for w in outcome.get("waypoints", [])]  # type: ignore[union-attr]
-    rec: dict[str, object] = {
-        "replanning": replanning, "outcome": result,
-        "margin_s": 0.0 if result == "failed" else float(outcome.get("flight_left_s", 0.0)),
-        "reward": _reward(scenario, reached), "waypoints_reached": reached,
-        "reason": outcome.get("reason"), "distance_to_base_m": outcome.get("distance_to_base_m"),
-        "flight_time_s": outcome.get("flight_time_s"),
-    }
-    if replanning:
-        rec["replan_latency_s"] = latency[0] if latency else None
-        rec["replans"] = len(latency)
-    return rec
-
-
-def _planned_waypoints(state_dir: Path) -> list[str] | None:
-    path = state_dir / "vehicle-1.json"
-    if not path.exists():
-        return None
-    rec = json.loads(path.read_text())
-    if rec.get("kind") != "replan":
-        return None
-    seen: list[str] = []
-    for w in rec["waypoint_of_row"]:
-        if w is not None and w not in seen:
-            seen.append(w)
-    return seen
-
-
 def run(args: argparse.Namespace) -> int:
     if args.one_shot:
         return _one_shot(args)
     if args.sitl is not None:
         return _sitl(args)
     from gcs.console import print_demo
-    from gcs.demo_run import DemoError, Stopped
+    from gcs.demo.flights import fly_both
+    from gcs.demo.processes import DemoError, Stopped
     from missions.loader import load_scenario
 
     report, diag = _consoles(args)
     scenario = load_scenario(args.scenario)
     try:
-        doc = _fly(args, scenario, diag)
+        doc = fly_both(scenario, scenario_ref=args.scenario, out=args.out, speedup=args.speedup,
+                       seed=args.seed, plot=args.plot, diag=diag)
     except DemoError as exc:
         diag.print(f"gcs demo: error: demo failed: {exc}", markup=False)
         return ExitCode.INVALID
@@ -124,47 +88,6 @@ def run(args: argparse.Namespace) -> int:
     print_demo(scenario, doc["runs"], console=report)  # type: ignore[arg-type]
     diag.print(f"wrote {path} and {doc['figure']} ({doc['wall_s']:.0f} s)", markup=False)
     return ExitCode.OK
-
-
-def _fly(args: argparse.Namespace, scenario: Any, diag: Any) -> dict[str, object]:
-    """Both flights, as processes on loopback; the demo's record. Raises DemoError."""
-    from gcs.demo_figure import figure4, read_flight
-    from gcs.demo_run import (
-        processes, read_outcome, replan_latencies, run_key, wait_exit, with_replanning,
-        without_replanning,
-    )
-
-    out: Path = args.out
-    logs = out / "logs"
-    logs.mkdir(parents=True, exist_ok=True)
-    for stale in ("gcs/vehicle-1.json",):
-        (out / stale).unlink(missing_ok=True)
-    budget_s = 1500.0 / args.speedup + 90.0
-    t0 = time.monotonic()
-    with run_key() as key, processes(logs) as group:
-        diag.print(f"starting: simulator x2, onboard agent, GCS daemon (speed-up "
-                   f"{args.speedup:g}x, signed with a key made for this run, logs in {logs})",
-                   markup=False)
-        sim_a, files_a = without_replanning(group, scenario=args.scenario, out=out,
-                                            speedup=args.speedup, seed=args.seed, key=key)
-        sim_b, files_b = with_replanning(group, scenario=args.scenario, out=out,
-                                         speedup=args.speedup, seed=args.seed, log_dir=logs,
-                                         key=key)
-        diag.print("both vehicles flying; waiting for them to land or fail")
-        wait_exit(sim_a, budget_s)
-        wait_exit(sim_b, budget_s)
-    runs = [
-        _run_record(scenario, read_outcome(files_a.outcome), replanning=False, latency=[]),
-        _run_record(scenario, read_outcome(files_b.outcome), replanning=True,
-                    latency=replan_latencies(files_b.gcs_log)),
-    ]
-    plan = _planned_waypoints(out / "gcs")
-    figure = figure4(scenario, without=read_flight(files_a.truth_log),
-                     with_replan=read_flight(files_b.truth_log), plan_waypoints=plan,
-                     path=args.plot or out / "figure4.png")
-    return {"scenario": scenario.name, "speedup": args.speedup, "seed": args.seed,
-            "wall_s": time.monotonic() - t0, "planned_waypoints": plan, "runs": runs,
-            "figure": str(figure)}
 
 
 def _sitl(args: argparse.Namespace) -> int:

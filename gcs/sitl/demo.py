@@ -14,7 +14,7 @@ import json
 import time
 from pathlib import Path
 
-from gcs.demo_run import DemoError, processes
+from gcs.demo.processes import DemoError, processes
 from gcs.sitl.autopilot import SitlError, ardupilot, find_binary, sitl_scenario
 from gcs.sitl.flight import fly
 from gcs.sitl.px4 import px4

@@ -17,7 +17,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from gcs.demo_run import DemoError, ProcessGroup, _bin, free_udp_ports, wait_for_line
+from gcs.demo.processes import DemoError, ProcessGroup, _bin, free_udp_ports, wait_for_line
 from gcs.sitl.autopilot import Sitl
 from gcs.sitl.link import Watch, watch
 from missions.geo import geodetic_to_enu

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gcs.demo_run import DemoError
+from gcs.demo.processes import DemoError
 from gcs.services.store import MissionStore
 from gcs.sitl.autopilot import ParamSet, Sitl
 from missions.commands import MavCmd

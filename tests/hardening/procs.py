@@ -13,12 +13,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from gcs import demo_run
+from gcs.demo.processes import Proc as DemoProc
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-class Proc(demo_run.Proc):
+class Proc(DemoProc):
     """The demo's process record, with what the tests read from and do to it."""
 
     def text(self) -> str:

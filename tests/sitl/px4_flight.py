@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.demo_run import ProcessGroup, _bin, free_udp_ports, processes, wait_for_line
+from gcs.demo.processes import ProcessGroup, _bin, free_udp_ports, processes, wait_for_line
 from gcs.sitl.autopilot import Sitl, sitl_scenario
 from gcs.sitl.flight import _record, _until_it_works
 from gcs.sitl.link import watch

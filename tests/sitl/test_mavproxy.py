@@ -20,7 +20,7 @@ from typing import Any
 
 import pytest
 
-from gcs.demo_run import ProcessGroup, free_udp_ports
+from gcs.demo.processes import ProcessGroup, free_udp_ports
 from gcs.sitl.autopilot import stop_group
 from missions.mavlink.dialect import mavlink_for
 from tests.sitl import docs_commands, mavproxy

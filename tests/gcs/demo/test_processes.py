@@ -1,4 +1,4 @@
-"""gcs/demo_run.py: the demo's processes stop with it, however it is stopped, and sign with a
+"""gcs/demo/processes.py: the demo's processes stop with it, however it is stopped, and sign with a
 key made for the run."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.demo_run import Stopped, processes, run_key
+from gcs.demo.processes import Stopped, processes, run_key
 from tests.services import ROOT, cmdline, descendants, running, service_env
 
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"),
