@@ -31,7 +31,8 @@ import numpy as np
 import pyvrp  # noqa: F401 - loaded before any clock starts
 from ortools.constraint_solver import pywrapcp  # noqa: F401
 
-from gcs.replan.baselines import solve_ortools, solve_pyvrp
+from gcs.bench.ortools_baseline import solve_ortools
+from gcs.replan.pyvrp_engine import solve_pyvrp
 from gcs.replan.build import build_problem, situation_from_scenario
 from gcs.replan.exact import solve_exact
 from gcs.replan.free_plan import solve_free

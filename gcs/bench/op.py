@@ -37,13 +37,13 @@ def _exact(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
 
 
 def _ortools(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
-    from gcs.replan.baselines import solve_ortools
+    from gcs.bench.ortools_baseline import solve_ortools
 
     return solve_ortools(problem, time_limit_s, check=False)
 
 
 def _pyvrp(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
-    from gcs.replan.baselines import solve_pyvrp
+    from gcs.replan.pyvrp_engine import solve_pyvrp
 
     return solve_pyvrp(problem, time_limit_s, check=False)
 

@@ -1,7 +1,7 @@
 """The free-order planner (`gcs plan --order free`, solver ``ils``): PyVRP and our iterated local
 search in turn, each starting from the best route so far.
 
-1. PyVRP (C++ iterated local search, prize collecting; see ``baselines.pyvrp_data``) for the
+1. PyVRP (C++ iterated local search, prize collecting; see ``pyvrp_engine.pyvrp_data``) for the
    first PYVRP_SHARE of the deadline. It is far faster per move than anything in numpy, but it
    has two route resources: distance is its own, and time and energy are folded into one
    duration, max(time share, energy share) per arc, which never admits a route over either
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyvrp  # noqa: F401 - loaded with this module, not inside a deadline
 
-from gcs.replan.baselines import solve_pyvrp
+from gcs.replan.pyvrp_engine import solve_pyvrp
 from gcs.replan.free_search import search_free
 from gcs.replan.problem import ReplanProblem
 

@@ -204,9 +204,10 @@ def test_every_solver_plan_is_feasible_from_scratch(d: _Draw) -> None:
 
 
 def _baseline(name: str, problem_limit_s: float):  # type: ignore[no-untyped-def]
-    from gcs.replan import baselines
+    from gcs.bench.ortools_baseline import solve_ortools
+    from gcs.replan.pyvrp_engine import solve_pyvrp
 
-    solve = getattr(baselines, f"solve_{name}")
+    solve = {"ortools": solve_ortools, "pyvrp": solve_pyvrp}[name]
     return lambda problem: solve(problem, problem_limit_s)
 
 

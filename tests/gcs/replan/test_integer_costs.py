@@ -1,4 +1,5 @@
-"""OR-Tools and PyVRP baselines: feasible routes, the most-originals rule, near-optimal rewards."""
+"""The solvers on integer costs (PyVRP, the free-order engine; OR-Tools, a benchmark baseline):
+feasible routes, the most-originals rule, near-optimal rewards."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gcs.replan.baselines import solve_ortools, solve_pyvrp
+from gcs.bench.ortools_baseline import solve_ortools
+from gcs.replan.pyvrp_engine import solve_pyvrp
 from gcs.replan.problem import ReplanProblem, Resources
 from tests.gcs.replan._op_cases import brute_force, random_problem
 
