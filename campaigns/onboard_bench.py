@@ -44,8 +44,8 @@ from mavlink_sim.battery import (
 from mavlink_sim.battery.cell import CellParams
 from mavlink_sim.battery.faults import Fault
 from mavlink_sim.plan import original_rows
-from mavlink_sim.vehicle_faults import FlightPenalty, describe, flight_penalty
-from mavlink_sim.vehicle_items import Step
+from mavlink_sim.vehicle.faults import FlightPenalty, describe, flight_penalty
+from mavlink_sim.vehicle.nav_items import Step
 from missions.cli_common import add_json_option, fail, json_on_stdout, write_json
 from missions.items import ItemRow
 from missions.loader import load_scenario

@@ -17,7 +17,7 @@ from gcs.replan.ga.evaluate import make_space
 from gcs.replan.greedy import solve_greedy
 from gcs.replan.polish import polish_route
 from gcs.replan.problem import ReplanProblem
-from gcs.solvers import FREE_SOLVERS, PLAN_SOLVERS
+from gcs.solvers import DEFAULT_SOLVER, FREE_SOLVERS, PLAN_SOLVERS
 from gcs.solvers import SOLVERS as SOLVERS  # re-exported: the names the daemon accepts
 from missions.resources import Resources
 
@@ -100,7 +100,7 @@ def outcome(problem: ReplanProblem, route: list[int] | None, *, solver: str, mod
     )
 
 
-def plan(problem: ReplanProblem, *, solver: str = "ga", mods: str = "ABCD",
+def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "ABCD",
          order: str = "ordered", seed: int = 0, deadline_s: float | None = None,
          params: GAParams | None = None, cutoff_m: float | None = None,
          max_generations: int | None = None) -> PlanOutcome:

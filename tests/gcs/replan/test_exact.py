@@ -90,8 +90,9 @@ def test_max_originals_caps_the_originals_kept() -> None:
 
 
 def test_time_limit_returns_incumbent_bound_and_gap() -> None:
-    """Hit the deadline: a feasible incumbent, optimal False, bound above reward, a gap."""
-    problem = random_problem(np.random.default_rng(7), n=45, slack=0.2)
+    """Hit the deadline: a feasible incumbent, optimal False, bound above reward, a gap (70
+    nodes: HiGHS does not close this one's gap in 5 s; 45 it proves optimal in about 0.3 s)."""
+    problem = random_problem(np.random.default_rng(7), n=70, slack=0.2)
     result = solve_exact(problem, order="free", time_limit_s=0.3)
     assert result.status == "time_limit" and not result.optimal
     assert result.route is not None
