@@ -62,7 +62,7 @@ def one_run(k: int, *, scenario_name: str, start_at_s: float, out: Path) -> dict
     planned = original_mission(scenario)
     rows = mission_to_rows(planned.mission, Flavour.PX4)
     MissionStore(state).put(MissionRecord(
-        system_id=1, flavour=Flavour.PX4, scenario=scenario.name, crc32=rows_crc32(rows),
+        system_id=1, flavour=Flavour.PX4, scenario=scenario.name, crc32=rows_crc32(rows, Flavour.PX4),
         waypoint_of_row=planned.waypoint_of_item, reached_before=(), kind="original",
         uploaded_unix_s=time.time()))
     gcs_port, agent_port = free_udp_ports(2)
