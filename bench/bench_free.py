@@ -26,6 +26,10 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# The classic OP instances are not shipped: $UAV_REPLAN_OP_DATA, else the workplace's copy
+# beside the checkout.
+os.environ.setdefault("UAV_REPLAN_OP_DATA",
+                      str(Path(__file__).resolve().parents[2] / "shared" / "data" / "op"))
 
 import numpy as np
 import pyvrp  # noqa: F401 - loaded before any clock starts
@@ -165,8 +169,9 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         parser.error(f"unknown solver(s) {', '.join(unknown)}: one of "
                      f"{', '.join(SOLVERS + EXTRA)}")
-    if args.instances and not data_dir().is_dir():
-        parser.error(f"classic OP data not found at {data_dir()} (set UAV_REPLAN_OP_DATA, or "
+    root = data_dir()
+    if args.instances and (root is None or not root.is_dir()):
+        parser.error(f"classic OP data not found at {root} (set UAV_REPLAN_OP_DATA, or "
                      "--instances '')")
     instances = _instances(args.instances, [s for s in args.scenarios.split(",") if s])
     rows: list[dict[str, object]] = []

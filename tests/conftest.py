@@ -14,6 +14,11 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 _STATE_HOME = tempfile.mkdtemp(prefix="uav-replan-test-state-")
 os.environ["XDG_STATE_HOME"] = _STATE_HOME
 atexit.register(shutil.rmtree, _STATE_HOME, ignore_errors=True)
+# The classic OP instances are not shipped; beside a checkout the workplace keeps them in
+# ../shared/data/op (the tests that need them skip, naming the variable, without).
+_OP_DATA = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "op")
+if os.path.isdir(_OP_DATA):
+    os.environ.setdefault("UAV_REPLAN_OP_DATA", os.path.abspath(_OP_DATA))
 
 import pytest  # noqa: E402
 

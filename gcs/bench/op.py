@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
-from gcs.bench.op_instances import instance_paths, load_bks, read_instance
+from gcs.bench.op_instances import OpFormatError, instance_paths, load_bks, read_instance
 from gcs.replan.problem import ReplanProblem
 
 Solver = Callable[[ReplanProblem, float], "list[int] | None"]
@@ -261,7 +261,10 @@ def main(argv: Sequence[str] | None = None, solvers: dict[str, Solver] | None = 
                                   indent=1))
         print(f"wrote {out}", file=sys.stderr)  # a notice: stdout keeps the tables
         return 0
-    paths = [p for p in instance_paths() if p.match(f"{args.instances}.txt")]
+    try:
+        paths = [p for p in instance_paths() if p.match(f"{args.instances}.txt")]
+    except OpFormatError as exc:
+        parser.error(str(exc))
     if not paths:
         parser.error(f"no instance matches {args.instances!r}")
     rows = run_op_bench(chosen, limits, paths)

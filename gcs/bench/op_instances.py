@@ -32,17 +32,25 @@ class Bks:
     proven_optimal: bool
 
 
-def data_dir() -> Path:
-    """``$UAV_REPLAN_OP_DATA``, else ``shared/data/op`` beside the repository."""
+def data_dir() -> Path | None:
+    """``$UAV_REPLAN_OP_DATA``: the folder of the instance sets (``set_*/*.txt``) and
+    ``BKS.json``; None when unset (the instances are not shipped)."""
     env = os.environ.get(DATA_ENV)
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[2].parent / "shared" / "data" / "op"
+    return Path(env) if env else None
+
+
+def _required_data_dir() -> Path:
+    root = data_dir()
+    if root is None:
+        raise OpFormatError(f"{DATA_ENV} is not set: it names the folder of the classic OP "
+                            "instances (set_*/*.txt and BKS.json)")
+    return root
 
 
 def instance_paths(root: Path | None = None) -> list[Path]:
-    """Every instance file under ``root``, sorted by name (the name is the BKS key)."""
-    root = data_dir() if root is None else root
+    """Every instance file under ``root`` (default ``$UAV_REPLAN_OP_DATA``), sorted by name (the
+    name is the BKS key)."""
+    root = _required_data_dir() if root is None else root
     return sorted(root.glob("*/*.txt"), key=lambda p: p.stem)
 
 
@@ -92,7 +100,7 @@ def read_instance(path: Path) -> ReplanProblem:
 
 def load_bks(path: Path | None = None) -> dict[str, Bks]:
     """``BKS.json``: instance name (file stem) -> best known reward."""
-    path = data_dir() / "BKS.json" if path is None else path
+    path = _required_data_dir() / "BKS.json" if path is None else path
     try:
         raw = json.loads(path.read_text())
     except json.JSONDecodeError as e:

@@ -3,7 +3,7 @@
 PX4 puts ``main << 16 | sub << 24`` in HEARTBEAT.custom_mode and DO_SET_MODE carries main in
 param2 and sub in param3. ArduPilot Copter sends the plain mode number, in param2. Several
 ArduPilot modes mean "hover here" to this vehicle (LOITER, BRAKE, POSHOLD, GUIDED): MAVSDK 4.1
-asks for BRAKE on hold, mavsdk_server 4.0.5 for LOITER (see notes/mavlink-clients.md).
+asks for BRAKE on hold, mavsdk_server 4.0.5 for LOITER.
 """
 
 from __future__ import annotations

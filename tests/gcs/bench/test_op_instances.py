@@ -13,8 +13,8 @@ from gcs.bench.op_instances import (
 )
 
 needs_data = pytest.mark.skipif(
-    not data_dir().is_dir(), reason=f"classic OP data not found at {data_dir()} (set {DATA_ENV})"
-)
+    data_dir() is None or not data_dir().is_dir(),  # type: ignore[union-attr]
+    reason=f"classic OP data not found at {data_dir()} (set {DATA_ENV})")
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -77,7 +77,8 @@ def test_bks_covers_every_instance_file() -> None:
 
 
 def _instances() -> list[Path]:
-    return instance_paths() if data_dir().is_dir() else []
+    root = data_dir()
+    return instance_paths() if root is not None and root.is_dir() else []
 
 
 # Every eighth instance, across all three sets, runs in `make test`; all 49 run in
