@@ -82,15 +82,14 @@ class Agent:
     def new_mission(self, vehicle: SimVehicle) -> None:
         """After an upload: cost the new items from where the vehicle hovers.
 
-        The estimator takes its launch point both as the first leg's start and as home. Home
-        must stay at base (the agent's way-home estimate), so the first leg's start is moved
-        to the hover point afterwards; otherwise the speed-loss detector would take the
-        acceleration out of the hover on a base-to-item-0 track for lost speed.
+        Home stays at base (the agent's way-home estimate) and the first leg starts at the
+        hover point; from base, the speed-loss detector would take the acceleration out of the
+        hover on a base-to-item-0 track for lost speed.
         """
-        estimator = AuxiliaryEstimator(items=item_plans(vehicle), launch_enu_m=self._home,
-                                       params=self._params)
-        estimator._starts[0] = np.asarray(vehicle.position_enu_m)  # noqa: SLF001 (see above)
-        self.monitor.mission = estimator
+        here = tuple(float(v) for v in vehicle.position_enu_m)
+        self.monitor.mission = AuxiliaryEstimator(
+            items=item_plans(vehicle), launch_enu_m=self._home, params=self._params,
+            resume_seq=0, resume_from_enu_m=here)  # type: ignore[arg-type]
 
     def observe(self, vehicle: SimVehicle) -> tuple[DetectedFault, ...]:
         new = self.monitor.update(self._sample(vehicle), vehicle.time_s)

@@ -219,7 +219,7 @@ class _Flight:
         assert req is not None
         v.set_mode(FlightMode.HOLD)
         hover = hold_point_enu_m(v)
-        reached = tuple(v._visited)  # noqa: SLF001 (outcome() would also cost the endurance)
+        reached = v.visited
         originals = set(self.scenario.waypoint_ids)
         ahead = tuple(dict.fromkeys(w for w in self.route if w in originals and w not in reached))
         planner = self.settings.planner
@@ -293,7 +293,7 @@ class _Flight:
 
 def hold_point_enu_m(v: SimVehicle) -> tuple[float, float, float]:
     """Where a vehicle just put in HOLD will hover: its braking stop, not where it is now."""
-    e, n, u = v._hold_point  # noqa: SLF001 (the simulator's HOLD setpoint; no public accessor)
+    e, n, u = v.hold_point_enu_m
     return (float(e), float(n), float(u))
 
 

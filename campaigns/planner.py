@@ -8,16 +8,14 @@ always gives the same plan.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from gcs.planning import plan, route_ids
-from gcs.replan.build import Situation, build_problem
+from gcs.replan.build import build_problem
 from gcs.replan.ga import GAParams
 from gcs.replan.limits import condition_of, limits_for
+from gcs.services.situation import replan_view
 from gcs.solvers import DEFAULT_SOLVER
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
 from missions.mavlink.replan import ReplanRequest
@@ -79,9 +77,8 @@ def replan(scenario: Scenario, req: ReplanRequest, *, position_enu_m: tuple[floa
     condition = condition_of(req)
     limits = limits_for(req, params=params, condition=condition, hover_s=settings.hover_s,
                         margin=settings.margin_frac(scenario))
-    view = dataclasses.replace(scenario, waypoint_ids=reached + ahead)
-    situation = Situation(position_enu_m=np.asarray(position_enu_m, dtype=np.float64),
-                          next_index=len(reached), limits=limits, condition=condition)
+    view, situation = replan_view(scenario, position_enu_m=position_enu_m, reached=reached,
+                                  ahead=ahead, limits=limits, condition=condition)
     try:
         built = build_problem(view, situation)
     except ValueError as exc:  # UnreachableError among them: no obstacle-free way from here

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from gcs.link.router import Router
 from missions.items import Flavour, ItemRow, rows_crc32, same_mission
 from missions.mavlink.driver import asked_until_free, paused_after_refusal
-from missions.mavlink.mission_client import DownloadClient, UploadClient
+from missions.mavlink.mission_client import MISSION_MESSAGES, DownloadClient, UploadClient
 from missions.mavlink.rtt import RttEstimate
 from missions.mavlink.transfer import (
     Failed,
@@ -36,8 +36,6 @@ from missions.mavlink.transfer import (
 
 log = logging.getLogger(__name__)
 
-MISSION_MESSAGES = ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT",
-                    "MISSION_ITEM_INT")
 
 
 class UploadError(RuntimeError):

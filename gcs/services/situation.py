@@ -94,6 +94,17 @@ def mission_view(scenario: Scenario, record: MissionRecord,
     return tuple(reached), tuple(dict.fromkeys(ahead))
 
 
+def replan_view(scenario: Scenario, *, position_enu_m: object, reached: tuple[str, ...],
+                ahead: tuple[str, ...], limits: Resources, condition: FlightCondition
+                ) -> tuple[Scenario, Situation]:
+    """The scenario as the planner sees it from a hover point (the waypoints reached, then the
+    originals still ahead) and the situation to plan from there."""
+    view = dataclasses.replace(scenario, waypoint_ids=reached + ahead)
+    situation = Situation(position_enu_m=np.asarray(position_enu_m, dtype=np.float64),
+                          next_index=len(reached), limits=limits, condition=condition)
+    return view, situation
+
+
 def make_job(req: ReceivedRequest, *, scenario: Scenario, record: MissionRecord,
              settings: PlanSettings, flavour: Flavour, deadline_at_s: float,
              transfer_s: float = 0.0) -> PlanJob:
@@ -104,9 +115,8 @@ def make_job(req: ReceivedRequest, *, scenario: Scenario, record: MissionRecord,
                             np.array([req.lat_deg, req.lon_deg, req.alt_amsl_m]))
     limits = planning_limits(req, params=params, condition=condition, settings=settings,
                              margin=margin_frac(settings, scenario), transfer_s=transfer_s)
-    view = dataclasses.replace(scenario, waypoint_ids=reached + ahead)
-    situation = Situation(position_enu_m=np.asarray(hover, dtype=np.float64),
-                          next_index=len(reached), limits=limits, condition=condition)
+    view, situation = replan_view(scenario, position_enu_m=hover, reached=reached, ahead=ahead,
+                                  limits=limits, condition=condition)
     return PlanJob(system_id=req.system_id, request_id=req.request_id, scenario=view,
                    situation=situation, settings=settings, flavour=flavour, reached=reached,
                    deadline_at_s=deadline_at_s,

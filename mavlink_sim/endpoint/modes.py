@@ -10,33 +10,36 @@ from __future__ import annotations
 
 from mavlink_sim.vehicle.records import FlightMode
 from missions.items import Flavour
-from missions.mavlink.modes import CopterMode, Px4AutoSub, Px4Main, px4_custom_mode, px4_main_sub
+from missions.mavlink.modes import (
+    COPTER_MODE_READ, PX4_AUTO_SUB, PX4_MODE_OF_SUB, CopterMode, Mode, Px4Main, px4_custom_mode,
+    px4_main_sub,
+)
 
-PX4_AUTO_SUB = {
-    FlightMode.TAKEOFF: Px4AutoSub.TAKEOFF, FlightMode.HOLD: Px4AutoSub.LOITER,
-    FlightMode.MISSION: Px4AutoSub.MISSION, FlightMode.RTL: Px4AutoSub.RTL,
-    FlightMode.LAND: Px4AutoSub.LAND,
-}
-_PX4_FROM_SUB = {int(sub): mode for mode, sub in PX4_AUTO_SUB.items()}
 
-# What this vehicle reports (its hold is LOITER) and what it takes as a request.
+def _flight_mode(mode: Mode) -> FlightMode:
+    return FlightMode(mode.value.lower())
+
+
+def _wire_mode(mode: FlightMode) -> Mode:
+    return Mode(mode.value.upper())
+
+
+# What this vehicle reports (its hold is LOITER) and what it takes as a request: the Copter
+# modes read back as the loop reads them, and GUIDED, in which this vehicle hovers, as a hold.
 COPTER = {
     FlightMode.MISSION: CopterMode.AUTO, FlightMode.TAKEOFF: CopterMode.GUIDED,
     FlightMode.HOLD: CopterMode.LOITER, FlightMode.RTL: CopterMode.RTL,
     FlightMode.LAND: CopterMode.LAND,
 }
-_COPTER_FROM = {
-    CopterMode.AUTO: FlightMode.MISSION, CopterMode.GUIDED: FlightMode.HOLD,
-    CopterMode.LOITER: FlightMode.HOLD, CopterMode.RTL: FlightMode.RTL,
-    CopterMode.LAND: FlightMode.LAND, CopterMode.POSHOLD: FlightMode.HOLD,
-    CopterMode.BRAKE: FlightMode.HOLD,
-}
+_COPTER_FROM = {**{int(c): _flight_mode(m) for c, m in COPTER_MODE_READ.items()},
+                int(CopterMode.GUIDED): FlightMode.HOLD}
+_PX4_FROM_SUB = {sub: _flight_mode(m) for sub, m in PX4_MODE_OF_SUB.items()}
 
 
 def custom_mode(mode: FlightMode, flavour: Flavour) -> int:
     if flavour is Flavour.ARDUPILOT:
         return int(COPTER[mode])
-    return px4_custom_mode(Px4Main.AUTO, PX4_AUTO_SUB[mode])
+    return px4_custom_mode(Px4Main.AUTO, PX4_AUTO_SUB[_wire_mode(mode)])
 
 
 def mode_from_px4(main: int, sub: int) -> FlightMode | None:

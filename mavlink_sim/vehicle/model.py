@@ -115,6 +115,16 @@ class SimVehicle:
         return self.kin.position_enu_m
 
     @property
+    def hold_point_enu_m(self) -> Vec3:
+        """Where HOLD keeps the vehicle: its braking stop once put in HOLD, not where it is."""
+        return self._hold_point
+
+    @property
+    def visited(self) -> tuple[str, ...]:
+        """The scenario waypoints reached so far, in order."""
+        return tuple(self._visited)
+
+    @property
     def holding(self) -> bool:
         """Hovering in place under HOLD (the clock's cue to drop to real time)."""
         return self.mode is FlightMode.HOLD and self.airborne and not self._route

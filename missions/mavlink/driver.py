@@ -1,7 +1,7 @@
 """The loop that runs one protocol machine over a link, on the event loop's clock.
 
 The machines (the mission-protocol clients of ``missions.mavlink.mission_client``, the
-COMMAND_LONG exchange of ``missions.mavlink.command``) are pure: they say what to send when they
+COMMAND_LONG exchange of ``missions.mavlink.command_client``) are pure: they say what to send when they
 start, on each message and on each tick, and when they next need a tick (``next_deadline_s``:
 their retransmission timeout, measured from the link's round trips by ``missions.mavlink.rtt``,
 or a fixed ACK wait). ``drive`` is the rest, shared by the GCS and the agent: the caller routes

@@ -43,6 +43,8 @@ from missions.mavlink.transfer import (
 DEFAULT_TIMEOUTS = ProtocolTimeouts()
 BOOTSTRAP_EXCHANGES = 3  # an upload on an unmeasured link: the shortest of these is its first
 _REQUESTS = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST"})
+# Every message either client takes: route these to the machine of a transfer in progress.
+MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK", *_REQUESTS})
 
 
 class _Transfer:

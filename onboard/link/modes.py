@@ -10,9 +10,11 @@ from __future__ import annotations
 from enum import StrEnum
 
 from missions.mavlink.modes import (
-    MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, CopterMode, Px4AutoSub, Px4Main,
-    px4_main_sub,
+    COPTER_MODE_READ, MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+    PX4_AUTO_SUB, PX4_MODE_OF_SUB, CopterMode, Mode, Px4Main, px4_main_sub,
 )
+
+__all__ = ["Autopilot", "Mode", "autopilot_of", "decode_mode", "set_mode_params"]
 
 
 class Autopilot(StrEnum):
@@ -20,29 +22,11 @@ class Autopilot(StrEnum):
     ARDUPILOT = "ardupilot"
 
 
-class Mode(StrEnum):
-    """The modes the agent commands or must recognise (TelemetrySample.mode's values)."""
-
-    HOLD = "HOLD"
-    MISSION = "MISSION"
-    RTL = "RTL"
-    LAND = "LAND"
-    TAKEOFF = "TAKEOFF"
-    MANUAL = "MANUAL"  # anything we do not fly in (position control, stabilised, ...)
-
-
-_PX4_AUTO_SUB = {Mode.TAKEOFF: Px4AutoSub.TAKEOFF, Mode.HOLD: Px4AutoSub.LOITER,
-                 Mode.MISSION: Px4AutoSub.MISSION, Mode.RTL: Px4AutoSub.RTL,
-                 Mode.LAND: Px4AutoSub.LAND}
-_PX4_FROM_SUB = {int(sub): mode for mode, sub in _PX4_AUTO_SUB.items()}
 # Hold is BRAKE: it stops and keeps position whatever the sticks say. LOITER, which
 # mavsdk_server asks for, follows the pilot's throttle: with no RC (a stick at minimum, as SITL
 # starts) it descends and lands. LOITER and POSHOLD still read back as HOLD.
 _COPTER = {Mode.MISSION: CopterMode.AUTO, Mode.TAKEOFF: CopterMode.GUIDED,
            Mode.HOLD: CopterMode.BRAKE, Mode.RTL: CopterMode.RTL, Mode.LAND: CopterMode.LAND}
-_COPTER_FROM = {CopterMode.AUTO: Mode.MISSION, CopterMode.LOITER: Mode.HOLD,
-                CopterMode.RTL: Mode.RTL, CopterMode.LAND: Mode.LAND,
-                CopterMode.POSHOLD: Mode.HOLD, CopterMode.BRAKE: Mode.HOLD}
 
 
 def autopilot_of(heartbeat_autopilot: int) -> Autopilot:
@@ -54,10 +38,10 @@ def autopilot_of(heartbeat_autopilot: int) -> Autopilot:
 
 def decode_mode(custom_mode: int, autopilot: Autopilot) -> Mode:
     if autopilot is Autopilot.ARDUPILOT:
-        return _COPTER_FROM.get(int(custom_mode), Mode.MANUAL)  # type: ignore[call-overload]
+        return COPTER_MODE_READ.get(int(custom_mode), Mode.MANUAL)
     main, sub = px4_main_sub(custom_mode)
     if main == Px4Main.AUTO:
-        return _PX4_FROM_SUB.get(sub, Mode.MANUAL)
+        return PX4_MODE_OF_SUB.get(sub, Mode.MANUAL)
     return Mode.MANUAL
 
 
@@ -68,4 +52,4 @@ def set_mode_params(mode: Mode, autopilot: Autopilot) -> tuple[float, float, flo
     if autopilot is Autopilot.ARDUPILOT:
         return float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(_COPTER[mode]), 0.0
     return (float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(Px4Main.AUTO),
-            float(_PX4_AUTO_SUB[mode]))
+            float(PX4_AUTO_SUB[mode]))

@@ -36,7 +36,7 @@ from typing import Any
 from missions.commands import MavCmd
 from missions.items import ItemRow
 from missions.mavlink.driver import asked_until_free, drive
-from missions.mavlink.mission_client import DownloadClient
+from missions.mavlink.mission_client import MISSION_MESSAGES, DownloadClient
 from missions.mavlink.peers import PeerPolicy
 from missions.mavlink.replan import ReplanFault, ReplanRequest, ReplanState
 from missions.mavlink.replan_codec import request_msg, status_from_msg
@@ -61,8 +61,6 @@ MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
 STREAM_CHECK_S = 0.5
 HOME_POSITION_ID = 242
-MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK",
-                              "MISSION_REQUEST", "MISSION_REQUEST_INT"})
 # Answers to what the agent asks of its autopilot: counted only from the autopilot.
 AUTOPILOT_ANSWERS = MISSION_MESSAGES | {"COMMAND_ACK"}
 HEARTBEAT_S = 1.0
