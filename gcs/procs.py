@@ -59,6 +59,14 @@ def popen_kwargs() -> dict[str, Any]:
             "preexec_fn": functools.partial(die_with_parent, os.getpid())}
 
 
+def pool_worker_init(parent_pid: int) -> None:
+    """A pool worker: it dies with its parent and leaves Ctrl-C to it (the terminal sends
+    SIGINT to the whole foreground group; the parent shuts the pool down, so a worker that
+    took it too would only print a KeyboardInterrupt traceback)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent_pid)
+
+
 def pool_kwargs() -> dict[str, Any]:
-    """For ``ProcessPoolExecutor``: workers that die with this process."""
-    return {"initializer": die_with_parent, "initargs": (os.getpid(),)}
+    """For ``ProcessPoolExecutor``: workers that die with this process and ignore Ctrl-C."""
+    return {"initializer": pool_worker_init, "initargs": (os.getpid(),)}

@@ -199,3 +199,29 @@ def test_a_stopped_or_killed_serve_leaves_no_planner_worker(signum: int, code: i
         if proc.poll() is None:
             proc.kill()
         proc.communicate(timeout=10)
+
+
+@pytest.mark.integration
+def test_ctrl_c_on_the_terminal_stops_serve_and_its_workers_without_a_traceback(
+        tmp_path: Path) -> None:
+    """Ctrl-C reaches the whole foreground group, the planner workers included: the daemon
+    stops in order (exit 0) and no worker prints a KeyboardInterrupt traceback."""
+    proc = subprocess.Popen([sys.executable, "-m", "gcs", "serve", "--connect",
+                             f"udpin:127.0.0.1:{free_port()}", "--plain", "--workers", "2",
+                             "--state-dir", str(tmp_path)], cwd=ROOT, env=service_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            if "event=serving" in line:
+                break
+        assert len(descendants(proc.pid)) >= 2
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0
+        assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-2000:]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate(timeout=10)
