@@ -3,6 +3,7 @@ gcs modules that import rich)."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from rich.console import Console
@@ -43,7 +44,7 @@ def print_plan(scenario: Scenario, result: PlanOutcome, *, plot: Path | None = N
         console.print(f"[red]no feasible plan[/red]: {result.fallback.replace('_', ' ')}"
                       if result.fallback else "[red]no feasible plan[/red]")
     if plot is not None:
-        console.print(f"figure: {plot}")
+        print(f"wrote {plot}", file=sys.stderr)  # a notice, not data: stdout keeps the plan
 
 
 def new_console(*, stderr: bool = False, quiet: bool = False) -> Console:

@@ -97,15 +97,25 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return handlers[args.command](args, out)
     except MissionFormatError as exc:
-        _fail(str(exc))
+        _fail(args.command, str(exc))
         return ExitCode.INVALID if args.command == "validate" else ExitCode.BAD_INPUT
-    except (OSError, ValueError) as exc:
-        _fail(str(exc))
+    except OSError as exc:
+        _fail(args.command, _os_error(exc))
+        return ExitCode.BAD_INPUT
+    except ValueError as exc:
+        _fail(args.command, str(exc))
         return ExitCode.BAD_INPUT
 
 
-def _fail(message: str) -> None:
-    print(error_line("missions", message), file=sys.stderr)
+def _os_error(exc: OSError) -> str:
+    """``FILE: reason`` (``[Errno 2] No such file or directory: 'FILE'`` reads as a crash)."""
+    if exc.filename is not None and exc.strerror:
+        return f"{exc.filename}: {exc.strerror.lower()}"
+    return str(exc)
+
+
+def _fail(command: str, message: str) -> None:
+    print(error_line(f"missions {command}", message), file=sys.stderr)
 
 
 def _notice(message: str) -> None:

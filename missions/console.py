@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +42,8 @@ def show_scenario(name_or_path: str, *, plot_path: Path | None, console: Any) ->
         f = scenario.fault
         console.print(f"fault: {f.type.value} magnitude {f.magnitude} at {f.onset_s} s")
     if plot_path is not None:
-        console.print(f"figure: {plot_scenario(scenario, plot_path)}")
+        # A notice, not data: stdout keeps the tables.
+        print(f"wrote {plot_scenario(scenario, plot_path)}", file=sys.stderr)
     return 0
 
 

@@ -118,6 +118,16 @@ def test_missing_input_is_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert "nope.plan" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("command", ["show", "validate"])
+def test_errors_name_the_subcommand_and_the_file(command: str, tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """``missions show: error: FILE: no such file or directory``, not Python's errno text."""
+    missing = tmp_path / "nope.plan"
+    assert main([command, str(missing)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"missions {command}: error: {missing}: no such file or directory")
+
+
 def test_show_lists_items_and_distance(plan: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """show prints one row per item and the total distance."""
     assert main(["show", str(plan)]) == 0
