@@ -20,6 +20,7 @@ from missions.mavlink.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID  # noqa: E
 from missions.mavlink.mission_client import UploadClient  # noqa: E402
 from missions.mavlink.signing import SigningKey, secure_link  # noqa: E402
 from missions.mavlink.transfer import ProtocolTimeouts, TransferResult  # noqa: E402
+from tests.mavlink_sim.live import wait_for as wait_for  # noqa: E402 (re-exported for the tests here)
 
 PASSPHRASE = "uav-replan hardening test key"
 KEY = SigningKey.from_passphrase(PASSPHRASE, source="test")
@@ -75,16 +76,6 @@ def packed(conn: Any, msg: Any) -> bytes:
     buf = bytes(msg.pack(conn.mav))
     conn.mav.seq = (conn.mav.seq + 1) % 256
     return buf
-
-
-def wait_for(conn: Any, kind: str | list[str], *, timeout_s: float = 5.0,
-             condition: Any = None) -> Any:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        msg = conn.recv_match(type=kind, blocking=True, timeout=0.1)
-        if msg is not None and (condition is None or condition(msg)):
-            return msg
-    return None
 
 
 def collect(conn: Any, seconds: float) -> list[Any]:
