@@ -136,6 +136,10 @@ def _observe(watch: Watch, msg: Any, store: MissionStore, was_held: bool, sitl: 
         watch.position_lla = (msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3)
     elif kind == "STATUSTEXT":
         watch.texts.append(f"{_severity_name(msg.severity)} {msg.text}")
+        # The agent says so as it resumes: a hold shorter than the autopilot's heartbeat
+        # period (a fast replan) shows in no HEARTBEAT, and the resume must still count.
+        if str(msg.text).startswith("Resume:"):
+            return True
     return was_held
 
 
