@@ -16,14 +16,24 @@ import argparse
 import json
 import platform
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from mavlink_sim.battery import PackSpec, SeriesCellLoss, apply_fault, endurance, new_pack, step
-from mavlink_sim.battery.progpy_ref import (
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from mavlink_sim.battery import (  # noqa: E402
+    PackSpec,
+    SeriesCellLoss,
+    apply_fault,
+    endurance,
+    new_pack,
+    step,
+)
+from mavlink_sim.battery.progpy_ref import (  # noqa: E402
     Trace,
     discharge_port,
     discharge_progpy,

@@ -16,9 +16,11 @@ import sys
 import time
 from pathlib import Path
 
-from campaigns.cosim import FlightResult
-from campaigns.engine import paired_tasks, run_tasks
-from campaigns.results import (
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from campaigns.cosim import FlightResult  # noqa: E402
+from campaigns.engine import paired_tasks, run_tasks  # noqa: E402
+from campaigns.results import (  # noqa: E402
     failure_rows, fault_table, flight_row, paired_rows, summary_rows, write_csv,
 )
 

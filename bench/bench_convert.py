@@ -16,10 +16,12 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from missions.commands import MavCmd, MavFrame
-from missions.formats import Format, dumps, loads, prepare
-from missions.formats.document import PlanDocument
-from missions.mission import GeoPoint, Mission, MissionItem, waypoint
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from missions.commands import MavCmd, MavFrame  # noqa: E402
+from missions.formats import Format, dumps, loads, prepare  # noqa: E402
+from missions.formats.document import PlanDocument  # noqa: E402
+from missions.mission import GeoPoint, Mission, MissionItem, waypoint  # noqa: E402
 
 TARGET_S = 1.0
 

@@ -42,9 +42,11 @@ from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
 from gcs.config import load_config  # noqa: E402
 from gcs.cli.serve_commands import plan_settings  # noqa: E402
-from gcs.demo.processes import DemoError, _bin, processes, wait_for_line  # noqa: E402
+from gcs.demo.processes import DemoError, bin_path, processes, wait_for_line  # noqa: E402
 from gcs.link.messages import ReceivedRequest, received_request  # noqa: E402
 from gcs.services.original import prepare  # noqa: E402
 from missions.plan_items import original_mission  # noqa: E402
@@ -353,12 +355,12 @@ def run_fleet(spec: FleetSpec, out: Path) -> FleetRun:
     companion_base = free_port_block(spec.vehicles)
     with processes(logs) as group:
         serve = group.start("serve", [
-            _bin("gcs"), "serve", "--connect", f"udpin:127.0.0.1:{gcs_port}", "--plain",
+            bin_path("gcs"), "serve", "--connect", f"udpin:127.0.0.1:{gcs_port}", "--plain",
             "--scenario", spec.scenario, "--state-dir", str(state), "--deadline",
             str(deadline_s), "--workers", str(spec.workers), "--seed", str(spec.seed)])
         wait_for_line(serve, r"event=serving", 60.0)
         sim = group.start("sim", [
-            _bin("mavlink-sim"), "run", "--scenario", spec.scenario, "--vehicles",
+            bin_path("mavlink-sim"), "run", "--scenario", spec.scenario, "--vehicles",
             str(spec.vehicles), "--start-at", str(spec.start_at_s), "--stagger",
             str(spec.stagger_s), "--speedup", str(spec.speedup), "--gcs-port", str(gcs_port),
             "--companion-port", str(companion_base), "--seed", str(spec.seed)])

@@ -35,13 +35,13 @@ import numpy as np
 import pyvrp  # noqa: F401 - loaded before any clock starts
 from ortools.constraint_solver import pywrapcp  # noqa: F401
 
-from gcs.bench.ortools_baseline import solve_ortools
+from bench.planner.ortools_baseline import solve_ortools
 from gcs.replan.pyvrp_engine import solve_pyvrp
 from gcs.replan.build import build_problem, situation_from_scenario
 from gcs.replan.exact import solve_exact
 from gcs.replan.free_plan import solve_free
 from gcs.replan.free_search import search_free
-from gcs.bench.op_instances import data_dir, instance_paths, load_bks, read_instance
+from bench.planner.op_instances import data_dir, instance_paths, load_bks, read_instance
 from gcs.replan.problem import ReplanProblem
 from missions.loader import load_scenario
 

@@ -21,9 +21,12 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
+import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gcs.replan.ga import GAParams, Mods, solve_ga  # noqa: E402
 from gcs.replan.problem import ReplanProblem  # noqa: E402

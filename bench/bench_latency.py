@@ -24,11 +24,15 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from gcs.demo.processes import DemoError, _bin, free_udp_ports, processes, wait_for_line
-from missions.plan_items import original_mission
-from gcs.services.store import MissionRecord, MissionStore
-from missions.items import Flavour, mission_to_rows, rows_crc32
-from missions.loader import load_scenario
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gcs.demo.processes import (  # noqa: E402
+    DemoError, bin_path, free_udp_ports, processes, wait_for_line,
+)
+from missions.plan_items import original_mission  # noqa: E402
+from gcs.services.store import MissionRecord, MissionStore  # noqa: E402
+from missions.items import Flavour, mission_to_rows, rows_crc32  # noqa: E402
+from missions.loader import load_scenario  # noqa: E402
 
 STAMP = re.compile(r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3})")
 
@@ -67,17 +71,17 @@ def one_run(k: int, *, scenario_name: str, start_at_s: float, out: Path) -> dict
         uploaded_unix_s=time.time()))
     gcs_port, agent_port = free_udp_ports(2)
     with processes(logs) as group:
-        sim = group.start("sim", [_bin("mavlink-sim"), "run", "--scenario", scenario_name,
+        sim = group.start("sim", [bin_path("mavlink-sim"), "run", "--scenario", scenario_name,
                                   "--speedup", "1", "--start-at", str(start_at_s),
                                   "--link", f"udpout:127.0.0.1:{gcs_port}",
                                   "--link", f"udpout:127.0.0.1:{agent_port}", "--seed", str(k)])
         wait_for_line(sim, r"ready", 30.0)
-        serve = group.start("serve", [_bin("gcs"), "serve", "--connect",
+        serve = group.start("serve", [bin_path("gcs"), "serve", "--connect",
                                       f"udpin:127.0.0.1:{gcs_port}", "--plain", "--scenario",
                                       scenario_name, "--state-dir", str(state),
                                       "--deadline", "1.5"])
         wait_for_line(serve, r"event=vehicle_seen", 30.0)
-        agent = group.start("agent", [_bin("onboard"), "run", "--connect",
+        agent = group.start("agent", [bin_path("onboard"), "run", "--connect",
                                       f"udpin:127.0.0.1:{agent_port}", "--scenario",
                                       scenario_name])
         wait_for_line(agent, r"event=decision action=(resume|rtl|land)", 90.0)

@@ -48,6 +48,8 @@ from typing import Any  # noqa: E402
 
 from pymavlink import mavutil  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
 from gcs.services.uploader import TRANSFER_FLOOR_S  # noqa: E402
 from mavlink_sim.impair.proxy import Impairment, ImpairmentProxy  # noqa: E402
 from missions.commands import MavCmd, MavFrame  # noqa: E402
@@ -542,7 +544,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if "--whole" in argv:
         # The whole replan path (request, plan, upload, status, verify, resume): its own bench.
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
         from bench.bench_lossy_replan import main as whole
 
         return whole([a for a in argv if a != "--whole"])

@@ -1,4 +1,4 @@
-"""Onboard benchmark, the script form of ``onboard bench`` (the driver is campaigns.onboard_bench).
+"""Onboard benchmark, the script form of ``onboard bench`` (the driver is bench.onboard.flights).
 
     .venv/bin/python bench/bench_onboard.py                       # summary JSON on stdout
     .venv/bin/python bench/bench_onboard.py --json out/bench_onboard.json --seeds 6
@@ -32,7 +32,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from campaigns.onboard_bench import (  # noqa: E402,F401 (re-exported)
+from bench.onboard.flights import (  # noqa: E402,F401 (re-exported)
     EOD_AFTER_S, PERIOD_S, CellFit, FlightRecord, FlightSpec, InjectedFault, bench_flights,
     characterise_cell, fit_cell, fly, main, outcome, run_bench,
 )

@@ -32,6 +32,8 @@ from pymavlink import mavutil  # noqa: E402
 from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
 from gcs.procs import popen_kwargs  # noqa: E402
 from missions.mavlink import uav_replan_dialect as mavlink  # noqa: E402
 from missions.mavlink.dialect import mavlink_for  # noqa: E402

@@ -1,1 +1,1 @@
-"""gcs: the ground-station side: planner, benchmarks, campaigns and the replan daemon."""
+"""gcs: the ground-station side: the planners, the replan daemon and the ``gcs`` command line."""

@@ -1,7 +1,7 @@
 """``onboard run``: the agent's composition root (arguments -> AgentConfig -> link -> agent);
-``onboard bench``: the estimator and fault-detection benchmark, whose flight driver lives in
-``campaigns`` (it flies the simulator, which ``onboard`` may not import) and is imported from
-there lazily, by the bench handler alone.
+``onboard bench``: the estimator and fault-detection benchmark, whose flight driver is
+``bench.onboard.flights`` (it flies the simulator, which ``onboard`` may not import), imported
+lazily, by the bench handler alone.
 
 Settings come from the defaults, then ``--scenario`` (pack layout, margins, performance model),
 then ``--config FILE``, then ``UAV_AGENT_*`` environment variables, then ``--connect``/``--gcs``,
@@ -101,21 +101,21 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    """``onboard bench``: the driver from the campaigns package, or a clear error without it."""
-    # campaigns flies the simulator, which onboard may not import; this lazy import is the one
-    # onboard module allowed to reach it (tests/test_architecture.py).
+    """``onboard bench``: the driver from the bench package, or a clear error without it."""
+    # The driver flies the simulator, which onboard may not import; this lazy import is the one
+    # onboard module allowed to reach the bench package (tests/test_architecture.py).
     try:
-        from campaigns import onboard_bench
+        from bench.onboard import flights
     except ModuleNotFoundError as exc:
         if exc.name is None or not BENCH_MODULE.startswith(exc.name):
             raise
-        return fail("onboard bench", f"needs the {BENCH_MODULE} module (the in-process "
-                                     f"composition root, installed with uav-replan); it is not "
-                                     f"importable: {exc}")
-    return int(onboard_bench.run(args))
+        return fail("onboard bench", f"needs the {BENCH_MODULE} module (the onboard "
+                                     f"benchmark's flight driver, installed with uav-replan); "
+                                     f"it is not importable: {exc}")
+    return int(flights.run(args))
 
 
-BENCH_MODULE = "campaigns.onboard_bench"  # named in the error above
+BENCH_MODULE = "bench.onboard.flights"  # named in the error above
 
 
 def build_config(args: argparse.Namespace, env: dict[str, str]

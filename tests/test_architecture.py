@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("missions", "gcs", "onboard", "mavlink_sim", "campaigns")
+PACKAGES = ("missions", "gcs", "onboard", "mavlink_sim", "campaigns", "bench")
 
 
 def _modules() -> list[Path]:
@@ -101,9 +101,11 @@ def _rel(path: Path) -> str:
 
 
 def _may_use_pymavlink(rel: str) -> bool:
+    """The link edges, and the benchmark scripts that measure links as a MAVLink peer would."""
     name = rel.rsplit("/", 1)[-1]
     return (rel.startswith("missions/mavlink/") or "link" in name or "/link/" in rel
-            or rel.startswith("mavlink_sim/server") or rel.startswith("mavlink_sim/endpoint/"))
+            or rel.startswith("mavlink_sim/server") or rel.startswith("mavlink_sim/endpoint/")
+            or rel.startswith("bench/bench_"))
 
 
 def _may_use_rich(rel: str) -> bool:
@@ -132,7 +134,7 @@ def test_there_are_modules_to_check() -> None:
 
 @pytest.mark.parametrize("path", MODULES, ids=_rel)
 def test_pymavlink_only_at_the_link_edges(path: Path) -> None:
-    """Only missions/mavlink/ and link modules import pymavlink."""
+    """Only missions/mavlink/, link modules and benchmark scripts import pymavlink."""
     rel = _rel(path)
     if not _may_use_pymavlink(rel):
         assert "pymavlink" not in {_top(n) for n in _imports(path)}, rel
@@ -159,27 +161,32 @@ def test_pure_cores_import_no_io_frameworks(path: Path) -> None:
     assert not (banned & {_top(n) for n in _imports(path)}), _rel(path)
 
 
-# campaigns is the in-process composition root (sim + agent + planner): it may import every
-# part, and no part imports it, except for one hook each in the gcs and onboard command lines:
-# `gcs campaign` and `onboard bench` import one campaigns module, inside a function, so that
-# building either parser (and --help) never loads it.
-CAMPAIGN_HOOKS = {"gcs/cli/__init__.py": "campaigns.cli", "onboard/cli.py": "campaigns.onboard_bench"}
+# The composition roots: campaigns (sim + agent + planner in one process) and bench (every
+# benchmark). Each may import every part, bench campaigns too, and campaigns never bench. No
+# part imports a root, except for one hook in each of three command-line modules, which imports
+# one root module inside a function, so that building the parser (and --help) never loads it:
+# `gcs campaign` (campaigns.cli), `gcs bench` (bench.planner.commands) and `onboard bench`
+# (bench.onboard.flights).
+ROOTS = ("campaigns", "bench")
+ROOT_HOOKS = {"gcs/cli/__init__.py": "campaigns.cli", "gcs/cli/bench.py": "bench.planner.commands",
+              "onboard/cli.py": "bench.onboard.flights"}
 
 
 def _is_hook(rel: str, site: ImportSite) -> bool:
-    hook = CAMPAIGN_HOOKS.get(rel)
+    hook = ROOT_HOOKS.get(rel)
     return hook is not None and not site.module_level and _names_hook(site.name, hook)
 
 
 def _names_hook(name: str, hook: str) -> bool:
-    """``from campaigns import onboard_bench`` and ``from campaigns.cli import register`` name
-    their hook too (as ``campaigns`` and ``campaigns.cli.register``)."""
+    """``from bench.onboard import flights`` and ``from campaigns.cli import register`` name
+    their hook too (as ``bench.onboard`` and ``campaigns.cli.register``)."""
     return name in (hook, hook.rpartition(".")[0]) or name.startswith(f"{hook}.")
 
 
 @pytest.mark.parametrize("path", MODULES, ids=_rel)
 def test_part_boundaries(path: Path) -> None:
-    """gcs and onboard never import each other; missions imports no part; the sim only missions."""
+    """gcs and onboard never import each other; missions imports no part; the sim only missions;
+    no part imports a composition root but through its hook; campaigns never imports bench."""
     rel = _rel(path)
     tops = {_top(s.name) for s in _sites(path) if not _is_hook(rel, s)}
     part = rel.split("/")[0]
@@ -187,20 +194,29 @@ def test_part_boundaries(path: Path) -> None:
         "gcs": {"onboard", "mavlink_sim"},
         "onboard": {"gcs", "mavlink_sim"},
         "mavlink_sim": {"gcs", "onboard"},
-        "missions": {"gcs", "onboard", "mavlink_sim", "campaigns"},
-        "campaigns": set(),
+        "missions": {"gcs", "onboard", "mavlink_sim"},
+        "campaigns": {"bench"},
+        "bench": set(),
     }[part]
-    if part != "campaigns":
-        forbidden = forbidden | {"campaigns"}
+    if part not in ROOTS:
+        forbidden = forbidden | set(ROOTS)
     assert not (tops & forbidden), f"{rel} imports {tops & forbidden}"
 
 
-@pytest.mark.parametrize("rel", sorted(CAMPAIGN_HOOKS))
-def test_each_campaign_hook_imports_its_module_lazily(rel: str) -> None:
-    """The gcs and onboard hooks import their campaigns module, and only inside a function."""
-    sites = {s for s in _sites(ROOT / rel) if _top(s.name) == "campaigns"}
+@pytest.mark.parametrize("rel", sorted(ROOT_HOOKS))
+def test_each_hook_imports_its_module_lazily(rel: str) -> None:
+    """The gcs and onboard hooks import their root's module, only it, and only inside a
+    function."""
+    sites = {s for s in _sites(ROOT / rel) if _top(s.name) in ROOTS}
     assert sites and all(not s.module_level for s in sites), (rel, sites)
-    assert all(_names_hook(s.name, CAMPAIGN_HOOKS[rel]) for s in sites), sites
+    assert all(_names_hook(s.name, ROOT_HOOKS[rel]) for s in sites), sites
+
+
+def test_a_hook_names_only_its_own_module() -> None:
+    """The onboard hook may import bench.onboard.flights, not the rest of bench."""
+    hook = ROOT_HOOKS["onboard/cli.py"]
+    assert _names_hook("bench.onboard", hook) and _names_hook("bench.onboard.flights.run", hook)
+    assert not _names_hook("bench.planner.commands", hook) and not _names_hook("bench", hook)
 
 
 def test_a_string_import_is_an_import() -> None:

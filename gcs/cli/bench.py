@@ -1,7 +1,7 @@
 """`gcs bench ...`: the planner benchmarks' arguments (ablation, anytime, sweep, op).
 
 Light: rich, the process pool and the benchmarks load in the handlers, from
-gcs.bench.commands. Tables on stdout, progress and notices on stderr, JSON on disk.
+bench.planner.commands. Tables on stdout, progress and notices on stderr, JSON on disk.
 """
 
 from __future__ import annotations
@@ -75,24 +75,24 @@ def _add_op(kinds: argparse._SubParsersAction) -> None:
 
 
 def _ablation(args: argparse.Namespace) -> int:
-    from gcs.bench.commands import ablation
+    from bench.planner.commands import ablation
 
     return ablation(args)
 
 
 def _anytime(args: argparse.Namespace) -> int:
-    from gcs.bench.commands import anytime
+    from bench.planner.commands import anytime
 
     return anytime(args)
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from gcs.bench.commands import sweep
+    from bench.planner.commands import sweep
 
     return sweep(args)
 
 
 def _op(args: argparse.Namespace) -> int:
-    from gcs.bench.commands import op
+    from bench.planner.commands import op
 
     return op(args)

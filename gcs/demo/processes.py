@@ -53,7 +53,7 @@ def free_udp_ports(n: int) -> list[int]:
     return ports
 
 
-def _bin(name: str) -> str:
+def bin_path(name: str) -> str:
     """The console script beside this interpreter (the venv's), falling back to PATH."""
     candidate = Path(sys.executable).with_name(name)
     return str(candidate) if candidate.exists() else name
@@ -190,7 +190,7 @@ def signed(key: Path) -> list[str]:
 
 def sim_argv(scenario: str, *, links: list[str], speedup: float, truth: Path, outcome: Path,
              autostart: bool, seed: int, key: Path) -> list[str]:
-    argv = [_bin("mavlink-sim"), "run", "--scenario", scenario, "--speedup", str(speedup),
+    argv = [bin_path("mavlink-sim"), "run", "--scenario", scenario, "--speedup", str(speedup),
             "--log", str(truth), "--outcome", str(outcome), "--exit-on-end", "--seed", str(seed),
             *signed(key)]
     for url in links:
@@ -224,21 +224,21 @@ def with_replanning(group: ProcessGroup, *, scenario: str, out: Path, speedup: f
         speedup=speedup, truth=files.truth_log, outcome=files.outcome, autostart=False, seed=seed,
         key=key))
     wait_for_line(sim, r"ready", 20.0)
-    agent = group.start("onboard_agent", [_bin("onboard"), "run", "--connect",
+    agent = group.start("onboard_agent", [bin_path("onboard"), "run", "--connect",
                                           f"udpin:127.0.0.1:{agent_port}", "--scenario", scenario,
                                           *signed(key)])
     wait_for_line(agent, r"event=agent_ready", 20.0)
     state_dir = out / "gcs"
-    group.run("gcs_upload", [_bin("gcs"), "upload", "--scenario", scenario, "--connect",
+    group.run("gcs_upload", [bin_path("gcs"), "upload", "--scenario", scenario, "--connect",
                              f"udpin:127.0.0.1:{gcs_port}", "--json", "--state-dir",
                              str(state_dir), *signed(key)], timeout_s=60.0)
-    serve = group.start("gcs_serve", [_bin("gcs"), "serve", "--connect",
+    serve = group.start("gcs_serve", [bin_path("gcs"), "serve", "--connect",
                                       f"udpin:127.0.0.1:{gcs_port}", "--plain",
                                       "--scenario", scenario, "--state-dir", str(state_dir),
                                       *signed(key)])
     # The daemon must know the vehicle (its heartbeat) before any request can arrive.
     wait_for_line(serve, r"event=vehicle_seen", 30.0)
-    group.run("gcs_start", [_bin("gcs"), "start", "--connect",
+    group.run("gcs_start", [bin_path("gcs"), "start", "--connect",
                             f"udpin:127.0.0.1:{operator_port}", "--json", *signed(key)],
               timeout_s=30.0)
     return sim, files

@@ -17,7 +17,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from gcs.demo.processes import DemoError, ProcessGroup, _bin, free_udp_ports, wait_for_line
+from gcs.demo.processes import DemoError, ProcessGroup, bin_path, free_udp_ports, wait_for_line
 from gcs.sitl.autopilot import Sitl
 from gcs.sitl.link import Watch, watch
 from missions.geo import geodetic_to_enu
@@ -31,10 +31,10 @@ def fly(sitl: Sitl, scenario: Scenario, group: ProcessGroup, *, replanning: bool
     """Fly the scenario's original mission once; the demo's run record."""
     state = sitl.workdir / "gcs-state"
     # ArduPilot refuses missions (MAV_MISSION_NO_SPACE) for its first seconds after boot.
-    _until_it_works(group, [_bin("gcs"), "upload", "--scenario", str(scenario.source),
+    _until_it_works(group, [bin_path("gcs"), "upload", "--scenario", str(scenario.source),
                             "--connect", sitl.gcs_url, "--vehicle", "1", "--state-dir",
                             str(state), "--wait", "60"], name="upload", within_s=120)
-    agent_argv = [_bin("onboard"), "run", "--connect", sitl.companion_url, "--scenario",
+    agent_argv = [bin_path("onboard"), "run", "--connect", sitl.companion_url, "--scenario",
                   str(scenario.source), "--plain"]
     if sitl.agent_settings:
         settings = sitl.workdir / "agent.yaml"
@@ -44,13 +44,13 @@ def fly(sitl: Sitl, scenario: Scenario, group: ProcessGroup, *, replanning: bool
         (port,) = free_udp_ports(1)
         agent_argv += ["--gcs", f"udpout:127.0.0.1:{port}"]
         serve = group.start("serve", [
-            _bin("gcs"), "serve", "--scenario", str(scenario.source), "--connect", sitl.gcs_url,
+            bin_path("gcs"), "serve", "--scenario", str(scenario.source), "--connect", sitl.gcs_url,
             "--connect", f"udpin:127.0.0.1:{port}", "--state-dir", str(state), "--plain"])
         wait_for_line(serve, r"event=serving", timeout_s=120)
     agent = group.start("agent", agent_argv)
     wait_for_line(agent, r"event=agent_ready", timeout_s=60)
     # ... and both refuse AUTO until their estimator has an absolute position.
-    _until_it_works(group, [_bin("gcs"), "start", "--connect", sitl.spare_url, "--vehicle",
+    _until_it_works(group, [bin_path("gcs"), "start", "--connect", sitl.spare_url, "--vehicle",
                             "1"], name="start", within_s=120)
     seen = watch(sitl, scenario, state, wall_limit_s=wall_limit_s)
     return _record(scenario, seen, agent.log_path, replanning=replanning)

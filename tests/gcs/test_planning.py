@@ -204,7 +204,7 @@ def test_every_solver_plan_is_feasible_from_scratch(d: _Draw) -> None:
 
 
 def _baseline(name: str, problem_limit_s: float):  # type: ignore[no-untyped-def]
-    from gcs.bench.ortools_baseline import solve_ortools
+    from bench.planner.ortools_baseline import solve_ortools
     from gcs.replan.pyvrp_engine import solve_pyvrp
 
     solve = {"ortools": solve_ortools, "pyvrp": solve_pyvrp}[name]

@@ -1,10 +1,10 @@
-"""Flights shared by the onboard tests: the default mission flown by campaigns/onboard_bench.py."""
+"""Flights shared by the onboard tests: the default mission flown by bench/onboard/flights.py."""
 
 from __future__ import annotations
 
 import pytest
 
-from campaigns.onboard_bench import FlightRecord, FlightSpec, InjectedFault, fly
+from bench.onboard.flights import FlightRecord, FlightSpec, InjectedFault, fly
 from missions.scenario import FaultType
 
 FAULTS = {

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from campaigns.onboard_bench import FlightRecord, FlightSpec, InjectedFault, fly
+from bench.onboard.flights import FlightRecord, FlightSpec, InjectedFault, fly
 from mavlink_sim.battery.faults import ChargeLoss
 from missions.scenario import FaultType
 from onboard.policy import ActionKind, Health, PolicyConfig, PolicyState, decide

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.demo.processes import ProcessGroup, _bin, free_udp_ports, processes, wait_for_line
+from gcs.demo.processes import ProcessGroup, bin_path, free_udp_ports, processes, wait_for_line
 from gcs.sitl.autopilot import Sitl, sitl_scenario
 from gcs.sitl.flight import _record, _until_it_works
 from gcs.sitl.link import watch
@@ -89,25 +89,25 @@ def fly(workdir: Path, *, gcs_vehicle_url: str,
     with px4(binary, workdir / "px4", scenario, speedup=SPEEDUP) as sitl, \
             processes(logs) as group:
         after_boot(sitl)
-        _until_it_works(group, [_bin("gcs"), "upload", "--scenario", str(scenario.source),
+        _until_it_works(group, [bin_path("gcs"), "upload", "--scenario", str(scenario.source),
                                 "--connect", gcs_vehicle_url, "--vehicle", "1", "--state-dir",
                                 str(state), "--wait", "60", "--json"], name="upload",
                         within_s=120)
         upload = _last_json((logs / "upload.log").read_text(errors="replace"))
         agent_route = route(group)
         serve = group.start("serve", [
-            _bin("gcs"), "serve", "--scenario", str(scenario.source), "--connect",
+            bin_path("gcs"), "serve", "--scenario", str(scenario.source), "--connect",
             gcs_vehicle_url, "--connect", agent_route.gcs_agent_url, "--state-dir", str(state),
             "--plain"])
         wait_for_line(serve, r"event=serving", timeout_s=120)
         settings = workdir / "agent.yaml"
         settings.write_text(sitl.agent_settings, encoding="utf-8")
         agent = group.start("agent", [
-            _bin("onboard"), "run", "--connect", sitl.companion_url, "--scenario",
+            bin_path("onboard"), "run", "--connect", sitl.companion_url, "--scenario",
             str(scenario.source), "--plain", "--config", str(settings), "--gcs",
             agent_route.agent_gcs_url])
         wait_for_line(agent, r"event=agent_ready", timeout_s=60)
-        _until_it_works(group, [_bin("gcs"), "start", "--connect", sitl.spare_url,
+        _until_it_works(group, [bin_path("gcs"), "start", "--connect", sitl.spare_url,
                                 "--vehicle", "1"], name="start", within_s=120)
         seen = watch(sitl, scenario, state, wall_limit_s=WALL_LIMIT_S)
         record = _record(scenario, seen, agent.log_path, replanning=True)

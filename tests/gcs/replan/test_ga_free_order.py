@@ -37,7 +37,7 @@ def test_free_order_plan_is_feasible(synthetic_problem: ReplanProblem) -> None:
 
 def test_free_order_on_a_classic_op_instance() -> None:
     """A Tsiligirides instance (no trajectory, no originals) is solved feasibly in free order."""
-    op = pytest.importorskip("gcs.bench.op_instances")
+    op = pytest.importorskip("bench.planner.op_instances")
     paths = [p for p in op.instance_paths() if p.stem == "tsiligirides_problem_2_budget_15"]
     if not paths:
         pytest.skip("classic OP data not available")

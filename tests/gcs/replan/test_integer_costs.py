@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gcs.bench.ortools_baseline import solve_ortools
+from bench.planner.ortools_baseline import solve_ortools
 from gcs.replan.pyvrp_engine import solve_pyvrp
 from gcs.replan.problem import ReplanProblem, Resources
 from tests.gcs.replan._op_cases import brute_force, random_problem

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gcs.replan.exact import solve_exact
-from gcs.bench.op_instances import (
+from bench.planner.op_instances import (
     DATA_ENV, OpFormatError, data_dir, instance_paths, load_bks, read_instance,
 )
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from missions.scenario import FaultType
-from onboard.bench import FlightOutcome, eod_within_tolerance, summarise
+from bench.onboard.score import FlightOutcome, eod_within_tolerance, summarise
 
 
 def test_summary_has_exactly_the_issue_keys() -> None:

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from gcs.bench.op import run_export_bench, run_op_bench, summarize
-from gcs.bench.op import main as op_main
-from gcs.bench.op_instances import DATA_ENV
+from bench.planner.op import run_export_bench, run_op_bench, summarize
+from bench.planner.op import main as op_main
+from bench.planner.op_instances import DATA_ENV
 from gcs.replan.problem import ReplanProblem
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from campaigns import onboard_bench
-from campaigns.onboard_bench import run, run_bench
+from bench.onboard import flights
+from bench.onboard.flights import run, run_bench
 
 
 @pytest.mark.slow
@@ -30,7 +30,7 @@ def test_a_small_run_writes_the_issue_summary(tmp_path: Path,
 def test_json_alone_prints_the_summary_as_one_line(monkeypatch: pytest.MonkeyPatch,
                                                    capsys: pytest.CaptureFixture[str]) -> None:
     """`onboard bench --json`: one JSON object on stdout, as every command's --json."""
-    monkeypatch.setattr(onboard_bench, "run_bench", lambda **kw: {"faults": {}, "kw": kw})
+    monkeypatch.setattr(flights, "run_bench", lambda **kw: {"faults": {}, "kw": kw})
     assert run(argparse.Namespace(seeds=1, fault_free=0, json="-")) == 0
     out = capsys.readouterr().out
     assert out.count("\n") == 1 and json.loads(out)["kw"] == {"seeds": 1, "fault_free": 0}

@@ -4,8 +4,8 @@
     onboard bench --json out/bench_onboard.json --seeds 6
     .venv/bin/python bench/bench_onboard.py fit-cell   # re-derive the agent's cell model
 
-It lives in ``campaigns`` (the in-process composition root) because it flies the simulator,
-which ``onboard`` may not import; the scoring is ``onboard.bench``.
+It flies the simulator, which ``onboard`` may not import, with the campaigns' in-process agent;
+the scoring is ``bench.onboard.score``.
 The vehicle is the simulator's (``mavlink_sim.SimVehicle``: its physics, gusts, battery truth)
 flying the default scenario's original mission; the agent is the campaigns' in-process one
 (``campaigns.agent.Agent``: noisy telemetry into ``onboard.monitor`` and ``onboard.policy``).
@@ -51,7 +51,7 @@ from missions.items import ItemRow
 from missions.loader import load_scenario
 from missions.scenario import BatterySpec, FaultType, Scenario, Wind
 from missions.scenario import Fault as ScenarioFault
-from onboard.bench import FlightOutcome, summarise
+from bench.onboard.score import FlightOutcome, summarise
 from onboard.estimators.rul import EodPrediction
 from onboard.faults import DetectedFault
 from onboard.policy import ActionKind

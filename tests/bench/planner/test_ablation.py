@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from gcs.bench.ablation import markdown, parse_budget, run_ablation
+from bench.planner.ablation import markdown, parse_budget, run_ablation
 
 
 def test_trials_never_beat_the_proven_optimum_of_their_node_set() -> None:

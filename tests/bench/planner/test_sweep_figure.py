@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs.bench.sweep_figure import draw_sweep, plot_sweep, read_sweeps, sweep_grid
+from bench.planner.sweep_figure import draw_sweep, plot_sweep, read_sweeps, sweep_grid
 from missions.plotting import plt
 
 CELLS = [{"population": p, "generations": g, "mean_reward": float(p + g), "mean_time_s": 0.1}

@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
-from gcs.bench.op_instances import OpFormatError, instance_paths, load_bks, read_instance
+from bench.planner.op_instances import OpFormatError, instance_paths, load_bks, read_instance
 from gcs.replan.problem import ReplanProblem
 
 Solver = Callable[[ReplanProblem, float], "list[int] | None"]
@@ -37,7 +37,7 @@ def _exact(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
 
 
 def _ortools(problem: ReplanProblem, time_limit_s: float) -> list[int] | None:
-    from gcs.bench.ortools_baseline import solve_ortools
+    from bench.planner.ortools_baseline import solve_ortools
 
     return solve_ortools(problem, time_limit_s, check=False)
 

@@ -6,7 +6,7 @@ import io
 
 from rich.console import Console
 
-from gcs.bench import commands
+from bench.planner import commands
 
 
 def _three_steps(value: int) -> int:

@@ -1,8 +1,8 @@
 """The onboard benchmark's scoring (pure): flight outcomes in, the JSON summary out.
 
-The flight driver is ``campaigns.onboard_bench`` (it flies the simulator's battery, which
-``onboard`` may not import; ``onboard bench`` loads it by name); this module only turns what it
-measured into the report.
+The flight driver is ``bench.onboard.flights`` (it flies the simulator, which ``onboard`` may
+not import; ``onboard bench`` loads it by name); this module only turns what it measured into
+the report.
 """
 
 from __future__ import annotations

@@ -64,7 +64,7 @@ def _in_worker(err: Console, description: str, total: int, job: Callable[..., ob
 
 
 def ablation(args: argparse.Namespace) -> int:
-    from gcs.bench.ablation import TABLE_1, TRIALS, markdown, parse_budget, run_ablation, write
+    from bench.planner.ablation import TABLE_1, TRIALS, markdown, parse_budget, run_ablation, write
 
     console, err = _consoles()
     trials = TRIALS if not args.trials else tuple(t for t in args.trials.split(",") if t)
@@ -88,7 +88,7 @@ def ablation(args: argparse.Namespace) -> int:
 
 def _curve_job(scenario: str, mods: str, seeds: int, horizon: float, core: int | None
                ) -> tuple[dict[str, object], float]:
-    from gcs.bench.anytime import anytime_curve, pin_to_core
+    from bench.planner.anytime import anytime_curve, pin_to_core
 
     if core is not None:
         pin_to_core(core)
@@ -143,8 +143,8 @@ def _plot_anytime(doc: dict[str, object], path: Path) -> None:
 
 
 def _sweep_job(scenario: str, repeats: int, core: int | None) -> dict[str, object]:
-    from gcs.bench.anytime import pin_to_core
-    from gcs.bench.sweep import sweep
+    from bench.planner.anytime import pin_to_core
+    from bench.planner.sweep import sweep
 
     if core is not None:
         pin_to_core(core)
@@ -154,8 +154,8 @@ def _sweep_job(scenario: str, repeats: int, core: int | None) -> dict[str, objec
 
 
 def sweep(args: argparse.Namespace) -> int:
-    from gcs.bench.sweep import GENERATIONS, POPULATIONS, best_under, cutoff_sensitivity
-    from gcs.bench.sweep_figure import plot_sweep
+    from bench.planner.sweep import GENERATIONS, POPULATIONS, best_under, cutoff_sensitivity
+    from bench.planner.sweep_figure import plot_sweep
 
     console, err = _consoles()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -198,7 +198,7 @@ def sweep(args: argparse.Namespace) -> int:
 
 
 def _redraw_sweep(source: Path, out: Path, err: Console) -> int:
-    from gcs.bench.sweep_figure import plot_sweep, read_sweeps
+    from bench.planner.sweep_figure import plot_sweep, read_sweeps
 
     try:
         results = read_sweeps(source)
@@ -211,7 +211,7 @@ def _redraw_sweep(source: Path, out: Path, err: Console) -> int:
 
 
 def op(args: argparse.Namespace) -> int:
-    from gcs.bench.op import main as op_main
+    from bench.planner.op import main as op_main
 
     argv = ["--time-limits", args.time_limits, "--instances", args.instances,
             "--out", str(args.out)]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from gcs.bench.sweep import best_under, sweep
+from bench.planner.sweep import best_under, sweep
 
 
 def test_best_under_keeps_only_fast_settings_best_first() -> None:

@@ -1,1 +1,0 @@
-"""Benchmarks: solvers measured against each other and against proven optima."""
