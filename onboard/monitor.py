@@ -179,7 +179,9 @@ class HealthMonitor:
         deadline = peak_s + burst_in_s
         return Assessment(time_s=now_s, battery=eod, mission=mission, wind=wind,
                           faults=self.detector.faults, speed_factor=self._speed_factor,
-                          parasitic_power_w=amps * volts, power_scale=scale,
+                          # An estimated draw below zero is the filter's noise, not a
+                          # load that powers the vehicle: what a request may carry is >= 0.
+                          parasitic_power_w=max(amps * volts, 0.0), power_scale=scale,
                           position_enu_m=self._sample.position_enu_m,
                           cruise_speed_m_s=self._params.cruise_speed_m_s,
                           battery_age_s=pack.age_s,

@@ -49,6 +49,28 @@ def test_a_real_unsensed_draw_is_still_read_as_a_draw_long_after() -> None:
     assert abs(record.prediction.eod_s - record.true_eod_s) <= max(0.1 * left, 60.0)
 
 
+def test_the_parasitic_power_offered_is_never_negative(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An unsensed draw whose estimate swings below zero (PX4 SITL without a current sensor, its
+    pack re-based mid-flight) is offered as 0 W, never as a negative load the GCS refuses."""
+    from onboard.estimators.battery import BatteryEstimate
+    from onboard.monitor import HealthMonitor
+
+    monkeypatch.setattr(BatteryEstimate, "extra_current_a", property(lambda self: -6.6))
+    offered: list[float] = []
+    assess = HealthMonitor.assess
+
+    def recorded(self: HealthMonitor, now_s: float):  # type: ignore[no-untyped-def]
+        out = assess(self, now_s)
+        offered.append(out.parasitic_power_w)
+        return out
+
+    monkeypatch.setattr(HealthMonitor, "assess", recorded)
+    fault = InjectedFault(type=FaultType.PARASITIC_LOAD, onset_s=250.0, magnitude=8.0,
+                          sensed=False)
+    fly(FlightSpec(seed=3, fault=fault, predict_after_s=30.0))
+    assert offered and min(offered) == 0.0
+
+
 def test_eod_band_brackets_the_mean(faulty_flights: dict[str, FlightRecord]) -> None:
     """The Monte Carlo band is ordered and has a spread."""
     p = faulty_flights["parallel_cell_loss"].prediction
