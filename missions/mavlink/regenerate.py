@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import io
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
@@ -54,10 +53,19 @@ def generate(output: Path, *, xml: Path = DIALECT_XML) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    target = Path(args[0]) if args else DIALECT_MODULE
-    print(generate(target))
-    return 0
+    from missions.cli_common import CliParser
+    from missions.exit_codes import ExitCode
+
+    parser = CliParser(prog="python -m missions.mavlink.regenerate",
+                       description="Regenerate the dialect module from uav_replan.xml.")
+    parser.add_argument("output", nargs="?", type=Path, default=DIALECT_MODULE,
+                        help=f"the module to write (default: the committed {DIALECT_MODULE.name})")
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help and --version
+        return int(exc.code or ExitCode.OK)
+    print(generate(args.output))
+    return ExitCode.OK
 
 
 if __name__ == "__main__":
