@@ -16,7 +16,6 @@ are one and the same budget.
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 import sys
@@ -26,6 +25,7 @@ from pathlib import Path
 
 from bench.planner.op_instances import OpFormatError, instance_paths, load_bks, read_instance
 from gcs.replan.problem import ReplanProblem
+from missions.cli_common import CliParser
 
 Solver = Callable[[ReplanProblem, float], "list[int] | None"]
 
@@ -225,7 +225,7 @@ def _print_export_rows(rows: list[dict[str, object]], refs: list[dict[str, objec
 def main(argv: Sequence[str] | None = None, solvers: dict[str, Solver] | None = None) -> int:
     """`gcs bench op [--solvers a,b] [--time-limits 1,5] [--instances GLOB] [--out DIR]`."""
     registry = SOLVERS if solvers is None else solvers
-    parser = argparse.ArgumentParser(prog="gcs bench op", description=__doc__.splitlines()[0])
+    parser = CliParser(prog="gcs bench op", description=__doc__.splitlines()[0])
     parser.add_argument("--solvers", default=",".join(registry),
                         help=f"comma-separated, from: {', '.join(registry)}")
     parser.add_argument("--time-limits", default="1,5", help="seconds, comma-separated")
