@@ -266,20 +266,34 @@ def _plot(doc: PlanDocument, path: Path, *, title: str) -> None:
         pts = path_points(doc)
         if pts:
             ax.plot([p[1] for p in pts], [p[0] for p in pts], "-o", ms=3, lw=1.2, label="path")
+            _travel_arrows(ax, pts)
         if doc.home is not None:
             ax.plot(doc.home.lon_deg, doc.home.lat_deg, "k^", ms=9, label="home")
+        labelled: set[str] = set()
+
+        def once(label: str) -> str:
+            """A legend entry for the first mark of each kind only."""
+            if label in labelled:
+                return "_nolegend_"
+            labelled.add(label)
+            return label
+
         for poly in doc.fence.polygons:
             ring = [*poly.vertices_deg, *poly.vertices_deg[:1]]
-            ax.plot([v[1] for v in ring], [v[0] for v in ring], "g-" if poly.inclusion else "r-", lw=1)
+            kind = "inclusion fence" if poly.inclusion else "exclusion fence"
+            ax.plot([v[1] for v in ring], [v[0] for v in ring], "g-" if poly.inclusion else "r-",
+                    lw=1, label=once(kind))
         for c in doc.fence.circles:
             # A circle of radius_m drawn in degrees: an ellipse once longitude shrinks with latitude.
             t = [2 * math.pi * k / 72 for k in range(73)]
             dlat = c.radius_m / 111_320.0
             dlon = dlat / max(math.cos(math.radians(c.lat_deg)), 1e-6)
-            ax.plot([c.lon_deg + dlon * math.cos(a) for a in t], [c.lat_deg + dlat * math.sin(a) for a in t],
-                    "g-" if c.inclusion else "r-", lw=1)
+            kind = "inclusion fence" if c.inclusion else "exclusion fence"
+            ax.plot([c.lon_deg + dlon * math.cos(a) for a in t],
+                    [c.lat_deg + dlat * math.sin(a) for a in t],
+                    "g-" if c.inclusion else "r-", lw=1, label=once(kind))
         for r in doc.rally:
-            ax.plot(r.lon_deg, r.lat_deg, "m*", ms=8)
+            ax.plot(r.lon_deg, r.lat_deg, "m*", ms=8, label=once("rally point"))
         if pts:
             ax.set_aspect(1.0 / max(math.cos(math.radians(pts[0][0])), 1e-6))
         ax.set_xlabel("longitude [deg]")
@@ -291,6 +305,17 @@ def _plot(doc: PlanDocument, path: Path, *, title: str) -> None:
     finally:
         plt.close(fig)
     write_atomic(path, buf.getvalue())
+
+
+def _travel_arrows(ax: object, pts: list[tuple[float, float]]) -> None:
+    """An arrow at the middle of each leg, pointing the way the vehicle flies it."""
+    for (lat0, lon0), (lat1, lon1) in zip(pts, pts[1:]):
+        if (lat0, lon0) == (lat1, lon1):
+            continue
+        mid_lon, mid_lat = (lon0 + lon1) / 2, (lat0 + lat1) / 2
+        ax.annotate("", xy=(mid_lon + (lon1 - lon0) * 0.05, mid_lat + (lat1 - lat0) * 0.05),  # type: ignore[attr-defined]
+                    xytext=(mid_lon, mid_lat),
+                    arrowprops={"arrowstyle": "->", "color": "C0", "lw": 1.2})
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -143,6 +143,22 @@ def test_show_plot_writes_png(plan: Path) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_show_plot_has_a_legend_entry_per_kind_and_travel_arrows(
+        plan: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The sample's fences (inclusion and exclusion) and rally points each appear once in the
+    legend, and each leg carries an arrow the way it is flown."""
+    import matplotlib.pyplot as plt
+
+    drawn = []
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig: (drawn.append(fig), close(fig)))
+    assert main(["show", str(plan), "--plot", str(plan.parent / "m.png")]) == 0
+    ax = drawn[0].axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["path", "home", "inclusion fence", "exclusion fence", "rally point"]
+    assert sum(1 for child in ax.texts if child.arrow_patch is not None) >= 3
+
+
 def test_formats_listed_in_help(capsys: pytest.CaptureFixture[str]) -> None:
     """--help exits 0 and names every format for --to."""
     assert main(["convert", "--help"]) == 0
