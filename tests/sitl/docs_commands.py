@@ -90,7 +90,8 @@ def localise(command: str, *, px4_build: Path | None = None,
 
 
 def argv(command: str, *, px4_build: Path | None = None) -> list[str]:
-    return shlex.split(localise(command, px4_build=px4_build))
+    # A backslash-newline continues the line, as the shell reads it.
+    return shlex.split(localise(command, px4_build=px4_build).replace("\\\n", " "))
 
 
 def one(text: str, containing: str) -> str:

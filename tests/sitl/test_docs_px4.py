@@ -34,7 +34,8 @@ STEPS = [
     ("boot", r"^mkdir -p /tmp/px4 && cd /tmp/px4\n.*bin/px4 -d -w /tmp/px4 "),
     ("vehicle", r"px4-param set \$p; done\n.*px4-shutdown"),
     ("upload", r"^gcs upload .*udpin:0\.0\.0\.0:14550"),
-    ("agent", r"^onboard run --connect udpin:0\.0\.0\.0:14540 --gcs "),
+    ("agent", r"^UAV_AGENT_BATTERY__VOLTAGE_NOISE_V=0\.05 \\\n"
+              r"onboard run --connect udpin:0\.0\.0\.0:14540 --gcs "),
     ("start", r"^gcs start --connect udpin:0\.0\.0\.0:14550"),
     ("serve", r"^gcs serve .*14550 .*14551$"),
     ("fault", r"px4-param set BAT1_N_CELLS 3"),
@@ -88,9 +89,11 @@ class _Walk:
 
     def argv(self, step: str) -> list[str]:
         argv = docs_commands.argv(step, px4_build=self.build)
+        assignments = [a for a in argv if re.fullmatch(r"[A-Z_][A-Z0-9_]*=\S*", a)]
+        argv = argv[len(assignments):]
         if argv[0] in ("gcs", "onboard"):
             argv[0] = str(BIN / argv[0])
-        return argv
+        return ["env", *assignments, *argv] if assignments else argv
 
     def start(self, name: str, argv: list[str]) -> subprocess.Popen[bytes]:
         log = self.workdir / f"{name}.log"
