@@ -258,7 +258,8 @@ async def run_level(*, loss: float, n: int, seed: int, gap_s: float,
 
     tasks.append(asyncio.create_task(monitor()))
     try:
-        if not await _wait(lambda: agent._health is not None and agent._sample is not None
+        if not await _wait(lambda: agent.view().health is not None
+                           and agent.view().sample is not None
                            and agent.mission is not None, 60.0):
             raise RuntimeError(f"loss {loss}: the agent never had an estimate: {events[-5:]}")
         for k in range(n):
@@ -294,7 +295,8 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
     if agent.policy.phase is not Phase.FLYING or vehicle.mode is not FlightMode.MISSION:
         trial.phases_s["recovered_first"] = 1.0
         await _recover(agent, link, vehicle, daemon, gap_s=gap_s)
-    health, sample = agent._health, agent._sample  # the bench's trigger point (see docstring)
+    view = agent.view()
+    health, sample = view.health, view.sample  # the bench's trigger point (see docstring)
     assert health is not None and sample is not None
     state = link.state()
     trigger = dataclasses.replace(
@@ -303,7 +305,7 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
         faults=(FaultReport(type=FaultType.PARASITIC_LOAD, magnitude=2.0, key=f"bench-{k}"),))
     mark = len(events)
     t0 = loop.time()
-    agent._inbox.put_nowait(trigger)
+    agent.offer(trigger)
     limit = deadline_s + 10.0
 
     def resumed() -> AgentEvent | None:
@@ -326,7 +328,7 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
         trip until it has planned (what its uploader's bound is computed from)."""
         nonlocal gcs_rtt_s
         if agent.policy.phase is Phase.WAITING:
-            trial.agent_wait_s = agent._policy_config().plan_timeout_s
+            trial.agent_wait_s = agent.policy_config().plan_timeout_s
             trial.agent_rtt_s = link.state().gcs_round_trip_s
         planned = daemon.replanner.last.get(1)
         if planned is None or planned.request_id != trial.request_id or trial.request_id == 0:
@@ -337,7 +339,7 @@ async def _trial(k: int, agent: OnboardAgent, link: MavlinkVehicleLink, daemon: 
         return resumed() is not None or gave_up() is not None
 
     # Long enough for the slowest outcome the agent allows itself: its wait, then RTL.
-    wait_limit_s = max(limit, agent._policy_config().plan_timeout_s) + 20.0
+    wait_limit_s = max(limit, agent.policy_config().plan_timeout_s) + 20.0
     while not watch() and loop.time() - t0 < wait_limit_s:
         if math.isfinite(trial.agent_wait_s):
             wait_limit_s = max(wait_limit_s, trial.agent_wait_s + 20.0)

@@ -319,13 +319,18 @@ class OnboardAgent:
     async def _decide(self, now_s: float, *, health: Health | None = None,
                       status: ReplanStatus | None = None,
                       downloaded: DownloadedMission | None = None) -> None:
-        decision = decide(self.policy, now_s=now_s, config=self._policy_config(), health=health,
+        decision = decide(self.policy, now_s=now_s, config=self.policy_config(), health=health,
                           status=status, downloaded=downloaded, wall_s=self._wall_clock())
         self.policy = decision.state
         if decision.action.kind is not ActionKind.CONTINUE:
             await self._carry_out(decision, now_s)
 
-    def _policy_config(self) -> PolicyConfig:
+    def offer(self, health: Health) -> None:
+        """Hand the policy an assessment outside the 10 s cadence, as if the estimator had just
+        made it (a benchmark's trigger at a chosen moment)."""
+        self._inbox.put_nowait(health)
+
+    def policy_config(self) -> PolicyConfig:
         """The policy's settings, with the wait for a plan stretched by the time an upload with
         its readback needs at the GCS link's round trip (``missions.mavlink.rtt.
         transfer_budget_s``) for a mission as long as this one or, once the GCS has said so, as

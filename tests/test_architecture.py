@@ -279,6 +279,55 @@ def test_no_part_reaches_into_another_parts_private_names(path: Path) -> None:
     assert not _private_uses_across_parts(_tree(path), rel.split("/")[0]), rel
 
 
+# Private names of the standard library's argparse that its subcommand plumbing needs.
+ARGPARSE_INTERNALS = frozenset({"_SubParsersAction", "_actions"})
+
+
+def _private_attributes_of_other_objects(tree: ast.Module) -> list[str]:
+    """``obj._name`` where ``obj`` is not self, cls or super() and no code in this module
+    defines ``_name`` (an object's private state read from outside its own class's module)."""
+    own: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            own.add(node.name)
+        elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+            own.add(node.attr)
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            own.add(node.id)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            own.add(node.target.id)
+    found = []
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Attribute) and _is_private(node.attr)):
+            continue
+        value = node.value
+        if isinstance(value, ast.Name) and value.id in ("self", "cls"):
+            continue
+        if isinstance(value, ast.Call) and getattr(value.func, "id", None) == "super":
+            continue
+        if node.attr in own or node.attr in ARGPARSE_INTERNALS:
+            continue
+        found.append(f"{ast.unparse(node)} (line {node.lineno})")
+    return found
+
+
+@pytest.mark.parametrize("path", MODULES, ids=_rel)
+def test_no_module_reads_another_objects_private_state(path: Path) -> None:
+    """An object's underscored attributes are read in the module that defines them only."""
+    assert not _private_attributes_of_other_objects(_tree(path)), _rel(path)
+
+
+def test_private_state_of_another_object_is_seen() -> None:
+    tree = ast.parse("def f(agent):\n    return agent._health\n")
+    assert _private_attributes_of_other_objects(tree) == ["agent._health (line 2)"]
+
+
+def test_private_state_defined_in_the_same_module_is_allowed() -> None:
+    tree = ast.parse("class K:\n    def __init__(self):\n        self._x = 1\n"
+                     "    def same(self, other):\n        return other._x\n")
+    assert _private_attributes_of_other_objects(tree) == []
+
+
 def test_a_private_import_from_another_part_is_seen() -> None:
     tree = ast.parse("from gcs.services.situation import _remaining\n"
                      "import onboard.agent as agent\nagent._state\n")
