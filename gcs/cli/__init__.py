@@ -113,13 +113,14 @@ def _registrars() -> list[Registrar]:
     from gcs.cli.bench import register as bench
     from gcs.cli.demo import register as demo
     from gcs.cli.serve import register as serve_and_upload
+    from gcs.cli.sitl_setup import register as sitl_setup
     from gcs.cli.start import register as start
 
     # campaigns is the in-process composition root (simulator, agent and planner): no gcs module
     # imports it but this one, lazily, to offer `gcs campaign` (tests/test_architecture.py).
     from campaigns.cli import register as campaign
 
-    return [_add_plan, bench, serve_and_upload, start, demo, campaign]
+    return [_add_plan, bench, serve_and_upload, start, demo, sitl_setup, campaign]
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:

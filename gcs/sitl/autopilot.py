@@ -46,6 +46,8 @@ FULL_CELL_V = 4.2
 NOMINAL_CELL_V = 3.8
 CELL_R0_OHM = 0.07  # the agent's cell model's series resistance, rounded
 COPTER_AUTO, COPTER_BRAKE = int(CopterMode.AUTO), int(CopterMode.BRAKE)  # mission; agent's hold
+FRAME_FILE = "frame.json"  # --model +:frame.json
+VEHICLE_FILE = "vehicle.parm"  # --defaults copter.parm,vehicle.parm
 FAULT_CELL_V = 3.70  # the resting voltage per cell the injected fault leaves the pack at
 
 
@@ -175,6 +177,25 @@ def vehicle_params(scenario: Scenario) -> str:
     return "".join(f"{name} {value}\n" for name, value in lines.items())
 
 
+def param_text(param: ParamSet) -> str:
+    return str(round(param.value)) if param.integer else f"{param.value:g}"
+
+
+def param_file(params: tuple[ParamSet, ...]) -> str:
+    """``NAME VALUE`` lines: ArduPilot's ``--defaults`` format, and the pairs ``px4-param set``
+    takes."""
+    return "".join(f"{p.name} {param_text(p)}\n" for p in params)
+
+
+def write_vehicle_files(scenario: Scenario, folder: Path) -> dict[str, Path]:
+    """ArduCopter's frame file and parameter file for the scenario's vehicle, in ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    frame, params = folder / FRAME_FILE, folder / VEHICLE_FILE
+    frame.write_text(json.dumps(frame_model(scenario), indent=1) + "\n", encoding="utf-8")
+    params.write_text(vehicle_params(scenario), encoding="utf-8")
+    return {"frame": frame, "vehicle": params}
+
+
 def fault_params(scenario: Scenario) -> tuple[ParamSet, ...]:
     """The scenario's fault as ArduPilot SITL parameters, set in this order at its onset."""
     fault = scenario.fault
@@ -199,9 +220,7 @@ def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float
     fault = fault_params(scenario)
     if not defaults.is_file():
         raise SitlError(f"{defaults}: no ArduCopter parameter defaults there")
-    workdir.mkdir(parents=True, exist_ok=True)
-    (workdir / "frame.json").write_text(json.dumps(frame_model(scenario), indent=1))
-    (workdir / "vehicle.parm").write_text(vehicle_params(scenario))
+    write_vehicle_files(scenario, workdir)
     lat, lon, alt = base_lla(scenario)
     log = workdir / "arducopter.log"
     if port_taken(5760):
@@ -210,8 +229,8 @@ def ardupilot(binary: Path, workdir: Path, scenario: Scenario, *, speedup: float
         # The frame file is named relative to the working folder: ArduPilot's model string
         # takes it after a colon and does not accept an absolute path there.
         proc = subprocess.Popen(
-            [str(binary), "--model", "+:frame.json", "--speedup", f"{speedup:g}",
-             "--defaults", f"{defaults},vehicle.parm",
+            [str(binary), "--model", f"+:{FRAME_FILE}", "--speedup", f"{speedup:g}",
+             "--defaults", f"{defaults},{VEHICLE_FILE}",
              "--home", f"{lat:.7f},{lon:.7f},{alt:.2f},0", "-I0"],
             cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             **popen_kwargs())

@@ -18,10 +18,11 @@ from gcs.demo.processes import DemoError, processes
 from gcs.sitl.autopilot import SitlError, ardupilot, find_binary, sitl_scenario
 from gcs.sitl.flight import fly
 from gcs.sitl.px4 import px4
+from gcs.sitl.setup import VEHICLE_NAMES
 from missions.scenario import Scenario
 
 WALL_PER_VEHICLE_S = 2400.0  # vehicle seconds a flight may take, at most
-LAUNCHERS = {"ardupilot": ("arducopter", ardupilot), "px4": ("px4-sih", px4)}
+LAUNCHERS = {"ardupilot": ardupilot, "px4": px4}
 
 
 def run_sitl_demo(scenario: Scenario, *, autopilot: str, binary: Path | None, speedup: float,
@@ -32,7 +33,7 @@ def run_sitl_demo(scenario: Scenario, *, autopilot: str, binary: Path | None, sp
     path = find_binary(binary, autopilot=autopilot)
     from missions.loader import load_scenario
 
-    vehicle, launch = LAUNCHERS[autopilot]
+    vehicle, launch = VEHICLE_NAMES[autopilot], LAUNCHERS[autopilot]
     scenario = load_scenario(str(sitl_scenario(
         scenario, out / f"scenario-{vehicle}-sitl.yaml", vehicle_name=vehicle,
         calm=autopilot == "px4")))  # SIH simulates no wind

@@ -5,7 +5,9 @@ indented under a list item) or an inline code span that starts with one of the p
 PX4's programs and says where it connects (``--connect``, ``--master``): the others name a
 command in passing. The tests run them with the
 user's paths replaced by the ones of this machine: ``~/PX4-Autopilot/build/px4_sitl_default``
-by the build folder of ``PX4_SITL``, and 0.0.0.0 by 127.0.0.1 (tests bind 127.0.0.1 only).
+by the build folder of ``PX4_SITL``, ``~/ardupilot`` by the checkout of ``ARDUPILOT_SITL``, the
+walkthroughs' scratch folders (/tmp/px4, /tmp/ap) by the test's, and 0.0.0.0 by 127.0.0.1
+(tests bind 127.0.0.1 only).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 SITL_MD = ROOT / "docs" / "sitl.md"
 PX4_BUILD_IN_DOCS = "~/PX4-Autopilot/build/px4_sitl_default"
+ARDUPILOT_IN_DOCS = "~/ardupilot"
 PROGRAMS = ("gcs ", "onboard ", "mavproxy.py ", PX4_BUILD_IN_DOCS)
 _FENCE = re.compile(r"^([ ]*)```sh\n(.*?)^[ ]*```", re.MULTILINE | re.DOTALL)
 _SPAN = re.compile(r"`([^`\n]+)`")
@@ -79,19 +82,25 @@ def steps(text: str) -> list[str]:
     return [body for _, body in sorted(found)]
 
 
-def localise(command: str, *, px4_build: Path | None = None,
-             workdir: Path | None = None) -> str:
-    """The command as a test on this machine runs it (``workdir`` for the docs' /tmp/px4)."""
+def localise(command: str, *, px4_build: Path | None = None, ardupilot: Path | None = None,
+             workdir: Path | None = None, folder_in_docs: str = "/tmp/px4") -> str:
+    """The command as a test on this machine runs it (``workdir`` for the docs' scratch folder
+    ``folder_in_docs``; ``ardupilot`` the checkout for ``~/ardupilot``)."""
     if px4_build is not None:
         command = command.replace(PX4_BUILD_IN_DOCS, str(px4_build))
+    if ardupilot is not None:
+        command = command.replace(ARDUPILOT_IN_DOCS + "/", f"{ardupilot}/")
     if workdir is not None:
-        command = command.replace("/tmp/px4", str(workdir))
+        command = command.replace(folder_in_docs, str(workdir))
     return command.replace("0.0.0.0", "127.0.0.1")
 
 
-def argv(command: str, *, px4_build: Path | None = None) -> list[str]:
+def argv(command: str, *, px4_build: Path | None = None, ardupilot: Path | None = None,
+         workdir: Path | None = None, folder_in_docs: str = "/tmp/px4") -> list[str]:
     # A backslash-newline continues the line, as the shell reads it.
-    return shlex.split(localise(command, px4_build=px4_build).replace("\\\n", " "))
+    return shlex.split(localise(command, px4_build=px4_build, ardupilot=ardupilot,
+                                workdir=workdir, folder_in_docs=folder_in_docs)
+                       .replace("\\\n", " "))
 
 
 def one(text: str, containing: str) -> str:

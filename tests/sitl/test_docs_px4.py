@@ -11,23 +11,20 @@ fails it.
 from __future__ import annotations
 
 import contextlib
-import os
 import re
 import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from gcs.sitl.autopilot import stop_group
 from gcs.sitl.px4 import fault_params, vehicle_params
 from tests.sitl import docs_commands
 from tests.sitl.px4_flight import px4_binary, scenario_for_px4
+from tests.sitl.walk import Walk, kinds, walking
 
 SECTION = "PX4 (SIH, headless)"
-BIN = Path(sys.executable).parent
 LOCK_FILE = Path("/tmp/px4-sock-0")
 # (name, what identifies the step), in the docs' order.
 STEPS = [
@@ -46,12 +43,7 @@ PARAM = re.compile(r'"?([A-Z0-9_]+) ([0-9.]+)"?')
 
 
 def _kinds(steps: list[str]) -> list[str]:
-    kinds = []
-    for step in steps:
-        hits = [name for name, rx in STEPS if re.search(rx, step, re.MULTILINE | re.DOTALL)]
-        assert len(hits) == 1, f"docs/sitl.md step matches {hits}, not one of STEPS:\n{step}"
-        kinds.append(hits[0])
-    return kinds
+    return kinds(steps, STEPS)
 
 
 def test_the_walkthrough_below_runs_every_px4_step_of_the_docs() -> None:
@@ -75,81 +67,25 @@ def test_the_docs_set_the_parameters_the_demo_sets(tmp_path: Path) -> None:
     assert _params(steps["fault"]) == {p.name: float(p.value) for p in fault_params(scenario)}
 
 
-class _Walk:
-    def __init__(self, workdir: Path) -> None:
-        self.workdir = workdir
-        self.build = px4_binary().parents[1]
-        self.env = {**os.environ, "MAVLINK20": "1", "PYTHONUNBUFFERED": "1",
-                    "XDG_STATE_HOME": str(workdir / "state")}
-        self.procs: list[subprocess.Popen[bytes]] = []
-        self.logs: dict[str, Path] = {}
-
-    def text(self, step: str) -> str:
-        return docs_commands.localise(step, px4_build=self.build, workdir=self.workdir / "px4")
-
-    def argv(self, step: str) -> list[str]:
-        argv = docs_commands.argv(step, px4_build=self.build)
-        assignments = [a for a in argv if re.fullmatch(r"[A-Z_][A-Z0-9_]*=\S*", a)]
-        argv = argv[len(assignments):]
-        if argv[0] in ("gcs", "onboard"):
-            argv[0] = str(BIN / argv[0])
-        return ["env", *assignments, *argv] if assignments else argv
-
-    def start(self, name: str, argv: list[str]) -> subprocess.Popen[bytes]:
-        log = self.workdir / f"{name}.log"
-        self.logs[name] = log
-        with log.open("ab") as out:
-            proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, env=self.env,
-                                    start_new_session=True)
-        self.procs.append(proc)
-        return proc
-
-    def run(self, name: str, argv: list[str], *, timeout_s: float) -> tuple[int, str]:
-        proc = self.start(name, argv)
-        proc.wait(timeout=timeout_s)
-        return proc.returncode, self.logs[name].read_text(errors="replace")
-
-    def bash(self, name: str, step: str, *, timeout_s: float,
-             codes: tuple[int, ...] = (0,)) -> str:
-        code, out = self.run(name, ["bash", "-c", self.text(step)], timeout_s=timeout_s)
-        assert code in codes, out[-2000:]
-        return out
-
-    def wait_for(self, name: str, pattern: str, *, timeout_s: float) -> str:
-        rx, deadline = re.compile(pattern), time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            for line in self.logs[name].read_text(errors="replace").splitlines():
-                if rx.search(line):
-                    return line
-            time.sleep(0.2)
-        raise AssertionError(f"{name} logged no {pattern!r} within {timeout_s:g} s:\n"
-                             + self.logs[name].read_text(errors="replace")[-3000:])
-
-    def stop(self, proc: subprocess.Popen[bytes]) -> None:
-        stop_group(proc, grace_s=15.0)
-
-    def boot(self, step: str) -> subprocess.Popen[bytes]:
-        with contextlib.suppress(FileNotFoundError):
-            LOCK_FILE.unlink()
-        name = f"px4-{sum(n.startswith('px4-') for n in self.logs) + 1}"
-        proc = self.start(name, ["bash", "-c", self.text(step)])
-        deadline = time.monotonic() + 120
-        while "Startup script returned" not in self.logs[name].read_text(errors="replace"):
-            assert time.monotonic() < deadline, self.logs[name].read_text()[-2000:]
-            time.sleep(0.5)
-        return proc
+def _boot(w: Walk, step: str) -> subprocess.Popen[bytes]:
+    with contextlib.suppress(FileNotFoundError):
+        LOCK_FILE.unlink()
+    name = f"px4-{sum(n.startswith('px4-') for n in w.logs) + 1}"
+    proc = w.start(name, ["bash", "-c", w.text(step)])
+    deadline = time.monotonic() + 120
+    while "Startup script returned" not in w.logs[name].read_text(errors="replace"):
+        assert time.monotonic() < deadline, w.logs[name].read_text()[-2000:]
+        time.sleep(0.5)
+    return proc
 
 
 @contextlib.contextmanager
-def _walk(workdir: Path) -> Iterator[_Walk]:
-    walk = _Walk(workdir)
+def _walk(workdir: Path) -> Iterator[Walk]:
     try:
-        yield walk
+        with walking(Walk(workdir, folder_in_docs="/tmp/px4",
+                          px4_build=px4_binary().parents[1])) as walk:
+            yield walk
     finally:
-        for proc in reversed(walk.procs):
-            if proc.poll() is None:
-                walk.stop(proc)
         with contextlib.suppress(FileNotFoundError):
             LOCK_FILE.unlink()
 
@@ -164,11 +100,11 @@ def test_the_px4_walkthrough_flies_replans_after_the_fault_by_hand(tmp_path: Pat
     t0 = time.monotonic()
     marks: dict[str, float] = {}
     with _walk(tmp_path) as w:
-        first = w.boot(steps["boot"])
+        first = _boot(w, steps["boot"])
         # px4-shutdown exits 255 as PX4 goes (the docs say so); PX4 must then be gone.
         w.bash("vehicle", steps["vehicle"], timeout_s=90, codes=(0, 255))
         first.wait(timeout=60)
-        w.boot(steps["boot"])  # "Then start PX4 again with step 1's command"
+        _boot(w, steps["boot"])  # "Then start PX4 again with step 1's command"
         marks["booted_twice"] = time.monotonic() - t0
 
         code, out = w.run("upload", w.argv(steps["upload"]), timeout_s=150)
@@ -179,13 +115,8 @@ def test_the_px4_walkthrough_flies_replans_after_the_fault_by_hand(tmp_path: Pat
         w.start("agent", w.argv(steps["agent"]) + ["--plain"])
         w.wait_for("agent", rf"event=mission items=21 crc32={crc.group(1)}", timeout_s=90)
 
-        deadline = time.monotonic() + 150
-        while True:  # "Until PX4's estimator has a position it refuses to arm ...: run it again"
-            code, out = w.run("start", w.argv(steps["start"]), timeout_s=90)
-            if code == 0:
-                break
-            assert code == 4 and time.monotonic() < deadline, out[-2000:]
-            time.sleep(3)
+        # "Until PX4's estimator has a position it refuses to arm ...: run it again"
+        w.until_exit_0("start", steps["start"], within_s=150)
         marks["started"] = time.monotonic() - t0
 
         serve = w.start("serve", w.argv(steps["serve"]) + ["--plain"])
