@@ -68,6 +68,25 @@ class Proc:
     def alive(self) -> bool:
         return self.popen.poll() is None
 
+    def text(self) -> str:
+        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
+
+    def wait_line(self, pattern: str, timeout_s: float, *, after: int = 0) -> str:
+        """Block until the log (from character ``after`` on) has a line matching ``pattern``;
+        DemoError if the process exits first or ``timeout_s`` passes."""
+        rx = re.compile(pattern)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            for line in self.text()[after:].splitlines():
+                if rx.search(line):
+                    return line
+            if not self.alive():
+                raise DemoError(f"{self.name} exited (code {self.popen.returncode}) before "
+                                f"{pattern!r}; see {self.log_path}")
+            time.sleep(0.05)
+        raise DemoError(f"{self.name} did not log {pattern!r} within {timeout_s:g} s; see "
+                        f"{self.log_path}")
+
 
 class ProcessGroup:
     """Started processes, stopped in reverse order on exit."""
@@ -161,19 +180,8 @@ def run_key() -> Iterator[Path]:
 
 
 def wait_for_line(proc: Proc, pattern: str, timeout_s: float) -> str:
-    """Block until the process's log has a line matching ``pattern``."""
-    rx = re.compile(pattern)
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        text = proc.log_path.read_text(errors="replace") if proc.log_path.exists() else ""
-        for line in text.splitlines():
-            if rx.search(line):
-                return line
-        if not proc.alive():
-            raise DemoError(f"{proc.name} exited (code {proc.popen.returncode}) before "
-                            f"{pattern!r}; see {proc.log_path}")
-        time.sleep(0.1)
-    raise DemoError(f"{proc.name} did not log {pattern!r} within {timeout_s} s; see {proc.log_path}")
+    """Block until the process's log has a line matching ``pattern`` (``Proc.wait_line``)."""
+    return proc.wait_line(pattern, timeout_s)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

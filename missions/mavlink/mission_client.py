@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Required, TypedDict, Unpack
 
 from missions.commands import MissionType
 from missions.errors import MissionsError
@@ -47,6 +48,20 @@ _REQUESTS = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST"})
 MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK", *_REQUESTS})
 
 
+class TransferLink(TypedDict, total=False):
+    """Who a transfer speaks to and as whom, and its timing: the keyword arguments every
+    operation takes (the addresses are required)."""
+
+    target_system: Required[int]
+    target_component: Required[int]
+    source_system: Required[int]
+    source_component: Required[int]
+    mission_type: int
+    timeouts: ProtocolTimeouts
+    rtt: RttEstimate | None
+    give_up_at_s: float | None
+
+
 class _Transfer:
     """Addressing, the retransmission timer, round-trip measurement and the outcome, common to
     the three operations.
@@ -59,13 +74,16 @@ class _Transfer:
     of it was a retransmission.
     """
 
+    ALLOWED_TYPES: frozenset[int] = MISSION_TYPES  # the mission types the operation takes
+
     def __init__(
-        self, *, target_system: int, target_component: int, mission_type: int,
-        timeouts: ProtocolTimeouts, source_system: int, source_component: int,
-        allowed_types: frozenset[int], rtt: RttEstimate | None, give_up_at_s: float | None,
+        self, *, target_system: int, target_component: int,
+        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
+        source_system: int, source_component: int, rtt: RttEstimate | None = None,
+        give_up_at_s: float | None = None,
     ) -> None:
-        if int(mission_type) not in allowed_types:
-            allowed = sorted(allowed_types)
+        if int(mission_type) not in self.ALLOWED_TYPES:
+            allowed = sorted(self.ALLOWED_TYPES)
             raise MissionsError(f"mission_type: not one of {allowed} (got {mission_type!r})")
         self.target_system = target_system
         self.target_component = target_component
@@ -209,18 +227,8 @@ class UploadClient(_Transfer):
     resends the last item after one timeout (a vehicle that sees it again repeats a lost ACK).
     """
 
-    def __init__(
-        self, rows: Sequence[ItemRow], *, target_system: int, target_component: int,
-        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
-        source_system: int, source_component: int, rtt: RttEstimate | None = None,
-        give_up_at_s: float | None = None,
-    ) -> None:
-        super().__init__(
-            target_system=target_system, target_component=target_component,
-            mission_type=mission_type, timeouts=timeouts, source_system=source_system,
-            source_component=source_component, allowed_types=MISSION_TYPES, rtt=rtt,
-            give_up_at_s=give_up_at_s,
-        )
+    def __init__(self, rows: Sequence[ItemRow], **link: Unpack[TransferLink]) -> None:
+        super().__init__(**link)
         self.rows = tuple(rows)
         for index, row in enumerate(self.rows):
             if row.seq != index:
@@ -364,18 +372,8 @@ class DownloadClient(_Transfer):
     send MISSION_ACK. ``result.rows`` are the rows exactly as received. The client drives every
     retry here, one timeout after its last request."""
 
-    def __init__(
-        self, *, target_system: int, target_component: int,
-        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
-        source_system: int, source_component: int, rtt: RttEstimate | None = None,
-        give_up_at_s: float | None = None,
-    ) -> None:
-        super().__init__(
-            target_system=target_system, target_component=target_component,
-            mission_type=mission_type, timeouts=timeouts, source_system=source_system,
-            source_component=source_component, allowed_types=MISSION_TYPES, rtt=rtt,
-            give_up_at_s=give_up_at_s,
-        )
+    def __init__(self, **link: Unpack[TransferLink]) -> None:
+        super().__init__(**link)
         self._count = -1
         self._rows: list[ItemRow] = []
 
@@ -441,18 +439,7 @@ class DownloadClient(_Transfer):
 class ClearClient(_Transfer):
     """MISSION_CLEAR_ALL -> MISSION_ACK. ``mission_type`` may be MAV_MISSION_TYPE_ALL (255)."""
 
-    def __init__(
-        self, *, target_system: int, target_component: int,
-        mission_type: int = MissionType.MISSION, timeouts: ProtocolTimeouts = DEFAULT_TIMEOUTS,
-        source_system: int, source_component: int, rtt: RttEstimate | None = None,
-        give_up_at_s: float | None = None,
-    ) -> None:
-        super().__init__(
-            target_system=target_system, target_component=target_component,
-            mission_type=mission_type, timeouts=timeouts, source_system=source_system,
-            source_component=source_component, allowed_types=MISSION_TYPES | {MISSION_TYPE_ALL},
-            rtt=rtt, give_up_at_s=give_up_at_s,
-        )
+    ALLOWED_TYPES = MISSION_TYPES | {MISSION_TYPE_ALL}
 
     def start(self, now_s: float) -> list[Message]:
         self._begin(now_s)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,7 +127,6 @@ def predict_eod(
     gain, rate, cutoff, tau = cell.low_soc_gain, cell.low_soc_rate, cell.cutoff_v, cell.tau1_s
     end_s = np.full(draws, np.nan)
     alive = np.ones(draws, dtype=bool)
-    total = _group_sum
 
     def resistance(soc: Array) -> Array:
         return r0 * (1.0 + gain * np.exp(-rate * np.maximum(soc, -0.05)))
@@ -152,12 +152,7 @@ def predict_eod(
             keep, lose, r1_lose, dt_soc = steps[dt]
             # A coarse step sees the cell half way through it (at the last step's current).
             at = soc if fine else soc - (0.5 * dt) * i_last * soc_per_as
-            z = resistance(at) + r1_lose
-            free = ocv_v(at) - v1 * keep
-            if hidden:
-                free -= extra * z
-            a = total(free)
-            b = total(z)
+            z, free, a, b = _balance(at, v1, keep, r1_lose, resistance, extra, hidden)
             aa, b4 = a * a, 4.0 * b
             disc = aa - b4 * p
             if fine:
@@ -235,12 +230,7 @@ def predict_eod(
                 keep = np.exp(-dt / tau)
             lose = 1.0 - keep
             at = soc - np.where(fine, 0.0, 0.5 * dt) * i_last * soc_per_as
-            z = resistance(at) + r1 * lose
-            free = ocv_v(at) - v1 * keep
-            if hidden:
-                free -= extra * z
-            a = total(free)
-            b = total(z)
+            z, free, a, b = _balance(at, v1, keep, r1 * lose, resistance, extra, hidden)
             disc = a * a - b * p4  # (4 b) p: the factor 4 is exact either way
             collapsed = disc <= 0.0
             i_load = p2 / (a + np.sqrt(np.maximum(disc, 0.0)))
@@ -288,6 +278,20 @@ def predict_eod(
         energy_left_wh=float(energy_wh[0]), energy_left_std_wh=float(np.std(energy_wh)),
         reached_cutoff=reached,
     )
+
+
+def _balance(at: Array, v1: Array, keep: Array | float, r1_lose: Array,
+             resistance: Callable[[Array], Array], extra: Array, hidden: bool
+             ) -> tuple[Array, Array, Array, Array]:
+    """(z, free, a, b) of a step: each group's impedance over it (resistance at ``at`` plus the
+    R-C pair's share) and its voltage before the load (open circuit less the R-C pair's kept
+    charge, and the unsensed draw's drop when there is one), and both summed over the groups:
+    the load current ``i`` then solves ``a i - b i^2 = p``."""
+    z = resistance(at) + r1_lose
+    free = ocv_v(at) - v1 * keep
+    if hidden:
+        free -= extra * z
+    return z, free, _group_sum(free), _group_sum(z)
 
 
 def _group_sum(x: Array) -> Array:
@@ -668,7 +672,7 @@ def _fly_trials(pack: _MeanPack, points: list[_Point], begin: list[int], after_s
     margin = np.array([x.margin for x in starts])
     r0, r1, extra, spa = pack.r0.T, pack.r1.T, pack.extra.T, pack.soc_per_as.T  # (groups, 1)
     gain, rate, cutoff, tau = pack.gain, pack.rate, pack.cutoff, pack.tau
-    hidden, total = pack.hidden, _group_sum
+    hidden = pack.hidden
     alive = np.ones(n, dtype=bool)
     failed = np.zeros(n, dtype=bool)  # ended on a step shared with the base flight
     end_s = np.full(n, np.nan)
@@ -694,12 +698,7 @@ def _fly_trials(pack: _MeanPack, points: list[_Point], begin: list[int], after_s
             lose = 1.0 - keep
             any_coarse = bool(np.count_nonzero(coarse))
             at = soc - (np.where(coarse, 0.5 * dt, 0.0) * i_last) * spa if any_coarse else soc
-            z = resistance(at) + r1 * lose
-            free = ocv_v(at) - v1 * keep
-            if hidden:
-                free -= extra * z
-            a = total(free)
-            b = total(z)
+            z, free, a, b = _balance(at, v1, keep, r1 * lose, resistance, extra, hidden)
             aa, b4 = a * a, 4.0 * b
             if any_coarse:
                 # The piece's span (one power: its spread is rounding), as _Load.span has it.
@@ -762,12 +761,7 @@ def _fly_trials(pack: _MeanPack, points: list[_Point], begin: list[int], after_s
             keep = np.exp(-dt / tau)
             lose = 1.0 - keep
             at = soc - np.where(fine, 0.0, 0.5 * dt) * i_last * spa
-            z = resistance(at) + r1 * lose
-            free = ocv_v(at) - v1 * keep
-            if hidden:
-                free -= extra * z
-            a = total(free)
-            b = total(z)
+            z, free, a, b = _balance(at, v1, keep, r1 * lose, resistance, extra, hidden)
             disc = a * a - 4.0 * b * p
             collapsed = disc <= 0.0
             i_load = np.where(collapsed, a / (2.0 * b),

@@ -4,15 +4,14 @@ by pid (SIGTERM, then SIGKILL) whatever the test does."""
 from __future__ import annotations
 
 import os
-import re
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from gcs.demo.processes import DemoError
 from gcs.demo.processes import Proc as DemoProc
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,23 +20,13 @@ ROOT = Path(__file__).resolve().parents[2]
 class Proc(DemoProc):
     """The demo's process record, with what the tests read from and do to it."""
 
-    def text(self) -> str:
-        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
-
     def wait_line(self, pattern: str, timeout_s: float, *, after: int = 0) -> str:
-        """The first log line (from character ``after`` on) that matches ``pattern``."""
-        rx = re.compile(pattern)
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            for line in self.text()[after:].splitlines():
-                if rx.search(line):
-                    return line
-            if not self.alive():
-                raise AssertionError(f"{self.name} exited ({self.popen.returncode}) before "
-                                     f"{pattern!r}:\n{self.text()[-3000:]}")
-            time.sleep(0.05)
-        raise AssertionError(f"{self.name} did not log {pattern!r} in {timeout_s} s:\n"
-                             f"{self.text()[-3000:]}")
+        """The first log line (from character ``after`` on) that matches ``pattern``; a failed
+        wait shows the log's tail."""
+        try:
+            return super().wait_line(pattern, timeout_s, after=after)
+        except DemoError as exc:
+            raise AssertionError(f"{exc}:\n{self.text()[-3000:]}") from None
 
     def kill(self) -> None:
         """SIGKILL to the process and its children (the daemon's planner workers): a crash."""
