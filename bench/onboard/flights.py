@@ -19,6 +19,7 @@ The estimator cycle (``cycle_ms_median``) is the 10 s assessment's CPU time.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import functools
 import json
@@ -52,6 +53,7 @@ from missions.loader import load_scenario
 from missions.scenario import BatterySpec, FaultType, Scenario, Wind
 from missions.scenario import Fault as ScenarioFault
 from bench.onboard.score import FlightOutcome, summarise
+from bench.progress import progress_bar
 from onboard.estimators.rul import EodPrediction
 from onboard.faults import DetectedFault
 from onboard.policy import ActionKind
@@ -290,14 +292,19 @@ def run_bench(*, seeds: int, fault_free: int, log: bool = True) -> dict[str, obj
     cycles: list[float] = []
     assess: list[float] = []
     assess_wall: list[float] = []
-    for spec, to_cutoff in bench_flights(seeds=seeds, fault_free=fault_free):
-        record = fly(spec, to_cutoff=to_cutoff)
-        outcomes.append(outcome(record))
-        cycles += record.cycle_s
-        assess += record.assess_s
-        assess_wall += record.assess_wall_s
-        if log:
-            _log(outcomes[-1], spec)
+    flights = bench_flights(seeds=seeds, fault_free=fault_free)
+    bar = progress_bar("onboard bench, flights", len(flights)) if log else \
+        contextlib.nullcontext(lambda: None)
+    with bar as advance:
+        for spec, to_cutoff in flights:
+            record = fly(spec, to_cutoff=to_cutoff)
+            outcomes.append(outcome(record))
+            cycles += record.cycle_s
+            assess += record.assess_s
+            assess_wall += record.assess_wall_s
+            if log:
+                _log(outcomes[-1], spec)
+            advance()
     # The estimator cycle is the 10 s assessment (RUL + auxiliary), in CPU time: on a shared
     # machine the wall clock also counts the other processes' turns.
     summary = summarise(outcomes, cycle_ms=[1000.0 * c for c in assess])

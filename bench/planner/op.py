@@ -24,6 +24,7 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from bench.planner.op_instances import OpFormatError, instance_paths, load_bks, read_instance
+from bench.progress import progress_bar
 from gcs.replan.problem import ReplanProblem
 from missions.cli_common import CliParser
 
@@ -251,8 +252,11 @@ def main(argv: Sequence[str] | None = None, solvers: dict[str, Solver] | None = 
         missing = [str(p) for p in args.problem if not p.is_file()]
         if missing:
             parser.error(f"no such problem file: {', '.join(missing)}")
-        rows, refs = run_export_bench(chosen, args.problem, limits,
-                                      reference_limit_s=args.reference_limit)
+        with progress_bar("op exports (problem x limit x solver)",
+                          len(args.problem) * len(limits) * len(chosen)) as advance:
+            rows, refs = run_export_bench(chosen, args.problem, limits,
+                                          reference_limit_s=args.reference_limit,
+                                          on_row=lambda row: advance())
         summary = summarize(rows)
         _print_export_rows(rows, refs)
         _print_table(summary, "Exported problems: summary")
@@ -267,7 +271,9 @@ def main(argv: Sequence[str] | None = None, solvers: dict[str, Solver] | None = 
         parser.error(str(exc))
     if not paths:
         parser.error(f"no instance matches {args.instances!r}")
-    rows = run_op_bench(chosen, limits, paths)
+    with progress_bar("op instances (instance x limit x solver)",
+                      len(paths) * len(limits) * len(chosen)) as advance:
+        rows = run_op_bench(chosen, limits, paths, on_row=lambda row: advance())
     summary = summarize(rows)
     _print_table(summary)
     out = args.out / "bench_op.json"
