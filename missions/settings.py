@@ -33,6 +33,7 @@ else ``~/.local/state/uav-replan``.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 import re
@@ -243,15 +244,31 @@ def _read_env(var: str, text: str, prefix: str, leaves: Mapping[str, Any],
         within = dotted.rsplit(".", 1)[0] if "." in dotted else ""
         if within and within not in sections:
             within = ""
-        known = ", ".join(env_name(prefix, n) for n in sorted(leaves)
-                          if n.startswith(within) and n.count(".") == dotted.count("."))
-        raise ConfigError(f"unknown setting (known: {known})", source=var)
+        depth = dotted.count(".")
+        known = [env_name(prefix, n) for n in sorted(leaves)
+                 if n.startswith(within) and n.count(".") == depth]
+        known += [env_name(prefix, n) + f"{ENV_SEPARATOR}*" for n in sorted(sections)
+                  if n.startswith(within) and n.count(".") == depth]
+        hint = _did_you_mean(dotted, leaves)
+        hint = f"did you mean {env_name(prefix, hint)}? " if hint else ""
+        raise ConfigError(f"unknown setting ({hint}known: {', '.join(known)})", source=var)
     if dotted in paths and text and not os.path.isabs(text):
         raise ConfigError("a relative path: give an absolute one (the service's working "
                           "directory is not the configuration's)", field=dotted,
                           value=text, source=var)
     values[dotted] = _from_text(text, leaves[dotted], dotted, var, parsers.get(dotted))
     origins[dotted] = var
+
+
+def _did_you_mean(dotted: str, leaves: Mapping[str, Any]) -> str | None:
+    """The setting a mistyped or misplaced name most likely meant: the one leaf of that name in
+    another section, else the closest spelling."""
+    name = dotted.rsplit(".", 1)[-1]
+    same = [n for n in leaves if n.rsplit(".", 1)[-1] == name]
+    if len(same) == 1:
+        return same[0]
+    close = difflib.get_close_matches(dotted, list(leaves), n=1, cutoff=0.8)
+    return close[0] if close else None
 
 
 # -- one conversion -----------------------------------------------------------------------------

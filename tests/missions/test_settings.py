@@ -49,10 +49,27 @@ def test_every_layer_overrides_the_one_before(tmp_path: Path) -> None:
 def test_other_prefixes_are_ignored_and_unknown_own_names_refused() -> None:
     """One environment serves every service: UAV_GCS_* means nothing to UAV_T_."""
     assert load(environ={"UAV_GCS_WORKERS": "4", "UAV_AGENT_SEED": "1", "HOME": "/"}) == Sample()
-    with pytest.raises(ConfigError, match=r"^UAV_T_NAM: unknown setting \(known: .*UAV_T_NAME"):
+    with pytest.raises(ConfigError, match=r"^UAV_T_NAM: unknown setting \(.*known: .*UAV_T_NAME"):
         load(environ={"UAV_T_NAM": "1"})
     with pytest.raises(ConfigError, match="inner is a section: set its fields as UAV_T_INNER__"):
         load(environ={"UAV_T_INNER": "1"})
+
+
+def test_a_nested_setting_named_at_the_top_is_pointed_to_its_section() -> None:
+    with pytest.raises(ConfigError, match=r"^UAV_T_RATIO: unknown setting \(did you mean "
+                                          r"UAV_T_INNER__RATIO\? known: .*UAV_T_INNER__\*"):
+        load(environ={"UAV_T_RATIO": "1"})
+
+
+def test_a_misspelt_setting_gets_the_closest_name() -> None:
+    with pytest.raises(ConfigError, match=r"did you mean UAV_T_INNER__COUNT\?"):
+        load(environ={"UAV_T_INNER__COUNTS": "1"})
+
+
+def test_no_guess_for_a_name_like_none() -> None:
+    with pytest.raises(ConfigError) as err:
+        load(environ={"UAV_T_WHATEVER": "1"})
+    assert "did you mean" not in str(err.value)
 
 
 @pytest.mark.parametrize("text, value", [("true", True), ("No", False), ("on", True),
