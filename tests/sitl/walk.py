@@ -26,8 +26,10 @@ class Walk:
         self.scratch = workdir / Path(folder_in_docs).name  # the docs' /tmp/... folder
         self._where = {"px4_build": px4_build, "ardupilot": ardupilot,
                        "workdir": self.scratch, "folder_in_docs": folder_in_docs}
+        # The project's programs first on the PATH, as in the user's activated venv.
         self.env = {**os.environ, "MAVLINK20": "1", "PYTHONUNBUFFERED": "1",
-                    "XDG_STATE_HOME": str(workdir / "state")}
+                    "XDG_STATE_HOME": str(workdir / "state"),
+                    "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
         self.procs: list[subprocess.Popen[bytes]] = []
         self.logs: dict[str, Path] = {}
 
