@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from gcs.planning import plan, route_ids
 from gcs.replan.build import build_problem
 from gcs.replan.ga import GAParams
-from gcs.replan.limits import condition_of, limits_for
+from gcs.replan.limits import condition_of, hover_before_start_s, limits_for, planning_margin
 from gcs.services.situation import replan_view
 from gcs.solvers import DEFAULT_SOLVER
 from missions.items import Flavour, ItemRow, mission_to_rows, rows_crc32
@@ -49,12 +49,14 @@ class PlannerSettings:
 
     @property
     def hover_s(self) -> float:
-        return self.planning_s + self.round_trip_s
+        return hover_before_start_s(planning_s=self.planning_s, round_trip_s=self.round_trip_s)
 
     def margin_frac(self, scenario: Scenario) -> float:
         r = scenario.replanning
         gcs = r.gcs_margin_frac if self.gcs_margin_frac is None else self.gcs_margin_frac
-        return max(gcs, r.agent_margin_frac) if self.floor_at_agent_margin else gcs
+        if not self.floor_at_agent_margin:
+            return gcs
+        return planning_margin(gcs_margin_frac=gcs, agent_margin_frac=r.agent_margin_frac)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

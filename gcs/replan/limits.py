@@ -12,6 +12,18 @@ from missions.resources import Resources
 LOW_TIME_SIGMAS = 1.645  # one-sided 5%: the agent compares flight time at its 5th percentile
 
 
+def hover_before_start_s(*, planning_s: float, round_trip_s: float,
+                         transfer_s: float = 0.0) -> float:
+    """How long the vehicle hovers before a new mission can start: the planning deadline, the
+    request's round trip and ``transfer_s`` for the upload with its readback."""
+    return planning_s + round_trip_s + transfer_s
+
+
+def planning_margin(*, gcs_margin_frac: float, agent_margin_frac: float) -> float:
+    """The GCS plans with at least the margin the agent asks for."""
+    return max(gcs_margin_frac, agent_margin_frac)
+
+
 def condition_of(req: ReplanRequest) -> FlightCondition:
     """The flight condition the request reports: wind, speed factor, parasitic power."""
     return FlightCondition(wind_east_m_s=req.wind_east_m_s, wind_north_m_s=req.wind_north_m_s,

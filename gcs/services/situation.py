@@ -16,7 +16,7 @@ import numpy as np
 
 from gcs.link.messages import ReceivedRequest
 from gcs.replan.build import Situation
-from gcs.replan.limits import condition_of, limits_for
+from gcs.replan.limits import condition_of, hover_before_start_s, limits_for, planning_margin
 from gcs.services.store import MissionRecord
 from gcs.solvers import DEFAULT_SOLVER
 from missions.geo import geodetic_to_enu
@@ -62,13 +62,14 @@ class PlanJob:
 
 
 def margin_frac(settings: PlanSettings, scenario: Scenario) -> float:
-    return max(settings.margin_frac, scenario.replanning.agent_margin_frac)
+    return planning_margin(gcs_margin_frac=settings.margin_frac,
+                           agent_margin_frac=scenario.replanning.agent_margin_frac)
 
 
 def hover_s(settings: PlanSettings, transfer_s: float = 0.0) -> float:
-    """How long the vehicle hovers before a new mission can start: planning, the round trip,
-    and ``transfer_s`` for the upload with its readback."""
-    return settings.deadline_s + settings.round_trip_s + transfer_s
+    """How long the vehicle hovers before a new mission can start (``hover_before_start_s``)."""
+    return hover_before_start_s(planning_s=settings.deadline_s,
+                                round_trip_s=settings.round_trip_s, transfer_s=transfer_s)
 
 
 def planning_limits(req: ReceivedRequest, *, params: PerformanceParams,
