@@ -55,6 +55,10 @@ class _SysidLog(logging.LoggerAdapter):  # type: ignore[type-arg]
         return f"sysid={self.extra['sysid']} {msg}", kwargs  # type: ignore[index]
 
 READY_TIMEOUT_S = 15.0
+# A mode command is repeated (each try is the link's own attempts and heartbeat check) for this
+# long before the agent gives up on it; between tries it pauses briefly.
+MODE_RETRY_WITHIN_S = 30.0
+MODE_RETRY_PAUSE_S = 0.5
 _MODE_OF = {ActionKind.RTL: Mode.RTL, ActionKind.LAND: Mode.LAND}
 
 
@@ -413,14 +417,26 @@ class OnboardAgent:
         await self._command(Mode.MISSION)
 
     async def _command(self, mode: Mode) -> None:
+        """Command ``mode`` until the autopilot takes it, for at most ``MODE_RETRY_WITHIN_S``
+        of wall time: one lost round of attempts on a lossy link must not leave the vehicle
+        hovering in the mode it was in (a verified plan never flown, or no return home)."""
         if mode is Mode.HOLD:
             self._emit("hold_sent", "")
-        try:
-            await self.link.set_mode(mode)
-        except LinkError as exc:
-            self._emit("error", f"mode {mode}: {exc}")
-            self._log.error("event=mode_command_failed mode=%s error=%s", mode, exc)
-            return
+        loop = asyncio.get_running_loop()
+        give_up_at = loop.time() + MODE_RETRY_WITHIN_S
+        while True:
+            try:
+                await self.link.set_mode(mode)
+                break
+            except LinkError as exc:
+                self._emit("error", f"mode {mode}: {exc}")
+                if loop.time() >= give_up_at:
+                    self._log.error("event=mode_command_failed mode=%s error=%s gave_up=true",
+                                    mode, exc)
+                    return
+                self._log.warning("event=mode_command_failed mode=%s error=%s retrying=true",
+                                  mode, exc)
+                await asyncio.sleep(MODE_RETRY_PAUSE_S)
         self._emit("mode_set", str(mode))
 
     async def _on_budgets(self, budgets: MissionBudgets) -> None:

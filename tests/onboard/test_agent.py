@@ -57,6 +57,7 @@ class FakeLink:
         self.seq = 1
         self.position_enu_m = (0.0, 0.0, 30.0)
         self.download_error = False
+        self.mode_failures = 0  # the next set_mode calls that fail as on a lossy link
         self.commands: list[tuple[Mode, float]] = []
         self.currents: list[int] = []
         self.requests: list[tuple[ReplanRequest, float]] = []
@@ -91,6 +92,10 @@ class FakeLink:
 
     async def set_mode(self, mode: Mode) -> None:
         self.commands.append((mode, asyncio.get_running_loop().time()))
+        if self.mode_failures > 0:
+            self.mode_failures -= 1
+            raise LinkError(f"command 176: no COMMAND_ACK after 3 attempts; the heartbeat still "
+                            f"shows {self.mode} after 2 s")
         self.mode = mode
 
     async def set_current(self, seq: int) -> None:
@@ -273,6 +278,45 @@ def test_a_verified_upload_resumes_the_new_mission() -> None:
         assert r.link.currents == [0] and r.link.commands[-1][0] is Mode.MISSION
         assert r.agent.mission is not None and r.agent.mission.count == len(REPLANNED)
         assert r.agent.policy.phase is Phase.FLYING and r.kinds("verified")
+    _run(body)
+
+
+def _upload_replanned(r: Run, request: ReplanRequest) -> None:
+    r.link.rows = REPLANNED
+    r.link.event_q.put_nowait(ReplanStatus(
+        request_id=request.request_id, state=ReplanState.UPLOADED,
+        item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
+
+
+def test_a_mission_mode_command_lost_on_the_link_is_repeated_until_taken(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """At 40 % loss each way a whole round of DO_SET_MODE attempts can go unanswered: the
+    verified plan must still be flown, not left hovering in HOLD."""
+    monkeypatch.setattr("onboard.agent.MODE_RETRY_PAUSE_S", 0.001)
+
+    async def body(r: Run) -> None:
+        request = await r.fault_and_hold()
+        r.link.mode_failures = 2
+        _upload_replanned(r, request)
+        await r.settle()
+        assert [m for m, _ in r.link.commands[-3:]] == [Mode.MISSION] * 3
+        assert r.link.mode is Mode.MISSION
+        assert len([e for e in r.kinds("error") if "mode MISSION" in e.detail]) == 2
+        assert r.kinds("mode_set")[-1].detail == str(Mode.MISSION)
+    _run(body)
+
+
+def test_a_mode_command_is_given_up_after_its_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("onboard.agent.MODE_RETRY_PAUSE_S", 0.001)
+    monkeypatch.setattr("onboard.agent.MODE_RETRY_WITHIN_S", 0.0)
+
+    async def body(r: Run) -> None:
+        request = await r.fault_and_hold()
+        r.link.mode_failures = 5
+        _upload_replanned(r, request)
+        await r.settle()
+        assert [m for m, _ in r.link.commands].count(Mode.MISSION) == 1
+        assert r.link.mode is Mode.HOLD
     _run(body)
 
 
