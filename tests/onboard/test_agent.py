@@ -148,6 +148,14 @@ class Run:
         return self.link.requests[-1][0]
 
 
+def _upload_replanned(r: Run, request: ReplanRequest) -> None:
+    """The GCS's UPLOADED for ``request``, with the replanned mission on the vehicle."""
+    r.link.rows = REPLANNED
+    r.link.event_q.put_nowait(ReplanStatus(
+        request_id=request.request_id, state=ReplanState.UPLOADED,
+        item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
+
+
 def _run(body: Callable[[Run], Awaitable[None]], *, link: FakeLink | None = None,
          config: AgentConfig = CONFIG, pace: float = 1.0) -> None:
     """Run the agent on ``link``; its wall clock runs at 1/``pace`` of the vehicle clock."""
@@ -227,10 +235,7 @@ def test_a_resume_tells_the_operator_the_new_plan() -> None:
     """After the verified download, a NOTICE names the new plan and its size."""
     async def body(r: Run) -> None:
         request = await r.fault_and_hold()
-        r.link.rows = REPLANNED
-        r.link.event_q.put_nowait(ReplanStatus(
-            request_id=request.request_id, state=ReplanState.UPLOADED,
-            item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
+        _upload_replanned(r, request)
         await r.settle()
         assert r.link.texts[-1] == OperatorText(
             severity=Severity.NOTICE,
@@ -270,22 +275,12 @@ def test_a_verified_upload_resumes_the_new_mission() -> None:
     """UPLOADED with the count and CRC32 on the vehicle: download, seq 0, MISSION mode."""
     async def body(r: Run) -> None:
         request = await r.fault_and_hold()
-        r.link.rows = REPLANNED
-        r.link.event_q.put_nowait(ReplanStatus(
-            request_id=request.request_id, state=ReplanState.UPLOADED,
-            item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
+        _upload_replanned(r, request)
         await r.settle()
         assert r.link.currents == [0] and r.link.commands[-1][0] is Mode.MISSION
         assert r.agent.mission is not None and r.agent.mission.count == len(REPLANNED)
         assert r.agent.policy.phase is Phase.FLYING and r.kinds("verified")
     _run(body)
-
-
-def _upload_replanned(r: Run, request: ReplanRequest) -> None:
-    r.link.rows = REPLANNED
-    r.link.event_q.put_nowait(ReplanStatus(
-        request_id=request.request_id, state=ReplanState.UPLOADED,
-        item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
 
 
 def test_a_mission_mode_command_lost_on_the_link_is_repeated_until_taken(
@@ -326,10 +321,7 @@ HOVER_ENU_M = (150.0, -60.0, 30.0)
 async def _hold_at_hover_point_then_resume(r: Run) -> None:
     r.link.position_enu_m = HOVER_ENU_M
     request = await r.fault_and_hold()
-    r.link.rows = REPLANNED
-    r.link.event_q.put_nowait(ReplanStatus(
-        request_id=request.request_id, state=ReplanState.UPLOADED,
-        item_count=len(REPLANNED), mission_crc32=rows_crc32(REPLANNED, Flavour.PX4)))
+    _upload_replanned(r, request)
     await r.settle()
     assert r.kinds("verified"), "the replanned mission was not resumed"
 
