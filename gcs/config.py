@@ -31,7 +31,25 @@ SECTION = "gcs"  # a shared YAML file's key for these settings
 EXAMPLE = Path(__file__).resolve().parent / "data" / "gcs.example.yaml"  # every setting
 STATE_SUBDIR = "gcs"  # under state_home()
 
-__all__ = ["ConfigError", "GcsConfig", "load_config"]
+__all__ = ["ConfigError", "FILE_BOUNDS", "GcsConfig", "load_config"]
+
+# The range of every number a config file, UAV_GCS_* variable or flag may set. Programmatic
+# callers (tests, benchmarks) may go beyond them.
+FILE_BOUNDS: dict[str, tuple[float, float]] = {
+    "system_id": (1, 255),
+    "component_id": (1, 255),
+    "seed": (0, 2**63 - 1),
+    "deadline_s": (0.05, 600.0),
+    "margin_frac": (0.0, 0.5),
+    "round_trip_s": (0.0, 600.0),
+    "workers": (1, 64),
+    "heartbeat_period_s": (0.1, 60.0),
+    "vehicle_timeout_s": (0.5, 600.0),
+    "initial_rto_s": (0.01, 60.0),
+    "min_rto_s": (0.001, 60.0),
+    "max_rto_s": (0.01, 600.0),
+    "upload_timeout_s": (1.0, 3600.0),
+}
 
 EXECUTORS = ("process", "thread")
 
@@ -122,7 +140,8 @@ class GcsConfig:
 def load_config(path: Path | None = None, environ: Mapping[str, str] | None = None, *,
                 flags: Mapping[str, tuple[str, object]] | None = None) -> GcsConfig:
     """Defaults, then the file at ``path``, then ``UAV_GCS_*`` in ``environ``, then ``flags``
-    (setting -> (the flag's spelling, its value or None))."""
+    (setting -> (the flag's spelling, its value or None)); every number they set within
+    FILE_BOUNDS."""
     return load_settings(GcsConfig, prefix=ENV_PREFIX, section=SECTION, path=path,
                          environ=environ, flags=flags, env_parsers={"connect": split_urls},
-                         paths=("state_dir",))
+                         paths=("state_dir",), bounds=FILE_BOUNDS)

@@ -97,3 +97,42 @@ def test_the_daemons_links_answer_the_configured_peers() -> None:
     finally:
         for link in router.links:
             link.close()
+
+
+def _numeric_settings() -> list[str]:
+    import dataclasses
+    import typing
+
+    hints = typing.get_type_hints(GcsConfig)
+    return [f.name for f in dataclasses.fields(GcsConfig)
+            if hints[f.name] in (int, float, int | None, float | None)]
+
+
+def test_every_numeric_setting_has_a_file_range() -> None:
+    """No number a file, variable or flag can set escapes a range check."""
+    from gcs.config import FILE_BOUNDS
+
+    assert sorted(_numeric_settings()) == sorted(FILE_BOUNDS)
+
+
+def test_the_defaults_are_inside_the_file_ranges(tmp_path: Path) -> None:
+    import dataclasses
+
+    import yaml
+
+    doc = {k: list(v) if isinstance(v, tuple) else v
+           for k, v in dataclasses.asdict(GcsConfig()).items() if v is not None}
+    path = tmp_path / "gcs.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    assert load_config(path, {}) == GcsConfig()
+
+
+@pytest.mark.parametrize("name, value", [("UAV_GCS_WORKERS", "1000000000"),
+                                         ("UAV_GCS_DEADLINE_S", "1e308"),
+                                         ("UAV_GCS_HEARTBEAT_PERIOD_S", "1e300"),
+                                         ("UAV_GCS_UPLOAD_TIMEOUT_S", "1e308"),
+                                         ("UAV_GCS_MAX_RTO_S", "1e300"),
+                                         ("UAV_GCS_SEED", "9" * 30)])
+def test_a_number_outside_its_range_is_refused_naming_the_variable(name: str, value: str) -> None:
+    with pytest.raises(ConfigError, match=f"{name}.*must be within"):
+        load_config(None, {name: value})
