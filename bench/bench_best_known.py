@@ -28,6 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gcs.planning import PlanOutcome, plan
+from gcs.procs import pool_kwargs
 from gcs.replan.build import build_problem, situation_from_scenario
 from gcs.replan.ga import GAParams
 from missions.loader import load_scenario
@@ -76,7 +77,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("out/bench_best_known.json"))
     args = ap.parse_args()
     rows = []
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+    with ProcessPoolExecutor(max_workers=args.workers, **pool_kwargs()) as pool:
         for name in args.scenarios:
             exact = pool.submit(exact_run, name, args.exact_limit)
             runs = [pool.submit(long_run, name, seed, args.limit) for seed in range(args.seeds)]

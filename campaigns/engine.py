@@ -89,10 +89,17 @@ def run_tasks(tasks: Sequence[Task], *, workers: int | None = None, cluster: str
         for job in jobs:
             collect(job, run_job([tasks[k] for k in job]))
     else:
-        with ProcessPoolExecutor(max_workers=workers, **pool_kwargs()) as pool:
+        pool = ProcessPoolExecutor(max_workers=workers, **pool_kwargs())
+        try:
             futures = {pool.submit(run_job, [tasks[k] for k in job]): job for job in jobs}
             for fut in as_completed(futures):
                 collect(futures[fut], fut.result())
+        except BaseException:
+            # Ctrl-C or a failed draw: the queued draws are dropped, not flown first (a
+            # context manager's shutdown would wait for every one of them).
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
     return [r for r in results if r is not None]
 
 

@@ -19,7 +19,7 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from gcs.procs import die_with_parent
+from gcs.procs import pool_worker_init
 from missions.exit_codes import ExitCode
 
 
@@ -34,7 +34,7 @@ _ticks: multiprocessing.Queue[int] | None = None
 
 def _init_worker(parent_pid: int, ticks: multiprocessing.Queue[int]) -> None:
     global _ticks
-    die_with_parent(parent_pid)
+    pool_worker_init(parent_pid)  # dies with the parent, leaves Ctrl-C to it
     _ticks = ticks
 
 
@@ -48,8 +48,9 @@ def _in_worker(err: Console, description: str, total: int, job: Callable[..., ob
     """``job(*args)`` in one worker process (its own core when pinned), with a progress bar
     on stderr that advances each time the job calls ``_tick``."""
     ticks: multiprocessing.Queue[int] = multiprocessing.Queue()
-    with ProcessPoolExecutor(max_workers=1, initializer=_init_worker,
-                             initargs=(os.getpid(), ticks)) as pool:
+    pool = ProcessPoolExecutor(max_workers=1, initializer=_init_worker,
+                               initargs=(os.getpid(), ticks))
+    try:
         future = pool.submit(job, *args)
         with Progress(console=err, transient=True) as progress:
             task = progress.add_task(description, total=total)
@@ -61,6 +62,12 @@ def _in_worker(err: Console, description: str, total: int, job: Callable[..., ob
                     if future.done():
                         break
         return future.result()
+    except BaseException:
+        # Ctrl-C: leave the running job to die with this process instead of waiting for it.
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    finally:
+        pool.shutdown(wait=False)
 
 
 def ablation(args: argparse.Namespace) -> int:
