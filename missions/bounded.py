@@ -235,6 +235,17 @@ for _loader in (BoundedLoader, PureBoundedLoader):
     )
 
 
+def yaml_problem(exc: yaml.YAMLError) -> tuple[int | None, str]:
+    """Where (line from 1, or None) and what, on one line, a YAML parse error says: the one
+    wording every loader reports it in (``invalid YAML: ...``)."""
+    if isinstance(exc, yaml.MarkedYAMLError):
+        mark = exc.problem_mark or exc.context_mark
+        what = exc.problem or exc.context or "malformed"
+        return (mark.line + 1 if mark is not None else None), f"invalid YAML: {what}"
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else "malformed"
+    return None, f"invalid YAML: {first[:120]}"
+
+
 def yaml_load(text: str | bytes, *, file: str, loader: type[_Bounds] = BoundedLoader) -> Any:
     """One YAML document within the bounds; yaml.YAMLError for malformed YAML."""
     return yaml_load_with_lines(text, file=file, loader=loader)[0]

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from missions.bounded import read_bounded, yaml_load
+from missions.bounded import read_bounded, yaml_load, yaml_problem
 from missions.environment import Building, Environment, Site, check_footprint
 from missions.errors import ScenarioError
 from missions.fields import Fields
@@ -72,9 +72,9 @@ def read_yaml(path: Path) -> object:
     try:
         return yaml_load(text, file=str(path))
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "<yaml>"
-        raise ScenarioError(file=str(path), field=where, problem=f"invalid YAML: {exc}")
+        line, problem = yaml_problem(exc)
+        raise ScenarioError(file=str(path), field=f"line {line}" if line else "<yaml>",
+                            problem=problem) from None
 
 
 def _site(f: Fields, default_alt_m: float) -> Site:

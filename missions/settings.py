@@ -45,7 +45,7 @@ from typing import Any, TypeVar
 
 import yaml
 
-from missions.bounded import MAX_INT_DIGITS, read_bounded, yaml_load_with_lines
+from missions.bounded import MAX_INT_DIGITS, read_bounded, yaml_load_with_lines, yaml_problem
 from missions.errors import MissionsError, quoted
 
 T = TypeVar("T")
@@ -193,7 +193,8 @@ def _read_file(path: Path, section: str, leaves: Mapping[str, Any],
         raise ConfigError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
                           source=file) from exc
     except yaml.YAMLError as exc:
-        raise ConfigError(f"not YAML: {exc}", source=file) from exc
+        line, problem = yaml_problem(exc)
+        raise ConfigError(problem, source=f"{file}:{line}" if line else file) from None
     except ConfigError:
         raise
     except MissionsError as exc:  # a bound of missions.bounded: it names the file and line

@@ -14,7 +14,7 @@ from collections.abc import Hashable
 
 import yaml
 
-from missions.bounded import MAX_INT_DIGITS, BoundedLoader, yaml_load
+from missions.bounded import MAX_INT_DIGITS, BoundedLoader, yaml_load, yaml_problem
 from missions.commands import GLOBAL_FRAMES, MavCmd, MavFrame
 from missions.errors import MissionFormatError, MissionsError
 from missions.formats.document import Fence, FenceCircle, FencePolygon, PlanDocument, RallyPoint
@@ -210,10 +210,9 @@ def read(data: bytes | str, *, file: str, flavour: Flavour | None = None,
     except MissionsError:
         raise
     except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else 1
-        raise MissionFormatError(file=file, line=line, field="yaml",
-                                 problem=str(exc.problem or exc.context or "malformed")) from None
+        line, problem = yaml_problem(exc)
+        field, _, what = problem.partition(": ")  # "invalid YAML", what the parser says
+        raise MissionFormatError(file=file, line=line or 1, field=field, problem=what) from None
     except (yaml.YAMLError, ValueError, TypeError, OverflowError, RecursionError) as exc:
         raise MissionFormatError(file=file, line=1, field="yaml", problem=str(exc)[:80]) from None
     r = _Reader(file)

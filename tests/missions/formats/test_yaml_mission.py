@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -66,7 +67,25 @@ def test_yaml_syntax_error_has_line() -> None:
     """A YAML syntax error is reported with the line the parser stopped at."""
     with pytest.raises(MissionFormatError) as exc:
         loads("kind: mission\nitems:\n  - {command: 16\n", Format.YAML, file="s.yaml")
-    assert exc.value.field == "yaml" and exc.value.line is not None
+    assert exc.value.field == "invalid YAML" and exc.value.line is not None
+    assert str(exc.value).startswith(f"s.yaml:{exc.value.line}: invalid YAML: ")
+
+
+@pytest.mark.parametrize("argv", [["missions", "validate"], ["gcs", "plan", "--scenario"],
+                                  ["onboard", "run", "--check", "--config"],
+                                  ["gcs", "serve", "--config"]])
+def test_every_tool_words_a_yaml_syntax_error_alike_on_one_line(
+        argv: list[str], tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("kind: scenario\nname: [\n")
+    res = subprocess.run([str(Path(sys.executable).parent / argv[0]), *argv[1:], str(bad)],
+                         capture_output=True, text=True, timeout=60, check=False)
+    assert res.returncode in (1, 2)
+    [line] = res.stderr.strip().splitlines()
+    assert f"{bad}" in line and "invalid YAML: did not find expected node content" in line
 
 
 def test_other_kinds_are_not_missions() -> None:
