@@ -32,7 +32,8 @@ log = logging.getLogger("mavlink_sim")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = CliParser(prog="mavlink-sim", description=__doc__.splitlines()[0])
+    p = CliParser(prog="mavlink-sim", description="A simulated PX4 or ArduPilot vehicle (one or "
+                  "many) that speaks MAVLink 2 over UDP: the loopback stand-in for hardware.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     run = sub.add_parser("run", help="serve a simulated vehicle over MAVLink 2 / UDP",
                          description="Serve simulated vehicles over MAVLink 2 / UDP; at exit "
