@@ -78,7 +78,7 @@ def ablation(args: argparse.Namespace) -> int:
     try:
         budgets = tuple(parse_budget(b) for b in args.budget) if args.budget else (TABLE_1,)
     except ValueError as exc:
-        err.print(f"gcs bench ablation: error: {exc}", markup=False)
+        err.print(f"gcs bench ablation: error: {exc}", markup=False, soft_wrap=True)
         return ExitCode.BAD_INPUT
     for name in args.scenario or ["figure5"]:
         with Progress(console=err, transient=True) as progress:
@@ -89,7 +89,7 @@ def ablation(args: argparse.Namespace) -> int:
         # A scenario given as a file is written under its stem, beside the named ones.
         j, m = write(result, args.out, f"ablation_{Path(name).stem}")
         console.print(markdown(result))
-        err.print(f"wrote {j} and {m}", markup=False)
+        err.print(f"wrote {j} and {m}", markup=False, soft_wrap=True)
     return ExitCode.OK
 
 
@@ -128,7 +128,7 @@ def anytime(args: argparse.Namespace) -> int:
            "optimum": optimum, "curves": curves}
     (args.out / "anytime.json").write_text(json.dumps(doc, indent=1))
     _plot_anytime(doc, args.out / "anytime.png")
-    err.print(f"wrote {args.out / 'anytime.json'} and {args.out / 'anytime.png'}", markup=False)
+    err.print(f"wrote {args.out / 'anytime.json'} and {args.out / 'anytime.png'}", markup=False, soft_wrap=True)
     return ExitCode.OK
 
 
@@ -200,7 +200,7 @@ def sweep(args: argparse.Namespace) -> int:
     doc = {"sweeps": results, "cutoff": cut}
     (args.out / "sweep.json").write_text(json.dumps(doc, indent=1))
     plot_sweep(results, args.out / "sweep.png")
-    err.print(f"wrote {args.out / 'sweep.json'} and {args.out / 'sweep.png'}", markup=False)
+    err.print(f"wrote {args.out / 'sweep.json'} and {args.out / 'sweep.png'}", markup=False, soft_wrap=True)
     return ExitCode.OK
 
 
@@ -210,10 +210,10 @@ def _redraw_sweep(source: Path, out: Path, err: Console) -> int:
     try:
         results = read_sweeps(source)
     except ValueError as exc:
-        err.print(f"gcs bench sweep: error: {exc}", markup=False)
+        err.print(f"gcs bench sweep: error: {exc}", markup=False, soft_wrap=True)
         return ExitCode.BAD_INPUT
     path = plot_sweep(results, out / f"{source.stem}.png")
-    err.print(f"wrote {path}", markup=False)
+    err.print(f"wrote {path}", markup=False, soft_wrap=True)
     return ExitCode.OK
 
 
