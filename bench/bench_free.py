@@ -26,10 +26,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-# The classic OP instances are not shipped: $UAV_REPLAN_OP_DATA, else the workplace's copy
-# beside the checkout.
-os.environ.setdefault("UAV_REPLAN_OP_DATA",
-                      str(Path(__file__).resolve().parents[2] / "shared" / "data" / "op"))
+# The classic OP instances are not shipped: they are read from $UAV_REPLAN_OP_DATA.
 
 import numpy as np
 import pyvrp  # noqa: F401 - loaded before any clock starts
@@ -171,8 +168,9 @@ def main(argv: list[str] | None = None) -> int:
                      f"{', '.join(SOLVERS + EXTRA)}")
     root = data_dir()
     if args.instances and (root is None or not root.is_dir()):
-        parser.error(f"classic OP data not found at {root} (set UAV_REPLAN_OP_DATA, or "
-                     "--instances '')")
+        where = "UAV_REPLAN_OP_DATA is not set" if root is None else f"no folder {root}"
+        parser.error(f"the classic OP instances are not here ({where}): set UAV_REPLAN_OP_DATA "
+                     "to their folder, or give --instances ''")
     instances = _instances(args.instances, [s for s in args.scenarios.split(",") if s])
     rows: list[dict[str, object]] = []
     load_before = os.getloadavg()
