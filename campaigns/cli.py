@@ -86,7 +86,7 @@ def _settings(args: argparse.Namespace) -> CosimSettings:
     """The co-simulation's settings from the flags; exit 2 (ArgumentError) on a bad one."""
     from campaigns.cosim import CosimSettings
     from campaigns.planner import PlannerSettings
-    from gcs.cli import ArgumentError
+    from missions.cli_common import ArgumentError
 
     if args.json in ("run", "risk"):
         # `--json risk` reads "risk" as --json's FILE (nargs='?'), then runs the default study.

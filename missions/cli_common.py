@@ -83,6 +83,15 @@ def add_signing_flags(parser: argparse.ArgumentParser) -> None:
                              "change (a warning instead of exit 2)")
 
 
+class ArgumentError(Exception):
+    """Bad arguments: exit 2 with ``prog: error: message`` (``prog``: the (sub)command's). Any
+    command's handler may raise it; the program's ``main`` prints it."""
+
+    def __init__(self, message: str, *, prog: str | None = None, usage: str | None = None) -> None:
+        super().__init__(message)
+        self.message, self.prog, self.usage = message, prog, usage
+
+
 def add_json_option(parser: argparse.ArgumentParser, what: str) -> None:
     """``--json``: ``what`` as one JSON object on stdout; ``--json FILE``: written to FILE."""
     parser.add_argument("--json", nargs="?", const=STDOUT, default=None, metavar="FILE",

@@ -19,21 +19,20 @@ from collections.abc import Callable
 from pathlib import Path
 
 from gcs.solvers import DEFAULT_SOLVER, PLAN_SOLVER_HELP, PLAN_SOLVERS
-from missions.cli_common import CliParser, add_json_option, fail, json_on_stdout, write_json
+from missions.cli_common import (
+    ArgumentError,
+    CliParser,
+    add_json_option,
+    fail,
+    json_on_stdout,
+    write_json,
+)
 from missions.errors import MissionsError
 from missions.exit_codes import ExitCode
 from missions.mavlink.ports import PortInUseError
 
 Handler = Callable[[argparse.Namespace], int]
 Registrar = Callable[[argparse._SubParsersAction], None]
-
-
-class ArgumentError(Exception):
-    """Bad arguments: exit 2 with ``prog: error: message`` (``prog``: the (sub)command's)."""
-
-    def __init__(self, message: str, *, prog: str | None = None, usage: str | None = None) -> None:
-        super().__init__(message)
-        self.message, self.prog, self.usage = message, prog, usage
 
 
 class _Parser(CliParser):
