@@ -65,6 +65,7 @@ from onboard.agent import AgentEvent, OnboardAgent  # noqa: E402
 from onboard.config import AgentConfig  # noqa: E402
 from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
 from onboard.policy import ActionKind  # noqa: E402
+from missions.exit_codes import ExitCode  # noqa: E402
 
 log = logging.getLogger("bench_fleet")
 _ENDED = (ActionKind.RESUME, ActionKind.RTL, ActionKind.LAND)
@@ -475,7 +476,7 @@ def main(argv: list[str] | None = None) -> int:
         run = run_fleet(spec, args.out)
     except DemoError as exc:
         print(f"bench_fleet: {exc}", file=sys.stderr)
-        return 1
+        return ExitCode.INVALID
     print(table(run))
     print(f"load average (1 min) before: {load_before:.2f}; wall {time.monotonic() - t0:.0f} s")
     (args.out / "bench_fleet.json").write_text(json.dumps({

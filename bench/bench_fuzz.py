@@ -36,6 +36,7 @@ from pathlib import Path  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from gcs.services.planjob import warm_up  # noqa: E402
+from missions.exit_codes import ExitCode  # noqa: E402
 from tests.hardening.fuzz import FuzzReport, fuzz_agent, fuzz_gcs  # noqa: E402
 from tests.hardening.signed import KEY  # noqa: E402
 
@@ -73,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     if bad or args.n < 1 or args.udp_n < 0:
         print(f"bench_fuzz: bad arguments: targets {bad or targets}, n {args.n}, "
               f"udp-n {args.udp_n}", file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
     quiet = logging.StreamHandler()  # the tally sees every record; stderr only the fatal ones
     quiet.setLevel(logging.CRITICAL)
     logging.getLogger().addHandler(quiet)

@@ -33,6 +33,7 @@ from missions.plan_items import original_mission  # noqa: E402
 from gcs.services.store import MissionRecord, MissionStore  # noqa: E402
 from missions.items import Flavour, mission_to_rows, rows_crc32  # noqa: E402
 from missions.loader import load_scenario  # noqa: E402
+from missions.exit_codes import ExitCode  # noqa: E402
 
 STAMP = re.compile(r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3})")
 
@@ -123,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             print(f"run {k}: request -> resume {rows[-1]['request_to_resume_s']:.3f} s")
     if not rows:
-        return 1
+        return ExitCode.INVALID
     keys = list(rows[0])
     med = {key: statistics.median(r[key] for r in rows) for key in keys}
     print(f"\n{len(rows)} of {args.runs} replans; medians (s):")

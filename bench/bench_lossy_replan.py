@@ -93,6 +93,7 @@ from onboard.config import AgentConfig  # noqa: E402
 from onboard.link.commands import CommandTimeouts  # noqa: E402
 from onboard.link.vehicle import MavlinkVehicleLink  # noqa: E402
 from onboard.policy import FaultReport, Phase, PolicyConfig  # noqa: E402
+from missions.exit_codes import ExitCode  # noqa: E402
 from tests.gcs.fakes import free_udp_port  # noqa: E402
 
 MISSION_TIMEOUTS = ProtocolTimeouts()  # the shipped mission-protocol settings
@@ -450,12 +451,12 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError:
         print(f"bench_lossy_replan: --levels {args.levels!r}: expected percents like 0,30",
               file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
     radio_n = args.n if args.radio_n is None else args.radio_n
     if args.n < 1 or radio_n < 1 or not all(0.0 <= x < 1.0 for x in levels) or args.gap_s < 0:
         print(f"bench_lossy_replan: bad arguments: n {args.n}, levels {args.levels!r}, "
               f"gap {args.gap_s}", file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
     quiet = logging.StreamHandler()
     quiet.setLevel(logging.CRITICAL)
     logging.getLogger().addHandler(quiet)

@@ -36,6 +36,7 @@ from bench.onboard.flights import (  # noqa: E402,F401 (re-exported)
     EOD_AFTER_S, PERIOD_S, CellFit, FlightRecord, FlightSpec, InjectedFault, bench_flights,
     characterise_cell, fit_cell, fly, main, outcome, run_bench,
 )
+from missions.exit_codes import ExitCode  # noqa: E402
 from tests.onboard.estimators._reference_rul import reference_estimators  # noqa: E402
 
 VARIANTS = ("reference", "shipped")
@@ -134,7 +135,7 @@ def cycle_main(argv: list[str]) -> int:
     if args.seeds < 1 or args.fault_free < 0:
         print(f"bench_onboard.py cycle: --seeds must be >= 1 and --fault-free >= 0, got "
               f"{args.seeds} and {args.fault_free}", file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
     summary = cycle(seeds=args.seeds, fault_free=args.fault_free, out=args.out)
     return 0 if summary["flights_identical"] == summary["flights"] else 1
 
