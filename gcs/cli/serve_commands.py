@@ -230,8 +230,8 @@ def upload(args: argparse.Namespace) -> int:
         result, flavour = asyncio.run(_upload(config, args, scenario, router))
     except (VehicleNotFound, UploadError, ExceptionGroup) as exc:
         err = _leaf(exc)
-        if isinstance(err, VehicleNotFound):
-            return fail("gcs upload", str(err), ExitCode.LINK)
+        if isinstance(err, VehicleNotFound):  # the wording gcs start has, with the links
+            return fail("gcs upload", f"{err} on {', '.join(config.connect)}", ExitCode.LINK)
         if isinstance(err, UploadError):
             return fail("gcs upload", f"upload to vehicle {args.vehicle} failed: {err}",
                         ExitCode.LINK)

@@ -76,7 +76,8 @@ async def _command(router: Router, *, system_id: int, command: MavCmd,
 async def _arm_and_start(router: Router, *, system_id: int, url: str, wait_s: float,
                          t0: float) -> StartResult:
     if not await _heard(router, system_id=system_id, timeout_s=t0 + wait_s - time.monotonic()):
-        raise OperatorError(f"no heartbeat from vehicle {system_id} on {url} in {wait_s} s")
+        raise OperatorError(f"no heartbeat from vehicle {system_id} within {wait_s:g} s "
+                            f"on {url}")
     nan = math.nan
     await _command(router, system_id=system_id, command=MavCmd.COMPONENT_ARM_DISARM,
                    params=[1.0, 0.0, nan, nan, nan, nan, nan])

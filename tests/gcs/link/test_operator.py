@@ -82,5 +82,5 @@ def test_an_unanswered_arm_fails_after_three_attempts() -> None:
 
 def test_no_heartbeat_in_time_says_so() -> None:
     url = f"udpin:127.0.0.1:{free_udp_port()}"
-    with pytest.raises(OperatorError, match=rf"no heartbeat from vehicle 7 on {url} in 0.5 s"):
+    with pytest.raises(OperatorError, match=rf"no heartbeat from vehicle 7 within 0.5 s on {url}"):
         arm_and_start(url, system_id=7, wait_s=0.5)
