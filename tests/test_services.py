@@ -22,6 +22,8 @@ from gcs.config import EXAMPLE as GCS_EXAMPLE
 from gcs.config import GcsConfig
 from gcs.config import load_config as load_gcs_config
 from missions.settings import setting_names
+from mavlink_sim.settings import EXAMPLE as SIM_EXAMPLE
+from mavlink_sim.settings import SimSettings, load_sim_settings
 from onboard.config import EXAMPLE as AGENT_EXAMPLE
 from onboard.config import AgentConfig
 from onboard.config import load_config as load_agent_config
@@ -29,7 +31,7 @@ from tests.gcs.fakes import free_udp_port
 from tests.services import ROOT, service_env
 
 UNITS = ROOT / "docs" / "services"
-EXAMPLES = [(GCS_EXAMPLE, GcsConfig), (AGENT_EXAMPLE, AgentConfig)]
+EXAMPLES = [(GCS_EXAMPLE, GcsConfig), (AGENT_EXAMPLE, AgentConfig), (SIM_EXAMPLE, SimSettings)]
 TIMESTAMP = re.compile(r"\d{4}-\d\d-\d\d[ T]\d\d:\d\d")
 
 
@@ -43,13 +45,13 @@ def _keys(data: dict[str, object], prefix: str = "") -> set[str]:
     return out
 
 
-@pytest.mark.parametrize("path, cls", EXAMPLES, ids=["gcs", "agent"])
+@pytest.mark.parametrize("path, cls", EXAMPLES, ids=["gcs", "agent", "sim"])
 def test_the_example_lists_every_setting(path: Path, cls: type) -> None:
     data = yaml.safe_load(path.read_text(encoding="utf-8"))
     assert _keys(data) == set(setting_names(cls))
 
 
-@pytest.mark.parametrize("path, cls", EXAMPLES, ids=["gcs", "agent"])
+@pytest.mark.parametrize("path, cls", EXAMPLES, ids=["gcs", "agent", "sim"])
 def test_every_setting_in_the_example_is_commented(path: Path, cls: type) -> None:
     """A comment on the setting's line or on the line above it."""
     lines = path.read_text(encoding="utf-8").splitlines()
@@ -66,6 +68,7 @@ def test_every_setting_in_the_example_is_commented(path: Path, cls: type) -> Non
 def test_the_examples_load_to_the_defaults() -> None:
     assert load_gcs_config(GCS_EXAMPLE, {}) == GcsConfig()
     assert load_agent_config(AGENT_EXAMPLE, {}) == AgentConfig()
+    assert load_sim_settings(SIM_EXAMPLE, {}) == SimSettings()
 
 
 def test_the_examples_are_package_data() -> None:
