@@ -4,9 +4,11 @@ port the way another process would, for the tests of what every service does at 
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -92,6 +94,21 @@ def running(pid: int, start: int) -> bool:
     """That process (not a later one with its pid) still exists and is no zombie."""
     st = _stat(pid)
     return st is not None and st[2] == start and st[0] != "Z"
+
+
+def still_running(procs: dict[int, int], *, within_s: float = 10.0) -> list[int]:
+    """The processes of ``procs`` (pid -> start time) still running after up to ``within_s``."""
+    deadline = time.monotonic() + within_s
+    while any(running(p, s) for p, s in procs.items()) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return [p for p, s in procs.items() if running(p, s)]
+
+
+def kill_left(procs: dict[int, int]) -> None:
+    """SIGKILL to whatever of ``procs`` a failed test left running."""
+    for pid, start in procs.items():
+        if running(pid, start):
+            os.kill(pid, signal.SIGKILL)
 
 
 def cmdline(pid: int) -> list[str]:

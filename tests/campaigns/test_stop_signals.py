@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.services import ROOT, descendants, running, service_env
+from tests.services import ROOT, descendants, kill_left, service_env, still_running
 
 pytestmark = [pytest.mark.integration,
               pytest.mark.skipif(not sys.platform.startswith("linux"),
@@ -35,14 +35,9 @@ def test_a_stopped_campaign_leaves_no_worker(signum: int, tmp_path: Path) -> Non
         time.sleep(1.0)  # the workers are flying draws
         os.kill(proc.pid, signum)
         proc.wait(30)
-        deadline = time.monotonic() + 10
-        while any(running(p, s) for p, s in workers.items()) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not any(running(p, s) for p, s in workers.items())
+        assert not still_running(workers)
     finally:
-        for pid, start in workers.items():
-            if running(pid, start):
-                os.kill(pid, signal.SIGKILL)
+        kill_left(workers)
         if proc.poll() is None:
             proc.kill()
         _, err = proc.communicate(timeout=10)

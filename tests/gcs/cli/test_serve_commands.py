@@ -10,7 +10,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 import tty
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,8 +21,8 @@ from gcs.cli.serve_commands import config_from
 from gcs.link import operator
 from gcs.link.operator import StartResult
 from tests.services import (
-    ROOT, descendants, held_udp_port, key_file, refused_port, run_service, running, service_env,
-    warned_unsigned,
+    ROOT, descendants, held_udp_port, key_file, kill_left, refused_port, run_service,
+    service_env, still_running, warned_unsigned,
 )
 
 SERIAL = "/dev/ttyACM0,921600"
@@ -188,14 +187,9 @@ def test_a_stopped_or_killed_serve_leaves_no_planner_worker(signum: int, code: i
         assert len(workers) >= 2
         os.kill(proc.pid, signum)
         assert proc.wait(30) == code
-        deadline = time.monotonic() + 10
-        while any(running(p, s) for p, s in workers.items()) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not any(running(p, s) for p, s in workers.items())
+        assert not still_running(workers)
     finally:
-        for pid, start in workers.items():
-            if running(pid, start):
-                os.kill(pid, signal.SIGKILL)
+        kill_left(workers)
         if proc.poll() is None:
             proc.kill()
         proc.communicate(timeout=10)
