@@ -63,7 +63,7 @@ def exact_run(name: str, limit_s: float) -> dict[str, object]:
     t0 = time.perf_counter()
     result = plan(problem, solver="exact", mods="vanilla", deadline_s=limit_s)
     return {"reward": _checked(name, result) if result.feasible else None,
-            "optimal": bool(result.optimal), "bound": getattr(result, "bound", None),
+            "optimal": bool(result.optimal), "bound": result.bound,
             "wall_s": time.perf_counter() - t0}
 
 

@@ -62,12 +62,9 @@ def _in_worker(err: Console, description: str, total: int, job: Callable[..., ob
                     if future.done():
                         break
         return future.result()
-    except BaseException:
-        # Ctrl-C: leave the running job to die with this process instead of waiting for it.
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
     finally:
-        pool.shutdown(wait=False)
+        # Never wait for the worker: on Ctrl-C its job dies with this process.
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def ablation(args: argparse.Namespace) -> int:
