@@ -242,19 +242,22 @@ class FaultDetector:
         return out
 
     def _voltage(self, b: BatteryEstimate, now_s: float, warm: bool) -> list[DetectedFault]:
-        act = np.array(b.active) & ~np.isin(np.arange(len(b.active)), list(self._latched.series))
-        if act.sum() < 2 or not warm:
+        # Plain floats: for a pack's handful of groups numpy's per-call cost was most of it.
+        groups = [g for g, on in enumerate(b.active) if on and g not in self._latched.series]
+        if len(groups) < 2 or not warm:
             return []
-        innov, std = b.innovation_v, b.innovation_std_v
-        common = float(np.mean(innov[act]))
+        innov = [float(b.innovation_v[g]) for g in groups]
+        std = [float(b.innovation_std_v[g]) for g in groups]
+        common = _total(innov) / len(groups)
         # Model error is shared by all groups, so averaging does not shrink it.
-        common_std = float(np.sqrt(np.mean(std[act] ** 2) / act.sum() + 0.008**2))
-        med = float(np.median(innov[act]))
+        common_std = math.sqrt(_total([s * s for s in std]) / len(groups) / len(groups)
+                               + 0.008**2)
+        med = _median(innov)
         out: list[DetectedFault] = []
-        for g in np.flatnonzero(act):
-            self._diff[g].push(-(innov[g] - med) / std[g], now_s)
+        for g, i, s in zip(groups, innov, std, strict=True):
+            self._diff[g].push(-(i - med) / s, now_s)
         self._common.push(-common / common_std, now_s)
-        for g in np.flatnonzero(act):
+        for g in groups:
             c = self._diff[g]
             if g in self._latched.parallel or not c.fired(self._p.min_samples):
                 continue
@@ -265,7 +268,7 @@ class FaultDetector:
         if not self._latched.parasitic and self._common.fired(self._p.min_samples) and not out:
             self._latched.parasitic = True
             step_v = self._common.first * common_std
-            amps = step_v / float(np.mean(b.fast_resistance_ohm[act]))
+            amps = step_v / float(np.mean(b.fast_resistance_ohm[groups]))
             out.append(DetectedFault(
                 type=FaultType.PARASITIC_LOAD, onset_s=self._common.started_s - 0.5,
                 detected_s=now_s, magnitude=max(amps, 0.0), sensed=False))
@@ -320,6 +323,19 @@ class FaultDetector:
 
     def _model_power_w(self, sample: TelemetrySample, wind_en: tuple[float, float]) -> float:
         return model_power_w(sample, self._perf, wind_en)
+
+
+def _total(values: list[float]) -> float:
+    total = 0.0
+    for v in values:
+        total += v
+    return total
+
+
+def _median(values: list[float]) -> float:
+    ordered = sorted(values)
+    mid = len(ordered) // 2
+    return ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2.0
 
 
 class SpeedLossDetector:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,12 +39,19 @@ class SigmaWeights:
 
 def sigma_points(mean: Array, cov: Array, weights: SigmaWeights) -> Array:
     """(groups, 2n+1, n) points around each group's mean."""
-    sym = 0.5 * (cov + np.swapaxes(cov, -1, -2))
-    root = np.linalg.cholesky(sym + 1e-12 * np.eye(weights.n)) * weights.scale
-    offsets = np.swapaxes(root, -1, -2)  # rows of L^T are the columns of L
-    return np.concatenate(
-        [mean[:, None, :], mean[:, None, :] + offsets, mean[:, None, :] - offsets], axis=1
-    )
+    sym = 0.5 * (cov + cov.transpose(0, 2, 1))
+    root = np.linalg.cholesky(sym + _jitter(weights.n)) * weights.scale
+    offsets = root.transpose(0, 2, 1)  # rows of L^T are the columns of L
+    centre = mean[:, None, :]
+    return np.concatenate([centre, centre + offsets, centre - offsets], axis=1)
+
+
+@cache
+def _jitter(n: int) -> Array:
+    """What keeps a covariance that rounding left barely positive definite factorable."""
+    out = 1e-12 * np.eye(n)
+    out.flags.writeable = False
+    return out
 
 
 def ukf_step(

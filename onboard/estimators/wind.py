@@ -57,47 +57,57 @@ class WindEstimator:
             return self._estimate
         row = (sample.velocity_enu_m_s[0], sample.velocity_enu_m_s[1], sample.airspeed_m_s)
         (self._moving if sample.ground_speed_m_s > MOVING_M_S else self._hover).append(row)
-        data = np.concatenate((self._moving.rows, self._hover.rows))
-        w = self._wind.copy()
+        v_east, v_north, airspeed = np.concatenate((self._moving.columns, self._hover.columns),
+                                                   axis=1)
+        prior = self._prior_weight
+        last_e, last_n = float(self._wind[0]), float(self._wind[1])
+        e, n = last_e, last_n
         for _ in range(3):
-            rel = w[None, :] - data[:, :2]
-            dist = np.maximum(np.hypot(rel[:, 0], rel[:, 1]), 1e-3)
-            resid = dist - data[:, 2]
-            jac = rel / dist[:, None]
-            # The prior keeps the solve well posed when every sample is a hover.
-            a = jac.T @ jac + self._prior_weight * np.eye(2)
-            g = jac.T @ resid + self._prior_weight * (w - self._wind)
-            w = w - np.linalg.solve(a, g)
-        rel = w[None, :] - data[:, :2]
-        resid = np.hypot(rel[:, 0], rel[:, 1]) - data[:, 2]
-        sigma = float(np.sqrt(np.mean(resid**2) + 0.01))
+            rel_e, rel_n = e - v_east, n - v_north
+            dist = np.maximum(np.hypot(rel_e, rel_n), 1e-3)
+            resid = dist - airspeed
+            jac_e, jac_n = rel_e / dist, rel_n / dist
+            # The normal equations (2 x 2) solved in closed form; the prior keeps them well
+            # posed when every sample is a hover.
+            a_ee = float(jac_e @ jac_e) + prior
+            a_en = float(jac_e @ jac_n)
+            a_nn = float(jac_n @ jac_n) + prior
+            g_e = float(jac_e @ resid) + prior * (e - last_e)
+            g_n = float(jac_n @ resid) + prior * (n - last_n)
+            det = a_ee * a_nn - a_en * a_en
+            e -= (a_nn * g_e - a_en * g_n) / det
+            n -= (a_ee * g_n - a_en * g_e) / det
+        resid = np.hypot(e - v_east, n - v_north) - airspeed
+        sigma = math.sqrt(float(resid @ resid) / len(resid) + 0.01)
+        w = np.array([e, n])
         self._wind = w
         self._std = sigma / math.sqrt(max(len(self._moving), 1))
         self._estimate = WindEstimate(time_s=now_s, east_m_s=float(w[0]), north_m_s=float(w[1]),
-                                      std_m_s=max(self._std, 0.05), samples=len(data))
+                                      std_m_s=max(self._std, 0.05), samples=len(resid))
         return self._estimate
 
 
 class _Window:
-    """The last ``size`` rows of three floats, oldest first, kept in one array (a solve per
-    sample reads them all, and rebuilding an array from tuples each time cost more than it)."""
+    """The last ``size`` rows of three floats, oldest first, kept in one array column by column
+    (a solve per sample reads each quantity over every row)."""
 
     def __init__(self, size: int) -> None:
         if size < 1:
             raise ValueError(f"a wind sample window needs at least one row, got {size!r}")
-        self._buf = np.empty((size, 3))
+        self._buf = np.empty((3, size))
         self._n = 0
 
     def append(self, row: tuple[float, float, float]) -> None:
-        if self._n == len(self._buf):
-            self._buf[:-1] = self._buf[1:]
+        if self._n == self._buf.shape[1]:
+            self._buf[:, :-1] = self._buf[:, 1:]
             self._n -= 1
-        self._buf[self._n] = row
+        self._buf[:, self._n] = row
         self._n += 1
 
     def __len__(self) -> int:
         return self._n
 
     @property
-    def rows(self) -> np.ndarray:
-        return self._buf[: self._n]
+    def columns(self) -> np.ndarray:
+        """(3, rows): east and north ground velocity and airspeed, oldest first."""
+        return self._buf[:, : self._n]
