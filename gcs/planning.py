@@ -6,11 +6,11 @@ Pure orchestration shared by `gcs plan`, the benchmarks, the demo and the daemon
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from gcs.replan.beam import beam_search
+from gcs.replan.beam import BeamParams, beam_search
 from gcs.replan.build import BuiltProblem
 from gcs.replan.ga import GAParams, Mods, solve_ga
 from gcs.replan.ga.evaluate import make_space
@@ -25,6 +25,14 @@ GA_SHARE_OF_GA_LS = 0.7  # of a deadline, what ga+ls gives the GA; the polish ha
 # Of a deadline, the most beam+ga lets the beam take (it stops there with the plans it has);
 # the GA has the rest. Without a deadline the beam walks every column.
 BEAM_SHARE_OF_BEAM_GA = 0.6
+# beam+ga's beams. First over the GA's candidates (after mod A's cutoff): a plan in any deadline.
+# Then, when the cutoff left candidates out, over every candidate, narrower and finer banded:
+# alternates beyond the cutoff that a plan collects on the way (on `city` 7 points of reward).
+# Both skip at most BEAM_WINDOW columns between waypoints, which keeps the beam's work linear
+# in the mission's length.
+BEAM_WINDOW = 64
+CUTOFF_BEAM = BeamParams(window=BEAM_WINDOW)
+WIDE_BEAM = BeamParams(bins=128, per_bin=2, window=BEAM_WINDOW)
 FREE_DEADLINE_S = 1.5  # pyvrp+ls without a deadline: the service deadline of the scenarios
 
 
@@ -104,7 +112,8 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
          order: str = "ordered", seed: int = 0, deadline_s: float | None = None,
          params: GAParams | None = None, cutoff_m: float | None = None,
          max_generations: int | None = None) -> PlanOutcome:
-    """Solve with the named solver; mod A (cutoff) applies to every solver that is asked for it.
+    """Solve with the named solver; mod A (cutoff) applies to every solver that is asked for it
+    (beam+ga's second beam looks beyond the cutoff, and its GA searches the beams' waypoints too).
 
     ``pyvrp+ls`` plans in free order only (``deadline_s`` defaults to 1.5 s for it)."""
     if solver not in PLAN_SOLVERS:
@@ -124,15 +133,20 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
                          else deadline_s)
         extra: dict[str, object] = {}
         seeds: list[list[int]] = []
+        search, ga_mods = problem, parsed
         if solver == "beam+ga":
             if order != "ordered":
                 raise ValueError("solver beam+ga plans in the mission's order only (order "
                                  f"'ordered', not {order!r})")
-            seeds, beam_reward = _beam_seeds(space, t0, deadline_s)
+            seeds, beam_reward = _beam_seeds(problem, space, t0, deadline_s)
             extra["beam_reward"] = beam_reward
+            # The GA searches its candidates and the waypoints of the beams' plans.
+            used = np.array([node for route in seeds for node in route], dtype=np.int64)
+            search = replace(problem, candidates=np.union1d(space.candidates, used))
+            ga_mods = replace(parsed, cutoff=False)
             if deadline_s is not None:
                 ga_deadline_s = max(deadline_s - (time.perf_counter() - t0), 0.0)
-        res = solve_ga(problem, params=params, mods=parsed, rng=rng, deadline_s=ga_deadline_s,
+        res = solve_ga(search, params=params, mods=ga_mods, rng=rng, deadline_s=ga_deadline_s,
                        max_generations=max_generations, order=order,  # type: ignore[arg-type]
                        seed_routes=seeds)
         route = res.route if res.feasible else None
@@ -165,14 +179,20 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
                    runtime_s=time.perf_counter() - t0)
 
 
-def _beam_seeds(search: ReplanProblem, t0: float, deadline_s: float | None
-                ) -> tuple[list[list[int]], float]:
-    """The beam's best plans over the GA's candidates, as routes, and the best one's reward."""
-    space = make_space(search)
+def _beam_seeds(problem: ReplanProblem, search: ReplanProblem, t0: float,
+                deadline_s: float | None) -> tuple[list[list[int]], float]:
+    """The beams' best plans as routes (over ``search``, the GA's candidates, then over every
+    candidate of ``problem`` when ``search`` has fewer) and the best one's reward."""
     stop = None if deadline_s is None else t0 + BEAM_SHARE_OF_BEAM_GA * deadline_s
-    plans = beam_search(space, stop_at_s=stop)
-    routes = [space.route(mask) for mask in plans]
-    return routes, (search.route_reward(routes[0]) if routes else 0.0)
+    routes: list[list[int]] = []
+    beams = [(search, CUTOFF_BEAM)]
+    if len(search.candidates) < len(problem.candidates):
+        beams.append((problem, WIDE_BEAM))
+    for over, params in beams:
+        space = make_space(over)
+        routes += [space.route(mask) for mask in beam_search(space, params=params,
+                                                             stop_at_s=stop)]
+    return routes, max((problem.route_reward(r) for r in routes), default=0.0)
 
 
 def route_ids(built: BuiltProblem, result: PlanOutcome) -> list[str]:

@@ -12,8 +12,8 @@ DEFAULT_SOLVER = "beam+ga"
 FREE_SOLVERS: tuple[str, ...] = ("pyvrp+ls",)
 PLAN_SOLVERS: tuple[str, ...] = SOLVERS + FREE_SOLVERS
 
-SOLVER_HELP = ("beam+ga (default): a beam search over the mission's order, then the paper's GA "
-               "seeded with its best plans; ga: the paper's GA; ga+ls: GA then our local search; exact: HiGHS MILP; "
+SOLVER_HELP = ("beam+ga (default): beam searches over the mission's order (the cutoff set, "
+               "then every candidate), then the paper's GA seeded with their best plans; ga: the paper's GA; ga+ls: GA then our local search; exact: HiGHS MILP; "
                "greedy: best reward per extra Wh first")
 PLAN_SOLVER_HELP = (SOLVER_HELP + "; pyvrp+ls (free order only, its default): PyVRP and our "
                     "iterated local search in turn")

@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 from gcs.planning import PlanOutcome, plan, route_ids
 from gcs.replan.build import BuiltProblem, build_problem, situation_from_scenario
 from gcs.replan.ga import GAParams
+from gcs.replan.problem import ReplanProblem
 from missions.environment import Building, Environment, Site
 from missions.geometry import points_inside
 from missions.loader import load_scenario
@@ -29,6 +30,7 @@ from missions.performance import dwell_resources, segment_resources
 from missions.resources import Resources
 from missions.scenario import ReplanPoint, Scenario
 from missions.trajectory import route_polyline
+from tests.gcs.replan.conftest import make_problem
 
 _CELL_M = 100.0
 _GRID = 3
@@ -295,3 +297,24 @@ def test_beam_ga_is_at_least_as_good_as_its_beam() -> None:
     out = plan(made[1].problem, solver="beam+ga", mods="ABCD", params=_SMALL_GA)
     assert out.feasible
     assert out.reward >= out.extra["beam_reward"]
+
+
+def _beyond_the_cutoff() -> ReplanProblem:
+    """Start (0, 0), goal (100, 0) on T; the 3-point alternate 40 m off T, the 1-point one 10 m
+    off it; the limit takes one of them, not both."""
+    return make_problem([(0, 0), (100, 0), (30, 10), (50, 40)], [0, 0, 1, 3], limit=130.0,
+                        dist_to_t=[0.0, 0.0, 10.0, 40.0])
+
+
+def test_beam_ga_collects_an_alternate_beyond_the_cutoff() -> None:
+    """beam+ga's wide beam looks past mod A's cutoff: the 3-point alternate 40 m off T."""
+    problem = _beyond_the_cutoff()
+    out = plan(problem, solver="beam+ga", mods="ABCD", params=replace(_SMALL_GA, cutoff_m=25.0))
+    assert out.feasible and out.waypoints == ("n3",) and out.reward == 3.0
+
+
+def test_ga_keeps_to_the_cutoff() -> None:
+    """The paper's GA with mod A searches the cutoff set only: the 1-point alternate."""
+    problem = _beyond_the_cutoff()
+    out = plan(problem, solver="ga", mods="ABCD", params=replace(_SMALL_GA, cutoff_m=25.0))
+    assert out.feasible and out.waypoints == ("n2",) and out.reward == 1.0

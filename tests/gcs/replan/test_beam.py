@@ -90,3 +90,20 @@ def test_finds_the_best_subset_of_a_small_problem() -> None:
 def test_params_refuse_a_width_below_one(field: str) -> None:
     with pytest.raises(ValueError, match=field):
         BeamParams(**{field: 0})
+
+
+def test_a_window_bounds_the_columns_a_plan_skips(harder: ReplanProblem) -> None:
+    """With a window of w, a plan's next waypoint is at most w columns on (the first one at
+    most w from the start)."""
+    space = make_space(harder)
+    window = 3
+    for mask in beam_search(space, params=BeamParams(window=window)):
+        columns = np.flatnonzero(mask)
+        assert harder.check_route(space.route(mask), ordered=True) == []
+        assert np.all(np.diff(np.r_[-1, columns]) <= window)
+
+
+def test_a_window_as_long_as_the_mission_changes_nothing(harder: ReplanProblem) -> None:
+    space = make_space(harder)
+    assert np.array_equal(beam_search(space, params=BeamParams(window=space.m)),
+                          beam_search(space))
