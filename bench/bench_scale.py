@@ -12,8 +12,10 @@ Per scenario, from its one-shot replan point (what `gcs plan` solves):
 - the shipped planner (`gcs plan` defaults: beam+ga, mods ABCD, the scenario's 1.5 s deadline),
   seeds 0..``--seeds``-1: reward, search time (median and longest) and generations, medians;
   the paper's GA alone (solver ga, ABCD) the same way;
-- the best known: the exact solver with ``--exact-limit`` (proved optimal or not, as it reports),
-  or the best GA plan if the exact solver finds less; every plan re-checked from scratch;
+- the exact solver over the cutoff set with ``--exact-limit`` (proved optimal or not, as it
+  reports) and the best known: the best plan of any solver in the run (beam+ga's plans may hold
+  alternates beyond the cutoff, so it may beat the cutoff set's optimum); every plan re-checked
+  from scratch;
 - the paper's ablation at Table 1: the GA vanilla against ABCD at the same deadline and seeds.
 Prints a table and writes JSON (default out/bench_scale.json).
 """
@@ -130,7 +132,8 @@ def main() -> None:
               "cold peak MB",
               f"{DEFAULT_SOLVER} reward (median)", "search s (max)", "gens",
               "GA ABCD reward", "GA gens", "vanilla reward (median)",
-              "best known", "exact s", f"{DEFAULT_SOLVER} / best", "GA / best")
+              "exact, cutoff set", "exact s", "best known", f"{DEFAULT_SOLVER} / best",
+              "GA / best")
     print(" | ".join(header))
     for r in rows:
         sh, ga, va = r["shipped"], r["ga"], r["vanilla"]
@@ -146,7 +149,7 @@ def main() -> None:
             f"{statistics.median(ga['rewards']):.0f} {ga['rewards']}",  # type: ignore[index]
             f"{ga['generations']:.0f}",  # type: ignore[index]
             f"{statistics.median(va['rewards']):.0f} {va['rewards']}",  # type: ignore[index]
-            f"{r['best_known']:.0f} ({proof})", f"{r['exact_s']:.1f}",
+            f"{r['exact_reward']:.0f} ({proof})", f"{r['exact_s']:.1f}", f"{r['best_known']:.0f}",
             f"{r['shipped_share_of_best']:.1%}", f"{r['ga_share_of_best']:.1%}"]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"machine": platform.platform(), "cpus": os.cpu_count(),

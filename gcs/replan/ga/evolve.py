@@ -107,11 +107,12 @@ def evolve(space: Space, *, params: GAParams, mods: Mods, rng: np.random.Generat
     the initial population (restarts draw theirs afresh; C* keeps the best seed).
     """
     target = target_fitness(space)
+    stop_at_s = None if deadline_s is None else t0 + deadline_s
 
     def initial() -> Masks:
         if mods.fast_start:
             return fast_start_population(space, params.population_size, params.distance_floor_m,
-                                         rng)
+                                         rng, stop_at_s=stop_at_s)
         return random_population(space, params.population_size, rng)
 
     population = initial()

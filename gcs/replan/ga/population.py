@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -41,7 +43,7 @@ def _try_insert(space: Space, masks: Masks, used: NDArray[np.float64], kept: NDA
 
 
 def fast_start_population(space: Space, size: int, distance_floor_m: float,
-                          rng: np.random.Generator) -> Masks:
+                          rng: np.random.Generator, *, stop_at_s: float | None = None) -> Masks:
     """Algorithm 1, vectorised across the population one insertion step at a time.
 
     Line 5: each candidate starts from a random subset of the remaining originals (size uniform in
@@ -49,6 +51,10 @@ def fast_start_population(space: Space, size: int, distance_floor_m: float,
     replacement, with probability proportional to its value, and kept if the route still returns to
     the goal within limits. Sequential weighted draws without replacement are sampled at once as
     an ordering by Gumbel-perturbed log values.
+
+    ``stop_at_s`` (time.perf_counter) ends the insertions early: every route is within the limits
+    after every step, so the population is then the routes as far as they got (on 800 waypoints
+    the whole of it takes a few tenths of a second, which a short deadline may not have).
     """
     m = space.m
     masks = np.zeros((size, m), dtype=bool)
@@ -61,6 +67,8 @@ def fast_start_population(space: Space, size: int, distance_floor_m: float,
         perm = orig_cols[np.argsort(rng.random((size, len(orig_cols))), axis=1)]
         n_seed = rng.integers(0, len(orig_cols) + 1, size=size)
         for t in range(len(orig_cols)):
+            if _past(stop_at_s, t):
+                return masks
             _try_insert(space, masks, used, kept, perm[:, t], n_seed > t)
     values = waypoint_values(space, distance_floor_m)
     with np.errstate(divide="ignore"):
@@ -68,9 +76,16 @@ def fast_start_population(space: Space, size: int, distance_floor_m: float,
     order = np.argsort(-keys, axis=1, kind="stable")
     positive = values > 0
     for t in range(m):
+        if _past(stop_at_s, t):
+            break
         cols = order[:, t]
         _try_insert(space, masks, used, kept, cols, positive[cols])
     return masks
+
+
+def _past(stop_at_s: float | None, step: int) -> bool:
+    """Whether ``stop_at_s`` has passed, looked at every 8th step (a step is about 1 ms at most)."""
+    return stop_at_s is not None and step % 8 == 0 and time.perf_counter() >= stop_at_s
 
 
 def random_population(space: Space, size: int, rng: np.random.Generator) -> Masks:

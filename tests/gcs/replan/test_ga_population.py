@@ -1,7 +1,10 @@
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
+from gcs.replan.ga import GAParams, Mods, solve_ga
 from gcs.replan.ga.evaluate import evaluate, make_space
 from gcs.replan.ga.population import fast_start_population, random_population, waypoint_values
 from gcs.replan.problem import ReplanProblem
@@ -54,3 +57,24 @@ def test_random_population_spans_sizes(synthetic_problem: ReplanProblem,
     sizes = random_population(space, 2000, rng).sum(axis=1)
     assert sizes.min() <= 2 and sizes.max() >= space.m - 2
     assert abs(sizes.mean() - space.m / 2) < 2
+
+
+def test_algorithm_1_stopped_in_the_past_returns_empty_feasible_routes(
+        synthetic_problem: ReplanProblem, rng: np.random.Generator) -> None:
+    """A stop time already gone: no insertion is made, and every route (start to goal) fits."""
+    space = make_space(synthetic_problem)
+    masks = fast_start_population(space, 30, 5.0, rng, stop_at_s=time.perf_counter() - 1.0)
+    assert masks.shape == (30, space.m) and not masks.any()
+    assert evaluate(space, masks).feasible.all()
+
+
+def test_the_ga_stops_its_fast_start_at_the_deadline(synthetic_problem: ReplanProblem) -> None:
+    """The initial population counts against the deadline too: with none left, Algorithm 1
+    inserts nothing and the GA returns the route straight home (on 800 waypoints the fast start
+    alone takes a few tenths of a second, more than a short deadline has)."""
+    result = solve_ga(synthetic_problem, params=GAParams(), mods=Mods.parse("BCD"),
+                      rng=np.random.default_rng(0), deadline_s=1e-9)
+    assert result.generations == 0 and result.route == [] and result.feasible
+    full = solve_ga(synthetic_problem, params=GAParams(), mods=Mods.parse("BCD"),
+                    rng=np.random.default_rng(0), deadline_s=None, max_generations=0)
+    assert full.route != []
