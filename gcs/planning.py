@@ -25,11 +25,11 @@ GA_SHARE_OF_GA_LS = 0.7  # of a deadline, what ga+ls gives the GA; the polish ha
 # Of a deadline, the most beam+ga lets the beam take (it stops there with the plans it has);
 # the GA has the rest. Without a deadline the beam walks every column.
 BEAM_SHARE_OF_BEAM_GA = 0.6
-# beam+ga's beams. First over the GA's candidates (after mod A's cutoff): a plan in any deadline.
-# Then, when the cutoff left candidates out, over every candidate, narrower and finer banded:
-# alternates beyond the cutoff that a plan collects on the way (on `city` 7 points of reward).
-# Both skip at most BEAM_WINDOW columns between waypoints, which keeps the beam's work linear
-# in the mission's length.
+# The beams of beam+ga and wide+ga. First over the GA's candidates (after mod A's cutoff): a
+# plan in any deadline. Then, for wide+ga when the cutoff left candidates out, over every
+# candidate, narrower and finer banded: alternates beyond the cutoff that a plan collects on
+# the way (on `city` 7 points of reward). Both skip at most BEAM_WINDOW columns between
+# waypoints, which keeps the beam's work linear in the mission's length.
 BEAM_WINDOW = 64
 CUTOFF_BEAM = BeamParams(window=BEAM_WINDOW)
 WIDE_BEAM = BeamParams(bins=128, per_bin=2, window=BEAM_WINDOW)
@@ -113,7 +113,7 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
          params: GAParams | None = None, cutoff_m: float | None = None,
          max_generations: int | None = None) -> PlanOutcome:
     """Solve with the named solver; mod A (cutoff) applies to every solver that is asked for it
-    (beam+ga's second beam looks beyond the cutoff, and its GA searches the beams' waypoints too).
+    (wide+ga's second beam looks beyond the cutoff, and its GA searches the beams' waypoints too).
 
     ``pyvrp+ls`` plans in free order only (``deadline_s`` defaults to 1.5 s for it)."""
     if solver not in PLAN_SOLVERS:
@@ -126,7 +126,7 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
         import gcs.replan.free_plan  # noqa: F401 - PyVRP loads before the deadline's clock starts
     t0 = time.perf_counter()
     space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
-    if solver in ("ga", "ga+ls", "beam+ga"):
+    if solver in ("ga", "ga+ls", "beam+ga", "wide+ga"):
         rng = np.random.default_rng(seed)
         polishing = solver == "ga+ls" and order == "ordered"
         ga_deadline_s = (deadline_s * GA_SHARE_OF_GA_LS if polishing and deadline_s is not None
@@ -134,16 +134,18 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
         extra: dict[str, object] = {}
         seeds: list[list[int]] = []
         search, ga_mods = problem, parsed
-        if solver == "beam+ga":
+        if solver in ("beam+ga", "wide+ga"):
             if order != "ordered":
-                raise ValueError("solver beam+ga plans in the mission's order only (order "
+                raise ValueError(f"solver {solver} plans in the mission's order only (order "
                                  f"'ordered', not {order!r})")
-            seeds, beam_reward = _beam_seeds(problem, space, t0, deadline_s)
+            wide = solver == "wide+ga" and len(space.candidates) < len(problem.candidates)
+            seeds, beam_reward = _beam_seeds(problem, space, t0, deadline_s, wide=wide)
             extra["beam_reward"] = beam_reward
-            # The GA searches its candidates and the waypoints of the beams' plans.
-            used = np.array([node for route in seeds for node in route], dtype=np.int64)
-            search = replace(problem, candidates=np.union1d(space.candidates, used))
-            ga_mods = replace(parsed, cutoff=False)
+            if wide:
+                # The GA searches its candidates and the waypoints of the beams' plans.
+                used = np.array([node for route in seeds for node in route], dtype=np.int64)
+                search = replace(problem, candidates=np.union1d(space.candidates, used))
+                ga_mods = replace(parsed, cutoff=False)
             if deadline_s is not None:
                 ga_deadline_s = max(deadline_s - (time.perf_counter() - t0), 0.0)
         res = solve_ga(search, params=params, mods=ga_mods, rng=rng, deadline_s=ga_deadline_s,
@@ -180,14 +182,12 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
 
 
 def _beam_seeds(problem: ReplanProblem, search: ReplanProblem, t0: float,
-                deadline_s: float | None) -> tuple[list[list[int]], float]:
-    """The beams' best plans as routes (over ``search``, the GA's candidates, then over every
-    candidate of ``problem`` when ``search`` has fewer) and the best one's reward."""
+                deadline_s: float | None, *, wide: bool) -> tuple[list[list[int]], float]:
+    """The beams' best plans as routes (over ``search``, the GA's candidates, then with ``wide``
+    over every candidate of ``problem``) and the best one's reward."""
     stop = None if deadline_s is None else t0 + BEAM_SHARE_OF_BEAM_GA * deadline_s
     routes: list[list[int]] = []
-    beams = [(search, CUTOFF_BEAM)]
-    if len(search.candidates) < len(problem.candidates):
-        beams.append((problem, WIDE_BEAM))
+    beams = [(search, CUTOFF_BEAM), *([(problem, WIDE_BEAM)] if wide else [])]
     for over, params in beams:
         space = make_space(over)
         routes += [space.route(mask) for mask in beam_search(space, params=params,

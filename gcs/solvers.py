@@ -4,7 +4,7 @@ the solvers themselves)."""
 
 from __future__ import annotations
 
-SOLVERS: tuple[str, ...] = ("beam+ga", "ga", "ga+ls", "exact", "greedy")
+SOLVERS: tuple[str, ...] = ("beam+ga", "wide+ga", "ga", "ga+ls", "exact", "greedy")
 # What `gcs serve`, `gcs plan` (in the mission's order) and the campaigns use unless told.
 DEFAULT_SOLVER = "beam+ga"
 # Free order only (any visiting order; `gcs plan --order free`): not for the daemon or the
@@ -12,8 +12,9 @@ DEFAULT_SOLVER = "beam+ga"
 FREE_SOLVERS: tuple[str, ...] = ("pyvrp+ls",)
 PLAN_SOLVERS: tuple[str, ...] = SOLVERS + FREE_SOLVERS
 
-SOLVER_HELP = ("beam+ga (default): beam searches over the mission's order (the cutoff set, "
-               "then every candidate), then the paper's GA seeded with their best plans; ga: the paper's GA; ga+ls: GA then our local search; exact: HiGHS MILP; "
+SOLVER_HELP = ("beam+ga (default): a beam search over the mission's order, then the paper's GA "
+               "seeded with its best plans; wide+ga: beam+ga with a second beam over every "
+               "candidate beyond the cutoff; ga: the paper's GA; ga+ls: GA then our local search; exact: HiGHS MILP; "
                "greedy: best reward per extra Wh first")
 PLAN_SOLVER_HELP = (SOLVER_HELP + "; pyvrp+ls (free order only, its default): PyVRP and our "
                     "iterated local search in turn")

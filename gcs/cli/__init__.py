@@ -83,7 +83,7 @@ def _plan(args: argparse.Namespace) -> int:
                        cutoff_m=scenario.replanning.cutoff_m)
     solver = args.solver or ("pyvrp+ls" if args.order == "free" else DEFAULT_SOLVER)
     deadline_s = args.deadline
-    if deadline_s is None and solver in ("beam+ga", "ga", "ga+ls", "pyvrp+ls"):
+    if deadline_s is None and solver in ("beam+ga", "wide+ga", "ga", "ga+ls", "pyvrp+ls"):
         deadline_s = scenario.replanning.deadline_s  # what gcs serve gives the same scenario
     try:
         result = plan(built.problem, solver=solver, mods=args.mods, order=args.order,

@@ -110,7 +110,7 @@ def beam_search(space: Space, *, params: BeamParams = BeamParams(),
                                  done[2][ok] * (bins / scale[2]))
         band = np.minimum(utilisation.astype(np.int64), bins - 1)
         key = band * span - labels.reward[lo:n][ok] + 0.5 * (utilisation - band)
-        order = np.argsort(key)  # ties (same band, reward, utilisation): any order, still fixed
+        order = np.argsort(key, kind="stable")
         sorted_band = band[order]
         starts = np.flatnonzero(np.r_[True, sorted_band[1:] != sorted_band[:-1]])
         rank = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))

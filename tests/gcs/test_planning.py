@@ -306,11 +306,18 @@ def _beyond_the_cutoff() -> ReplanProblem:
                         dist_to_t=[0.0, 0.0, 10.0, 40.0])
 
 
-def test_beam_ga_collects_an_alternate_beyond_the_cutoff() -> None:
-    """beam+ga's wide beam looks past mod A's cutoff: the 3-point alternate 40 m off T."""
+def test_wide_ga_collects_an_alternate_beyond_the_cutoff() -> None:
+    """wide+ga's second beam looks past mod A's cutoff: the 3-point alternate 40 m off T."""
+    problem = _beyond_the_cutoff()
+    out = plan(problem, solver="wide+ga", mods="ABCD", params=replace(_SMALL_GA, cutoff_m=25.0))
+    assert out.feasible and out.waypoints == ("n3",) and out.reward == 3.0
+
+
+def test_beam_ga_keeps_to_the_cutoff() -> None:
+    """The default beam+ga plans over the cutoff set only: the 1-point alternate."""
     problem = _beyond_the_cutoff()
     out = plan(problem, solver="beam+ga", mods="ABCD", params=replace(_SMALL_GA, cutoff_m=25.0))
-    assert out.feasible and out.waypoints == ("n3",) and out.reward == 3.0
+    assert out.feasible and out.waypoints == ("n2",) and out.reward == 1.0
 
 
 def test_ga_keeps_to_the_cutoff() -> None:
