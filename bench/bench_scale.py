@@ -11,7 +11,8 @@ Per scenario, from its one-shot replan point (what `gcs plan` solves):
   the cached graph's size and the peak memory traced during a cold build;
 - the shipped planner (`gcs plan` defaults: beam+ga, mods ABCD, the scenario's 1.5 s deadline),
   seeds 0..``--seeds``-1: reward, search time (median and longest) and generations, medians;
-  the paper's GA alone (solver ga, ABCD) the same way;
+  wide+ga (beam+ga with a second beam over every candidate beyond the cutoff) and the paper's
+  GA alone (solver ga, ABCD) the same way;
 - the exact solver over the cutoff set with ``--exact-limit`` (proved optimal or not, as it
   reports) and the best known: the best plan of any solver in the run (beam+ga's plans may hold
   alternates beyond the cutoff, so it may beat the cutoff set's optimum); every plan re-checked
@@ -115,28 +116,30 @@ def main() -> None:
                                   **measure_build(scenario, args.rounds)}
         shipped = measure_planner(scenario, built, solver=DEFAULT_SOLVER, mods="ABCD",
                                   seeds=args.seeds)
+        wide = measure_planner(scenario, built, solver="wide+ga", mods="ABCD", seeds=args.seeds)
         ga = measure_planner(scenario, built, solver="ga", mods="ABCD", seeds=args.seeds)
         vanilla = measure_planner(scenario, built, solver="ga", mods="vanilla", seeds=args.seeds)
         exact = plan(built.problem, solver="exact", deadline_s=args.exact_limit,
                      cutoff_m=scenario.replanning.cutoff_m)
         best = max(_checked(scenario, exact) if exact.feasible else 0.0,
-                   *shipped["rewards"], *ga["rewards"], *vanilla["rewards"])  # type: ignore[arg-type]
-        row.update(shipped=shipped, ga=ga, vanilla=vanilla, exact_reward=exact.reward,
+                   *shipped["rewards"], *wide["rewards"], *ga["rewards"], *vanilla["rewards"])  # type: ignore[arg-type]
+        row.update(shipped=shipped, wide=wide, ga=ga, vanilla=vanilla, exact_reward=exact.reward,
                    exact_optimal=bool(exact.optimal), exact_s=exact.runtime_s, best_known=best,
                    **{f"{k}_share_of_best": statistics.median(v["rewards"]) / best  # type: ignore[arg-type]
                       if best else float("nan")
-                      for k, v in (("shipped", shipped), ("ga", ga), ("vanilla", vanilla))})
+                      for k, v in (("shipped", shipped), ("wide", wide), ("ga", ga),
+                                   ("vanilla", vanilla))})
         rows.append(row)
         print(f"{name}: done", file=sys.stderr, flush=True)
     header = ("scenario", "nodes", "build cold s (CPU)", "build warm s (CPU)", "graph MB",
               "cold peak MB",
               f"{DEFAULT_SOLVER} reward (median)", "search s (max)", "gens",
-              "GA ABCD reward", "GA gens", "vanilla reward (median)",
+              "wide+ga reward (median)", "search s (max)", "GA ABCD reward", "GA gens", "vanilla reward (median)",
               "exact, cutoff set", "exact s", "best known", f"{DEFAULT_SOLVER} / best",
-              "GA / best")
+              "wide+ga / best", "GA / best")
     print(" | ".join(header))
     for r in rows:
-        sh, ga, va = r["shipped"], r["ga"], r["vanilla"]
+        sh, wi, ga, va = r["shipped"], r["wide"], r["ga"], r["vanilla"]
         proof = "optimal" if r["exact_optimal"] else "not proved"
         print(" | ".join([
             str(r["scenario"]), str(r["nodes"]),
@@ -146,11 +149,14 @@ def main() -> None:
             f"{statistics.median(sh['rewards']):.0f} {sh['rewards']}",  # type: ignore[index]
             f"{sh['search_s']:.2f} ({sh['search_max_s']:.2f})",  # type: ignore[index]
             f"{sh['generations']:.0f}",  # type: ignore[index]
+            f"{statistics.median(wi['rewards']):.0f} {wi['rewards']}",  # type: ignore[index]
+            f"{wi['search_s']:.2f} ({wi['search_max_s']:.2f})",  # type: ignore[index]
             f"{statistics.median(ga['rewards']):.0f} {ga['rewards']}",  # type: ignore[index]
             f"{ga['generations']:.0f}",  # type: ignore[index]
             f"{statistics.median(va['rewards']):.0f} {va['rewards']}",  # type: ignore[index]
             f"{r['exact_reward']:.0f} ({proof})", f"{r['exact_s']:.1f}", f"{r['best_known']:.0f}",
-            f"{r['shipped_share_of_best']:.1%}", f"{r['ga_share_of_best']:.1%}"]))
+            f"{r['shipped_share_of_best']:.1%}", f"{r['wide_share_of_best']:.1%}",
+            f"{r['ga_share_of_best']:.1%}"]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"machine": platform.platform(), "cpus": os.cpu_count(),
                                     "rows": rows}, indent=1, default=float))
