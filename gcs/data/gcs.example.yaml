@@ -15,7 +15,7 @@ component_id: 195         # 1..255; MAV_COMP_ID_PATHPLANNER, not QGroundControl'
 
 # Planning
 scenario: default         # the environment and vehicle planned for: a shipped name or a file
-solver: beam+ga           # beam+ga, ga, ga+ls, exact or greedy
+solver: beam+ga           # beam+ga, wide+ga, ga, ga+ls, exact or greedy
 mods: ABCD                # the GA's modifications (ABCDE, AB, ..., vanilla)
 seed: 0                   # the planner's random seed
 deadline_s: null          # wall-clock planning deadline, s; null: the scenario's (1.5)
