@@ -14,8 +14,8 @@ Per scenario, from its one-shot replan point (what `gcs plan` solves):
   wide+ga (beam+ga with a second beam over every candidate beyond the cutoff) and the paper's
   GA alone (solver ga, ABCD) the same way;
 - the exact solver over the cutoff set with ``--exact-limit`` (proved optimal or not, as it
-  reports) and the best known: the best plan of any solver in the run (beam+ga's plans may hold
-  alternates beyond the cutoff, so it may beat the cutoff set's optimum); every plan re-checked
+  reports) and the best known: the best plan of any solver in the run (wide+ga's and vanilla's
+  plans may hold alternates beyond the cutoff, so it may beat the cutoff set's optimum); every plan re-checked
   from scratch;
 - the paper's ablation at Table 1: the GA vanilla against ABCD at the same deadline and seeds.
 Prints a table and writes JSON (default out/bench_scale.json).

@@ -17,7 +17,7 @@ from gcs.replan.ga.evaluate import make_space
 from gcs.replan.greedy import solve_greedy
 from gcs.replan.polish import polish_route
 from gcs.replan.problem import ReplanProblem
-from gcs.solvers import DEFAULT_SOLVER, FREE_SOLVERS, PLAN_SOLVERS
+from gcs.solvers import BEAM_SOLVERS, DEFAULT_SOLVER, FREE_SOLVERS, GA_SOLVERS, PLAN_SOLVERS
 from gcs.solvers import SOLVERS as SOLVERS  # re-exported: the names the daemon accepts
 from missions.resources import Resources
 
@@ -126,7 +126,7 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
         import gcs.replan.free_plan  # noqa: F401 - PyVRP loads before the deadline's clock starts
     t0 = time.perf_counter()
     space = problem.within_cutoff(params.cutoff_m) if "A" in str(parsed) else problem
-    if solver in ("ga", "ga+ls", "beam+ga", "wide+ga"):
+    if solver in GA_SOLVERS:
         rng = np.random.default_rng(seed)
         polishing = solver == "ga+ls" and order == "ordered"
         ga_deadline_s = (deadline_s * GA_SHARE_OF_GA_LS if polishing and deadline_s is not None
@@ -134,7 +134,7 @@ def plan(problem: ReplanProblem, *, solver: str = DEFAULT_SOLVER, mods: str = "A
         extra: dict[str, object] = {}
         seeds: list[list[int]] = []
         search, ga_mods = problem, parsed
-        if solver in ("beam+ga", "wide+ga"):
+        if solver in BEAM_SOLVERS:
             if order != "ordered":
                 raise ValueError(f"solver {solver} plans in the mission's order only (order "
                                  f"'ordered', not {order!r})")

@@ -11,6 +11,9 @@ DEFAULT_SOLVER = "beam+ga"
 # campaigns, which keep the mission's order.
 FREE_SOLVERS: tuple[str, ...] = ("pyvrp+ls",)
 PLAN_SOLVERS: tuple[str, ...] = SOLVERS + FREE_SOLVERS
+# The GA and what seeds it: anytime searches that run to a deadline (the scenario's, unless told).
+BEAM_SOLVERS: tuple[str, ...] = ("beam+ga", "wide+ga")
+GA_SOLVERS: tuple[str, ...] = (*BEAM_SOLVERS, "ga", "ga+ls")
 
 SOLVER_HELP = ("beam+ga (default): a beam search over the mission's order, then the paper's GA "
                "seeded with its best plans; wide+ga: beam+ga with a second beam over every "

@@ -326,6 +326,7 @@ class FaultDetector:
 
 
 def _total(values: list[float]) -> float:
+    """Added one by one, as numpy adds so few (the builtin sum compensates from Python 3.12)."""
     total = 0.0
     for v in values:
         total += v

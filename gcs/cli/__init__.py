@@ -18,7 +18,9 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from gcs.solvers import DEFAULT_SOLVER, PLAN_SOLVER_HELP, PLAN_SOLVERS
+from gcs.solvers import (
+    DEFAULT_SOLVER, FREE_SOLVERS, GA_SOLVERS, PLAN_SOLVER_HELP, PLAN_SOLVERS,
+)
 from missions.cli_common import (
     ArgumentError,
     CliParser,
@@ -83,7 +85,7 @@ def _plan(args: argparse.Namespace) -> int:
                        cutoff_m=scenario.replanning.cutoff_m)
     solver = args.solver or ("pyvrp+ls" if args.order == "free" else DEFAULT_SOLVER)
     deadline_s = args.deadline
-    if deadline_s is None and solver in ("beam+ga", "wide+ga", "ga", "ga+ls", "pyvrp+ls"):
+    if deadline_s is None and solver in (*GA_SOLVERS, *FREE_SOLVERS):
         deadline_s = scenario.replanning.deadline_s  # what gcs serve gives the same scenario
     try:
         result = plan(built.problem, solver=solver, mods=args.mods, order=args.order,

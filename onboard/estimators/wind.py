@@ -79,10 +79,9 @@ class WindEstimator:
             n -= (a_ee * g_n - a_en * g_e) / det
         resid = np.hypot(e - v_east, n - v_north) - airspeed
         sigma = math.sqrt(float(resid @ resid) / len(resid) + 0.01)
-        w = np.array([e, n])
-        self._wind = w
+        self._wind = np.array([e, n])
         self._std = sigma / math.sqrt(max(len(self._moving), 1))
-        self._estimate = WindEstimate(time_s=now_s, east_m_s=float(w[0]), north_m_s=float(w[1]),
+        self._estimate = WindEstimate(time_s=now_s, east_m_s=e, north_m_s=n,
                                       std_m_s=max(self._std, 0.05), samples=len(resid))
         return self._estimate
 
